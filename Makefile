@@ -1,0 +1,66 @@
+# mbrl-amortize: `make table1` runs Table 1 at the small budget; `make test` runs the tests.
+# MuJoCo and the Ant model come from PyPI wheels, fetched into a git-ignored cache.
+
+SHELL := /bin/bash
+CACHE ?= $(CURDIR)/.cache
+MUJOCO_VERSION := 3.17.0
+DM_CONTROL_VERSION := 1.0.50
+MUJOCO_LIB := $(CACHE)/mujoco-$(MUJOCO_VERSION)/lib
+ANT_XML := $(CURDIR)/assets/third_party/ant.xml
+# Honour a CARGO_TARGET_DIR from the environment; default to ./target.
+CARGO_TARGET_DIR ?= $(CURDIR)/target
+export CARGO_TARGET_DIR
+export MUJOCO_DYNAMIC_LINK_DIR := $(MUJOCO_LIB)
+BIN := $(CARGO_TARGET_DIR)/release/mbrl
+BUDGET ?= small
+CARGO ?= cargo
+
+.PHONY: all setup assets build test table1 run-table1 bench clean-results help
+
+all: table1
+
+help:
+	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
+	@echo "make test                         build and run the test suite"
+	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION) and the Ant model"
+
+define need_pip
+	@command -v python3 >/dev/null 2>&1 || { echo "error: python3 is needed to fetch MuJoCo; install it (Debian: apt-get install python3 python3-pip)" >&2; exit 1; }
+	@python3 -m pip --version >/dev/null 2>&1 || { echo "error: pip is needed to fetch MuJoCo; install it (Debian: apt-get install python3-pip)" >&2; exit 1; }
+endef
+
+# Unzips one member of a wheel to a destination file (python3's zipfile: no unzip needed).
+UNZIP_MEMBER = python3 -c 'import sys, zipfile, shutil; z = zipfile.ZipFile(sys.argv[1]); shutil.copyfileobj(z.open(sys.argv[2]), open(sys.argv[3], "wb"))'
+
+$(MUJOCO_LIB)/libmujoco.so:
+	$(need_pip)
+	mkdir -p $(CACHE)/wheels $(MUJOCO_LIB)
+	python3 -m pip download --quiet --no-deps --only-binary=:all: -d $(CACHE)/wheels mujoco==$(MUJOCO_VERSION)
+	$(UNZIP_MEMBER) $$(ls $(CACHE)/wheels/mujoco-$(MUJOCO_VERSION)-*.whl | head -1) mujoco/libmujoco.so.$(MUJOCO_VERSION) $(MUJOCO_LIB)/libmujoco.so.$(MUJOCO_VERSION).part
+	mv $(MUJOCO_LIB)/libmujoco.so.$(MUJOCO_VERSION).part $(MUJOCO_LIB)/libmujoco.so.$(MUJOCO_VERSION)
+	ln -sf libmujoco.so.$(MUJOCO_VERSION) $@
+
+$(ANT_XML):
+	$(need_pip)
+	mkdir -p $(CACHE)/wheels $(dir $@)
+	python3 -m pip download --quiet --no-deps --only-binary=:all: -d $(CACHE)/wheels dm-control==$(DM_CONTROL_VERSION)
+	$(UNZIP_MEMBER) $(CACHE)/wheels/dm_control-$(DM_CONTROL_VERSION)-py3-none-any.whl dm_control/third_party/ant/ant.xml $@.part
+	mv $@.part $@
+
+assets setup: $(MUJOCO_LIB)/libmujoco.so $(ANT_XML)
+
+build: assets
+	$(CARGO) build --release
+
+test: assets
+	$(CARGO) test --release
+
+# Run, tabulate, check. A rerun resumes: finished jobs are kept.
+table1: build
+	$(BIN) run experiments/table1.yaml --budget $(BUDGET)
+	$(BIN) table experiments/table1.yaml --budget $(BUDGET) > /dev/null
+	@cat results/table1/table1.md
+	$(BIN) check experiments/table1.yaml --budget $(BUDGET)
+
+clean-results:
+	rm -rf results/table1

@@ -1,0 +1,186 @@
+# Table 1 of the paper: model-predictive control with fixed proposals
+# (Sec. 5.1, App. F.1). Schema: see `src/catalogue.rs` (`Entry`).
+#
+# Each row is an agent (model x planner x proposal); each column a body and a
+# task. `paper` holds the reported mean and standard error over 100 episodes
+# at H = 30, S = 2000, the best setting of the sweep. Rows and columns that need
+# parts not built yet stay here; the table shows what they need.
+entry: table1
+title: MPC with fixed proposals
+seed: 0
+
+columns:
+  - {id: ant_walk_forward,  label: Ant fwd,  body: ant, task: walk_forward,  near_optimal: 1580}
+  - {id: ant_walk_backward, label: Ant bwd,  body: ant, task: walk_backward, near_optimal: 1580}
+  - {id: ant_gttp,          label: Ant GTTP, body: ant, task: gttp,          near_optimal: 650}
+  - {id: op3_walk_forward,  label: OP3 fwd,  body: op3, task: walk_forward,  near_optimal: 480}
+  - {id: op3_walk_backward, label: OP3 bwd,  body: op3, task: walk_backward, near_optimal: 570}
+  - {id: op3_gttp,          label: OP3 GTTP, body: op3, task: gttp,          near_optimal: 730}
+
+rows:
+  - id: gaussian
+    model: none
+    planner: none
+    proposal: gaussian
+    paper:
+      ant_walk_forward: [0, 1]
+      ant_walk_backward: [0, 1]
+      ant_gttp: [197, 2]
+      op3_walk_forward: [5, 1]
+      op3_walk_backward: [-14, 1]
+      op3_gttp: [9, 1]
+  - id: gt_cem_gaussian
+    model: ground_truth
+    planner: cem
+    proposal: gaussian
+    paper:
+      ant_walk_forward: [780, 4]
+      ant_walk_backward: [771, 4]
+      ant_gttp: [400, 2]
+      op3_walk_forward: [13, 1]
+      op3_walk_backward: [11, 1]
+      op3_gttp: [10, 1]
+  - id: gt_smc_gaussian
+    model: ground_truth
+    planner: smc
+    proposal: gaussian
+    paper:
+      ant_walk_forward: [717, 4]
+      ant_walk_backward: [715, 4]
+      ant_gttp: [378, 7]
+      op3_walk_forward: [12, 1]
+      op3_walk_backward: [10, 1]
+      op3_gttp: [11, 1]
+  - id: pt_cem_gaussian
+    model: pretrained
+    planner: cem
+    proposal: gaussian
+    needs: [learned_model]
+    paper:
+      ant_walk_forward: [280, 8]
+      ant_walk_backward: [108, 12]
+      ant_gttp: [365, 16]
+      op3_walk_forward: [9, 1]
+      op3_walk_backward: [3, 1]
+      op3_gttp: [19, 2]
+  - id: pt_smc_gaussian
+    model: pretrained
+    planner: smc
+    proposal: gaussian
+    needs: [learned_model]
+    paper:
+      ant_walk_forward: [231, 7]
+      ant_walk_backward: [244, 8]
+      ant_gttp: [411, 15]
+      op3_walk_forward: [8, 1]
+      op3_walk_backward: [-7, 1]
+      op3_gttp: [15, 1]
+  - id: pretrained
+    model: none
+    planner: none
+    proposal: pretrained
+    needs: [pretrained_proposal]
+    paper:
+      ant_walk_forward: [615, 7]
+      ant_walk_backward: [693, 7]
+      ant_gttp: [56, 1]
+      op3_walk_forward: [277, 27]
+      op3_walk_backward: [318, 35]
+      op3_gttp: [36, 1]
+  - id: gt_cem_pretrained
+    model: ground_truth
+    planner: cem
+    proposal: pretrained
+    needs: [pretrained_proposal]
+    paper:
+      ant_walk_forward: [1291, 33]
+      ant_walk_backward: [1218, 35]
+      ant_gttp: numerical_issues
+      op3_walk_forward: [187, 12]
+      op3_walk_backward: [275, 18]
+      op3_gttp: numerical_issues
+  - id: gt_smc_pretrained
+    model: ground_truth
+    planner: smc
+    proposal: pretrained
+    needs: [pretrained_proposal]
+    paper:
+      ant_walk_forward: [1064, 27]
+      ant_walk_backward: [1207, 27]
+      ant_gttp: [373, 9]
+      op3_walk_forward: [112, 14]
+      op3_walk_backward: [472, 23]
+      op3_gttp: [178, 4]
+  - id: pt_cem_pretrained
+    model: pretrained
+    planner: cem
+    proposal: pretrained
+    needs: [learned_model, pretrained_proposal]
+    paper:
+      ant_walk_forward: [1222, 41]
+      ant_walk_backward: [1097, 62]
+      ant_gttp: [349, 16]
+      op3_walk_forward: [338, 39]
+      op3_walk_backward: [462, 50]
+      op3_gttp: [100, 5]
+  - id: pt_smc_pretrained
+    model: pretrained
+    planner: smc
+    proposal: pretrained
+    needs: [learned_model, pretrained_proposal]
+    paper:
+      ant_walk_forward: [1177, 40]
+      ant_walk_backward: [1095, 40]
+      ant_gttp: [420, 14]
+      op3_walk_forward: [247, 12]
+      op3_walk_backward: [473, 17]
+      op3_gttp: [170, 7]
+
+# The planner grid of App. F.1. Only the keys a row's planner uses are swept:
+# no planner: proposal_std; SMC: + horizon, samples, temperature;
+# CEM: + horizon, samples, elite_fraction, iterations, init_std.
+sweep:
+  horizon: [5, 10, 15, 20, 25, 30]
+  samples: [50, 100, 200, 500, 1000, 2000]
+  proposal_std: [0.5, 1.0, 2.0]
+  temperature: [0.001, 0.01, 0.1]
+  elite_fraction: [0.15, 0.3]
+  iterations: [1, 2, 4]
+  init_std: [0.1, 0.25, 0.5, 1.0]
+
+budgets:
+  paper:
+    description: >-
+      The paper's setting: H = 30, S = 2000, the rest of the F.1 grid swept,
+      100 episodes of 1000 steps. Days of CPU time per column.
+    episodes: 100
+    episode_length: 1000
+    sweep: {horizon: [30], samples: [2000]}
+  small:
+    description: >-
+      A few minutes on 2 cores: Ant walking only, H = 10, S = 100, one
+      setting per planner, 3 episodes of 200 steps (4 s of simulated time).
+    episodes: 3
+    episode_length: 200
+    columns: [ant_walk_forward, ant_walk_backward]
+    sweep:
+      horizon: [10]
+      samples: [100]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.3]
+      iterations: [2]
+      init_std: [0.5]
+
+claims:
+  - id: C1-ant
+    text: >-
+      Planning with the ground-truth simulator and a zero-mean Gaussian
+      proposal helps a lot on the Ant walking tasks: both planners beat the
+      Gaussian proposal alone by a wide margin (paper: 0 -> ~750).
+    kind: beats
+    rows: [gt_cem_gaussian, gt_smc_gaussian]
+    baseline: gaussian
+    columns: [ant_walk_forward, ant_walk_backward]
+    min_gap_per_step: 0.2
+    min_z: 3.0

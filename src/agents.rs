@@ -1,0 +1,84 @@
+//! Agents: a fixed proposal acting alone, or MPC = planner(model, proposal, reward).
+
+use std::sync::Arc;
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::catalogue::{JobSpec, ModelKind, PlannerKind, ProposalKind};
+use crate::env::Env;
+use crate::models::{GroundTruth, Model};
+use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
+use crate::proposals::{Gaussian, Proposal};
+use crate::tasks::Reward;
+use crate::Error;
+
+pub enum Agent {
+    /// Acts with samples of the proposal, no planning.
+    ProposalOnly { proposal: Box<dyn Proposal> },
+    /// Model-predictive control: plans every step, executes the first action.
+    Mpc {
+        planner: Box<dyn Planner>,
+        model: Box<dyn Model>,
+        proposal: Box<dyn Proposal>,
+        reward: Arc<dyn Reward>,
+        root: Vec<f64>,
+    },
+}
+
+impl Agent {
+    /// Builds the agent a job describes, for `env`; `workers` MjData step planner particles.
+    pub fn for_job(job: &JobSpec, env: &Env, workers: usize) -> Result<Self, Error> {
+        let body = env.body();
+        let p = &job.params;
+        let proposal: Box<dyn Proposal> = match job.proposal {
+            ProposalKind::Gaussian => Box::new(Gaussian::new(p.proposal_std, body.ctrl_range())),
+            ProposalKind::Pretrained => return Err(Error::NotBuilt("the pre-trained proposal".into())),
+        };
+        if job.planner == PlannerKind::None {
+            return Ok(Agent::ProposalOnly { proposal });
+        }
+        let model: Box<dyn Model> = match job.model {
+            ModelKind::GroundTruth => Box::new(GroundTruth::new(body.clone(), env.task().clone(), workers)),
+            ModelKind::Pretrained => return Err(Error::NotBuilt("the pre-trained learned model".into())),
+            ModelKind::None => return Err(Error::Job(format!("row {}: a planner needs a model", job.row))),
+        };
+        let need = |v: Option<usize>, key: &str| v.ok_or_else(|| Error::Job(format!("job {}: no `{key}`", job.row)));
+        let needf = |v: Option<f64>, key: &str| v.ok_or_else(|| Error::Job(format!("job {}: no `{key}`", job.row)));
+        let horizon = need(p.horizon, "horizon")?;
+        let samples = need(p.samples, "samples")?;
+        let planner: Box<dyn Planner> = match job.planner {
+            PlannerKind::Smc => {
+                Box::new(Smc::new(SmcConfig { horizon, samples, temperature: needf(p.temperature, "temperature")? }))
+            }
+            PlannerKind::Cem => Box::new(Cem::new(CemConfig {
+                horizon,
+                samples,
+                elite_fraction: needf(p.elite_fraction, "elite_fraction")?,
+                iterations: need(p.iterations, "iterations")?,
+                init_std: needf(p.init_std, "init_std")?,
+                action_range: body.ctrl_range().to_vec(),
+            })),
+            PlannerKind::None => unreachable!("handled above"),
+        };
+        let reward = env.task().planner_reward();
+        Ok(Agent::Mpc { planner, model, proposal, reward, root: vec![] })
+    }
+
+    /// Chooses the action for the environment's current state; returns the
+    /// numerical warnings raised while planning.
+    pub fn act(&mut self, env: &Env, rng: &mut ChaCha8Rng, action: &mut [f64]) -> u64 {
+        match self {
+            Agent::ProposalOnly { proposal } => {
+                proposal.sample(env.obs(), rng, action);
+                0
+            }
+            Agent::Mpc { planner, model, proposal, reward, root } => {
+                model.root_state(env, root);
+                let parts = PlanningParts { model: model.as_mut(), proposal: proposal.as_ref(), reward: reward.as_ref() };
+                let plan = planner.plan(parts, root, env.obs(), rng);
+                action.copy_from_slice(&plan.action);
+                plan.warnings
+            }
+        }
+    }
+}

@@ -1,0 +1,467 @@
+//! The declarative experiment catalogue: YAML schema, validation with errors
+//! that name the file and the field, and expansion of a budget into jobs.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::Error;
+
+/// One table of the paper, declared in YAML (see `experiments/table1.yaml`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Entry {
+    /// Short id, also the results folder name.
+    pub entry: String,
+    pub title: String,
+    /// Base seed of every job.
+    #[serde(default)]
+    pub seed: u64,
+    pub columns: Vec<Column>,
+    pub rows: Vec<Row>,
+    /// The paper's hyper-parameter grid (App. F.1).
+    pub sweep: Sweep,
+    pub budgets: BTreeMap<String, Budget>,
+    #[serde(default)]
+    pub claims: Vec<Claim>,
+    #[serde(skip)]
+    pub source: PathBuf,
+}
+
+/// A task column: a body and a task.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Column {
+    pub id: String,
+    /// Header shown in tables.
+    pub label: String,
+    pub body: String,
+    pub task: String,
+    /// The paper's "near-optimal agent" return for this column.
+    pub near_optimal: Option<f64>,
+}
+
+/// A row: which model, planner and proposal make the agent.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Row {
+    pub id: String,
+    /// Optional display override of the row's model / planner / proposal names.
+    pub label: Option<String>,
+    pub model: ModelKind,
+    pub planner: PlannerKind,
+    pub proposal: ProposalKind,
+    /// The paper's reported values per column id.
+    #[serde(default)]
+    pub paper: BTreeMap<String, Reported>,
+    /// What this row needs that may not be built yet (documentation; the
+    /// code's own capability list decides, see [`Entry::row_needs`]).
+    #[serde(default)]
+    pub needs: Vec<String>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    None,
+    GroundTruth,
+    Pretrained,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerKind {
+    None,
+    Smc,
+    Cem,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ProposalKind {
+    Gaussian,
+    Pretrained,
+}
+
+/// A value the paper reports: `[mean, standard error]`, or a marker.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Reported {
+    MeanSe([f64; 2]),
+    Marker(ReportedMarker),
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ReportedMarker {
+    /// The paper's `*`: numerical issues, no number reported.
+    NumericalIssues,
+}
+
+/// Lists of hyper-parameter values; every combination relevant to a row's planner is run.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    pub horizon: Option<Vec<i64>>,
+    pub samples: Option<Vec<i64>>,
+    pub proposal_std: Option<Vec<f64>>,
+    pub temperature: Option<Vec<f64>>,
+    pub elite_fraction: Option<Vec<f64>>,
+    pub iterations: Option<Vec<i64>>,
+    pub init_std: Option<Vec<f64>>,
+}
+
+/// A named budget: episode count and length, column subset, sweep overrides.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Budget {
+    pub description: String,
+    pub episodes: i64,
+    pub episode_length: i64,
+    /// Column ids to run; all runnable columns when absent.
+    pub columns: Option<Vec<String>>,
+    /// Keys given here replace the entry's sweep lists.
+    #[serde(default)]
+    pub sweep: Sweep,
+}
+
+/// A claim of the paper, checked over the best setting of each cell.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Claim {
+    pub id: String,
+    pub text: String,
+    pub kind: ClaimKind,
+    /// Rows that must each beat `baseline` in every one of `columns`.
+    pub rows: Vec<String>,
+    pub baseline: String,
+    pub columns: Vec<String>,
+    /// Least gap in return per environment step.
+    pub min_gap_per_step: f64,
+    /// Least gap in combined standard errors.
+    pub min_z: f64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ClaimKind {
+    /// Every row beats the baseline by at least `min_gap_per_step` and `min_z`.
+    Beats,
+}
+
+/// The resolved hyper-parameters of one job; fields a planner does not use are `None`.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Params {
+    pub proposal_std: f64,
+    pub horizon: Option<usize>,
+    pub samples: Option<usize>,
+    pub temperature: Option<f64>,
+    pub elite_fraction: Option<f64>,
+    pub iterations: Option<usize>,
+    pub init_std: Option<f64>,
+}
+
+/// One unit of work: a (row, column, setting) cell run for `episodes` episodes.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct JobSpec {
+    pub entry: String,
+    pub row: String,
+    pub column: String,
+    pub body: String,
+    pub task: String,
+    pub model: ModelKind,
+    pub planner: PlannerKind,
+    pub proposal: ProposalKind,
+    pub params: Params,
+    pub episodes: usize,
+    pub episode_length: usize,
+    pub seed: u64,
+}
+
+impl JobSpec {
+    /// Hash of the resolved configuration: the job's id and its file name.
+    pub fn id(&self) -> String {
+        let json = serde_json::to_string(self).expect("a job spec serialises");
+        let digest = Sha256::digest(json.as_bytes());
+        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+/// Capabilities this build has; anything else is reported as "needs ...".
+pub fn missing_capability_of_body(body: &str) -> Option<String> {
+    (body != "ant").then(|| format!("the {body} body"))
+}
+
+pub fn missing_capability_of_task(task: &str) -> Option<String> {
+    crate::tasks::TASKS
+        .iter()
+        .find(|(t, _)| *t == task)
+        .map_or(Some(format!("task {task}")), |(_, built)| (!built).then(|| format!("task {task}")))
+}
+
+impl Entry {
+    /// Reads and validates a catalogue file.
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Catalogue { file: path.display().to_string(), msg: e.to_string() })?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Self, Error> {
+        let file = path.display().to_string();
+        let mut entry: Entry = serde_yaml::from_str(text)
+            .map_err(|e| Error::Catalogue { file: file.clone(), msg: e.to_string() })?;
+        entry.source = path.to_path_buf();
+        entry.validate().map_err(|msg| Error::Catalogue { file, msg })?;
+        Ok(entry)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        check_sweep(&self.sweep, "sweep")?;
+        let column_ids: Vec<&str> = self.columns.iter().map(|c| c.id.as_str()).collect();
+        let row_ids: Vec<&str> = self.rows.iter().map(|r| r.id.as_str()).collect();
+        for (i, row) in self.rows.iter().enumerate() {
+            for col in row.paper.keys() {
+                if !column_ids.contains(&col.as_str()) {
+                    return Err(format!("rows[{i}].paper.{col}: no such column (columns: {column_ids:?})"));
+                }
+            }
+        }
+        for (name, b) in &self.budgets {
+            if b.episodes < 1 {
+                return Err(format!("budgets.{name}.episodes: must be at least 1, got {} (fix: a positive count)", b.episodes));
+            }
+            if b.episode_length < 1 {
+                return Err(format!(
+                    "budgets.{name}.episode_length: must be at least 1, got {} (fix: a positive number of steps)",
+                    b.episode_length
+                ));
+            }
+            for (j, c) in b.columns.iter().flatten().enumerate() {
+                if !column_ids.contains(&c.as_str()) {
+                    return Err(format!("budgets.{name}.columns[{j}]: no column `{c}` (columns: {column_ids:?})"));
+                }
+            }
+            check_sweep(&b.sweep, &format!("budgets.{name}.sweep"))?;
+            let effective = self.sweep.overridden_by(&b.sweep);
+            for row in &self.rows {
+                for key in effective.missing_for(row.planner) {
+                    return Err(format!(
+                        "sweep.{key}: missing, and row `{}` (planner {:?}) needs it under budget `{name}` \
+                         (fix: add `{key}: [...]` to `sweep` or to `budgets.{name}.sweep`)",
+                        row.id, row.planner
+                    ));
+                }
+            }
+        }
+        for (i, claim) in self.claims.iter().enumerate() {
+            for r in claim.rows.iter().chain(std::iter::once(&claim.baseline)) {
+                if !row_ids.contains(&r.as_str()) {
+                    return Err(format!("claims[{i}] ({}): no row `{r}` (rows: {row_ids:?})", claim.id));
+                }
+            }
+            for c in &claim.columns {
+                if !column_ids.contains(&c.as_str()) {
+                    return Err(format!("claims[{i}] ({}): no column `{c}` (columns: {column_ids:?})", claim.id));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn budget(&self, name: &str) -> Result<&Budget, Error> {
+        self.budgets.get(name).ok_or_else(|| Error::Catalogue {
+            file: self.source.display().to_string(),
+            msg: format!("budgets.{name}: no such budget (budgets: {:?})", self.budgets.keys().collect::<Vec<_>>()),
+        })
+    }
+
+    pub fn column(&self, id: &str) -> Option<&Column> {
+        self.columns.iter().find(|c| c.id == id)
+    }
+
+    pub fn row(&self, id: &str) -> Option<&Row> {
+        self.rows.iter().find(|r| r.id == id)
+    }
+
+    /// What the row needs that this build lacks.
+    pub fn row_needs(row: &Row) -> Vec<String> {
+        let mut needs = vec![];
+        if row.model == ModelKind::Pretrained {
+            needs.push("a pre-trained learned dynamics model".to_string());
+        }
+        if row.proposal == ProposalKind::Pretrained {
+            needs.push("a pre-trained task-agnostic proposal".to_string());
+        }
+        needs
+    }
+
+    /// What the column needs that this build lacks.
+    pub fn column_needs(col: &Column) -> Vec<String> {
+        missing_capability_of_body(&col.body).into_iter().chain(missing_capability_of_task(&col.task)).collect()
+    }
+
+    /// Columns the budget runs (its subset, or all).
+    pub fn budget_columns(&self, budget: &Budget) -> Vec<&Column> {
+        match &budget.columns {
+            Some(ids) => ids.iter().filter_map(|id| self.column(id)).collect(),
+            None => self.columns.iter().collect(),
+        }
+    }
+
+    /// Every job the budget asks for, over runnable rows and columns.
+    pub fn expand(&self, budget_name: &str) -> Result<Vec<JobSpec>, Error> {
+        let budget = self.budget(budget_name)?;
+        let sweep = self.sweep.overridden_by(&budget.sweep);
+        let mut jobs = vec![];
+        for col in self.budget_columns(budget) {
+            if !Self::column_needs(col).is_empty() {
+                continue;
+            }
+            for row in &self.rows {
+                if !Self::row_needs(row).is_empty() {
+                    continue;
+                }
+                for params in sweep.settings(row.planner) {
+                    jobs.push(JobSpec {
+                        entry: self.entry.clone(),
+                        row: row.id.clone(),
+                        column: col.id.clone(),
+                        body: col.body.clone(),
+                        task: col.task.clone(),
+                        model: row.model,
+                        planner: row.planner,
+                        proposal: row.proposal,
+                        params,
+                        episodes: budget.episodes as usize,
+                        episode_length: budget.episode_length as usize,
+                        seed: self.seed,
+                    });
+                }
+            }
+        }
+        Ok(jobs)
+    }
+}
+
+fn check_sweep(s: &Sweep, at: &str) -> Result<(), String> {
+    let ints = [("horizon", &s.horizon), ("samples", &s.samples), ("iterations", &s.iterations)];
+    for (name, vals) in ints {
+        for (i, v) in vals.iter().flatten().enumerate() {
+            if *v < 1 {
+                return Err(format!("{at}.{name}[{i}]: must be a positive integer, got {v} (fix: use 1 or more)"));
+            }
+        }
+    }
+    let positive = [("proposal_std", &s.proposal_std), ("temperature", &s.temperature), ("init_std", &s.init_std)];
+    for (name, vals) in positive {
+        for (i, v) in vals.iter().flatten().enumerate() {
+            if !(*v > 0.0 && v.is_finite()) {
+                return Err(format!("{at}.{name}[{i}]: must be a positive number, got {v} (fix: use a value > 0)"));
+            }
+        }
+    }
+    for (i, v) in s.elite_fraction.iter().flatten().enumerate() {
+        if !(*v > 0.0 && *v <= 1.0) {
+            return Err(format!("{at}.elite_fraction[{i}]: must lie in (0, 1], got {v}"));
+        }
+    }
+    let all = [
+        ("horizon", s.horizon.as_ref().map(Vec::len)),
+        ("samples", s.samples.as_ref().map(Vec::len)),
+        ("proposal_std", s.proposal_std.as_ref().map(Vec::len)),
+        ("temperature", s.temperature.as_ref().map(Vec::len)),
+        ("elite_fraction", s.elite_fraction.as_ref().map(Vec::len)),
+        ("iterations", s.iterations.as_ref().map(Vec::len)),
+        ("init_std", s.init_std.as_ref().map(Vec::len)),
+    ];
+    for (name, len) in all {
+        if len == Some(0) {
+            return Err(format!("{at}.{name}: empty list (fix: give at least one value, or leave the key out)"));
+        }
+    }
+    Ok(())
+}
+
+impl Sweep {
+    /// Keys a planner needs that this sweep does not set.
+    pub fn missing_for(&self, planner: PlannerKind) -> Vec<&'static str> {
+        let mut missing = vec![];
+        if planner != PlannerKind::None {
+            self.horizon.is_none().then(|| missing.push("horizon"));
+            self.samples.is_none().then(|| missing.push("samples"));
+        }
+        if planner == PlannerKind::Smc {
+            self.temperature.is_none().then(|| missing.push("temperature"));
+        }
+        if planner == PlannerKind::Cem {
+            self.elite_fraction.is_none().then(|| missing.push("elite_fraction"));
+            self.iterations.is_none().then(|| missing.push("iterations"));
+            self.init_std.is_none().then(|| missing.push("init_std"));
+        }
+        missing
+    }
+
+    /// This sweep with every key that `over` sets replaced.
+    pub fn overridden_by(&self, over: &Sweep) -> Sweep {
+        Sweep {
+            horizon: over.horizon.clone().or_else(|| self.horizon.clone()),
+            samples: over.samples.clone().or_else(|| self.samples.clone()),
+            proposal_std: over.proposal_std.clone().or_else(|| self.proposal_std.clone()),
+            temperature: over.temperature.clone().or_else(|| self.temperature.clone()),
+            elite_fraction: over.elite_fraction.clone().or_else(|| self.elite_fraction.clone()),
+            iterations: over.iterations.clone().or_else(|| self.iterations.clone()),
+            init_std: over.init_std.clone().or_else(|| self.init_std.clone()),
+        }
+    }
+
+    /// Every combination of the keys relevant to `planner`.
+    pub fn settings(&self, planner: PlannerKind) -> Vec<Params> {
+        let ints = |v: &Option<Vec<i64>>| -> Vec<Option<usize>> {
+            v.as_ref().map_or(vec![None], |v| v.iter().map(|x| Some(*x as usize)).collect())
+        };
+        let floats = |v: &Option<Vec<f64>>| -> Vec<Option<f64>> {
+            v.as_ref().map_or(vec![None], |v| v.iter().map(|x| Some(*x)).collect())
+        };
+        let none_i = vec![None];
+        let none_f = vec![None];
+        let stds = self.proposal_std.clone().unwrap_or_else(|| vec![1.0]);
+        let (h, s) = match planner {
+            PlannerKind::None => (none_i.clone(), none_i.clone()),
+            _ => (ints(&self.horizon), ints(&self.samples)),
+        };
+        let temps = if planner == PlannerKind::Smc { floats(&self.temperature) } else { none_f.clone() };
+        let (elite, iters, init) = if planner == PlannerKind::Cem {
+            (floats(&self.elite_fraction), ints(&self.iterations), floats(&self.init_std))
+        } else {
+            (none_f.clone(), none_i, none_f)
+        };
+        let mut out = vec![];
+        for &proposal_std in &stds {
+            for &horizon in &h {
+                for &samples in &s {
+                    for &temperature in &temps {
+                        for &elite_fraction in &elite {
+                            for &iterations in &iters {
+                                for &init_std in &init {
+                                    out.push(Params {
+                                        proposal_std,
+                                        horizon,
+                                        samples,
+                                        temperature,
+                                        elite_fraction,
+                                        iterations,
+                                        init_std,
+                                    });
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,41 @@
+//! mbrl-amortize: a harness that reproduces *Evaluating model-based planning
+//! and planner amortization for continuous control* (Byravan et al., ICLR 2022).
+//!
+//! Data flows one way: catalogue → jobs → runner (env + agent) → results store
+//! → report (tables, claims).
+
+pub mod agents;
+pub mod bodies;
+pub mod catalogue;
+pub mod env;
+pub mod models;
+pub mod obs;
+pub mod planners;
+pub mod proposals;
+pub mod report;
+pub mod runner;
+pub mod sim;
+pub mod tasks;
+
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{file}: {msg}")]
+    Catalogue { file: String, msg: String },
+    #[error("scene: {0}")]
+    Scene(String),
+    #[error("not built yet: {0}")]
+    NotBuilt(String),
+    #[error("job: {0}")]
+    Job(String),
+    #[error("results: {0}")]
+    Results(String),
+}
+
+/// Folder of model assets: `$MBRL_ASSET_DIR`, else the crate's `assets/`.
+pub fn asset_dir() -> PathBuf {
+    std::env::var_os("MBRL_ASSET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets"))
+}

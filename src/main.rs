@@ -1,0 +1,141 @@
+//! `mbrl`: run catalogue entries, render their tables, check the paper's claims.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::report::{self, Verdict};
+use mbrl_amortize::runner::{self, RunOptions};
+
+#[derive(Parser)]
+#[command(name = "mbrl", version, about = "Reproduce Byravan et al. (ICLR 2022): run, tabulate, check")]
+struct Cli {
+    /// Folder holding results (one sub-folder per catalogue entry).
+    #[arg(long, global = true, default_value = "results")]
+    results: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every unfinished job of a catalogue entry at a budget.
+    Run {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+        /// Hide progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Render the entry's table (Markdown and LaTeX) from stored results.
+    Table {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+    },
+    /// Check the entry's claims; exits non-zero when one fails.
+    Check {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+    },
+    /// List the jobs a budget expands to, and what is not runnable yet.
+    Jobs {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+    },
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> Result<ExitCode> {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("setting up the thread pool")?;
+    }
+    match cli.command {
+        Command::Run { catalogue, budget, quiet } => {
+            let entry = Entry::load(&catalogue)?;
+            let opts = RunOptions { results_root: cli.results.clone(), progress: !quiet };
+            let start = std::time::Instant::now();
+            let summary = runner::run(&entry, &budget, &opts)?;
+            eprintln!(
+                "{}: {} jobs ({} already complete), {} episodes run in {:.1} s, results in {}",
+                entry.entry,
+                summary.jobs,
+                summary.skipped,
+                summary.episodes_run,
+                start.elapsed().as_secs_f64(),
+                cli.results.join(&entry.entry).display()
+            );
+            if !summary.failures.is_empty() {
+                for (job, err) in &summary.failures {
+                    eprintln!("failed: {job}: {err}");
+                }
+                return Ok(ExitCode::from(1));
+            }
+        }
+        Command::Table { catalogue, budget } => {
+            let entry = Entry::load(&catalogue)?;
+            entry.budget(&budget)?;
+            let records = runner::load_results(&entry, &budget, &cli.results)?;
+            let dir = cli.results.join(&entry.entry);
+            std::fs::create_dir_all(&dir)?;
+            let md = report::markdown_table(&entry, &budget, &records);
+            std::fs::write(dir.join(format!("{}.md", entry.entry)), &md)?;
+            std::fs::write(dir.join(format!("{}.tex", entry.entry)), report::latex_table(&entry, &budget, &records))?;
+            println!("{md}");
+            eprintln!("wrote {}", dir.join(format!("{}.md", entry.entry)).display());
+        }
+        Command::Check { catalogue, budget } => {
+            let entry = Entry::load(&catalogue)?;
+            entry.budget(&budget)?;
+            let records = runner::load_results(&entry, &budget, &cli.results)?;
+            let results = report::check_claims(&entry, &records);
+            let md = report::claims_markdown(&entry, &budget, &results);
+            let dir = cli.results.join(&entry.entry);
+            std::fs::create_dir_all(&dir)?;
+            std::fs::write(dir.join("claims.md"), &md)?;
+            println!("{md}");
+            if results.iter().any(|r| r.verdict == Verdict::Fail) {
+                eprintln!("some claims failed");
+                return Ok(ExitCode::from(1));
+            }
+        }
+        Command::Jobs { catalogue, budget } => {
+            let entry = Entry::load(&catalogue)?;
+            for job in entry.expand(&budget)? {
+                println!("{} {} {} {}", job.id(), job.row, job.column, serde_json::to_string(&job.params)?);
+            }
+            for row in &entry.rows {
+                let needs = Entry::row_needs(row);
+                if !needs.is_empty() {
+                    println!("row {}: needs {}", row.id, needs.join(", "));
+                }
+            }
+            for col in &entry.columns {
+                let needs = Entry::column_needs(col);
+                if !needs.is_empty() {
+                    println!("column {}: needs {}", col.id, needs.join(", "));
+                }
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,101 @@
+//! The simulator itself as the planner's model: particles are full MuJoCo
+//! states stepped in parallel, one `MjData` per worker, no allocation per step.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use super::Model;
+use crate::bodies::Body;
+use crate::env::{clip_action, observe, Env};
+use crate::sim::{self, Data};
+use crate::tasks::Task;
+
+pub struct GroundTruth {
+    body: Arc<dyn Body>,
+    task: Arc<dyn Task>,
+    workers: Vec<Data>,
+    state_len: usize,
+    obs_len: usize,
+    clipped: Vec<f64>,
+}
+
+impl GroundTruth {
+    /// `workers` MjData instances step disjoint chunks of particles in parallel.
+    pub fn new(body: Arc<dyn Body>, task: Arc<dyn Task>, workers: usize) -> Self {
+        let scene = body.scene().clone();
+        let workers = (0..workers.max(1)).map(|_| Data::new(scene.clone())).collect();
+        let state_len = sim::state_len(&scene);
+        let obs_len = body.proprio_layout().len() + task.layout().len();
+        Self { body, task, workers, state_len, obs_len, clipped: Vec::new() }
+    }
+
+    fn chunk_rows(&self, rows: usize) -> usize {
+        rows.div_ceil(self.workers.len()).max(1)
+    }
+}
+
+impl Model for GroundTruth {
+    fn root_state(&self, env: &Env, out: &mut Vec<f64>) {
+        out.resize(self.state_len, 0.0);
+        env.save_state(out);
+    }
+
+    fn state_len(&self) -> usize {
+        self.state_len
+    }
+
+    fn obs_len(&self) -> usize {
+        self.obs_len
+    }
+
+    fn action_len(&self) -> usize {
+        self.body.action_len()
+    }
+
+    fn observe(&mut self, states: &[f64], obs: &mut [f64]) {
+        let (sl, ol) = (self.state_len, self.obs_len);
+        let rows = self.chunk_rows(states.len() / sl);
+        let (body, task) = (self.body.as_ref(), self.task.as_ref());
+        states
+            .par_chunks(rows * sl)
+            .zip(obs.par_chunks_mut(rows * ol))
+            .zip(self.workers.par_iter_mut())
+            .for_each(|((states, obs), data)| {
+                for (s, o) in states.chunks(sl).zip(obs.chunks_mut(ol)) {
+                    sim::restore_state(data, s);
+                    data.kinematics();
+                    observe(body, task, data, o);
+                }
+            });
+    }
+
+    fn step(&mut self, states: &mut [f64], actions: &[f64], next_obs: &mut [f64]) -> u64 {
+        let (sl, ol, al) = (self.state_len, self.obs_len, self.body.action_len());
+        let rows = self.chunk_rows(states.len() / sl);
+        self.clipped.clear();
+        self.clipped.extend_from_slice(actions);
+        for a in self.clipped.chunks_mut(al) {
+            clip_action(self.body.ctrl_range(), a);
+        }
+        let (body, task) = (self.body.as_ref(), self.task.as_ref());
+        let substeps = body.substeps();
+        states
+            .par_chunks_mut(rows * sl)
+            .zip(self.clipped.par_chunks(rows * al))
+            .zip(next_obs.par_chunks_mut(rows * ol))
+            .zip(self.workers.par_iter_mut())
+            .map(|(((states, actions), obs), data)| {
+                let mut warnings = 0;
+                for ((s, a), o) in states.chunks_mut(sl).zip(actions.chunks(al)).zip(obs.chunks_mut(ol)) {
+                    sim::restore_state(data, s);
+                    warnings += sim::control_step(data, a, substeps);
+                    sim::save_state(data, s);
+                    data.kinematics();
+                    observe(body, task, data, o);
+                }
+                warnings
+            })
+            .sum()
+    }
+}

@@ -1,0 +1,46 @@
+//! Sample-based planners over a `Model`, a `Proposal` and a `Reward`.
+
+pub mod cem;
+pub mod smc;
+
+pub use cem::{Cem, CemConfig};
+pub use smc::{Smc, SmcConfig};
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::models::Model;
+use crate::proposals::Proposal;
+use crate::tasks::Reward;
+
+/// The planner's choice for the current state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub action: Vec<f64>,
+    /// Numerical warnings the model raised while planning.
+    pub warnings: u64,
+}
+
+/// What a planner may use: the model to roll through, the proposal to sample
+/// actions from, and the reward to rank rollouts by.
+pub struct PlanningParts<'a> {
+    pub model: &'a mut dyn Model,
+    pub proposal: &'a dyn Proposal,
+    pub reward: &'a dyn Reward,
+}
+
+pub trait Planner: Send {
+    /// Plans from model state `state` whose observation is `obs`.
+    fn plan(&mut self, parts: PlanningParts<'_>, state: &[f64], obs: &[f64], rng: &mut ChaCha8Rng) -> Plan;
+}
+
+/// Copies row `i` of `src` (rows of `len`) to row `k` of `dst`.
+pub(crate) fn copy_row(src: &[f64], i: usize, dst: &mut [f64], k: usize, len: usize) {
+    dst[k * len..(k + 1) * len].copy_from_slice(&src[i * len..(i + 1) * len]);
+}
+
+/// Fills every row of `rows` with `row`.
+pub(crate) fn fill_rows(rows: &mut [f64], row: &[f64]) {
+    for r in rows.chunks_mut(row.len()) {
+        r.copy_from_slice(row);
+    }
+}

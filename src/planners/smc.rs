@@ -1,0 +1,130 @@
+//! Sequential Monte Carlo planning (Alg. 2): particles follow the proposal
+//! through the model and are resampled at every step with weights
+//! `exp(A / τ)`; the first action of a uniformly chosen survivor is returned.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{copy_row, fill_rows, Plan, Planner, PlanningParts};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmcConfig {
+    pub horizon: usize,
+    pub samples: usize,
+    pub temperature: f64,
+}
+
+/// SMC with its particle buffers kept between calls (no allocation per plan).
+pub struct Smc {
+    pub config: SmcConfig,
+    states: Vec<f64>,
+    obs: Vec<f64>,
+    next_obs: Vec<f64>,
+    actions: Vec<f64>,
+    first_actions: Vec<f64>,
+    rewards: Vec<f64>,
+    weights: Vec<f64>,
+    indices: Vec<usize>,
+    scratch: Vec<f64>,
+}
+
+impl Smc {
+    pub fn new(config: SmcConfig) -> Self {
+        Self {
+            config,
+            states: vec![],
+            obs: vec![],
+            next_obs: vec![],
+            actions: vec![],
+            first_actions: vec![],
+            rewards: vec![],
+            weights: vec![],
+            indices: vec![],
+            scratch: vec![],
+        }
+    }
+}
+
+/// Resampling weights `exp(A/τ)` normalised; shifted by the max for stability.
+/// Non-finite advantages get weight zero; if none is finite, weights are uniform.
+pub fn resampling_weights(advantages: &[f64], temperature: f64, weights: &mut Vec<f64>) {
+    let max = advantages.iter().copied().filter(|a| a.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    weights.clear();
+    if max == f64::NEG_INFINITY {
+        weights.resize(advantages.len(), 1.0 / advantages.len() as f64);
+        return;
+    }
+    weights.extend(advantages.iter().map(|&a| if a.is_finite() { ((a - max) / temperature).exp() } else { 0.0 }));
+    let total: f64 = weights.iter().sum();
+    weights.iter_mut().for_each(|w| *w /= total);
+}
+
+/// Draws `weights.len()` indices from Categorical(weights) (multinomial resampling).
+pub fn draw_indices(weights: &[f64], rng: &mut ChaCha8Rng, indices: &mut Vec<usize>) {
+    let n = weights.len();
+    indices.clear();
+    // Sorted uniforms by the exponential-spacing trick, then one sweep of the CDF.
+    let mut sorted = Vec::with_capacity(n);
+    let mut acc = 0.0;
+    for _ in 0..=n {
+        acc += -(1.0 - rng.random::<f64>()).ln();
+        sorted.push(acc);
+    }
+    let total = sorted[n];
+    let (mut cdf, mut i) = (weights[0], 0);
+    for u in sorted[..n].iter().map(|s| s / total) {
+        while u > cdf && i + 1 < n {
+            i += 1;
+            cdf += weights[i];
+        }
+        indices.push(i);
+    }
+}
+
+impl Planner for Smc {
+    fn plan(&mut self, parts: PlanningParts<'_>, state: &[f64], obs: &[f64], rng: &mut ChaCha8Rng) -> Plan {
+        let PlanningParts { model, proposal, reward } = parts;
+        let SmcConfig { horizon, samples: s, temperature } = self.config.clone();
+        let (sl, ol, al) = (model.state_len(), model.obs_len(), model.action_len());
+        self.states.resize(s * sl, 0.0);
+        self.obs.resize(s * ol, 0.0);
+        self.next_obs.resize(s * ol, 0.0);
+        self.actions.resize(s * al, 0.0);
+        self.first_actions.resize(s * al, 0.0);
+        self.rewards.resize(s, 0.0);
+        fill_rows(&mut self.states, state);
+        fill_rows(&mut self.obs, obs);
+        let mut warnings = 0;
+        for t in 0..horizon.max(1) {
+            for (o, a) in self.obs.chunks(ol).zip(self.actions.chunks_mut(al)) {
+                proposal.sample(o, rng, a);
+            }
+            if t == 0 {
+                self.first_actions.copy_from_slice(&self.actions);
+            }
+            warnings += model.step(&mut self.states, &self.actions, &mut self.next_obs);
+            for i in 0..s {
+                let (o, a, n) = (i * ol, i * al, i * ol);
+                self.rewards[i] = reward.reward(&self.obs[o..o + ol], &self.actions[a..a + al], &self.next_obs[n..n + ol]);
+            }
+            // Without a value function the advantage is the step reward.
+            resampling_weights(&self.rewards, temperature, &mut self.weights);
+            draw_indices(&self.weights, rng, &mut self.indices);
+            resample(&mut self.states, &self.indices, sl, &mut self.scratch);
+            resample(&mut self.next_obs, &self.indices, ol, &mut self.scratch);
+            resample(&mut self.first_actions, &self.indices, al, &mut self.scratch);
+            std::mem::swap(&mut self.obs, &mut self.next_obs);
+        }
+        let pick = rng.random_range(0..s);
+        Plan { action: self.first_actions[pick * al..(pick + 1) * al].to_vec(), warnings }
+    }
+}
+
+/// Replaces rows by `rows[indices[k]]`, through a reused scratch buffer.
+fn resample(rows: &mut [f64], indices: &[usize], len: usize, scratch: &mut Vec<f64>) {
+    scratch.resize(rows.len(), 0.0);
+    for (k, &i) in indices.iter().enumerate() {
+        copy_row(rows, i, scratch, k, len);
+    }
+    rows.copy_from_slice(scratch);
+}

@@ -1,0 +1,121 @@
+//! The Ant environment: observation sizes, exact save/restore, walking rewards,
+//! and the ground-truth model agreeing with the environment.
+
+use std::sync::Arc;
+
+use mbrl_amortize::bodies::{ant::Ant, Body};
+use mbrl_amortize::env::Env;
+use mbrl_amortize::models::{GroundTruth, Model};
+use mbrl_amortize::tasks;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn env(task: &str) -> Env {
+    let body: Arc<dyn Body> = Arc::new(Ant::load().expect("run `make assets` first"));
+    let task = tasks::make(task, body.as_ref()).unwrap();
+    Env::new(body, task)
+}
+
+fn random_actions(n: usize, seed: u64) -> Vec<[f64; 8]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0))).collect()
+}
+
+#[test]
+fn observation_groups_and_sizes() {
+    let e = env("walk_forward");
+    let proprio = e.body().proprio_layout();
+    assert_eq!(proprio.len(), 37, "the paper's Ant proprioception is 37-d");
+    assert_eq!(
+        proprio.names(),
+        ["joint_angles", "joint_velocities", "linear_velocity", "angular_velocity", "end_effectors", "world_z_axis"]
+    );
+    assert_eq!(e.layout().len(), 40, "walking adds the 3-d target direction");
+    assert_eq!(e.body().action_len(), 8);
+    assert!((e.body().control_dt() - 0.02).abs() < 1e-12);
+}
+
+#[test]
+fn standing_observation_is_sensible() {
+    let mut e = env("walk_forward");
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    e.reset(&mut rng);
+    for _ in 0..50 {
+        e.step(&[0.0; 8]);
+    }
+    let obs = e.obs().to_vec();
+    let z = &obs[e.layout().range("world_z_axis")];
+    assert!(z[2] > 0.95, "upright Ant sees world z nearly along its own z: {z:?}");
+    let target = &obs[e.layout().range("target_direction")];
+    assert!(target[0] > 0.9, "forward is ahead at the start: {target:?}");
+    let feet = &obs[e.layout().range("end_effectors")];
+    for foot in feet.chunks(3) {
+        let reach = (foot[0] * foot[0] + foot[1] * foot[1]).sqrt();
+        // Hip (0.28) + leg (0.28) + ankle (0.57) along the diagonal, bent down.
+        assert!(reach > 0.6 && reach < 1.2 && foot[2] < 0.0, "foot at {foot:?}");
+    }
+}
+
+#[test]
+fn restoring_a_state_reproduces_the_trajectory_bit_for_bit() {
+    let mut e = env("walk_forward");
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    e.reset(&mut rng);
+    for a in random_actions(20, 2) {
+        e.step(&a);
+    }
+    let mut saved = vec![0.0; e.state_len()];
+    e.save_state(&mut saved);
+    let obs_at_save = e.obs().to_vec();
+    let actions = random_actions(40, 3);
+    let first: Vec<(f64, Vec<f64>)> = actions.iter().map(|a| (e.step(a).reward, e.obs().to_vec())).collect();
+    e.restore_state(&saved);
+    assert_eq!(e.obs(), &obs_at_save[..]);
+    let second: Vec<(f64, Vec<f64>)> = actions.iter().map(|a| (e.step(a).reward, e.obs().to_vec())).collect();
+    assert_eq!(first, second, "a restored state must step exactly like the original");
+}
+
+#[test]
+fn moving_forward_is_rewarded_forward_and_penalised_backward() {
+    // Push the Ant along +x: velocity along the corridor is the reward.
+    for (task, sign) in [("walk_forward", 1.0), ("walk_backward", -1.0)] {
+        let mut e = env(task);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        e.reset(&mut rng);
+        let mut state = vec![0.0; e.state_len()];
+        e.save_state(&mut state);
+        // Integration state layout: time, qpos (nq = 15), qvel; qvel[0] is world x velocity.
+        state[1 + 15] = 1.5;
+        e.restore_state(&state);
+        let total: f64 = (0..10).map(|_| e.step(&[0.0; 8]).reward).sum();
+        assert!(sign * total > 1.0, "{task}: return {total} for a forward push");
+    }
+}
+
+#[test]
+fn ground_truth_model_steps_like_the_environment() {
+    let mut e = env("walk_backward");
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    e.reset(&mut rng);
+    let mut model = GroundTruth::new(e.body().clone(), e.task().clone(), 3);
+    let actions = random_actions(5, 10);
+    let mut root = vec![];
+    model.root_state(&e, &mut root);
+    // Five copies of the root state, each stepped with its own action, in one batch.
+    let mut states: Vec<f64> = (0..5).flat_map(|_| root.clone()).collect();
+    let flat: Vec<f64> = actions.iter().flatten().copied().collect();
+    let mut next_obs = vec![0.0; 5 * model.obs_len()];
+    model.step(&mut states, &flat, &mut next_obs);
+    for (i, a) in actions.iter().enumerate() {
+        e.restore_state(&root);
+        e.step(a);
+        assert_eq!(&next_obs[i * model.obs_len()..(i + 1) * model.obs_len()], e.obs(), "particle {i}");
+    }
+    // The same batch with a different worker count gives identical states.
+    let mut model1 = GroundTruth::new(e.body().clone(), e.task().clone(), 1);
+    let mut states1: Vec<f64> = (0..5).flat_map(|_| root.clone()).collect();
+    let mut next_obs1 = next_obs.clone();
+    model1.step(&mut states1, &flat, &mut next_obs1);
+    assert_eq!(states, states1);
+    assert_eq!(next_obs, next_obs1);
+}

@@ -1,0 +1,178 @@
+//! SMC and CEM on a small analytic model whose best action is known.
+
+use mbrl_amortize::env::Env;
+use mbrl_amortize::models::Model;
+use mbrl_amortize::planners::smc::{draw_indices, resampling_weights};
+use mbrl_amortize::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
+use mbrl_amortize::proposals::{Gaussian, Proposal};
+use mbrl_amortize::tasks::Reward;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// A point on a line: `x' = x + a`, observation = state = `x`.
+struct PointMass;
+
+impl Model for PointMass {
+    fn root_state(&self, env: &Env, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend_from_slice(&env.obs()[..1]);
+    }
+    fn state_len(&self) -> usize {
+        1
+    }
+    fn obs_len(&self) -> usize {
+        1
+    }
+    fn action_len(&self) -> usize {
+        1
+    }
+    fn observe(&mut self, states: &[f64], obs: &mut [f64]) {
+        obs.copy_from_slice(states);
+    }
+    fn step(&mut self, states: &mut [f64], actions: &[f64], next_obs: &mut [f64]) -> u64 {
+        for ((s, a), o) in states.iter_mut().zip(actions).zip(next_obs.iter_mut()) {
+            *s += a;
+            *o = *s;
+        }
+        0
+    }
+}
+
+/// `-(x' - target)^2`: from x = 0 and horizon 1, the best action is `target`.
+struct Quadratic {
+    target: f64,
+}
+
+impl Reward for Quadratic {
+    fn reward(&self, _obs: &[f64], _action: &[f64], next_obs: &[f64]) -> f64 {
+        -(next_obs[0] - self.target).powi(2)
+    }
+}
+
+const RANGE: [[f64; 2]; 1] = [[-1.0, 1.0]];
+
+#[test]
+fn smc_finds_the_best_action() {
+    let reward = Quadratic { target: 0.5 };
+    let proposal = Gaussian::new(1.0, &RANGE);
+    let mut smc = Smc::new(SmcConfig { horizon: 1, samples: 2000, temperature: 0.001 });
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut model = PointMass;
+    let mut actions = vec![];
+    for _ in 0..20 {
+        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+        actions.push(smc.plan(parts, &[0.0], &[0.0], &mut rng).action[0]);
+    }
+    let mean = actions.iter().sum::<f64>() / actions.len() as f64;
+    assert!((mean - 0.5).abs() < 0.05, "SMC mean action {mean}, want 0.5");
+    assert!(actions.iter().all(|a| (a - 0.5).abs() < 0.15), "{actions:?}");
+}
+
+#[test]
+fn smc_with_high_temperature_follows_the_proposal() {
+    // At a huge temperature every particle weighs the same, so the returned
+    // first action is distributed as the proposal: mean 0, not the optimum.
+    let reward = Quadratic { target: 0.5 };
+    let proposal = Gaussian::new(0.3, &RANGE);
+    let mut smc = Smc::new(SmcConfig { horizon: 1, samples: 50, temperature: 1e9 });
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut model = PointMass;
+    let n = 400;
+    let mut sum = 0.0;
+    for _ in 0..n {
+        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+        sum += smc.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
+    }
+    let mean = sum / n as f64;
+    assert!(mean.abs() < 0.06, "mean {mean}");
+}
+
+#[test]
+fn resampling_weights_are_normalised_exponentiated_advantages() {
+    let mut w = vec![];
+    resampling_weights(&[0.0, 1.0, f64::NAN], 0.5, &mut w);
+    let z = 1.0 + 2f64.exp();
+    assert!((w[0] - 1.0 / z).abs() < 1e-12 && (w[1] - 2f64.exp() / z).abs() < 1e-12 && w[2] == 0.0, "{w:?}");
+    resampling_weights(&[f64::NAN, f64::NAN], 0.5, &mut w);
+    assert_eq!(w, vec![0.5, 0.5]);
+}
+
+#[test]
+fn resampling_follows_the_weights() {
+    let weights = [0.1, 0.6, 0.0, 0.3];
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut counts = [0usize; 4];
+    let mut idx = vec![];
+    let rounds = 2000;
+    for _ in 0..rounds {
+        draw_indices(&weights, &mut rng, &mut idx);
+        assert_eq!(idx.len(), weights.len());
+        for &i in &idx {
+            counts[i] += 1;
+        }
+    }
+    let total = (rounds * weights.len()) as f64;
+    for (c, w) in counts.iter().zip(weights) {
+        let p = *c as f64 / total;
+        // Binomial s.e. at n = 8000 is below 0.006: allow 4 of them.
+        assert!((p - w).abs() < 0.025, "frequency {p} vs weight {w} ({counts:?})");
+    }
+    assert_eq!(counts[2], 0, "a zero-weight particle survived");
+}
+
+fn cem(iterations: usize, horizon: usize) -> Cem {
+    Cem::new(CemConfig {
+        horizon,
+        samples: 200,
+        elite_fraction: 0.1,
+        iterations,
+        init_std: 0.5,
+        action_range: RANGE.to_vec(),
+    })
+}
+
+#[test]
+fn cem_mean_converges_on_a_quadratic() {
+    let reward = Quadratic { target: 0.3 };
+    let proposal = Gaussian::new(1.0, &RANGE);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut model = PointMass;
+    let mut errors = vec![];
+    for iterations in [1, 3, 10] {
+        let mut planner = cem(iterations, 1);
+        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+        let a = planner.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
+        errors.push((a - 0.3).abs());
+    }
+    assert!(errors[2] < 0.01, "after 10 iterations the mean is {} from the optimum", errors[2]);
+    assert!(errors[2] <= errors[0], "more iterations did not help: {errors:?}");
+}
+
+#[test]
+fn cem_plans_a_sequence_whose_first_action_is_optimal() {
+    // Reward at every step: reaching 0.3 at once and staying is best.
+    let reward = Quadratic { target: 0.3 };
+    let proposal = Gaussian::new(1.0, &RANGE);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut planner = cem(15, 3);
+    let mut model = PointMass;
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    let a = planner.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
+    assert!((a - 0.3).abs() < 0.03, "first action {a}");
+    assert!(planner.mean()[1].abs() < 0.05 && planner.mean()[2].abs() < 0.05, "{:?}", planner.mean());
+}
+
+#[test]
+fn gaussian_proposal_is_clipped_and_has_its_std() {
+    let g = Gaussian::new(0.2, &[[-1.0, 1.0], [-0.1, 0.1]]);
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut a = [0.0; 2];
+    let (mut sum_sq, n) = (0.0, 5000);
+    for _ in 0..n {
+        g.sample(&[], &mut rng, &mut a);
+        assert!(a[1].abs() <= 0.1);
+        sum_sq += a[0] * a[0];
+    }
+    let std = (sum_sq / n as f64).sqrt();
+    assert!((std - 0.2).abs() < 0.01, "std {std}");
+}

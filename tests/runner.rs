@@ -1,0 +1,83 @@
+//! The runner: results are written per job, a rerun resumes without redoing
+//! finished work, and the same config and seed give the same numbers.
+
+use std::path::Path;
+
+use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::runner::{self, RunOptions, Store};
+
+const TINY: &str = r#"
+entry: tiny
+title: a tiny sweep for tests
+seed: 3
+columns:
+  - {id: fwd, label: Ant fwd, body: ant, task: walk_forward}
+  - {id: op3, label: OP3 fwd, body: op3, task: walk_forward}
+rows:
+  - {id: gaussian, model: none, planner: none, proposal: gaussian}
+  - {id: smc, model: ground_truth, planner: smc, proposal: gaussian}
+  - {id: cem, model: ground_truth, planner: cem, proposal: gaussian}
+  - {id: learned, model: pretrained, planner: smc, proposal: gaussian}
+sweep:
+  horizon: [2]
+  samples: [4]
+  proposal_std: [0.5, 1.0]
+  temperature: [0.1]
+  elite_fraction: [0.5]
+  iterations: [1]
+  init_std: [0.5]
+budgets:
+  tiny: {description: tiny, episodes: 2, episode_length: 5}
+"#;
+
+fn opts(root: &Path) -> RunOptions {
+    RunOptions { results_root: root.to_path_buf(), progress: false }
+}
+
+#[test]
+fn rerun_resumes_without_redoing_finished_jobs() {
+    let dir = tempfile::tempdir().unwrap();
+    let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
+    let jobs = entry.expand("tiny").unwrap();
+    // Only the Ant column and the rows without a learned model are runnable: 3 rows x 2 σ.
+    assert_eq!(jobs.len(), 6);
+
+    let first = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    assert!(first.failures.is_empty(), "{:?}", first.failures);
+    assert_eq!((first.skipped, first.episodes_run, first.records.len()), (0, 12, 12));
+    let store = Store::new(dir.path(), "tiny");
+    for job in &jobs {
+        assert!(store.job_path(&job.id()).exists());
+        assert!(store.job_path(&job.id()).with_extension("csv").exists());
+    }
+    assert!(dir.path().join("tiny/episodes-tiny.parquet").exists());
+
+    let second = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    assert_eq!((second.skipped, second.episodes_run), (6, 0), "a rerun redid finished jobs");
+    assert_eq!(second.records, first.records);
+
+    // A job that lost its file reruns, alone, and gives the same episodes.
+    std::fs::remove_file(store.job_path(&jobs[1].id())).unwrap();
+    let third = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    assert_eq!((third.skipped, third.episodes_run), (5, 2));
+    let returns = |s: &runner::RunSummary| s.records.iter().map(|r| (r.job_id.clone(), r.episode, r.ret)).collect::<Vec<_>>();
+    assert_eq!(returns(&third), returns(&first), "the same config and seed gave other numbers");
+
+    // A corrupted file is detected and its job reruns.
+    std::fs::write(store.job_path(&jobs[2].id()), b"not parquet").unwrap();
+    assert!(store.load_job(&jobs[2]).is_err());
+    let fourth = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    assert_eq!((fourth.skipped, fourth.episodes_run), (5, 2));
+    assert_eq!(returns(&fourth), returns(&first));
+}
+
+#[test]
+fn a_changed_setting_is_a_new_job() {
+    let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
+    let changed = Entry::parse(&TINY.replace("horizon: [2]", "horizon: [3]"), Path::new("tiny.yaml")).unwrap();
+    let ids = |e: &Entry| e.expand("tiny").unwrap().iter().map(|j| j.id()).collect::<Vec<_>>();
+    let (a, b) = (ids(&entry), ids(&changed));
+    // The Gaussian-alone jobs do not use the horizon; the planner jobs do.
+    assert_eq!(a[..2], b[..2]);
+    assert!(a[2..].iter().all(|id| !b.contains(id)));
+}
