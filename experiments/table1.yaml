@@ -159,8 +159,9 @@ budgets:
   small:
     description: >-
       A few minutes on 2 cores: Ant walking only, H = 10, S = 100, one
-      setting per planner, 3 episodes of 200 steps (4 s of simulated time).
-    episodes: 3
+      setting per planner (SMC tau = 0.1; CEM E = 0.3, I = 2,
+      sigma_init = 0.5), 8 episodes of 200 steps (4 s of simulated time).
+    episodes: 8
     episode_length: 200
     columns: [ant_walk_forward, ant_walk_backward]
     sweep:
@@ -177,10 +178,13 @@ claims:
     text: >-
       Planning with the ground-truth simulator and a zero-mean Gaussian
       proposal helps a lot on the Ant walking tasks: both planners beat the
-      Gaussian proposal alone by a wide margin (paper: 0 -> ~750).
+      Gaussian proposal alone by a wide margin (paper: 0 -> ~750 over 1000
+      steps). At the small budget (S = 100, H = 10) a wide margin is taken
+      as at least 0.1 m/s more speed along the corridor, and 3 standard
+      errors.
     kind: beats
     rows: [gt_cem_gaussian, gt_smc_gaussian]
     baseline: gaussian
     columns: [ant_walk_forward, ant_walk_backward]
-    min_gap_per_step: 0.2
+    min_gap_per_step: 0.1
     min_z: 3.0

@@ -191,14 +191,14 @@ impl JobSpec {
 
 /// Capabilities this build has; anything else is reported as "needs ...".
 pub fn missing_capability_of_body(body: &str) -> Option<String> {
-    (body != "ant").then(|| format!("the {body} body"))
+    (body != "ant").then(|| format!("{} body", body.to_uppercase()))
 }
 
 pub fn missing_capability_of_task(task: &str) -> Option<String> {
     crate::tasks::TASKS
         .iter()
         .find(|(t, _)| *t == task)
-        .map_or(Some(format!("task {task}")), |(_, built)| (!built).then(|| format!("task {task}")))
+        .map_or(Some(format!("task {task}")), |(_, built)| (!built).then(|| format!("{} task", task.to_uppercase())))
 }
 
 impl Entry {
@@ -290,10 +290,10 @@ impl Entry {
     pub fn row_needs(row: &Row) -> Vec<String> {
         let mut needs = vec![];
         if row.model == ModelKind::Pretrained {
-            needs.push("a pre-trained learned dynamics model".to_string());
+            needs.push("pre-trained model".to_string());
         }
         if row.proposal == ProposalKind::Pretrained {
-            needs.push("a pre-trained task-agnostic proposal".to_string());
+            needs.push("pre-trained proposal".to_string());
         }
         needs
     }

@@ -103,8 +103,16 @@ fn paper_text(r: Option<&Reported>) -> String {
     }
 }
 
-/// Text of every cell: ours (with `*` for numerical warnings) and the paper's.
-fn cell_texts(entry: &Entry, budget: &str, best: &BTreeMap<(String, String), Cell>) -> Vec<Vec<(String, String)>> {
+/// Our side of a table cell.
+enum Ours {
+    /// `mean ± s.e.`, with `*` for numerical warnings.
+    Measured(String),
+    /// Why there is no number: what is missing, or that it was not run.
+    Unavailable(String),
+}
+
+/// Text of every cell: ours and the paper's.
+fn cell_texts(entry: &Entry, budget: &str, best: &BTreeMap<(String, String), Cell>) -> Vec<Vec<(Ours, String)>> {
     let b = entry.budget(budget).expect("budget was checked by the caller");
     let run_cols: Vec<&str> = entry.budget_columns(b).iter().map(|c| c.id.as_str()).collect();
     entry
@@ -118,14 +126,14 @@ fn cell_texts(entry: &Entry, budget: &str, best: &BTreeMap<(String, String), Cel
                     let mut needs = Entry::row_needs(row);
                     needs.extend(Entry::column_needs(col));
                     let ours = if !needs.is_empty() {
-                        format!("needs {}", needs.join(", "))
+                        Ours::Unavailable(format!("needs {}", needs.join(" + ")))
                     } else if let Some(c) = best.get(&(row.id.clone(), col.id.clone())) {
                         let star = if c.warnings > 0 { "*" } else { "" };
-                        format!("{:.0} ± {:.0}{star}", c.mean, c.se)
+                        Ours::Measured(format!("{:.0} ± {:.0}{star}", c.mean, c.se))
                     } else if !run_cols.contains(&col.id.as_str()) {
-                        format!("not in budget `{budget}`")
+                        Ours::Unavailable(format!("not in budget `{budget}`"))
                     } else {
-                        "not run yet".into()
+                        Ours::Unavailable("not run yet".into())
                     };
                     (ours, paper_text(row.paper.get(&col.id)))
                 })
@@ -165,7 +173,10 @@ pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord]) ->
         let [m, p, q] = kind_name(row);
         let _ = write!(md, "| {m} | {p} | {q} |");
         for (ours, paper) in cells {
-            let ours = if ours.starts_with("needs") || ours.starts_with("not") { ours.clone() } else { format!("**{ours}**") };
+            let ours = match ours {
+                Ours::Measured(text) => format!("**{text}**"),
+                Ours::Unavailable(why) => why.clone(),
+            };
             let _ = write!(md, " {ours} (paper {paper}) |");
         }
         md.push('\n');
@@ -197,7 +208,10 @@ pub fn latex_table(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> St
         let [m, p, q] = kind_name(row);
         let _ = write!(tex, "{} & {} & {}", tex_escape(&m), tex_escape(&p), tex_escape(&q));
         for (ours, paper) in cells {
-            let ours = if ours.starts_with("needs") || ours.starts_with("not") { "n/a".to_string() } else { ours.clone() };
+            let ours = match ours {
+                Ours::Measured(text) => text.clone(),
+                Ours::Unavailable(_) => "n/a".to_string(),
+            };
             let _ = write!(tex, " & {} / {}", tex_escape(&ours), tex_escape(paper));
         }
         let _ = writeln!(tex, " \\\\");

@@ -36,13 +36,15 @@ fn unknown_key_is_named() {
 
 #[test]
 fn wrong_type_is_named() {
-    let text = GOOD.replace("    episodes: 3\n", "    episodes: many\n");
+    assert!(GOOD.contains("episode_length: 200"));
+    let text = GOOD.replace("episode_length: 200", "episode_length: many");
     let e = error_of(&text);
-    assert!(e.contains("experiments/broken.yaml") && e.contains("budgets.small.episodes"), "{e}");
+    assert!(e.contains("experiments/broken.yaml") && e.contains("budgets.small.episode_length"), "{e}");
 }
 
 #[test]
 fn negative_samples_are_refused() {
+    assert!(GOOD.contains("      samples: [100]"));
     let text = GOOD.replace("      samples: [100]", "      samples: [-100]");
     let e = error_of(&text);
     assert!(e.contains("experiments/broken.yaml"), "{e}");

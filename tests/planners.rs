@@ -102,10 +102,10 @@ fn resampling_follows_the_weights() {
     let weights = [0.1, 0.6, 0.0, 0.3];
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut counts = [0usize; 4];
-    let mut idx = vec![];
+    let (mut idx, mut scratch) = (vec![], vec![]);
     let rounds = 2000;
     for _ in 0..rounds {
-        draw_indices(&weights, &mut rng, &mut idx);
+        draw_indices(&weights, &mut rng, &mut idx, &mut scratch);
         assert_eq!(idx.len(), weights.len());
         for &i in &idx {
             counts[i] += 1;

@@ -25,6 +25,7 @@ pub struct Smc {
     rewards: Vec<f64>,
     weights: Vec<f64>,
     indices: Vec<usize>,
+    uniforms: Vec<f64>,
     scratch: Vec<f64>,
 }
 
@@ -40,6 +41,7 @@ impl Smc {
             rewards: vec![],
             weights: vec![],
             indices: vec![],
+            uniforms: vec![],
             scratch: vec![],
         }
     }
@@ -59,12 +61,13 @@ pub fn resampling_weights(advantages: &[f64], temperature: f64, weights: &mut Ve
     weights.iter_mut().for_each(|w| *w /= total);
 }
 
-/// Draws `weights.len()` indices from Categorical(weights) (multinomial resampling).
-pub fn draw_indices(weights: &[f64], rng: &mut ChaCha8Rng, indices: &mut Vec<usize>) {
+/// Draws `weights.len()` indices from Categorical(weights) (multinomial
+/// resampling); `sorted` is scratch space kept by the caller.
+pub fn draw_indices(weights: &[f64], rng: &mut ChaCha8Rng, indices: &mut Vec<usize>, sorted: &mut Vec<f64>) {
     let n = weights.len();
     indices.clear();
+    sorted.clear();
     // Sorted uniforms by the exponential-spacing trick, then one sweep of the CDF.
-    let mut sorted = Vec::with_capacity(n);
     let mut acc = 0.0;
     for _ in 0..=n {
         acc += -(1.0 - rng.random::<f64>()).ln();
@@ -109,7 +112,7 @@ impl Planner for Smc {
             }
             // Without a value function the advantage is the step reward.
             resampling_weights(&self.rewards, temperature, &mut self.weights);
-            draw_indices(&self.weights, rng, &mut self.indices);
+            draw_indices(&self.weights, rng, &mut self.indices, &mut self.uniforms);
             resample(&mut self.states, &self.indices, sl, &mut self.scratch);
             resample(&mut self.next_obs, &self.indices, ol, &mut self.scratch);
             resample(&mut self.first_actions, &self.indices, al, &mut self.scratch);
