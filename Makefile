@@ -53,7 +53,7 @@ build: assets
 	$(CARGO) build --release
 
 test: assets
-	$(CARGO) test --release
+	$(CARGO) test --release --no-fail-fast
 
 # Run, tabulate, check. A rerun resumes: finished jobs are kept.
 table1: build

@@ -191,14 +191,11 @@ impl JobSpec {
 
 /// Capabilities this build has; anything else is reported as "needs ...".
 pub fn missing_capability_of_body(body: &str) -> Option<String> {
-    (body != "ant").then(|| format!("{} body", body.to_uppercase()))
+    (!crate::bodies::BODIES.contains(&body)).then(|| format!("{} body", body.to_uppercase()))
 }
 
 pub fn missing_capability_of_task(task: &str) -> Option<String> {
-    crate::tasks::TASKS
-        .iter()
-        .find(|(t, _)| *t == task)
-        .map_or(Some(format!("task {task}")), |(_, built)| (!built).then(|| format!("{} task", task.to_uppercase())))
+    (!crate::tasks::TASKS.contains(&task)).then(|| format!("{} task", task.to_uppercase()))
 }
 
 impl Entry {

@@ -2,12 +2,13 @@
 
 use std::sync::Arc;
 
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::bodies::Body;
 use crate::obs::ObsLayout;
 use crate::sim::{self, Data};
-use crate::tasks::Task;
+use crate::tasks::{Goal, StepView, Task};
 
 /// What one control step produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -15,13 +16,17 @@ pub struct Step {
     pub reward: f64,
     /// Numerical warnings MuJoCo raised during the step.
     pub warnings: u64,
+    /// The goal was achieved on this step (a new one is now set).
+    pub achieved: bool,
+    /// The episode is over (the body fell).
+    pub terminated: bool,
 }
 
 /// Writes the full observation (proprioception, then task groups) of `data`.
-pub fn observe(body: &dyn Body, task: &dyn Task, data: &Data, out: &mut [f64]) {
+pub fn observe(body: &dyn Body, task: &dyn Task, goal: &Goal, data: &Data, out: &mut [f64]) {
     let n = body.proprio_layout().len();
     body.observe_proprio(data, &mut out[..n]);
-    task.observe(body, data, &mut out[n..]);
+    task.observe(body, data, goal, &mut out[n..]);
 }
 
 /// Clamps each action component to its actuator's control range.
@@ -39,6 +44,12 @@ pub struct Env {
     obs: Vec<f64>,
     next_obs: Vec<f64>,
     action: Vec<f64>,
+    goal: Goal,
+    /// Goals achieved this episode, and consecutive steps above the success threshold.
+    achieved: usize,
+    streak: usize,
+    /// The episode's own randomness: initial state and new goals.
+    rng: ChaCha8Rng,
 }
 
 impl Env {
@@ -47,7 +58,9 @@ impl Env {
         let layout = body.proprio_layout().clone().then(task.layout());
         let n = layout.len();
         let action = vec![0.0; body.action_len()];
-        Self { body, task, data, layout, obs: vec![0.0; n], next_obs: vec![0.0; n], action }
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let goal = task.new_goal(body.as_ref(), &data, 0, &mut rng);
+        Self { body, task, data, layout, obs: vec![0.0; n], next_obs: vec![0.0; n], action, goal, achieved: 0, streak: 0, rng }
     }
 
     pub fn body(&self) -> &Arc<dyn Body> {
@@ -63,9 +76,15 @@ impl Env {
         &self.layout
     }
 
-    pub fn reset(&mut self, rng: &mut ChaCha8Rng) -> &[f64] {
-        self.body.reset(&mut self.data, rng);
-        observe(self.body.as_ref(), self.task.as_ref(), &self.data, &mut self.obs);
+    /// Starts an episode: initial state and first goal drawn from `seed`.
+    pub fn reset(&mut self, seed: u64) -> &[f64] {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.body.reset(&mut self.data, &mut self.rng);
+        self.data.com_pos();
+        self.achieved = 0;
+        self.streak = 0;
+        self.goal = self.task.new_goal(self.body.as_ref(), &self.data, 0, &mut self.rng);
+        observe(self.body.as_ref(), self.task.as_ref(), &self.goal, &self.data, &mut self.obs);
         &self.obs
     }
 
@@ -77,16 +96,41 @@ impl Env {
         &self.data
     }
 
+    pub fn goal(&self) -> &Goal {
+        &self.goal
+    }
+
+    /// Goals achieved so far this episode.
+    pub fn achieved(&self) -> usize {
+        self.achieved
+    }
+
     /// Applies `action` (clipped to the control range) for one control step.
     pub fn step(&mut self, action: &[f64]) -> Step {
         self.action.copy_from_slice(action);
         clip_action(self.body.ctrl_range(), &mut self.action);
         let warnings = sim::control_step(&mut self.data, &self.action, self.body.substeps());
         self.data.kinematics();
-        observe(self.body.as_ref(), self.task.as_ref(), &self.data, &mut self.next_obs);
-        let reward = self.task.reward().reward(&self.obs, &self.action, &self.next_obs);
+        self.data.com_pos();
+        let (body, task) = (self.body.as_ref(), self.task.as_ref());
+        observe(body, task, &self.goal, &self.data, &mut self.next_obs);
+        let view = StepView {
+            body,
+            data: &self.data,
+            goal: &self.goal,
+            obs: &self.obs,
+            action: &self.action,
+            next_obs: &self.next_obs,
+        };
+        let outcome = task.reward(&view, &mut self.streak);
+        if outcome.achieved {
+            self.achieved += 1;
+            self.goal = task.new_goal(body, &self.data, self.achieved, &mut self.rng);
+            observe(body, task, &self.goal, &self.data, &mut self.next_obs);
+        }
         std::mem::swap(&mut self.obs, &mut self.next_obs);
-        Step { reward, warnings }
+        let terminated = body.has_fallen(&self.data);
+        Step { reward: outcome.reward, warnings, achieved: outcome.achieved, terminated }
     }
 
     pub fn state_len(&self) -> usize {
@@ -97,10 +141,11 @@ impl Env {
         sim::save_state(&self.data, out);
     }
 
-    /// Restores a saved state and recomputes the observation.
+    /// Restores a saved physics state (the goal stays) and recomputes the observation.
     pub fn restore_state(&mut self, state: &[f64]) {
         sim::restore_state(&mut self.data, state);
         self.data.kinematics();
-        observe(self.body.as_ref(), self.task.as_ref(), &self.data, &mut self.obs);
+        self.data.com_pos();
+        observe(self.body.as_ref(), self.task.as_ref(), &self.goal, &self.data, &mut self.obs);
     }
 }

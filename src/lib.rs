@@ -8,6 +8,7 @@ pub mod agents;
 pub mod bodies;
 pub mod catalogue;
 pub mod env;
+pub mod geometry;
 pub mod models;
 pub mod obs;
 pub mod planners;

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::report::{self, Verdict};
 use mbrl_amortize::runner::{self, RunOptions};
+use mbrl_amortize::tasks::poses::{self, PoseSet};
 
 #[derive(Parser)]
 #[command(name = "mbrl", version, about = "Reproduce Byravan et al. (ICLR 2022): run, tabulate, check")]
@@ -45,6 +46,18 @@ enum Command {
         catalogue: PathBuf,
         #[arg(long, default_value = "small")]
         budget: String,
+    },
+    /// Regenerate a body's reference poses for go-to-target-pose (assets/poses/<body>.csv).
+    Poses {
+        #[arg(long)]
+        body: String,
+        #[arg(long, default_value_t = 200)]
+        count: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output file (default: the asset path the task loads).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// List the jobs a budget expands to, and what is not runnable yet.
     Jobs {
@@ -117,6 +130,13 @@ fn real_main() -> Result<ExitCode> {
                 eprintln!("some claims failed");
                 return Ok(ExitCode::from(1));
             }
+        }
+        Command::Poses { body, count, seed, out } => {
+            let b = runner::make_body(&body)?;
+            let poses = PoseSet::generate(b.as_ref(), count, seed)?;
+            let path = out.unwrap_or_else(|| poses::default_path(&body));
+            poses.save(&path, b.as_ref())?;
+            eprintln!("wrote {} poses of the {body} to {}", poses.len(), path.display());
         }
         Command::Jobs { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
 use crate::agents::Agent;
-use crate::bodies::{ant::Ant, Body};
+use crate::bodies::{ant::Ant, op3::Op3, Body};
 use crate::catalogue::{Entry, JobSpec};
 use crate::env::Env;
 use crate::Error;
@@ -26,7 +26,10 @@ pub struct EpisodeRecord {
     pub episode: usize,
     pub seed: u64,
     pub ret: f64,
+    /// Steps taken: the episode length, or fewer when the body fell.
     pub length: usize,
+    /// Goals achieved (targets reached on go-to-target-pose; 0 for walking).
+    pub targets: usize,
     pub warnings: u64,
     pub wall_s: f64,
 }
@@ -51,6 +54,7 @@ pub fn episode_seed(job: &JobSpec, k: usize) -> u64 {
 pub fn make_body(name: &str) -> Result<Arc<dyn Body>, Error> {
     match name {
         "ant" => Ok(Arc::new(Ant::load()?)),
+        "op3" => Ok(Arc::new(Op3::load()?)),
         other => Err(Error::NotBuilt(format!("the {other} body"))),
     }
 }
@@ -59,16 +63,19 @@ pub fn make_body(name: &str) -> Result<Arc<dyn Body>, Error> {
 pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent, k: usize) -> EpisodeRecord {
     let start = Instant::now();
     let seed = episode_seed(job, k);
-    let mut env_rng = ChaCha8Rng::seed_from_u64(seed);
     let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[job_id, &k.to_string()]));
-    env.reset(&mut env_rng);
+    env.reset(seed);
     let mut action = vec![0.0; env.body().action_len()];
-    let (mut ret, mut warnings) = (0.0, 0);
-    for _ in 0..job.episode_length {
+    let (mut ret, mut warnings, mut length) = (0.0, 0, 0);
+    while length < job.episode_length {
         warnings += agent.act(env, &mut agent_rng, &mut action);
         let step = env.step(&action);
         ret += step.reward;
         warnings += step.warnings;
+        length += 1;
+        if step.terminated {
+            break;
+        }
     }
     EpisodeRecord {
         job_id: job_id.to_string(),
@@ -76,7 +83,8 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent
         episode: k,
         seed,
         ret,
-        length: job.episode_length,
+        length,
+        targets: env.achieved(),
         warnings,
         wall_s: start.elapsed().as_secs_f64(),
     }
@@ -178,6 +186,7 @@ fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         Column::new("seed".into(), records.iter().map(|r| r.seed).collect::<Vec<_>>()),
         Column::new("return".into(), records.iter().map(|r| r.ret).collect::<Vec<_>>()),
         Column::new("length".into(), records.iter().map(|r| r.length as u64).collect::<Vec<_>>()),
+        Column::new("targets".into(), records.iter().map(|r| r.targets as u64).collect::<Vec<_>>()),
         Column::new("warnings".into(), records.iter().map(|r| r.warnings).collect::<Vec<_>>()),
         Column::new("wall_s".into(), records.iter().map(|r| r.wall_s).collect::<Vec<_>>()),
     ];
@@ -192,6 +201,7 @@ fn records_from_frame(df: &DataFrame, job: &JobSpec) -> PolarsResult<Vec<Episode
     let seed = df.column("seed")?.u64()?;
     let ret = df.column("return")?.f64()?;
     let length = df.column("length")?.u64()?;
+    let targets = df.column("targets")?.u64()?;
     let warnings = df.column("warnings")?.u64()?;
     let wall = df.column("wall_s")?.f64()?;
     let mut out = Vec::with_capacity(df.height());
@@ -207,6 +217,7 @@ fn records_from_frame(df: &DataFrame, job: &JobSpec) -> PolarsResult<Vec<Episode
             seed: seed.get(i).ok_or_else(missing)?,
             ret: ret.get(i).ok_or_else(missing)?,
             length: length.get(i).ok_or_else(missing)? as usize,
+            targets: targets.get(i).ok_or_else(missing)? as usize,
             warnings: warnings.get(i).ok_or_else(missing)?,
             wall_s: wall.get(i).ok_or_else(missing)?,
         });

@@ -81,22 +81,3 @@ pub fn control_step(data: &mut Data, ctrl: &[f64], substeps: usize) -> u64 {
     }
     numerical_warnings(data) - before
 }
-
-/// Rotation matrix (row-major) of a unit quaternion (w, x, y, z).
-pub fn quat_to_mat(q: &[f64]) -> [f64; 9] {
-    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
-    [
-        1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
-        2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
-        2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y),
-    ]
-}
-
-/// `R^T v` for a row-major rotation `R`: a world vector in the body frame.
-pub fn to_body_frame(r: &[f64; 9], v: &[f64]) -> [f64; 3] {
-    [
-        r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
-        r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
-        r[2] * v[0] + r[5] * v[1] + r[8] * v[2],
-    ]
-}

@@ -38,8 +38,7 @@ fn observation_groups_and_sizes() {
 #[test]
 fn standing_observation_is_sensible() {
     let mut e = env("walk_forward");
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    e.reset(&mut rng);
+    e.reset(0);
     for _ in 0..50 {
         e.step(&[0.0; 8]);
     }
@@ -59,8 +58,7 @@ fn standing_observation_is_sensible() {
 #[test]
 fn restoring_a_state_reproduces_the_trajectory_bit_for_bit() {
     let mut e = env("walk_forward");
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    e.reset(&mut rng);
+    e.reset(1);
     for a in random_actions(20, 2) {
         e.step(&a);
     }
@@ -80,8 +78,7 @@ fn moving_forward_is_rewarded_forward_and_penalised_backward() {
     // Push the Ant along +x: velocity along the corridor is the reward.
     for (task, sign) in [("walk_forward", 1.0), ("walk_backward", -1.0)] {
         let mut e = env(task);
-        let mut rng = ChaCha8Rng::seed_from_u64(4);
-        e.reset(&mut rng);
+        e.reset(4);
         let mut state = vec![0.0; e.state_len()];
         e.save_state(&mut state);
         // Integration state layout: time, qpos (nq = 15), qvel; qvel[0] is world x velocity.
@@ -95,8 +92,7 @@ fn moving_forward_is_rewarded_forward_and_penalised_backward() {
 #[test]
 fn ground_truth_model_steps_like_the_environment() {
     let mut e = env("walk_backward");
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
-    e.reset(&mut rng);
+    e.reset(9);
     let mut model = GroundTruth::new(e.body().clone(), e.task().clone(), 3);
     let actions = random_actions(5, 10);
     let mut root = vec![];

@@ -23,7 +23,7 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     assert_eq!(small.len(), 6);
     let paper = entry.expand("paper").unwrap();
     // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72.
-    assert_eq!(paper.len(), 2 * (3 + 9 + 72));
+    assert_eq!(paper.len(), 6 * (3 + 9 + 72));
     assert!(paper.iter().all(|j| j.params.horizon.is_none_or(|h| h == 30)));
 }
 

@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 struct PointMass;
 
 impl Model for PointMass {
-    fn root_state(&self, env: &Env, out: &mut Vec<f64>) {
+    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>) {
         out.clear();
         out.extend_from_slice(&env.obs()[..1]);
     }

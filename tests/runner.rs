@@ -12,7 +12,7 @@ title: a tiny sweep for tests
 seed: 3
 columns:
   - {id: fwd, label: Ant fwd, body: ant, task: walk_forward}
-  - {id: op3, label: OP3 fwd, body: op3, task: walk_forward}
+  - {id: walker, label: Walker fwd, body: walker, task: walk_forward}
 rows:
   - {id: gaussian, model: none, planner: none, proposal: gaussian}
   - {id: smc, model: ground_truth, planner: smc, proposal: gaussian}

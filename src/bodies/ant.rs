@@ -8,7 +8,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::Body;
 use crate::obs::ObsLayout;
-use crate::sim::{self, quat_to_mat, to_body_frame, Data, Scene};
+use crate::geometry::{to_body_frame, Vec3};
+use crate::sim::{self, Data, Scene};
 use crate::Error;
 
 /// Physics timestep (s). Four substeps give the paper's 0.02 s control step.
@@ -58,6 +59,8 @@ pub struct Ant {
     joint_range: Vec<[f64; 2]>,
     /// The ankle capsules whose far ends are the feet (end effectors).
     foot_geoms: Vec<usize>,
+    /// Every body but the world: torso, then each leg's three links.
+    pose_bodies: Vec<usize>,
 }
 
 impl Ant {
@@ -105,11 +108,16 @@ impl Ant {
             .with("angular_velocity", 3)
             .with("end_effectors", 3 * foot_geoms.len())
             .with("world_z_axis", 3);
-        Ok(Self { scene, layout, ctrl_range, joint_qpos, joint_qvel, joint_range, foot_geoms })
+        let pose_bodies = (1..scene.ffi().nbody as usize).collect();
+        Ok(Self { scene, layout, ctrl_range, joint_qpos, joint_qvel, joint_range, foot_geoms, pose_bodies })
     }
 
-    pub fn joint_range(&self) -> &[[f64; 2]] {
-        &self.joint_range
+    /// World position of a toe: the far end of ankle capsule `g`.
+    fn toe(&self, data: &Data, g: usize) -> Vec3 {
+        // MuJoCo points a `fromto` capsule's z axis from its end back to its
+        // start, so the far end is the centre minus half-length along z.
+        let (c, m, half) = (data.geom_xpos()[g], data.geom_xmat()[g], self.scene.geom_size()[g][1]);
+        [c[0] - half * m[2], c[1] - half * m[5], c[2] - half * m[8]]
     }
 }
 
@@ -153,15 +161,8 @@ impl Body for Ant {
         put(&to_body_frame(&r, &qvel[0..3]));
         put(&qvel[3..6]);
         let torso = &qpos[0..3];
-        let geom_xpos = data.geom_xpos();
-        let geom_xmat = data.geom_xmat();
-        let sizes = self.scene.geom_size();
-        for &g in &self.foot_geoms {
-            // MuJoCo points a `fromto` capsule's z axis from its end back to its
-            // start, so the far end (the toe) is the centre minus half-length along z.
-            let (c, m, half) = (geom_xpos[g], geom_xmat[g], sizes[g][1]);
-            let tip = [c[0] - half * m[2] - torso[0], c[1] - half * m[5] - torso[1], c[2] - half * m[8] - torso[2]];
-            put(&to_body_frame(&r, &tip));
+        for toe in self.foot_geoms.iter().map(|&g| self.toe(data, g)) {
+            put(&to_body_frame(&r, &[toe[0] - torso[0], toe[1] - torso[1], toe[2] - torso[2]]));
         }
         put(&to_body_frame(&r, &[0.0, 0.0, 1.0]));
         debug_assert_eq!(k, self.layout.len());
@@ -177,7 +178,29 @@ impl Body for Ant {
         data.forward();
     }
 
-    fn root_rotation(&self, data: &Data) -> [f64; 9] {
-        quat_to_mat(&data.qpos()[3..7])
+    fn joint_qpos(&self) -> &[usize] {
+        &self.joint_qpos
+    }
+
+    fn joint_qvel(&self) -> &[usize] {
+        &self.joint_qvel
+    }
+
+    fn joint_range(&self) -> &[[f64; 2]] {
+        &self.joint_range
+    }
+
+    fn pose_bodies(&self) -> &[usize] {
+        &self.pose_bodies
+    }
+
+    /// Torques of at most 1 % of the range: with the joints' unit stiffness and
+    /// gear 75 that spans the joint ranges instead of pinning them at a limit.
+    fn pose_control(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        self.ctrl_range.iter().map(|[lo, hi]| 0.01 * rng.random_range(*lo..*hi)).collect()
+    }
+
+    fn end_effectors(&self, data: &Data) -> Vec<Vec3> {
+        self.foot_geoms.iter().map(|&g| self.toe(data, g)).collect()
     }
 }

@@ -1,11 +1,16 @@
 //! Embodiments: each builds its MuJoCo scene and reads its proprioception.
 
 pub mod ant;
+pub mod op3;
 
 use rand_chacha::ChaCha8Rng;
 
+use crate::geometry::{quat_to_mat, Vec3};
 use crate::obs::ObsLayout;
 use crate::sim::{Data, Scene};
+
+/// The body names a catalogue may use.
+pub const BODIES: [&str; 2] = ["ant", "op3"];
 
 /// A simulated robot: its scene, control timing and egocentric proprioception.
 pub trait Body: Send + Sync {
@@ -28,6 +33,32 @@ pub trait Body: Send + Sync {
     fn observe_proprio(&self, data: &Data, out: &mut [f64]);
     /// Sets an initial state drawn from `rng`, with kinematics computed.
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng);
+    /// qpos addresses of the actuated hinge joints, in actuator order.
+    fn joint_qpos(&self) -> &[usize];
+    /// qvel addresses of the same joints.
+    fn joint_qvel(&self) -> &[usize];
+    /// Limits of the same joints.
+    fn joint_range(&self) -> &[[f64; 2]];
+    /// Ids of the bodies whose positions and orientations define a pose.
+    fn pose_bodies(&self) -> &[usize];
+    /// Id of the root (free-joint) body.
+    fn root_body(&self) -> usize {
+        1
+    }
+    /// World positions of the end effectors; kinematics must be current.
+    fn end_effectors(&self, data: &Data) -> Vec<Vec3>;
+    /// Whether the body has fallen (an episode of the OP3 ends then).
+    fn has_fallen(&self, _data: &Data) -> bool {
+        false
+    }
+    /// A random control to hold while generating reference poses.
+    fn pose_control(&self, rng: &mut ChaCha8Rng) -> Vec<f64>;
+    /// Joint angles the walking tasks regularise towards, if any, and the weight.
+    fn walking_pose(&self) -> Option<(&[f64], f64)> {
+        None
+    }
     /// Row-major rotation of the root frame in the world.
-    fn root_rotation(&self, data: &Data) -> [f64; 9];
+    fn root_rotation(&self, data: &Data) -> [f64; 9] {
+        quat_to_mat(&data.qpos()[3..7])
+    }
 }

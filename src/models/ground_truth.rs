@@ -3,18 +3,22 @@
 
 use std::sync::Arc;
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::Model;
 use crate::bodies::Body;
 use crate::env::{clip_action, observe, Env};
 use crate::sim::{self, Data};
-use crate::tasks::Task;
+use crate::tasks::{Goal, Task};
 
 pub struct GroundTruth {
     body: Arc<dyn Body>,
     task: Arc<dyn Task>,
     workers: Vec<Data>,
+    /// The goal observations are computed against, copied from the env at each plan.
+    goal: Goal,
     state_len: usize,
     obs_len: usize,
     clipped: Vec<f64>,
@@ -24,10 +28,12 @@ impl GroundTruth {
     /// `workers` MjData instances step disjoint chunks of particles in parallel.
     pub fn new(body: Arc<dyn Body>, task: Arc<dyn Task>, workers: usize) -> Self {
         let scene = body.scene().clone();
-        let workers = (0..workers.max(1)).map(|_| Data::new(scene.clone())).collect();
+        let workers: Vec<Data> = (0..workers.max(1)).map(|_| Data::new(scene.clone())).collect();
         let state_len = sim::state_len(&scene);
         let obs_len = body.proprio_layout().len() + task.layout().len();
-        Self { body, task, workers, state_len, obs_len, clipped: Vec::new() }
+        // As the env does before its first reset; `root_state` replaces it before every plan.
+        let goal = task.new_goal(body.as_ref(), &workers[0], 0, &mut ChaCha8Rng::seed_from_u64(0));
+        Self { body, task, workers, goal, state_len, obs_len, clipped: Vec::new() }
     }
 
     fn chunk_rows(&self, rows: usize) -> usize {
@@ -36,9 +42,10 @@ impl GroundTruth {
 }
 
 impl Model for GroundTruth {
-    fn root_state(&self, env: &Env, out: &mut Vec<f64>) {
+    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>) {
         out.resize(self.state_len, 0.0);
         env.save_state(out);
+        self.goal = env.goal().clone();
     }
 
     fn state_len(&self) -> usize {
@@ -56,7 +63,7 @@ impl Model for GroundTruth {
     fn observe(&mut self, states: &[f64], obs: &mut [f64]) {
         let (sl, ol) = (self.state_len, self.obs_len);
         let rows = self.chunk_rows(states.len() / sl);
-        let (body, task) = (self.body.as_ref(), self.task.as_ref());
+        let (body, task, goal) = (self.body.as_ref(), self.task.as_ref(), &self.goal);
         states
             .par_chunks(rows * sl)
             .zip(obs.par_chunks_mut(rows * ol))
@@ -65,7 +72,7 @@ impl Model for GroundTruth {
                 for (s, o) in states.chunks(sl).zip(obs.chunks_mut(ol)) {
                     sim::restore_state(data, s);
                     data.kinematics();
-                    observe(body, task, data, o);
+                    observe(body, task, goal, data, o);
                 }
             });
     }
@@ -78,7 +85,7 @@ impl Model for GroundTruth {
         for a in self.clipped.chunks_mut(al) {
             clip_action(self.body.ctrl_range(), a);
         }
-        let (body, task) = (self.body.as_ref(), self.task.as_ref());
+        let (body, task, goal) = (self.body.as_ref(), self.task.as_ref(), &self.goal);
         let substeps = body.substeps();
         states
             .par_chunks_mut(rows * sl)
@@ -92,7 +99,7 @@ impl Model for GroundTruth {
                     warnings += sim::control_step(data, a, substeps);
                     sim::save_state(data, s);
                     data.kinematics();
-                    observe(body, task, data, o);
+                    observe(body, task, goal, data, o);
                 }
                 warnings
             })

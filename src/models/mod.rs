@@ -10,8 +10,9 @@ use crate::env::Env;
 /// (physics state for the simulator, observations for a learned model); the
 /// planner only copies them, and reads the observations the model writes.
 pub trait Model: Send {
-    /// The model state that corresponds to the environment's current state.
-    fn root_state(&self, env: &Env, out: &mut Vec<f64>);
+    /// The model state that corresponds to the environment's current state
+    /// (and the goal the model's observations are relative to).
+    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>);
     fn state_len(&self) -> usize;
     fn obs_len(&self) -> usize;
     fn action_len(&self) -> usize;

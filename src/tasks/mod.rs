@@ -1,8 +1,12 @@
-//! Tasks: the task observation, the reward, and termination.
+//! Tasks: the goal, the task observation, the reward, and success.
 
+pub mod gttp;
+pub mod poses;
 pub mod walk;
 
 use std::sync::Arc;
+
+use rand_chacha::ChaCha8Rng;
 
 use crate::bodies::Body;
 use crate::obs::ObsLayout;
@@ -15,27 +19,58 @@ pub trait Reward: Send + Sync {
     fn reward(&self, obs: &[f64], action: &[f64], next_obs: &[f64]) -> f64;
 }
 
+/// What the body is asked to reach: fixed for walking, resampled on success for GTTP.
+#[derive(Clone, Debug)]
+pub enum Goal {
+    /// Walking: the corridor direction in the world frame.
+    Direction([f64; 3]),
+    /// Go-to-target-pose: a full target configuration and its kinematics.
+    Pose(Arc<gttp::TargetPose>),
+}
+
+/// The environment's reward for one step, and whether the goal was achieved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    pub reward: f64,
+    pub achieved: bool,
+}
+
+/// Everything a task reward may read about the step that just happened.
+pub struct StepView<'a> {
+    pub body: &'a dyn Body,
+    /// Physics after the step, kinematics and centre of mass current.
+    pub data: &'a Data,
+    pub goal: &'a Goal,
+    pub obs: &'a [f64],
+    pub action: &'a [f64],
+    pub next_obs: &'a [f64],
+}
+
 /// What a body is asked to do.
 pub trait Task: Send + Sync {
     fn name(&self) -> &'static str;
     /// Named groups of the task observation (appended after proprioception).
     fn layout(&self) -> &ObsLayout;
+    /// A new goal, after `achieved` goals were reached this episode.
+    fn new_goal(&self, body: &dyn Body, data: &Data, achieved: usize, rng: &mut ChaCha8Rng) -> Goal;
     /// Writes the task observation; `data`'s kinematics must be current.
-    fn observe(&self, body: &dyn Body, data: &Data, out: &mut [f64]);
-    /// The environment's reward for a transition.
-    fn reward(&self) -> &dyn Reward;
+    fn observe(&self, body: &dyn Body, data: &Data, goal: &Goal, out: &mut [f64]);
+    /// The environment's reward; `streak` counts consecutive steps above the
+    /// success threshold and is kept by the caller.
+    fn reward(&self, step: &StepView<'_>, streak: &mut usize) -> Outcome;
     /// The reward the planners maximise (eq. 15-16 for GTTP; the task reward for walking).
     fn planner_reward(&self) -> Arc<dyn Reward>;
 }
 
-/// The task names a catalogue may use, and whether this build has them.
-pub const TASKS: [(&str, bool); 3] = [("walk_forward", true), ("walk_backward", true), ("gttp", false)];
+/// The task names a catalogue may use.
+pub const TASKS: [&str; 3] = ["walk_forward", "walk_backward", "gttp"];
 
 /// Builds the task `name` for `body`.
 pub fn make(name: &str, body: &dyn Body) -> Result<Arc<dyn Task>, crate::Error> {
     match name {
         "walk_forward" => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Forward))),
         "walk_backward" => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Backward))),
+        "gttp" => Ok(Arc::new(gttp::Gttp::new(body)?)),
         other => Err(crate::Error::NotBuilt(format!("task `{other}`"))),
     }
 }

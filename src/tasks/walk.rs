@@ -1,11 +1,15 @@
-//! Walking forward or backward along a corridor: reward `v · e_target` (eq. 5).
+//! Walking forward or backward along a corridor: reward `v · e_target` (eq. 5),
+//! plus, for bodies that have one, a small pull towards a walking pose.
 
 use std::sync::Arc;
 
-use super::{Reward, Task};
+use rand_chacha::ChaCha8Rng;
+
+use super::{Goal, Outcome, Reward, StepView, Task};
 use crate::bodies::Body;
+use crate::geometry::to_body_frame;
 use crate::obs::ObsLayout;
-use crate::sim::{to_body_frame, Data};
+use crate::sim::Data;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Direction {
@@ -26,16 +30,22 @@ impl Direction {
 pub struct Walk {
     direction: Direction,
     layout: ObsLayout,
-    reward: Arc<VelocityAlongTarget>,
+    reward: Arc<WalkReward>,
 }
 
 impl Walk {
     pub fn new(body: &dyn Body, direction: Direction) -> Self {
         let layout = ObsLayout::new().with("target_direction", 3);
         let full = body.proprio_layout().clone().then(&layout);
-        let reward = Arc::new(VelocityAlongTarget {
+        let pose = body.walking_pose().map(|(pose, weight)| PoseTerm {
+            joints: full.range("joint_angles").start,
+            pose: pose.to_vec(),
+            weight,
+        });
+        let reward = Arc::new(WalkReward {
             velocity: full.range("linear_velocity").start,
             target: full.range("target_direction").start,
+            pose,
         });
         Self { direction, layout, reward }
     }
@@ -53,13 +63,17 @@ impl Task for Walk {
         &self.layout
     }
 
-    fn observe(&self, body: &dyn Body, data: &Data, out: &mut [f64]) {
-        let r = body.root_rotation(data);
-        out[..3].copy_from_slice(&to_body_frame(&r, &self.direction.world_vector()));
+    fn new_goal(&self, _body: &dyn Body, _data: &Data, _achieved: usize, _rng: &mut ChaCha8Rng) -> Goal {
+        Goal::Direction(self.direction.world_vector())
     }
 
-    fn reward(&self) -> &dyn Reward {
-        self.reward.as_ref()
+    fn observe(&self, body: &dyn Body, data: &Data, goal: &Goal, out: &mut [f64]) {
+        let Goal::Direction(d) = goal else { panic!("walking needs a direction goal, got {goal:?}") };
+        out[..3].copy_from_slice(&to_body_frame(&body.root_rotation(data), d));
+    }
+
+    fn reward(&self, step: &StepView<'_>, _streak: &mut usize) -> Outcome {
+        Outcome { reward: self.reward.reward(step.obs, step.action, step.next_obs), achieved: false }
     }
 
     fn planner_reward(&self) -> Arc<dyn Reward> {
@@ -67,16 +81,30 @@ impl Task for Walk {
     }
 }
 
-/// `v · e_target`, both egocentric, read from the next observation.
-pub struct VelocityAlongTarget {
-    velocity: usize,
-    target: usize,
+/// `weight · (exp(-‖q − q_walk‖² / J) − 1)`: zero at the walking pose, at most `weight` below.
+struct PoseTerm {
+    joints: usize,
+    pose: Vec<f64>,
+    weight: f64,
 }
 
-impl Reward for VelocityAlongTarget {
+/// `v · e_target`, both egocentric, read from the next observation, plus the pose term.
+pub struct WalkReward {
+    velocity: usize,
+    target: usize,
+    pose: Option<PoseTerm>,
+}
+
+impl Reward for WalkReward {
     fn reward(&self, _obs: &[f64], _action: &[f64], next_obs: &[f64]) -> f64 {
         let v = &next_obs[self.velocity..self.velocity + 3];
         let e = &next_obs[self.target..self.target + 3];
-        v[0] * e[0] + v[1] * e[1] + v[2] * e[2]
+        let speed = v[0] * e[0] + v[1] * e[1] + v[2] * e[2];
+        let pose = self.pose.as_ref().map_or(0.0, |p| {
+            let q = &next_obs[p.joints..p.joints + p.pose.len()];
+            let d2: f64 = q.iter().zip(&p.pose).map(|(a, b)| (a - b).powi(2)).sum();
+            p.weight * ((-d2 / p.pose.len() as f64).exp() - 1.0)
+        });
+        speed + pose
     }
 }

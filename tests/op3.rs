@@ -1,0 +1,91 @@
+//! The OP3 model: mass and standing height against the menagerie model it is
+//! built from, observation sizes, control timing and the fall detector.
+
+use std::sync::Arc;
+
+use mbrl_amortize::bodies::{op3::Op3, Body};
+use mbrl_amortize::env::Env;
+use mbrl_amortize::proposals::{Gaussian, Proposal};
+use mbrl_amortize::sim::Data;
+use mbrl_amortize::tasks;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// From mujoco_menagerie robotis_op3/op3.xml: the sum of its inertial masses,
+/// and its root and head heights standing on the `stand` joint angles
+/// (computed with the menagerie model, meshes stripped; assets/op3/NOTES.md).
+const MENAGERIE_MASS: f64 = 3.14747;
+const MENAGERIE_ROOT_Z_AFTER_2S: f64 = 0.2714;
+const MENAGERIE_HEAD_Z_AFTER_2S: f64 = 0.4668;
+
+#[test]
+fn mass_and_standing_height_match_the_menagerie_model() {
+    let op3 = Op3::load().unwrap();
+    let mass: f64 = op3.scene().body_mass().iter().sum();
+    assert!((mass - MENAGERIE_MASS).abs() < 1e-4, "mass {mass}");
+    let mut data = Data::new(op3.scene().clone());
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    op3.reset(&mut data, &mut rng);
+    data.reset_keyframe(0).unwrap();
+    let ctrl = op3.standing_pose().to_vec();
+    let steps = (2.0 / op3.control_dt()).round() as usize;
+    for _ in 0..steps {
+        mbrl_amortize::sim::control_step(&mut data, &ctrl, op3.substeps());
+    }
+    data.kinematics();
+    let head = op3.scene().name_to_id(mujoco_rs::prelude::MjtObjBase::mjOBJ_SITE, "head").unwrap();
+    let (root_z, head_z) = (data.qpos()[2], data.site_xpos()[head][2]);
+    assert!((root_z - MENAGERIE_ROOT_Z_AFTER_2S).abs() < 0.002, "root z {root_z}");
+    assert!((head_z - MENAGERIE_HEAD_Z_AFTER_2S).abs() < 0.002, "head z {head_z}");
+    assert!(!op3.has_fallen(&data));
+}
+
+#[test]
+fn observation_sizes_and_timing() {
+    let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
+    assert_eq!(body.proprio_layout().len(), 64, "the paper's OP3 proprioception is 64-d");
+    assert_eq!(body.action_len(), 20);
+    assert!((body.control_dt() - 0.03).abs() < 1e-12);
+    let walk = tasks::make("walk_forward", body.as_ref()).unwrap();
+    assert_eq!(body.proprio_layout().len() + walk.layout().len(), 67);
+    let gttp = tasks::make("gttp", body.as_ref()).unwrap();
+    // 20 joints + root 3 + 21 bodies (torso and 20 links) x (3 + 4); the paper's is 163.
+    assert_eq!(gttp.layout().len(), 20 + 3 + 21 * 7);
+}
+
+#[test]
+fn fall_detector() {
+    let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
+    let task = tasks::make("walk_forward", body.as_ref()).unwrap();
+    let mut env = Env::new(body.clone(), task);
+    // Holding the standing pose: no fall for 3 s.
+    env.reset(0);
+    let stand = Op3::load().unwrap().standing_pose().to_vec();
+    for _ in 0..100 {
+        assert!(!env.step(&stand).terminated, "fell while standing");
+    }
+    // Random position targets (the Gaussian proposal, std 1): it falls, and the episode ends.
+    env.reset(1);
+    let g = Gaussian::new(1.0, body.ctrl_range());
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut a = vec![0.0; 20];
+    let mut fell_at = None;
+    for t in 0..300 {
+        g.sample(env.obs(), &mut rng, &mut a);
+        if env.step(&a).terminated {
+            fell_at = Some(t);
+            break;
+        }
+    }
+    let t = fell_at.expect("random targets never made the OP3 fall");
+    assert!(body.has_fallen(env.data()));
+    assert!(t < 200, "took {t} steps to fall");
+    // A body lying on its back is fallen.
+    let mut data = Data::new(body.scene().clone());
+    data.reset_keyframe(0).unwrap();
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    data.qpos_mut()[3..7].copy_from_slice(&[s, 0.0, s, 0.0]);
+    data.qpos_mut()[2] = 0.1;
+    data.forward();
+    assert!(body.has_fallen(&data));
+}
