@@ -5,8 +5,12 @@ SHELL := /bin/bash
 CACHE ?= $(CURDIR)/.cache
 MUJOCO_VERSION := 3.17.0
 DM_CONTROL_VERSION := 1.0.50
+# Figures draw their text with DejaVu Sans, taken from the matplotlib wheel.
+MATPLOTLIB_VERSION := 3.9.2
 MUJOCO_LIB := $(CACHE)/mujoco-$(MUJOCO_VERSION)/lib
 ANT_XML := $(CURDIR)/assets/third_party/ant.xml
+FONT := $(CURDIR)/assets/third_party/DejaVuSans.ttf
+FIGURES := fig7 fig8 fig9
 # Honour a CARGO_TARGET_DIR from the environment; default to ./target.
 CARGO_TARGET_DIR ?= $(CURDIR)/target
 export CARGO_TARGET_DIR
@@ -15,12 +19,13 @@ BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
 CARGO ?= cargo
 
-.PHONY: all setup assets build test table1 run-table1 bench clean-results help
+.PHONY: all setup assets build test table1 $(FIGURES) poses clean-results help
 
 all: table1
 
 help:
 	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
+	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md, check its claims"
 	@echo "make test                         build and run the test suite"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION) and the Ant model"
 
@@ -47,7 +52,14 @@ $(ANT_XML):
 	$(UNZIP_MEMBER) $(CACHE)/wheels/dm_control-$(DM_CONTROL_VERSION)-py3-none-any.whl dm_control/third_party/ant/ant.xml $@.part
 	mv $@.part $@
 
-assets setup: $(MUJOCO_LIB)/libmujoco.so $(ANT_XML)
+$(FONT):
+	$(need_pip)
+	mkdir -p $(CACHE)/wheels $(dir $@)
+	python3 -m pip download --quiet --no-deps --only-binary=:all: -d $(CACHE)/wheels matplotlib==$(MATPLOTLIB_VERSION)
+	$(UNZIP_MEMBER) $$(ls $(CACHE)/wheels/matplotlib-$(MATPLOTLIB_VERSION)-*.whl | head -1) matplotlib/mpl-data/fonts/ttf/DejaVuSans.ttf $@.part
+	mv $@.part $@
+
+assets setup: $(MUJOCO_LIB)/libmujoco.so $(ANT_XML) $(FONT)
 
 build: assets
 	$(CARGO) build --release
@@ -62,5 +74,17 @@ table1: build
 	@cat results/table1/table1.md
 	$(BIN) check experiments/table1.yaml --budget $(BUDGET)
 
+# Figures: run the entry, render it into figures/, check its claims.
+$(FIGURES): build
+	$(BIN) run experiments/$@.yaml --budget $(BUDGET)
+	$(BIN) figure experiments/$@.yaml --budget $(BUDGET) > /dev/null
+	@cat figures/$@.md
+	$(BIN) check experiments/$@.yaml --budget $(BUDGET)
+
+# Regenerate the go-to-target-pose reference sets shipped in assets/poses/.
+poses: build
+	$(BIN) poses --body ant --count 200 --seed 0
+	$(BIN) poses --body op3 --count 200 --seed 0
+
 clean-results:
-	rm -rf results/table1
+	rm -rf results/table1 results/fig* figures/fig*

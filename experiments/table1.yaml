@@ -158,12 +158,12 @@ budgets:
     sweep: {horizon: [30], samples: [2000]}
   small:
     description: >-
-      A few minutes on 2 cores: Ant walking only, H = 10, S = 100, one
+      A few minutes on 2 cores: all six columns, H = 10, S = 100, one
       setting per planner (SMC tau = 0.1; CEM E = 0.3, I = 2,
-      sigma_init = 0.5), 8 episodes of 200 steps (4 s of simulated time).
-    episodes: 8
-    episode_length: 200
-    columns: [ant_walk_forward, ant_walk_backward]
+      sigma_init = 0.5), 6 episodes of at most 150 steps (3 s of simulated
+      time on the Ant, 4.5 s on the OP3; an OP3 episode ends when it falls).
+    episodes: 6
+    episode_length: 150
     sweep:
       horizon: [10]
       samples: [100]
@@ -188,3 +188,15 @@ claims:
     columns: [ant_walk_forward, ant_walk_backward]
     min_gap_per_step: 0.1
     min_z: 3.0
+  - id: C1-op3
+    text: >-
+      With a Gaussian proposal, planning with the ground truth does not help
+      on the OP3: both planners stay far below the near-optimal agent on all
+      three OP3 tasks (paper: at most 13 vs 480-730). Here: at most a quarter
+      of the near-optimal return per step (the paper's returns taken over
+      1000-step episodes).
+    kind: below_near_optimal
+    rows: [gt_cem_gaussian, gt_smc_gaussian]
+    columns: [op3_walk_forward, op3_walk_backward, op3_gttp]
+    max_fraction: 0.25
+    paper_episode_length: 1000

@@ -9,13 +9,18 @@ use sha2::{Digest, Sha256};
 
 use crate::Error;
 
-/// One table of the paper, declared in YAML (see `experiments/table1.yaml`).
+/// One table or figure of the paper, declared in YAML (see `experiments/`).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Entry {
     /// Short id, also the results folder name.
     pub entry: String,
     pub title: String,
+    /// A table (rows x columns) or a figure (series over an x hyper-parameter).
+    #[serde(default)]
+    pub kind: EntryKind,
+    /// Axes of a figure entry.
+    pub figure: Option<FigureSpec>,
     /// Base seed of every job.
     #[serde(default)]
     pub seed: u64,
@@ -28,6 +33,72 @@ pub struct Entry {
     pub claims: Vec<Claim>,
     #[serde(skip)]
     pub source: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum EntryKind {
+    #[default]
+    Table,
+    Figure,
+}
+
+/// A swept integer hyper-parameter a figure can use as its x axis or series.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Param {
+    Samples,
+    Horizon,
+}
+
+impl Param {
+    pub fn value(self, p: &Params) -> Option<i64> {
+        match self {
+            Param::Samples => p.samples.map(|v| v as i64),
+            Param::Horizon => p.horizon.map(|v| v as i64),
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Param::Samples => "number of samples S",
+            Param::Horizon => "horizon H",
+        }
+    }
+}
+
+/// What a figure plots per panel (one panel per column and metric).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureSpec {
+    pub x: Param,
+    #[serde(default = "yes")]
+    pub log_x: bool,
+    /// One line per value of this hyper-parameter (else one per row).
+    pub series_by: Option<Param>,
+    /// `return` and/or `targets` (targets reached per episode).
+    pub metrics: Vec<Metric>,
+    /// Dashed reference line per column: the paper's best agent ...
+    #[serde(default)]
+    pub best_agent: BTreeMap<String, f64>,
+    /// ... over episodes of this many steps; drawn scaled to the budget's length.
+    #[serde(default = "thousand")]
+    pub paper_episode_length: f64,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn thousand() -> f64 {
+    1000.0
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    Return,
+    Targets,
 }
 
 /// A task column: a body and a task.
@@ -134,21 +205,32 @@ pub struct Claim {
     pub id: String,
     pub text: String,
     pub kind: ClaimKind,
-    /// Rows that must each beat `baseline` in every one of `columns`.
+    /// Rows the claim is about, in every one of `columns`.
     pub rows: Vec<String>,
-    pub baseline: String,
     pub columns: Vec<String>,
-    /// Least gap in return per environment step.
-    pub min_gap_per_step: f64,
-    /// Least gap in combined standard errors.
-    pub min_z: f64,
+    /// `beats`: the row every one of `rows` must beat.
+    pub baseline: Option<String>,
+    /// `beats`, `increases`: least gap in return per (nominal) episode step.
+    pub min_gap_per_step: Option<f64>,
+    /// `beats`, `increases`: least gap in combined standard errors.
+    pub min_z: Option<f64>,
+    /// `below_near_optimal`: most return per step, as a fraction of the
+    /// paper's near-optimal return per step.
+    pub max_fraction: Option<f64>,
+    /// `below_near_optimal`: steps the paper's near-optimal return is over.
+    pub paper_episode_length: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum ClaimKind {
-    /// Every row beats the baseline by at least `min_gap_per_step` and `min_z`.
+    /// Every row beats `baseline` by at least `min_gap_per_step` and `min_z`.
     Beats,
+    /// Every row stays below `max_fraction` of the column's near-optimal return.
+    BelowNearOptimal,
+    /// In a figure, every row's return at the largest x beats its return at
+    /// the smallest x by at least `min_gap_per_step` and `min_z`.
+    Increases,
 }
 
 /// The resolved hyper-parameters of one job; fields a planner does not use are `None`.
@@ -253,8 +335,36 @@ impl Entry {
                 }
             }
         }
+        if self.kind == EntryKind::Figure && self.figure.is_none() {
+            return Err("figure: missing (fix: a figure entry needs `figure: {x: samples, metrics: [return]}`)".into());
+        }
         for (i, claim) in self.claims.iter().enumerate() {
-            for r in claim.rows.iter().chain(std::iter::once(&claim.baseline)) {
+            let need = |field: &str, present: bool| {
+                if present {
+                    Ok(())
+                } else {
+                    Err(format!("claims[{i}].{field}: missing; a `{:?}` claim needs it", claim.kind))
+                }
+            };
+            match claim.kind {
+                ClaimKind::Beats => {
+                    need("baseline", claim.baseline.is_some())?;
+                    need("min_gap_per_step", claim.min_gap_per_step.is_some())?;
+                    need("min_z", claim.min_z.is_some())?;
+                }
+                ClaimKind::Increases => {
+                    need("min_gap_per_step", claim.min_gap_per_step.is_some())?;
+                    need("min_z", claim.min_z.is_some())?;
+                    if self.figure.is_none() {
+                        return Err(format!("claims[{i}]: an `increases` claim needs a figure entry (with an x axis)"));
+                    }
+                }
+                ClaimKind::BelowNearOptimal => {
+                    need("max_fraction", claim.max_fraction.is_some())?;
+                    need("paper_episode_length", claim.paper_episode_length.is_some())?;
+                }
+            }
+            for r in claim.rows.iter().chain(claim.baseline.iter()) {
                 if !row_ids.contains(&r.as_str()) {
                     return Err(format!("claims[{i}] ({}): no row `{r}` (rows: {row_ids:?})", claim.id));
                 }

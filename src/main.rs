@@ -41,6 +41,14 @@ enum Command {
         #[arg(long, default_value = "small")]
         budget: String,
     },
+    /// Render a figure entry (PNG, SVG and its numbers as Markdown) into `figures/`.
+    Figure {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+    },
     /// Check the entry's claims; exits non-zero when one fails.
     Check {
         catalogue: PathBuf,
@@ -115,6 +123,14 @@ fn real_main() -> Result<ExitCode> {
             std::fs::write(dir.join(format!("{}.tex", entry.entry)), report::latex_table(&entry, &budget, &records))?;
             println!("{md}");
             eprintln!("wrote {}", dir.join(format!("{}.md", entry.entry)).display());
+        }
+        Command::Figure { catalogue, budget, out } => {
+            let entry = Entry::load(&catalogue)?;
+            entry.budget(&budget)?;
+            let records = runner::load_results(&entry, &budget, &cli.results)?;
+            let md = report::render_figure(&entry, &budget, &records, &out)?;
+            println!("{md}");
+            eprintln!("wrote {}/{}.png, .svg and .md", out.display(), entry.entry);
         }
         Command::Check { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;

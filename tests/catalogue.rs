@@ -19,8 +19,8 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     assert_eq!(entry.columns.len(), 6);
     assert_eq!(entry.rows.len(), 10);
     let small = entry.expand("small").unwrap();
-    // Three Gaussian-proposal rows on the two Ant walking columns, one setting each.
-    assert_eq!(small.len(), 6);
+    // The three Gaussian-proposal rows on all six columns, one setting each.
+    assert_eq!(small.len(), 18);
     let paper = entry.expand("paper").unwrap();
     // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72.
     assert_eq!(paper.len(), 6 * (3 + 9 + 72));
@@ -36,8 +36,8 @@ fn unknown_key_is_named() {
 
 #[test]
 fn wrong_type_is_named() {
-    assert!(GOOD.contains("episode_length: 200"));
-    let text = GOOD.replace("episode_length: 200", "episode_length: many");
+    assert!(GOOD.contains("episode_length: 150"));
+    let text = GOOD.replace("episode_length: 150", "episode_length: many");
     let e = error_of(&text);
     assert!(e.contains("experiments/broken.yaml") && e.contains("budgets.small.episode_length"), "{e}");
 }

@@ -83,7 +83,7 @@ fn gttp_env(body: Arc<dyn Body>) -> Env {
 }
 
 #[test]
-fn planner_reward_reads_only_the_relative_root_and_joint_observations() {
+fn planner_reward_reads_only_the_relative_root_and_body_observations() {
     for (body, scale) in [(ant(), 4.0), (op3(), 1.0)] {
         let mut env = gttp_env(body.clone());
         env.reset(2);
@@ -94,21 +94,24 @@ fn planner_reward_reads_only_the_relative_root_and_joint_observations() {
         // Perturbing every other group leaves it unchanged.
         let mut noisy = obs.clone();
         for g in layout.groups() {
-            if g.name != "relative_root_position" && g.name != "relative_joint_angles" {
+            if g.name != "relative_root_position" && g.name != "relative_body_positions" {
                 for v in &mut noisy[g.offset..g.offset + g.len] {
                     *v += 0.37;
                 }
             }
         }
         assert_eq!(reward.reward(&obs, &[], &noisy), base, "{}", body.name());
-        // Hand-computed eq. 15/16 at d_root = 2 and all joints 0.1 off.
+        // Hand-computed eq. 15/16 at d_root = 2 and every body 0.1 m off along each axis:
+        // ‖p − p_ref‖² = 3 B · 0.01 over J joints.
         let mut probe = obs.clone();
         let root = layout.range("relative_root_position");
         probe[root.clone()].copy_from_slice(&[2.0, 0.0, 0.0]);
-        let joints = layout.range("relative_joint_angles");
-        probe[joints.clone()].iter_mut().for_each(|v| *v = 0.1);
+        let bodies = layout.range("relative_body_positions");
+        probe[bodies.clone()].iter_mut().for_each(|v| *v = 0.1);
         let (d, s) = (2.0f64, scale);
-        let want = 0.5 * (0.9 * (-d / s).exp() + 0.1 * (-d / (10.0 * s)).exp()) * 0.6 * (-2.0f64 * 0.01).exp()
+        let dp = bodies.len() as f64 * 0.01;
+        let j = body.joint_qpos().len() as f64;
+        let want = 0.5 * (0.9 * (-d / s).exp() + 0.1 * (-d / (10.0 * s)).exp()) * 0.6 * (-2.0 * dp / j).exp()
             + 0.5 * (-d / (10.0 * s)).exp();
         let got = reward.reward(&obs, &[], &probe);
         assert!((got - want).abs() < 1e-12, "{}: {got} vs {want}", body.name());

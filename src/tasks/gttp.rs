@@ -149,8 +149,9 @@ impl Gttp {
             .with("relative_body_orientations", 4 * bodies);
         let full = body.proprio_layout().clone().then(&layout);
         let planner_reward = Arc::new(PlannerReward {
-            joints: full.range("relative_joint_angles"),
+            bodies: full.range("relative_body_positions"),
             root: full.range("relative_root_position").start,
+            joints: body.joint_qpos().len(),
             scale: params.planner_scale,
         });
         Ok(Self { params, poses, layout, planner_reward })
@@ -233,12 +234,15 @@ impl Task for Gttp {
         Goal::Pose(Arc::new(TargetPose::from_qpos(body, &target, index)))
     }
 
+    /// Relative joint angles `q_ref − q`; the target root relative to the
+    /// agent's root; per pose body, the displacement from the agent's body to
+    /// the target's, in the agent's root frame, and the rotation from the
+    /// agent's body orientation to the target's (`q⁻¹ q_ref`).
     fn observe(&self, body: &dyn Body, data: &Data, goal: &Goal, out: &mut [f64]) {
         let Goal::Pose(t) = goal else { panic!("go-to-target-pose needs a pose goal, got {goal:?}") };
         let qpos = data.qpos();
         let r = body.root_rotation(data);
         let root = &qpos[0..3];
-        let inv = quat_conj(&qpos[3..7]);
         let mut k = 0;
         let mut put = |vals: &[f64]| {
             out[k..k + vals.len()].copy_from_slice(vals);
@@ -248,11 +252,11 @@ impl Task for Gttp {
             put(&[q - qpos[a]]);
         }
         put(&to_body_frame(&r, &sub(&t.root_pos, root)));
-        for p in &t.body_pos {
-            put(&to_body_frame(&r, &sub(p, root)));
+        for (&b, p) in body.pose_bodies().iter().zip(&t.body_pos) {
+            put(&to_body_frame(&r, &sub(p, &data.xpos()[b])));
         }
-        for q in &t.body_quat {
-            put(&quat_mul(&inv, q));
+        for (&b, q) in body.pose_bodies().iter().zip(&t.body_quat) {
+            put(&quat_mul(&quat_conj(&data.xquat()[b]), q));
         }
     }
 
@@ -277,11 +281,13 @@ fn wrap(angle: f64) -> f64 {
 }
 
 /// Eqs. 15 (OP3, scale 1) and 16 (Ant, scale 4), from the next observation:
-/// `d_root` is the norm of the relative root position, and the joint term
-/// uses the relative joint angles.
+/// `d_root` is the norm of the relative root position, and `‖p − p_ref‖²` the
+/// summed squared displacements of the pose bodies (the relative body
+/// positions), divided by the number of joints `J`.
 pub struct PlannerReward {
-    joints: std::ops::Range<usize>,
+    bodies: std::ops::Range<usize>,
     root: usize,
+    joints: usize,
     scale: f64,
 }
 
@@ -289,9 +295,8 @@ impl Reward for PlannerReward {
     fn reward(&self, _obs: &[f64], _action: &[f64], next_obs: &[f64]) -> f64 {
         let rel = &next_obs[self.root..self.root + 3];
         let d = (rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]).sqrt();
-        let dq = &next_obs[self.joints.clone()];
-        let j = dq.len() as f64;
-        let joint_term = 0.6 * (-2.0 * dq.iter().map(|v| v * v).sum::<f64>() / j).exp();
+        let dp: f64 = next_obs[self.bodies.clone()].iter().map(|v| v * v).sum();
+        let joint_term = 0.6 * (-2.0 * dp / self.joints as f64).exp();
         let s = self.scale;
         0.5 * (0.9 * (-d / s).exp() + 0.1 * (-d / (10.0 * s)).exp()) * joint_term + 0.5 * (-d / (10.0 * s)).exp()
     }

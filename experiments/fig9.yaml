@@ -1,0 +1,45 @@
+# Figure 9: SMC planning with the ground-truth model on OP3 go-to-target-pose
+# (temperature 0.01): return and targets reached against the number of samples
+# (up to 25,600), one line per horizon.
+entry: fig9
+title: SMC with the ground-truth model vs samples and horizon, OP3 GTTP (tau = 0.01)
+kind: figure
+seed: 0
+figure:
+  x: samples
+  log_x: true
+  series_by: horizon
+  metrics: [return, targets]
+  best_agent: {op3_gttp: 730}
+
+columns:
+  - {id: op3_gttp, label: OP3 go-to-target-pose, body: op3, task: gttp, near_optimal: 730}
+
+rows:
+  - {id: gt_smc_gaussian, label: "SMC + Gaussian proposal", model: ground_truth, planner: smc, proposal: gaussian}
+  - {id: gt_smc_pretrained, label: "SMC + pre-trained proposal", model: ground_truth, planner: smc, proposal: pretrained, needs: [pretrained_proposal]}
+  - {id: gaussian, label: "Gaussian proposal", model: none, planner: none, proposal: gaussian}
+  - {id: pretrained, label: "pre-trained proposal", model: none, planner: none, proposal: pretrained, needs: [pretrained_proposal]}
+
+sweep:
+  horizon: [10, 20, 30]
+  samples: [100, 400, 1600, 6400, 25600]
+  proposal_std: [1.0]
+  temperature: [0.01]
+
+budgets:
+  paper:
+    description: >-
+      Samples from 100 to 25,600 at horizons 10, 20 and 30, 100 episodes of
+      1000 steps (an episode ends when the OP3 falls).
+    episodes: 100
+    episode_length: 1000
+  small:
+    description: >-
+      H = 5 and 10, S from 25 to 400, 3 episodes of at most 150 steps: a few
+      minutes on 2 cores.
+    episodes: 3
+    episode_length: 150
+    sweep:
+      horizon: [5, 10]
+      samples: [25, 100, 400]

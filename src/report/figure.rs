@@ -1,0 +1,284 @@
+//! Figures (Figs. 7-9 style): a metric against a swept hyper-parameter, one
+//! panel per column and metric, ±1 s.e. error bars, proposal-alone baselines
+//! as horizontal lines and the paper's best agent as a dashed line. Written as
+//! PNG and SVG, with the numbers beside them as Markdown.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::{best_cells_by, Cell, CellKey};
+use crate::catalogue::{Entry, FigureSpec, Metric, PlannerKind};
+use crate::runner::EpisodeRecord;
+use crate::Error;
+
+/// Where `make assets` puts the font text is drawn with (from the matplotlib wheel).
+pub fn font_path() -> PathBuf {
+    crate::asset_dir().join("third_party/DejaVuSans.ttf")
+}
+
+static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+
+fn register_font() -> Result<(), Error> {
+    FONT.get_or_init(|| {
+        let path = font_path();
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e} (run `make assets`)", path.display()))?;
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| format!("{}: not a usable font", path.display()))
+    })
+    .clone()
+    .map_err(Error::Results)
+}
+
+/// One drawn line: label, points (x, mean, se), or a constant level.
+struct Series {
+    label: String,
+    points: Vec<(f64, f64, f64)>,
+    color: RGBColor,
+}
+
+struct Panel {
+    title: String,
+    y_label: String,
+    series: Vec<Series>,
+    baselines: Vec<(String, f64, RGBColor)>,
+    /// The paper's best-agent return scaled to this budget's episode length, and that length.
+    best_agent: Option<(f64, usize)>,
+    unavailable: Vec<String>,
+}
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+fn metric_of(m: Metric, c: &Cell) -> (f64, f64) {
+    match m {
+        Metric::Return => (c.mean, c.se),
+        Metric::Targets => (c.targets_mean, c.targets_se),
+    }
+}
+
+fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], steps: usize, cells: &BTreeMap<CellKey, Cell>) -> Vec<Panel> {
+    let scale = steps as f64 / spec.paper_episode_length;
+    let mut out = vec![];
+    for &metric in &spec.metrics {
+        for col in columns {
+            let label = entry.column(col).map_or(col.clone(), |c| c.label.clone());
+            let mut panel = Panel {
+                title: label,
+                y_label: match metric {
+                    Metric::Return => "episode return".into(),
+                    Metric::Targets => "targets reached per episode".into(),
+                },
+                series: vec![],
+                baselines: vec![],
+                best_agent: (metric == Metric::Return)
+                    .then(|| spec.best_agent.get(col).map(|v| (v * scale, steps)))
+                    .flatten(),
+                unavailable: vec![],
+            };
+            for (i, row) in entry.rows.iter().enumerate() {
+                let color = COLORS[i % COLORS.len()];
+                let name = row.label.clone().unwrap_or_else(|| row.id.clone());
+                let needs = Entry::row_needs(row);
+                if !needs.is_empty() {
+                    panel.unavailable.push(format!("{name} (needs {})", needs.join(" + ")));
+                    continue;
+                }
+                let mine: Vec<(&CellKey, &Cell)> = cells.iter().filter(|(k, _)| &k.row == &row.id && &k.column == col).collect();
+                if row.planner == PlannerKind::None {
+                    if let Some((_, c)) = mine.iter().max_by(|a, b| a.1.mean.total_cmp(&b.1.mean)) {
+                        panel.baselines.push((format!("{name} (no planning)"), metric_of(metric, c).0, color));
+                    }
+                    continue;
+                }
+                let mut by_series: BTreeMap<Option<i64>, Vec<(f64, f64, f64)>> = BTreeMap::new();
+                for (k, c) in mine {
+                    if let Some(x) = k.x {
+                        let (m, se) = metric_of(metric, c);
+                        by_series.entry(k.series).or_default().push((x as f64, m, se));
+                    }
+                }
+                let n = by_series.len();
+                for (j, (s, points)) in by_series.into_iter().enumerate() {
+                    let label = match (s, spec.series_by) {
+                        (Some(v), Some(p)) if n > 0 => format!("{name}, {} = {v}", short(p.label())),
+                        _ => name.clone(),
+                    };
+                    let color = if n > 1 { COLORS[(i + j) % COLORS.len()] } else { color };
+                    panel.series.push(Series { label, points, color });
+                }
+            }
+            out.push(panel);
+        }
+    }
+    out
+}
+
+fn short(label: &str) -> &str {
+    label.rsplit(' ').next().unwrap_or(label)
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, spec: &FigureSpec, title: &str, panels: &[Panel], cols: usize) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
+    let rows = panels.len().div_ceil(cols);
+    let areas = root.split_evenly((rows, cols));
+    let xs: Vec<f64> = panels.iter().flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))).collect();
+    let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let (x_lo, x_hi) = if xs.is_empty() { (1.0, 10.0) } else if spec.log_x { (x_lo / 1.5, x_hi * 1.5) } else { (x_lo - 1.0, x_hi + 1.0) };
+    for (area, panel) in areas.iter().zip(panels) {
+        let mut ys: Vec<f64> = panel.series.iter().flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])).collect();
+        ys.extend(panel.baselines.iter().map(|b| b.1));
+        ys.extend(panel.best_agent.map(|b| b.0));
+        let (mut lo, mut hi) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 1.0);
+        }
+        let pad = ((hi - lo) * 0.08).max(1e-3);
+        // Headroom above the data for the legend.
+        let hi = hi + (hi - lo) * 0.45;
+        let y_decimals = if hi - lo < 5.0 { 2 } else { 0 };
+        let mut builder = ChartBuilder::on(area);
+        builder.caption(panel.title.as_str(), ("sans-serif", 15)).margin(10).x_label_area_size(35).y_label_area_size(55);
+        macro_rules! plot {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(spec.x.label())
+                    .y_desc(panel.y_label.as_str())
+                    .x_label_formatter(&|x| format!("{x:.0}"))
+                    .y_label_formatter(&|y| format!("{y:.y_decimals$}"))
+                    .label_style(("sans-serif", 12))
+                    .draw()
+                    .map_err(err)?;
+                for s in &panel.series {
+                    let color = s.color;
+                    chart
+                        .draw_series(LineSeries::new(s.points.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
+                        .map_err(err)?
+                        .label(s.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                    chart
+                        .draw_series(s.points.iter().map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, color.filled(), 8)))
+                        .map_err(err)?;
+                }
+                for (label, y, color) in &panel.baselines {
+                    let (color, y) = (*color, *y);
+                    chart
+                        .draw_series(LineSeries::new(vec![(x_lo, y), (x_hi, y)], color.stroke_width(1)))
+                        .map_err(err)?
+                        .label(label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(1)));
+                }
+                for name in &panel.unavailable {
+                    chart
+                        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                        .map_err(err)?
+                        .label(format!("{name}: not yet available"))
+                        .legend(|(x, y)| Cross::new((x + 9, y), 3, RGBColor(150, 150, 150).stroke_width(1)));
+                }
+                if let Some((y, steps)) = panel.best_agent {
+                    // Dashes drawn as short segments along the x range.
+                    let n = 40;
+                    let segs: Vec<Vec<(f64, f64)>> = (0..n)
+                        .filter(|i| i % 2 == 0)
+                        .map(|i| {
+                            let at = |k: usize| {
+                                let t = k as f64 / n as f64;
+                                if spec.log_x { x_lo * (x_hi / x_lo).powf(t) } else { x_lo + (x_hi - x_lo) * t }
+                            };
+                            vec![(at(i), y), (at(i + 1), y)]
+                        })
+                        .collect();
+                    chart
+                        .draw_series(segs.into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(1))))
+                        .map_err(err)?
+                        .label(format!("best agent (paper), scaled to {steps} steps"))
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 6, y), (x + 9, y), (x + 15, y)], BLACK.stroke_width(1)));
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 11))
+                    .position(SeriesLabelPosition::UpperLeft)
+                    .draw()
+                    .map_err(err)?;
+            }};
+        }
+        if spec.log_x {
+            plot!(builder.build_cartesian_2d((x_lo..x_hi).log_scale(), (lo - pad)..(hi + pad)).map_err(err)?);
+        } else {
+            plot!(builder.build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad)).map_err(err)?);
+        }
+    }
+    root.present().map_err(err)
+}
+
+/// Renders a figure entry from its results into `<dir>/<entry>.png`, `.svg`
+/// and `.md` (the numbers); returns the Markdown.
+pub fn render_figure(entry: &Entry, budget: &str, records: &[EpisodeRecord], dir: &Path) -> Result<String, Error> {
+    let spec = entry.figure.as_ref().ok_or_else(|| Error::Results(format!("{} is not a figure entry", entry.entry)))?;
+    register_font()?;
+    let b = entry.budget(budget)?;
+    let columns: Vec<String> = entry.budget_columns(b).iter().map(|c| c.id.clone()).collect();
+    let cells = best_cells_by(records, Some(spec.x), spec.series_by);
+    let panels = panels(entry, spec, &columns, b.episode_length as usize, &cells);
+    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    let cols = columns.len().max(1);
+    let rows = panels.len().div_ceil(cols);
+    let size = (520 * cols as u32, 400 * rows as u32 + 40);
+    let title = format!("{}: {} (budget {budget})", entry.entry, entry.title);
+    let png = dir.join(format!("{}.png", entry.entry));
+    let svg = dir.join(format!("{}.svg", entry.entry));
+    draw(BitMapBackend::new(&png, size).into_drawing_area(), spec, &title, &panels, cols)
+        .map_err(|e| Error::Results(format!("{}: {e}", png.display())))?;
+    draw(SVGBackend::new(&svg, size).into_drawing_area(), spec, &title, &panels, cols)
+        .map_err(|e| Error::Results(format!("{}: {e}", svg.display())))?;
+
+    let mut md = format!("# {} — {}\n\nBudget `{budget}`: {}\n\n", entry.entry, entry.title, b.description);
+    let _ = writeln!(md, "| column | row | {} | series | return (mean ± s.e.) | targets / episode | episodes reaching a target | episodes |", spec.x.label());
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for (k, c) in &cells {
+        let x = k.x.map_or("–".into(), |v| v.to_string());
+        let s = k.series.map_or("–".into(), |v| v.to_string());
+        let _ = writeln!(
+            md,
+            "| {} | {} | {x} | {s} | {:.1} ± {:.1} | {:.2} ± {:.2} | {:.0} % | {} |",
+            k.column,
+            k.row,
+            c.mean,
+            c.se,
+            c.targets_mean,
+            c.targets_se,
+            100.0 * c.reached_fraction,
+            c.episodes
+        );
+    }
+    for p in panels.iter().take(columns.len()) {
+        if !p.unavailable.is_empty() {
+            let _ = writeln!(md, "\n{}: not yet available: {}.", p.title, p.unavailable.join("; "));
+        }
+        if let Some((y, steps)) = p.best_agent {
+            let _ = writeln!(md, "\n{}: the paper's best agent, scaled to {steps} steps: {y:.0}.", p.title);
+        }
+    }
+    std::fs::write(dir.join(format!("{}.md", entry.entry)), &md).map_err(|e| Error::Results(e.to_string()))?;
+    Ok(md)
+}

@@ -1,0 +1,121 @@
+//! Reading the results store into tables (Markdown, LaTeX), figures (PNG,
+//! SVG) and claim checks. The report knows results, not planners.
+
+pub mod claims;
+pub mod figure;
+pub mod table;
+
+pub use claims::{check_claims, claims_markdown, ClaimResult, Verdict};
+pub use figure::render_figure;
+pub use table::{latex_table, markdown_table};
+
+use std::collections::BTreeMap;
+
+use crate::catalogue::Param;
+use crate::runner::EpisodeRecord;
+
+/// Statistics of one job's episodes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cell {
+    pub job_id: String,
+    pub mean: f64,
+    pub se: f64,
+    pub episodes: usize,
+    /// The job's nominal episode length (episodes may end earlier on a fall).
+    pub episode_length: usize,
+    pub warnings: u64,
+    /// Targets reached per episode, mean and s.e.
+    pub targets_mean: f64,
+    pub targets_se: f64,
+    /// Fraction of episodes that reached at least one target.
+    pub reached_fraction: f64,
+    /// Hyper-parameters of the best setting, as `key=value` text.
+    pub setting: String,
+}
+
+/// Where a cell sits: its row and column, and for figures its x value and series.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct CellKey {
+    pub row: String,
+    pub column: String,
+    pub x: Option<i64>,
+    pub series: Option<i64>,
+}
+
+/// Mean and standard error (sample std / sqrt(n); 0 for one value).
+pub fn mean_se(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    if values.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+fn setting_text(r: &EpisodeRecord) -> String {
+    let p = &r.job.params;
+    let mut parts = vec![format!("σ={}", p.proposal_std)];
+    let mut opt = |k: &str, v: Option<String>| {
+        if let Some(v) = v {
+            parts.push(format!("{k}={v}"));
+        }
+    };
+    opt("H", p.horizon.map(|v| v.to_string()));
+    opt("S", p.samples.map(|v| v.to_string()));
+    opt("τ", p.temperature.map(|v| v.to_string()));
+    opt("E", p.elite_fraction.map(|v| v.to_string()));
+    opt("I", p.iterations.map(|v| v.to_string()));
+    opt("σ_init", p.init_std.map(|v| v.to_string()));
+    parts.join(" ")
+}
+
+fn cell_of(id: &str, rs: &[&EpisodeRecord]) -> Cell {
+    let returns: Vec<f64> = rs.iter().map(|r| r.ret).collect();
+    let targets: Vec<f64> = rs.iter().map(|r| r.targets as f64).collect();
+    let (mean, se) = mean_se(&returns);
+    let (targets_mean, targets_se) = mean_se(&targets);
+    let first = rs[0];
+    Cell {
+        job_id: id.to_string(),
+        mean,
+        se,
+        episodes: rs.len(),
+        episode_length: first.job.episode_length,
+        warnings: rs.iter().map(|r| r.warnings).sum(),
+        targets_mean,
+        targets_se,
+        reached_fraction: rs.iter().filter(|r| r.targets > 0).count() as f64 / rs.len() as f64,
+        setting: setting_text(first),
+    }
+}
+
+/// The best setting of every cell, as the paper reports it: the job with the
+/// highest mean return over the sweep. With `x` (and `series`) given, the
+/// cells are split by that hyper-parameter's value, for figures.
+pub fn best_cells_by(records: &[EpisodeRecord], x: Option<Param>, series: Option<Param>) -> BTreeMap<CellKey, Cell> {
+    let mut by_job: BTreeMap<&str, Vec<&EpisodeRecord>> = BTreeMap::new();
+    for r in records {
+        by_job.entry(&r.job_id).or_default().push(r);
+    }
+    let mut best: BTreeMap<CellKey, Cell> = BTreeMap::new();
+    for (id, rs) in by_job {
+        let cell = cell_of(id, &rs);
+        let job = &rs[0].job;
+        let key = CellKey {
+            row: job.row.clone(),
+            column: job.column.clone(),
+            x: x.and_then(|p| p.value(&job.params)),
+            series: series.and_then(|p| p.value(&job.params)),
+        };
+        if best.get(&key).is_none_or(|b| cell.mean > b.mean) {
+            best.insert(key, cell);
+        }
+    }
+    best
+}
+
+/// The best setting of every (row, column) cell.
+pub fn best_cells(records: &[EpisodeRecord]) -> BTreeMap<(String, String), Cell> {
+    best_cells_by(records, None, None).into_iter().map(|(k, c)| ((k.row, k.column), c)).collect()
+}
