@@ -219,6 +219,9 @@ pub struct Claim {
     pub max_fraction: Option<f64>,
     /// `below_near_optimal`: steps the paper's near-optimal return is over.
     pub paper_episode_length: Option<f64>,
+    /// Budgets at which the claim is meaningful (all when absent); at others
+    /// `check` reports it as not runnable instead of failing it.
+    pub budgets: Option<Vec<String>>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -362,6 +365,11 @@ impl Entry {
                 ClaimKind::BelowNearOptimal => {
                     need("max_fraction", claim.max_fraction.is_some())?;
                     need("paper_episode_length", claim.paper_episode_length.is_some())?;
+                }
+            }
+            for (j, b) in claim.budgets.iter().flatten().enumerate() {
+                if !self.budgets.contains_key(b) {
+                    return Err(format!("claims[{i}].budgets[{j}]: no budget `{b}` (budgets: {:?})", self.budgets.keys().collect::<Vec<_>>()));
                 }
             }
             for r in claim.rows.iter().chain(claim.baseline.iter()) {

@@ -136,7 +136,7 @@ fn real_main() -> Result<ExitCode> {
             let entry = Entry::load(&catalogue)?;
             entry.budget(&budget)?;
             let records = runner::load_results(&entry, &budget, &cli.results)?;
-            let results = report::check_claims(&entry, &records);
+            let results = report::check_claims(&entry, &budget, &records);
             let md = report::claims_markdown(&entry, &budget, &results);
             let dir = cli.results.join(&entry.entry);
             std::fs::create_dir_all(&dir)?;

@@ -49,7 +49,7 @@ fn records(entry: &Entry, f: impl Fn(Option<usize>) -> f64) -> Vec<EpisodeRecord
 }
 
 fn verdicts(entry: &Entry, recs: &[EpisodeRecord]) -> Vec<Verdict> {
-    report::check_claims(entry, recs).into_iter().map(|r| r.verdict).collect()
+    report::check_claims(entry, "small", recs).into_iter().map(|r| r.verdict).collect()
 }
 
 #[test]

@@ -6,9 +6,9 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::Body;
+use super::{egocentric_proprio, Body};
 use crate::obs::ObsLayout;
-use crate::geometry::{to_body_frame, Vec3};
+use crate::geometry::Vec3;
 use crate::sim::{self, Data, Scene};
 use crate::Error;
 
@@ -143,29 +143,8 @@ impl Body for Ant {
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {
-        let qpos = data.qpos();
-        let qvel = data.qvel();
-        let r = self.root_rotation(data);
-        let mut k = 0;
-        let mut put = |vals: &[f64]| {
-            out[k..k + vals.len()].copy_from_slice(vals);
-            k += vals.len();
-        };
-        for &a in &self.joint_qpos {
-            put(&[qpos[a]]);
-        }
-        for &a in &self.joint_qvel {
-            put(&[qvel[a]]);
-        }
-        // Free joint: linear velocity is in the world frame, angular in the body frame.
-        put(&to_body_frame(&r, &qvel[0..3]));
-        put(&qvel[3..6]);
-        let torso = &qpos[0..3];
-        for toe in self.foot_geoms.iter().map(|&g| self.toe(data, g)) {
-            put(&to_body_frame(&r, &[toe[0] - torso[0], toe[1] - torso[1], toe[2] - torso[2]]));
-        }
-        put(&to_body_frame(&r, &[0.0, 0.0, 1.0]));
-        debug_assert_eq!(k, self.layout.len());
+        let toes = self.foot_geoms.iter().map(|&g| self.toe(data, g));
+        egocentric_proprio(data, &self.joint_qpos, &self.joint_qvel, toes, out);
     }
 
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng) {

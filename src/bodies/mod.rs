@@ -5,7 +5,7 @@ pub mod op3;
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::geometry::{quat_to_mat, Vec3};
+use crate::geometry::{quat_to_mat, sub, to_body_frame, Vec3};
 use crate::obs::ObsLayout;
 use crate::sim::{Data, Scene};
 
@@ -61,4 +61,38 @@ pub trait Body: Send + Sync {
     fn root_rotation(&self, data: &Data) -> [f64; 9] {
         quat_to_mat(&data.qpos()[3..7])
     }
+}
+
+/// The egocentric proprioception both bodies share, in the paper's groups:
+/// joint angles, joint velocities, root linear and angular velocity, end
+/// effectors relative to the root, and the world z axis, all in the root frame.
+pub fn egocentric_proprio(
+    data: &Data,
+    joint_qpos: &[usize],
+    joint_qvel: &[usize],
+    end_effectors: impl Iterator<Item = Vec3>,
+    out: &mut [f64],
+) {
+    let qpos = data.qpos();
+    let qvel = data.qvel();
+    let r = quat_to_mat(&qpos[3..7]);
+    let mut k = 0;
+    let mut put = |vals: &[f64]| {
+        out[k..k + vals.len()].copy_from_slice(vals);
+        k += vals.len();
+    };
+    for &a in joint_qpos {
+        put(&[qpos[a]]);
+    }
+    for &a in joint_qvel {
+        put(&[qvel[a]]);
+    }
+    // Free joint: linear velocity is in the world frame, angular in the body frame.
+    put(&to_body_frame(&r, &qvel[0..3]));
+    put(&qvel[3..6]);
+    for p in end_effectors {
+        put(&to_body_frame(&r, &sub(&p, &qpos[0..3])));
+    }
+    put(&to_body_frame(&r, &[0.0, 0.0, 1.0]));
+    debug_assert_eq!(k, out.len());
 }

@@ -8,8 +8,8 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::Body;
-use crate::geometry::{quat_to_mat, sub, to_body_frame, Vec3};
+use super::{egocentric_proprio, Body};
+use crate::geometry::{quat_to_mat, Vec3};
 use crate::obs::ObsLayout;
 use crate::sim::{self, Data, Scene};
 use crate::Error;
@@ -132,27 +132,8 @@ impl Body for Op3 {
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {
-        let qpos = data.qpos();
-        let qvel = data.qvel();
-        let r = self.root_rotation(data);
-        let mut k = 0;
-        let mut put = |vals: &[f64]| {
-            out[k..k + vals.len()].copy_from_slice(vals);
-            k += vals.len();
-        };
-        for &a in &self.joint_qpos {
-            put(&[qpos[a]]);
-        }
-        for &a in &self.joint_qvel {
-            put(&[qvel[a]]);
-        }
-        put(&to_body_frame(&r, &qvel[0..3]));
-        put(&qvel[3..6]);
-        for &s in &self.sites {
-            put(&to_body_frame(&r, &sub(&data.site_xpos()[s], &qpos[0..3])));
-        }
-        put(&to_body_frame(&r, &[0.0, 0.0, 1.0]));
-        debug_assert_eq!(k, self.layout.len());
+        let sites = self.sites.iter().map(|&s| data.site_xpos()[s]);
+        egocentric_proprio(data, &self.joint_qpos, &self.joint_qvel, sites, out);
     }
 
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng) {

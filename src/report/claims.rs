@@ -110,13 +110,18 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
     (if pass { Verdict::Pass } else { Verdict::Fail }, evidence)
 }
 
-/// Checks every claim of the entry over the best cells of `records`.
-pub fn check_claims(entry: &Entry, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
+/// Checks every claim of the entry over the best cells of `records`, run at `budget`.
+pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
     entry
         .claims
         .iter()
         .map(|claim| {
-            let (verdict, evidence) = check_one(entry, claim, records);
+            let (verdict, evidence) = match &claim.budgets {
+                Some(at) if !at.iter().any(|b| b == budget) => {
+                    (Verdict::NotRunnable(format!("meaningful at budget {} only", at.join(", "))), vec![])
+                }
+                _ => check_one(entry, claim, records),
+            };
             ClaimResult { id: claim.id.clone(), text: claim.text.clone(), verdict, evidence }
         })
         .collect()

@@ -149,6 +149,10 @@ where
         if !lo.is_finite() {
             (lo, hi) = (0.0, 1.0);
         }
+        // A flat panel (e.g. no target ever reached) still gets a readable axis.
+        if hi - lo < 1.0 {
+            (lo, hi) = (lo.min(0.0), hi.max(lo.min(0.0) + 1.0));
+        }
         let pad = ((hi - lo) * 0.08).max(1e-3);
         // Headroom above the data for the legend.
         let hi = hi + (hi - lo) * 0.45;
@@ -162,6 +166,7 @@ where
                     .configure_mesh()
                     .x_desc(spec.x.label())
                     .y_desc(panel.y_label.as_str())
+                    .light_line_style(RGBColor(235, 235, 235))
                     .x_label_formatter(&|x| format!("{x:.0}"))
                     .y_label_formatter(&|y| format!("{y:.y_decimals$}"))
                     .label_style(("sans-serif", 12))
@@ -243,7 +248,7 @@ pub fn render_figure(entry: &Entry, budget: &str, records: &[EpisodeRecord], dir
     std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     let cols = columns.len().max(1);
     let rows = panels.len().div_ceil(cols);
-    let size = (520 * cols as u32, 400 * rows as u32 + 40);
+    let size = ((520 * cols as u32).max(900), 400 * rows as u32 + 40);
     let title = format!("{}: {} (budget {budget})", entry.entry, entry.title);
     let png = dir.join(format!("{}.png", entry.entry));
     let svg = dir.join(format!("{}.svg", entry.entry));
