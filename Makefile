@@ -10,7 +10,8 @@ MATPLOTLIB_VERSION := 3.9.2
 MUJOCO_LIB := $(CACHE)/mujoco-$(MUJOCO_VERSION)/lib
 ANT_XML := $(CURDIR)/assets/third_party/ant.xml
 FONT := $(CURDIR)/assets/third_party/DejaVuSans.ttf
-FIGURES := fig7 fig8 fig9
+# Every figure of the catalogue; those not runnable yet say what they need and fail.
+FIGURES := fig2 fig3 fig7 fig8 fig9 fig10 fig11 fig12 fig13 fig14 fig15 fig16 fig17 fig18 fig19 fig20
 # Honour a CARGO_TARGET_DIR from the environment; default to ./target.
 CARGO_TARGET_DIR ?= $(CURDIR)/target
 export CARGO_TARGET_DIR
@@ -19,13 +20,14 @@ BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
 CARGO ?= cargo
 
-.PHONY: all setup assets build test table1 $(FIGURES) poses clean-results help
+.PHONY: all setup assets build test table1 $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
 help:
 	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
 	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md, check its claims"
+	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner speed"
 	@echo "make test                         build and run the test suite"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION) and the Ant model"
 
@@ -80,6 +82,18 @@ $(FIGURES): build
 	$(BIN) figure experiments/$@.yaml --budget $(BUDGET) > /dev/null
 	@cat figures/$@.md
 	$(BIN) check experiments/$@.yaml --budget $(BUDGET)
+
+# Every catalogue entry with its status.
+list: build
+	$(BIN) list experiments
+
+# Every claim C1-C8 over the stored results: results/claims.md.
+claims: build
+	$(BIN) check experiments --budget $(BUDGET)
+
+# Planner speed: results/bench.csv and a table on stdout.
+bench: build
+	$(BIN) bench --out results/bench.csv
 
 # Regenerate the go-to-target-pose reference sets shipped in assets/poses/.
 poses: build

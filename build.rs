@@ -1,8 +1,22 @@
 //! Embeds the MuJoCo library folder as an rpath, so binaries and tests find
-//! `libmujoco.so` without the user setting `LD_LIBRARY_PATH`.
+//! `libmujoco.so` without the user setting `LD_LIBRARY_PATH`, and the git
+//! revision the binary was built from, which every result row carries.
+use std::process::Command;
+
 fn main() {
     println!("cargo::rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
     if let Ok(dir) = std::env::var("MUJOCO_DYNAMIC_LINK_DIR") {
         println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
     }
+    for path in [".git/HEAD", ".git/index", ".git/refs"] {
+        if std::path::Path::new(path).exists() {
+            println!("cargo::rerun-if-changed={path}");
+        }
+    }
+    let git = |args: &[&str]| {
+        Command::new("git").args(args).output().ok().filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let rev = git(&["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    println!("cargo::rustc-env=MBRL_GIT_REV={rev}{}", if dirty { "-dirty" } else { "" });
 }

@@ -43,3 +43,21 @@ budgets:
     sweep:
       horizon: [5, 10]
       samples: [25, 100, 400]
+
+claims:
+  - id: C5-op3-gaussian
+    text: >-
+      On OP3 GTTP a Gaussian proposal fails even with many samples: SMC
+      reaches a target in only 1-2 % of episodes (paper, up to 25,600
+      samples). Here: at most 5 % of the episodes of every setting.
+    kind: reached_at_most
+    rows: [gt_smc_gaussian]
+    columns: [op3_gttp]
+    max_fraction: 0.05
+  - id: C5-op3-pretrained
+    text: With a pre-trained proposal, SMC on OP3 GTTP improves with the number of samples.
+    kind: increases
+    rows: [gt_smc_pretrained]
+    columns: [op3_gttp]
+    min_gap_per_step: 0.05
+    min_z: 3.0

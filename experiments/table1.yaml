@@ -200,3 +200,53 @@ claims:
     columns: [op3_walk_forward, op3_walk_backward, op3_gttp]
     max_fraction: 0.25
     paper_episode_length: 1000
+  - id: C2
+    text: >-
+      Planning with a pre-trained task-agnostic proposal far exceeds both the
+      Gaussian-proposal planner and the proposal alone (paper, Ant walking:
+      615 -> 1291).
+    kind: beats
+    rows: [gt_cem_pretrained, gt_smc_pretrained]
+    baseline: pretrained
+    columns: [ant_walk_forward, ant_walk_backward]
+    min_gap_per_step: 0.2
+    min_z: 3.0
+  - id: C2-vs-gaussian-planner
+    text: The same planners with the pre-trained proposal beat them with the Gaussian one.
+    kind: beats
+    rows: [gt_smc_pretrained]
+    baseline: gt_smc_gaussian
+    columns: [ant_walk_forward, ant_walk_backward, op3_walk_forward, op3_walk_backward]
+    min_gap_per_step: 0.1
+    min_z: 3.0
+  - id: C3
+    text: >-
+      A pre-trained learned model plans about as well as the ground truth when
+      the proposal is good (paper: 1177 vs 1064 on Ant forward).
+    kind: ratio
+    rows: [pt_smc_pretrained]
+    baseline: gt_smc_pretrained
+    columns: [ant_walk_forward, ant_walk_backward, ant_gttp]
+    min_ratio: 0.7
+    max_ratio: 1.4
+  - id: C4
+    text: >-
+      SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant
+      walking: 717 vs 780). Meaningful at the paper's budget: with S = 100 a
+      CEM elite set is 30 plans, and CEM falls far behind SMC.
+    kind: ratio
+    rows: [gt_smc_gaussian]
+    baseline: gt_cem_gaussian
+    columns: [ant_walk_forward, ant_walk_backward]
+    min_ratio: 0.7
+    max_ratio: 1.4
+    budgets: [paper]
+  - id: C4-gttp
+    text: On the harder GTTP tasks SMC slightly outperforms CEM (paper, OP3 GTTP with a pre-trained proposal; CEM has numerical issues).
+    kind: beats
+    rows: [gt_smc_pretrained]
+    baseline: gt_cem_pretrained
+    columns: [ant_gttp]
+    min_gap_per_step: 0.0
+    min_z: 1.0
+    budgets: [paper]

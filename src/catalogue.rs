@@ -16,18 +16,32 @@ pub struct Entry {
     /// Short id, also the results folder name.
     pub entry: String,
     pub title: String,
-    /// A table (rows x columns) or a figure (series over an x hyper-parameter).
+    /// A table (rows x columns), a figure (series over an x hyper-parameter),
+    /// a learning-curve figure, or a figure the paper's text only names.
     #[serde(default)]
     pub kind: EntryKind,
+    /// What the paper's text says of the entry.
+    #[serde(default)]
+    pub description: String,
+    /// Capabilities the whole entry needs (learning entries); rows and
+    /// columns add their own.
+    #[serde(default)]
+    pub needs: Vec<Capability>,
     /// Axes of a figure entry.
     pub figure: Option<FigureSpec>,
+    /// Axes, series and settings of a learning-curve entry.
+    pub learning: Option<LearningSpec>,
     /// Base seed of every job.
     #[serde(default)]
     pub seed: u64,
+    #[serde(default)]
     pub columns: Vec<Column>,
+    #[serde(default)]
     pub rows: Vec<Row>,
     /// The paper's hyper-parameter grid (App. F.1).
+    #[serde(default)]
     pub sweep: Sweep,
+    #[serde(default)]
     pub budgets: BTreeMap<String, Budget>,
     #[serde(default)]
     pub claims: Vec<Claim>,
@@ -41,6 +55,82 @@ pub enum EntryKind {
     #[default]
     Table,
     Figure,
+    /// Learning curves of agents trained from scratch or with transfer.
+    Learning,
+    /// Named in the paper (Figs. 14-20) but not described in its text.
+    Described,
+}
+
+/// Parts of the paper a catalogue entry may need.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Capability {
+    /// The actor/learner loop: replay, rate limit, MPO + BC, distributional critic.
+    Learning,
+    /// The structured learned dynamics model (and its pre-training).
+    LearnedModel,
+    /// The pre-trained task-agnostic proposal (BC on expert data).
+    PretrainedProposal,
+    /// Model and proposal transfer between tasks.
+    Transfer,
+    /// Value bootstrapping in the planner.
+    ValueBootstrap,
+    /// PETS-style stochastic models and ensembles.
+    StochasticModels,
+    Ensembles,
+    /// DM Control Suite walker and humanoid.
+    DmControlSuite,
+    /// The paper's text: for entries it only names.
+    PaperText,
+}
+
+impl Capability {
+    /// Capabilities this build has.
+    pub const BUILT: [Capability; 0] = [];
+
+    pub fn built(self) -> bool {
+        Self::BUILT.contains(&self)
+    }
+
+    pub fn describe(self) -> &'static str {
+        match self {
+            Capability::Learning => "the actor/learner loop (MPO + BC)",
+            Capability::LearnedModel => "a pre-trained learned model",
+            Capability::PretrainedProposal => "a pre-trained proposal",
+            Capability::Transfer => "model and proposal transfer",
+            Capability::ValueBootstrap => "value bootstrapping in the planner",
+            Capability::StochasticModels => "stochastic (PETS-style) models",
+            Capability::Ensembles => "model ensembles",
+            Capability::DmControlSuite => "the DM Control Suite walker and humanoid",
+            Capability::PaperText => "a description (the paper's text ends before it)",
+        }
+    }
+}
+
+/// Series, axes and settings of a learning-curve entry, as the paper gives them.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearningSpec {
+    /// The x axis (environment steps) and the metrics plotted against it.
+    pub x: String,
+    pub metrics: Vec<String>,
+    /// Seeds per curve.
+    pub seeds: u32,
+    pub series: Vec<LearningSeries>,
+    /// Fixed settings of every run (planner, learner, replay), by name.
+    #[serde(default)]
+    pub settings: BTreeMap<String, serde_yaml::Value>,
+}
+
+/// One agent variant of a learning-curve figure.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearningSeries {
+    pub id: String,
+    pub label: String,
+    /// Its settings beyond the entry's (`p_plan`, `bc_weight`, transfer, ...).
+    #[serde(default)]
+    pub settings: BTreeMap<String, serde_yaml::Value>,
 }
 
 /// A swept integer hyper-parameter a figure can use as its x axis or series.
@@ -99,6 +189,21 @@ fn thousand() -> f64 {
 pub enum Metric {
     Return,
     Targets,
+}
+
+/// Whether an entry can run now.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Runs; `partial` lists what some of its rows or columns still need.
+    Runnable { partial: Vec<String> },
+    /// Cannot run until these are built.
+    Needs(Vec<String>),
+}
+
+impl Status {
+    pub fn runnable(&self) -> bool {
+        matches!(self, Status::Runnable { .. })
+    }
 }
 
 /// A task column: a body and a task.
@@ -222,6 +327,13 @@ pub struct Claim {
     /// Budgets at which the claim is meaningful (all when absent); at others
     /// `check` reports it as not runnable instead of failing it.
     pub budgets: Option<Vec<String>>,
+    /// `ratio`: bounds of mean(row) / mean(baseline).
+    pub min_ratio: Option<f64>,
+    pub max_ratio: Option<f64>,
+    /// Learning entries: the metric and the range of environment steps the
+    /// claim is about (checked once learning results exist).
+    pub metric: Option<String>,
+    pub env_steps: Option<[f64; 2]>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -234,6 +346,10 @@ pub enum ClaimKind {
     /// In a figure, every row's return at the largest x beats its return at
     /// the smallest x by at least `min_gap_per_step` and `min_z`.
     Increases,
+    /// mean(row) / mean(baseline) lies in [`min_ratio`, `max_ratio`] for every row.
+    Ratio,
+    /// Every row reaches a target in at most `max_fraction` of its episodes.
+    ReachedAtMost,
 }
 
 /// The resolved hyper-parameters of one job; fields a planner does not use are `None`.
@@ -291,6 +407,34 @@ impl Entry {
         Self::parse(&text, path)
     }
 
+    /// Every `*.yaml` entry of a folder, in file-name order; entry ids must be unique.
+    pub fn load_dir(dir: &Path) -> Result<Vec<Self>, Error> {
+        let err = |msg: String| Error::Catalogue { file: dir.display().to_string(), msg };
+        let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| err(e.to_string()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+            .collect();
+        paths.sort_by_key(|p| {
+            // fig2 before fig10: order by the number in the name, then the name.
+            let name = p.file_stem().unwrap_or_default().to_string_lossy().to_string();
+            let digits: String = name.chars().filter(|c| c.is_ascii_digit()).collect();
+            (!name.starts_with("table"), digits.parse::<u32>().unwrap_or(0), name)
+        });
+        let entries: Vec<Self> = paths.iter().map(|p| Self::load(p)).collect::<Result<_, _>>()?;
+        for (i, e) in entries.iter().enumerate() {
+            if let Some(other) = entries[..i].iter().find(|o| o.entry == e.entry) {
+                return Err(err(format!(
+                    "entry id `{}` used by both {} and {}",
+                    e.entry,
+                    other.source.display(),
+                    e.source.display()
+                )));
+            }
+        }
+        Ok(entries)
+    }
+
     pub fn parse(text: &str, path: &Path) -> Result<Self, Error> {
         let file = path.display().to_string();
         let mut entry: Entry = serde_yaml::from_str(text)
@@ -303,7 +447,9 @@ impl Entry {
     fn validate(&self) -> Result<(), String> {
         check_sweep(&self.sweep, "sweep")?;
         let column_ids: Vec<&str> = self.columns.iter().map(|c| c.id.as_str()).collect();
-        let row_ids: Vec<&str> = self.rows.iter().map(|r| r.id.as_str()).collect();
+        // Claims name table rows, figure series, or a learning entry's series.
+        let mut row_ids: Vec<&str> = self.rows.iter().map(|r| r.id.as_str()).collect();
+        row_ids.extend(self.learning.iter().flat_map(|l| l.series.iter().map(|s| s.id.as_str())));
         for (i, row) in self.rows.iter().enumerate() {
             for col in row.paper.keys() {
                 if !column_ids.contains(&col.as_str()) {
@@ -338,6 +484,19 @@ impl Entry {
                 }
             }
         }
+        let runs_jobs = matches!(self.kind, EntryKind::Table | EntryKind::Figure);
+        if runs_jobs && (self.columns.is_empty() || self.rows.is_empty() || self.budgets.is_empty()) {
+            return Err(format!(
+                "a `{:?}` entry needs `columns`, `rows` and `budgets` (fix: declare them, or use kind `learning`)",
+                self.kind
+            ));
+        }
+        if self.kind == EntryKind::Learning && self.learning.is_none() {
+            return Err("learning: missing (fix: a learning entry needs `learning: {x, metrics, seeds, series}`)".into());
+        }
+        if !runs_jobs && self.needs.is_empty() {
+            return Err(format!("needs: empty; a `{:?}` entry must say what it needs (fix: e.g. `needs: [learning]`)", self.kind));
+        }
         if self.kind == EntryKind::Figure && self.figure.is_none() {
             return Err("figure: missing (fix: a figure entry needs `figure: {x: samples, metrics: [return]}`)".into());
         }
@@ -366,6 +525,12 @@ impl Entry {
                     need("max_fraction", claim.max_fraction.is_some())?;
                     need("paper_episode_length", claim.paper_episode_length.is_some())?;
                 }
+                ClaimKind::Ratio => {
+                    need("baseline", claim.baseline.is_some())?;
+                    need("min_ratio", claim.min_ratio.is_some())?;
+                    need("max_ratio", claim.max_ratio.is_some())?;
+                }
+                ClaimKind::ReachedAtMost => need("max_fraction", claim.max_fraction.is_some())?,
             }
             for (j, b) in claim.budgets.iter().flatten().enumerate() {
                 if !self.budgets.contains_key(b) {
@@ -404,13 +569,44 @@ impl Entry {
     /// What the row needs that this build lacks.
     pub fn row_needs(row: &Row) -> Vec<String> {
         let mut needs = vec![];
-        if row.model == ModelKind::Pretrained {
+        if row.model == ModelKind::Pretrained && !Capability::LearnedModel.built() {
             needs.push("pre-trained model".to_string());
         }
-        if row.proposal == ProposalKind::Pretrained {
+        if row.proposal == ProposalKind::Pretrained && !Capability::PretrainedProposal.built() {
             needs.push("pre-trained proposal".to_string());
         }
         needs
+    }
+
+    /// What the entry as a whole needs that this build lacks.
+    pub fn entry_needs(&self) -> Vec<Capability> {
+        self.needs.iter().copied().filter(|c| !c.built()).collect()
+    }
+
+    /// Whether `run` has anything to do: no entry-level need missing, and at
+    /// least one runnable (row, column) cell.
+    pub fn status(&self) -> Status {
+        let missing = self.entry_needs();
+        if !missing.is_empty() {
+            return Status::Needs(missing.iter().map(|c| c.describe().to_string()).collect());
+        }
+        let runnable_rows = self.rows.iter().filter(|r| Self::row_needs(r).is_empty()).count();
+        let runnable_cols = self.columns.iter().filter(|c| Self::column_needs(c).is_empty()).count();
+        if runnable_rows == 0 || runnable_cols == 0 {
+            let mut needs: Vec<String> = self.rows.iter().flat_map(Self::row_needs).collect();
+            needs.extend(self.columns.iter().flat_map(Self::column_needs));
+            needs.sort();
+            needs.dedup();
+            return Status::Needs(needs);
+        }
+        let partial: Vec<String> = {
+            let mut v: Vec<String> = self.rows.iter().flat_map(Self::row_needs).collect();
+            v.extend(self.columns.iter().flat_map(Self::column_needs));
+            v.sort();
+            v.dedup();
+            v
+        };
+        Status::Runnable { partial }
     }
 
     /// What the column needs that this build lacks.
@@ -428,6 +624,9 @@ impl Entry {
 
     /// Every job the budget asks for, over runnable rows and columns.
     pub fn expand(&self, budget_name: &str) -> Result<Vec<JobSpec>, Error> {
+        if let Status::Needs(needs) = self.status() {
+            return Err(Error::NotBuilt(format!("{} is not runnable yet: it needs {}", self.entry, needs.join(", "))));
+        }
         let budget = self.budget(budget_name)?;
         let sweep = self.sweep.overridden_by(&budget.sweep);
         let mut jobs = vec![];

@@ -5,6 +5,7 @@
 //! → report (tables, claims).
 
 pub mod agents;
+pub mod bench;
 pub mod bodies;
 pub mod catalogue;
 pub mod env;

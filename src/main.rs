@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
-use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::catalogue::{Entry, Status};
 use mbrl_amortize::report::{self, Verdict};
 use mbrl_amortize::runner::{self, RunOptions};
 use mbrl_amortize::tasks::poses::{self, PoseSet};
@@ -49,11 +49,17 @@ enum Command {
         #[arg(long, default_value = "figures")]
         out: PathBuf,
     },
-    /// Check the entry's claims; exits non-zero when one fails.
+    /// Check the claims of an entry, or of every entry of a folder (also
+    /// writing `results/claims.md`); exits non-zero when one fails.
     Check {
         catalogue: PathBuf,
         #[arg(long, default_value = "small")]
         budget: String,
+    },
+    /// List every catalogue entry with its status (runnable now, or what it needs).
+    List {
+        #[arg(default_value = "experiments")]
+        dir: PathBuf,
     },
     /// Regenerate a body's reference poses for go-to-target-pose (assets/poses/<body>.csv).
     Poses {
@@ -66,6 +72,15 @@ enum Command {
         /// Output file (default: the asset path the task loads).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Measure planner speed: raw mj_step, SMC and CEM throughput, actions per second.
+    Bench {
+        /// CSV output.
+        #[arg(long, default_value = "results/bench.csv")]
+        out: PathBuf,
+        /// Very short measurements (a smoke test, not numbers to report).
+        #[arg(long)]
+        quick: bool,
     },
     /// List the jobs a budget expands to, and what is not runnable yet.
     Jobs {
@@ -83,6 +98,14 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Refuses an entry that cannot run yet, saying what it needs.
+fn ensure_runnable(entry: &Entry) -> Result<()> {
+    if let Status::Needs(needs) = entry.status() {
+        anyhow::bail!("{} is not runnable yet: it needs {}", entry.entry, needs.join(", "));
+    }
+    Ok(())
 }
 
 fn real_main() -> Result<ExitCode> {
@@ -114,18 +137,22 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Table { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;
+            ensure_runnable(&entry)?;
             entry.budget(&budget)?;
             let records = runner::load_results(&entry, &budget, &cli.results)?;
+            let failures = runner::load_failures(&entry, &budget, &cli.results)?;
             let dir = cli.results.join(&entry.entry);
             std::fs::create_dir_all(&dir)?;
-            let md = report::markdown_table(&entry, &budget, &records);
+            let md = report::markdown_table(&entry, &budget, &records, &failures);
             std::fs::write(dir.join(format!("{}.md", entry.entry)), &md)?;
-            std::fs::write(dir.join(format!("{}.tex", entry.entry)), report::latex_table(&entry, &budget, &records))?;
+            let tex = report::latex_table(&entry, &budget, &records, &failures);
+            std::fs::write(dir.join(format!("{}.tex", entry.entry)), tex)?;
             println!("{md}");
             eprintln!("wrote {}", dir.join(format!("{}.md", entry.entry)).display());
         }
         Command::Figure { catalogue, budget, out } => {
             let entry = Entry::load(&catalogue)?;
+            ensure_runnable(&entry)?;
             entry.budget(&budget)?;
             let records = runner::load_results(&entry, &budget, &cli.results)?;
             let md = report::render_figure(&entry, &budget, &records, &out)?;
@@ -133,18 +160,47 @@ fn real_main() -> Result<ExitCode> {
             eprintln!("wrote {}/{}.png, .svg and .md", out.display(), entry.entry);
         }
         Command::Check { catalogue, budget } => {
-            let entry = Entry::load(&catalogue)?;
-            entry.budget(&budget)?;
-            let records = runner::load_results(&entry, &budget, &cli.results)?;
-            let results = report::check_claims(&entry, &budget, &records);
-            let md = report::claims_markdown(&entry, &budget, &results);
-            let dir = cli.results.join(&entry.entry);
-            std::fs::create_dir_all(&dir)?;
-            std::fs::write(dir.join("claims.md"), &md)?;
-            println!("{md}");
-            if results.iter().any(|r| r.verdict == Verdict::Fail) {
+            // A folder checks every entry in it and writes the combined report too.
+            let entries = if catalogue.is_dir() { Entry::load_dir(&catalogue)? } else { vec![Entry::load(&catalogue)?] };
+            let mut all = String::new();
+            let mut failed = false;
+            for entry in &entries {
+                let results = if entry.budgets.contains_key(&budget) && entry.status().runnable() {
+                    let records = runner::load_results(entry, &budget, &cli.results)?;
+                    report::check_claims(entry, &budget, &records)
+                } else {
+                    report::check_claims(entry, &budget, &[])
+                };
+                failed |= results.iter().any(|r| r.verdict == Verdict::Fail);
+                let md = report::claims_markdown(entry, &budget, &results);
+                if entry.status().runnable() {
+                    let dir = cli.results.join(&entry.entry);
+                    std::fs::create_dir_all(&dir)?;
+                    std::fs::write(dir.join("claims.md"), &md)?;
+                }
+                all.push_str(&md);
+            }
+            if catalogue.is_dir() {
+                std::fs::create_dir_all(&cli.results)?;
+                let summary = report::claims_summary(&entries, &budget, &cli.results)?;
+                all = format!("{summary}\n{all}");
+                std::fs::write(cli.results.join("claims.md"), &all)?;
+                eprintln!("wrote {}", cli.results.join("claims.md").display());
+            }
+            println!("{all}");
+            if failed {
                 eprintln!("some claims failed");
                 return Ok(ExitCode::from(1));
+            }
+        }
+        Command::List { dir } => {
+            for entry in Entry::load_dir(&dir)? {
+                let status = match entry.status() {
+                    Status::Runnable { partial } if partial.is_empty() => "runnable now".to_string(),
+                    Status::Runnable { partial } => format!("runnable now (some parts need {})", partial.join(", ")),
+                    Status::Needs(needs) => format!("needs {}", needs.join(", ")),
+                };
+                println!("{:<8} {:<10} {:<62} {status}", entry.entry, format!("{:?}", entry.kind).to_lowercase(), entry.title);
             }
         }
         Command::Poses { body, count, seed, out } => {
@@ -153,6 +209,15 @@ fn real_main() -> Result<ExitCode> {
             let path = out.unwrap_or_else(|| poses::default_path(&body));
             poses.save(&path, b.as_ref())?;
             eprintln!("wrote {} poses of the {body} to {}", poses.len(), path.display());
+        }
+        Command::Bench { out, quick } => {
+            let rows = mbrl_amortize::bench::run(quick)?;
+            if let Some(dir) = out.parent() {
+                std::fs::create_dir_all(dir)?;
+            }
+            std::fs::write(&out, mbrl_amortize::bench::csv(&rows))?;
+            println!("{}", mbrl_amortize::bench::markdown(&rows));
+            eprintln!("wrote {}", out.display());
         }
         Command::Jobs { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;

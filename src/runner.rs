@@ -32,7 +32,15 @@ pub struct EpisodeRecord {
     pub targets: usize,
     pub warnings: u64,
     pub wall_s: f64,
+    /// The git revision of the build that ran the episode.
+    pub git_rev: String,
 }
+
+/// The git revision this binary was built from (`-dirty` with uncommitted changes).
+pub const GIT_REV: &str = env!("MBRL_GIT_REV");
+
+/// Set to a row id, makes every job of that row panic: fault injection for tests.
+pub const INJECT_PANIC_VAR: &str = "MBRL_INJECT_PANIC";
 
 /// A deterministic 64-bit seed from labelled parts.
 pub fn derive_seed(parts: &[&str]) -> u64 {
@@ -60,7 +68,9 @@ pub fn make_body(name: &str) -> Result<Arc<dyn Body>, Error> {
 }
 
 /// Runs episode `k` of `job` with an existing env and agent.
-pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent, k: usize) -> EpisodeRecord {
+/// Runs episode `k` of `job`; a simulation that diverges (non-finite reward
+/// or observation) is an error, not a result.
+pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent, k: usize) -> Result<EpisodeRecord, Error> {
     let start = Instant::now();
     let seed = episode_seed(job, k);
     let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[job_id, &k.to_string()]));
@@ -70,6 +80,9 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent
     while length < job.episode_length {
         warnings += agent.act(env, &mut agent_rng, &mut action);
         let step = env.step(&action);
+        if !step.reward.is_finite() || !env.obs().iter().all(|v| v.is_finite()) {
+            return Err(Error::Job(format!("simulation diverged (non-finite state) at step {length} of episode {k}")));
+        }
         ret += step.reward;
         warnings += step.warnings;
         length += 1;
@@ -77,7 +90,7 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent
             break;
         }
     }
-    EpisodeRecord {
+    Ok(EpisodeRecord {
         job_id: job_id.to_string(),
         job: job.clone(),
         episode: k,
@@ -87,7 +100,8 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent
         targets: env.achieved(),
         warnings,
         wall_s: start.elapsed().as_secs_f64(),
-    }
+        git_rev: GIT_REV.to_string(),
+    })
 }
 
 /// Where an entry's results live: `<root>/<entry>/`.
@@ -126,6 +140,29 @@ impl Store {
     pub fn save_job(&self, job: &JobSpec, records: &[EpisodeRecord]) -> Result<(), Error> {
         let path = self.job_path(&job.id());
         write_frame(&path, records)
+    }
+
+    fn failure_path(&self, id: &str) -> PathBuf {
+        self.dir.join("failures").join(format!("{id}.txt"))
+    }
+
+    /// Records why a job failed; the table marks its cell and a rerun retries it.
+    pub fn save_failure(&self, job: &JobSpec, error: &str) -> Result<(), Error> {
+        let path = self.failure_path(&job.id());
+        let dir = path.parent().expect("has a folder");
+        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+        let text = format!("row: {}\ncolumn: {}\nparams: {}\nerror: {error}\n", job.row, job.column, serde_json::to_string(&job.params).unwrap());
+        std::fs::write(&path, text).map_err(|e| io_err(&path, e))
+    }
+
+    pub fn clear_failure(&self, job: &JobSpec) {
+        let _ = std::fs::remove_file(self.failure_path(&job.id()));
+    }
+
+    /// The recorded error of a failed job, if any.
+    pub fn failure(&self, job: &JobSpec) -> Option<String> {
+        let text = std::fs::read_to_string(self.failure_path(&job.id())).ok()?;
+        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
     }
 
     /// Writes every record of a run into `<dir>/<name>.parquet` and `.csv`.
@@ -189,6 +226,7 @@ fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         Column::new("targets".into(), records.iter().map(|r| r.targets as u64).collect::<Vec<_>>()),
         Column::new("warnings".into(), records.iter().map(|r| r.warnings).collect::<Vec<_>>()),
         Column::new("wall_s".into(), records.iter().map(|r| r.wall_s).collect::<Vec<_>>()),
+        Column::new("git_rev".into(), records.iter().map(|r| r.git_rev.clone()).collect::<Vec<_>>()),
     ];
     DataFrame::new(records.len(), cols)
 }
@@ -204,6 +242,7 @@ fn records_from_frame(df: &DataFrame, job: &JobSpec) -> PolarsResult<Vec<Episode
     let targets = df.column("targets")?.u64()?;
     let warnings = df.column("warnings")?.u64()?;
     let wall = df.column("wall_s")?.f64()?;
+    let rev = df.column("git_rev")?.str()?;
     let mut out = Vec::with_capacity(df.height());
     for i in 0..df.height() {
         let missing = || polars_err!(ComputeError: "row {i} has a missing value");
@@ -220,6 +259,7 @@ fn records_from_frame(df: &DataFrame, job: &JobSpec) -> PolarsResult<Vec<Episode
             targets: targets.get(i).ok_or_else(missing)? as usize,
             warnings: warnings.get(i).ok_or_else(missing)?,
             wall_s: wall.get(i).ok_or_else(missing)?,
+            git_rev: rev.get(i).ok_or_else(missing)?.to_string(),
         });
     }
     // Episodes must be 0..n in order: anything else means a damaged file.
@@ -279,10 +319,16 @@ pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary,
                     Err(Error::Job(format!("panicked: {msg}")))
                 });
             jobs_bar.inc(1);
-            outcome.map_err(|e| {
-                multi.suspend(|| eprintln!("job {label} failed: {e}"));
-                (label, e.to_string())
-            })
+            match &outcome {
+                Ok(_) => store.clear_failure(job),
+                Err(e) => {
+                    multi.suspend(|| eprintln!("job {label} failed: {e}"));
+                    if let Err(w) = store.save_failure(job, &e.to_string()) {
+                        multi.suspend(|| eprintln!("could not record the failure: {w}"));
+                    }
+                }
+            }
+            outcome.map_err(|e| (label, e.to_string()))
         })
         .collect();
     jobs_bar.finish();
@@ -316,12 +362,15 @@ fn run_job(job: &JobSpec, store: &Store, eps_bar: &ProgressBar) -> Result<(Vec<E
     if done_before == job.episodes {
         return Ok((records, 0));
     }
+    if std::env::var(INJECT_PANIC_VAR).is_ok_and(|row| row == job.row) {
+        panic!("injected fault ({INJECT_PANIC_VAR}={})", job.row);
+    }
     let body = make_body(&job.body)?;
     let task = crate::tasks::make(&job.task, body.as_ref())?;
     let mut env = Env::new(body, task);
     let mut agent = Agent::for_job(job, &env, rayon::current_num_threads())?;
     for k in done_before..job.episodes {
-        records.push(run_episode(job, &id, &mut env, &mut agent, k));
+        records.push(run_episode(job, &id, &mut env, &mut agent, k)?);
         store.save_job(job, &records)?;
         eps_bar.inc(1);
     }
@@ -338,4 +387,14 @@ pub fn load_results(entry: &Entry, budget: &str, results_root: &Path) -> Result<
         out.extend(records);
     }
     Ok(out)
+}
+
+/// The recorded failures of the budget's jobs: (row, column, error).
+pub fn load_failures(entry: &Entry, budget: &str, results_root: &Path) -> Result<Vec<(String, String, String)>, Error> {
+    let store = Store::new(results_root, &entry.entry);
+    Ok(entry
+        .expand(budget)?
+        .into_iter()
+        .filter_map(|job| store.failure(&job).map(|e| (job.row, job.column, e)))
+        .collect())
 }

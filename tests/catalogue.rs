@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::catalogue::{Entry, Status};
 
 const GOOD: &str = include_str!("../experiments/table1.yaml");
 
@@ -63,4 +63,32 @@ fn a_claim_naming_a_missing_row_is_refused() {
     let text = GOOD.replace("baseline: gaussian", "baseline: gausian");
     let e = error_of(&text);
     assert!(e.contains("claims[0]") && e.contains("gausian"), "{e}");
+}
+
+#[test]
+fn the_catalogue_declares_every_table_and_figure_and_every_claim() {
+    let entries = Entry::load_dir(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"))).unwrap();
+    let ids: Vec<&str> = entries.iter().map(|e| e.entry.as_str()).collect();
+    let mut want = vec!["table1".to_string(), "fig2".into(), "fig3".into()];
+    want.extend((7..=20).map(|n| format!("fig{n}")));
+    assert_eq!(ids, want.iter().map(String::as_str).collect::<Vec<_>>(), "entries, in order");
+    for e in &entries {
+        match e.status() {
+            Status::Runnable { .. } => assert!(["table1", "fig7", "fig8", "fig9"].contains(&e.entry.as_str()), "{}", e.entry),
+            Status::Needs(needs) => assert!(!needs.is_empty() && e.expand("paper").is_err(), "{}", e.entry),
+        }
+    }
+    let claims: Vec<&str> = entries.iter().flat_map(|e| e.claims.iter().map(|c| c.id.as_str())).collect();
+    for n in 1..=8 {
+        assert!(claims.iter().any(|c| c.starts_with(&format!("C{n}"))), "no claim C{n} in {claims:?}");
+    }
+}
+
+#[test]
+fn a_learning_entry_must_say_what_it_needs() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/fig2.yaml")).unwrap();
+    let e = error_of(&text.replace("needs: [learning, learned_model]", "needs: []"));
+    assert!(e.contains("needs") && e.contains("learning"), "{e}");
+    let e = error_of(&text.replace("needs: [learning, learned_model]", "needs: [learnig]"));
+    assert!(e.contains("needs") && e.contains("learnig"), "{e}");
 }

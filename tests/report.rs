@@ -42,6 +42,7 @@ fn records(entry: &Entry, f: impl Fn(Option<usize>) -> f64) -> Vec<EpisodeRecord
                 targets: k % 2,
                 warnings: 0,
                 wall_s: 0.0,
+                git_rev: "test".into(),
             });
         }
     }

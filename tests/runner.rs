@@ -81,3 +81,19 @@ fn a_changed_setting_is_a_new_job() {
     assert_eq!(a[..2], b[..2]);
     assert!(a[2..].iter().all(|id| !b.contains(id)));
 }
+
+#[test]
+fn one_and_two_worker_threads_give_identical_returns() {
+    let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
+    let run_with = |threads: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let summary = pool.install(|| runner::run(&entry, "tiny", &opts(dir.path())).unwrap());
+        let mut out: Vec<_> = summary.records.iter().map(|r| (r.job_id.clone(), r.episode, r.ret.to_bits(), r.length)).collect();
+        out.sort();
+        out
+    };
+    let (one, two) = (run_with(1), run_with(2));
+    assert_eq!(one.len(), 12);
+    assert_eq!(one, two, "returns depend on the thread count");
+}

@@ -82,6 +82,46 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     pass &= ok;
                 }
             }
+            ClaimKind::Ratio => {
+                let baseline = claim.baseline.as_deref().expect("validated");
+                let Some(base) = best.get(&(baseline.to_string(), col.clone())) else {
+                    return (missing(baseline, col), evidence);
+                };
+                let (lo, hi) = (claim.min_ratio.unwrap(), claim.max_ratio.unwrap());
+                for row in &claim.rows {
+                    let Some(c) = best.get(&(row.clone(), col.clone())) else { return (missing(row, col), evidence) };
+                    let ratio = c.mean / base.mean;
+                    let ok = ratio >= lo && ratio <= hi;
+                    evidence.push(format!(
+                        "{col}: {row} {:.1} ± {:.1} / {baseline} {:.1} ± {:.1} = {ratio:.2} (need in [{lo}, {hi}]) → {}",
+                        c.mean,
+                        c.se,
+                        base.mean,
+                        base.se,
+                        if ok { "ok" } else { "FAIL" }
+                    ));
+                    pass &= ok;
+                }
+            }
+            ClaimKind::ReachedAtMost => {
+                let limit = claim.max_fraction.unwrap();
+                for row in &claim.rows {
+                    let all: Vec<&EpisodeRecord> = records.iter().filter(|r| &r.job.row == row && &r.job.column == col).collect();
+                    if all.is_empty() {
+                        return (missing(row, col), evidence);
+                    }
+                    let reached = all.iter().filter(|r| r.targets > 0).count() as f64 / all.len() as f64;
+                    let ok = reached <= limit;
+                    evidence.push(format!(
+                        "{col}: {row} reached a target in {:.1} % of {} episodes (every setting; need ≤ {:.1} %) → {}",
+                        100.0 * reached,
+                        all.len(),
+                        100.0 * limit,
+                        if ok { "ok" } else { "FAIL" }
+                    ));
+                    pass &= ok;
+                }
+            }
             ClaimKind::Increases => {
                 let x = entry.figure.as_ref().expect("validated").x;
                 let cells = best_cells_by(records, Some(x), None);
@@ -110,6 +150,21 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
     (if pass { Verdict::Pass } else { Verdict::Fail }, evidence)
 }
 
+/// What the rows and columns a claim is about need that this build lacks.
+fn claim_needs(entry: &Entry, claim: &Claim) -> Vec<String> {
+    let mut needs: Vec<String> = claim
+        .rows
+        .iter()
+        .chain(claim.baseline.iter())
+        .filter_map(|id| entry.row(id))
+        .flat_map(Entry::row_needs)
+        .chain(claim.columns.iter().filter_map(|id| entry.column(id)).flat_map(Entry::column_needs))
+        .collect();
+    needs.sort();
+    needs.dedup();
+    needs
+}
+
 /// Checks every claim of the entry over the best cells of `records`, run at `budget`.
 pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
     entry
@@ -117,6 +172,13 @@ pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> V
         .iter()
         .map(|claim| {
             let (verdict, evidence) = match &claim.budgets {
+                _ if matches!(entry.status(), crate::catalogue::Status::Needs(_)) => {
+                    let crate::catalogue::Status::Needs(needs) = entry.status() else { unreachable!() };
+                    (Verdict::NotRunnable(format!("needs {}", needs.join(", "))), vec![])
+                }
+                _ if !claim_needs(entry, claim).is_empty() => {
+                    (Verdict::NotRunnable(format!("needs {}", claim_needs(entry, claim).join(", "))), vec![])
+                }
                 Some(at) if !at.iter().any(|b| b == budget) => {
                     (Verdict::NotRunnable(format!("meaningful at budget {} only", at.join(", "))), vec![])
                 }
@@ -143,4 +205,26 @@ pub fn claims_markdown(entry: &Entry, budget: &str, results: &[ClaimResult]) -> 
         md.push('\n');
     }
     md
+}
+
+/// One line per claim of every entry: id, entry, verdict. Reads each
+/// runnable entry's results at `budget` from `results_root`.
+pub fn claims_summary(entries: &[Entry], budget: &str, results_root: &std::path::Path) -> Result<String, crate::Error> {
+    let mut md = format!("# Claims of the paper (budget `{budget}`)\n\n| claim | entry | verdict |\n|---|---|---|\n");
+    for entry in entries {
+        let records = if entry.budgets.contains_key(budget) && entry.status().runnable() {
+            crate::runner::load_results(entry, budget, results_root)?
+        } else {
+            vec![]
+        };
+        for r in check_claims(entry, budget, &records) {
+            let v = match &r.verdict {
+                Verdict::Pass => "PASS".to_string(),
+                Verdict::Fail => "**FAIL**".to_string(),
+                Verdict::NotRunnable(why) => format!("not runnable yet: {why}"),
+            };
+            let _ = writeln!(md, "| {} | {} | {v} |", r.id, entry.entry);
+        }
+    }
+    Ok(md)
 }

@@ -5,7 +5,7 @@ pub mod claims;
 pub mod figure;
 pub mod table;
 
-pub use claims::{check_claims, claims_markdown, ClaimResult, Verdict};
+pub use claims::{check_claims, claims_markdown, claims_summary, ClaimResult, Verdict};
 pub use figure::render_figure;
 pub use table::{latex_table, markdown_table};
 

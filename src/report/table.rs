@@ -41,8 +41,17 @@ enum Ours {
     Unavailable(String),
 }
 
-/// Text of every cell: ours and the paper's.
-fn cell_texts(entry: &Entry, budget: &str, best: &BTreeMap<(String, String), Cell>) -> Vec<Vec<(Ours, String)>> {
+/// A failed job: (row, column, error).
+pub type Failure = (String, String, String);
+
+/// Text of every cell: ours and the paper's. A cell with a failed job is
+/// marked `†` (or shows the failure when nothing else ran).
+fn cell_texts(
+    entry: &Entry,
+    budget: &str,
+    best: &BTreeMap<(String, String), Cell>,
+    failures: &[Failure],
+) -> Vec<Vec<(Ours, String)>> {
     let b = entry.budget(budget).expect("budget was checked by the caller");
     let run_cols: Vec<&str> = entry.budget_columns(b).iter().map(|c| c.id.as_str()).collect();
     entry
@@ -55,11 +64,15 @@ fn cell_texts(entry: &Entry, budget: &str, best: &BTreeMap<(String, String), Cel
                 .map(|col| {
                     let mut needs = Entry::row_needs(row);
                     needs.extend(Entry::column_needs(col));
+                    let failed = failures.iter().find(|(r, c, _)| *r == row.id && *c == col.id);
                     let ours = if !needs.is_empty() {
                         Ours::Unavailable(format!("needs {}", needs.join(" + ")))
                     } else if let Some(c) = best.get(&(row.id.clone(), col.id.clone())) {
                         let star = if c.warnings > 0 { "*" } else { "" };
-                        Ours::Measured(format!("{:.0} ± {:.0}{star}", c.mean, c.se))
+                        let dagger = if failed.is_some() { " †" } else { "" };
+                        Ours::Measured(format!("{:.0} ± {:.0}{star}{dagger}", c.mean, c.se))
+                    } else if let Some((_, _, err)) = failed {
+                        Ours::Unavailable(format!("failed: {err}"))
                     } else if !run_cols.contains(&col.id.as_str()) {
                         Ours::Unavailable(format!("not in budget `{budget}`"))
                     } else {
@@ -73,10 +86,10 @@ fn cell_texts(entry: &Entry, budget: &str, best: &BTreeMap<(String, String), Cel
 }
 
 /// Table 1 in Markdown: our value per cell with the paper's beside it.
-pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> String {
+pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord], failures: &[Failure]) -> String {
     let best = best_cells(records);
     let b = entry.budget(budget).expect("budget was checked by the caller");
-    let texts = cell_texts(entry, budget, &best);
+    let texts = cell_texts(entry, budget, &best, failures);
     let mut md = String::new();
     let _ = writeln!(md, "# {} — {}\n", entry.entry, entry.title);
     let _ = writeln!(
@@ -111,6 +124,12 @@ pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord]) ->
         }
         md.push('\n');
     }
+    if !failures.is_empty() {
+        let _ = writeln!(md, "\n## Failed jobs (†)\n\nRerun `run` to retry them.\n");
+        for (row, col, err) in failures {
+            let _ = writeln!(md, "- {row} / {col}: {err}");
+        }
+    }
     let _ = writeln!(md, "\n## Best settings\n\n| Row | Column | Setting | Episodes | Warnings | Job |\n|---|---|---|---|---|---|");
     for ((row, col), c) in &best {
         let _ = writeln!(md, "| {row} | {col} | {} | {} | {} | `{}` |", c.setting, c.episodes, c.warnings, c.job_id);
@@ -123,9 +142,9 @@ fn tex_escape(s: &str) -> String {
 }
 
 /// The same table as a LaTeX `tabular`.
-pub fn latex_table(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> String {
+pub fn latex_table(entry: &Entry, budget: &str, records: &[EpisodeRecord], failures: &[Failure]) -> String {
     let best = best_cells(records);
-    let texts = cell_texts(entry, budget, &best);
+    let texts = cell_texts(entry, budget, &best, failures);
     let mut tex = String::new();
     let _ = writeln!(tex, "% {} ({}), budget `{budget}`; each cell: ours / paper", entry.entry, entry.title);
     let _ = writeln!(tex, "\\begin{{tabular}}{{lll{}}}\n\\toprule", "c".repeat(entry.columns.len()));

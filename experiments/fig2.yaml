@@ -1,0 +1,83 @@
+# Figure 2: learning from scratch on go-to-target-pose (Ant, OP3) and backward
+# walking: MPO, MPC+MPO, MPO+BC and MPC+MPO+BC; reward and targets reached
+# against environment steps, for the actor (with planning) and the proposal
+# alone (its mean action). Sec. 5.2; settings App. E.
+entry: fig2
+title: From scratch - MPO vs MPC+MPO vs MPO+BC vs MPC+MPO+BC
+kind: learning
+description: >-
+  Left and centre: GTTP on the Ant and the OP3 (reward and targets reached);
+  right: backward walking. Solid: actor performance (p_plan of actions from
+  the planner); dashed: the proposal's mean action without planning.
+needs: [learning, learned_model]
+columns:
+  - {id: ant_gttp, label: Ant GTTP, body: ant, task: gttp}
+  - {id: op3_gttp, label: OP3 GTTP, body: op3, task: gttp}
+  - {id: ant_walk_backward, label: Ant bwd, body: ant, task: walk_backward}
+  - {id: op3_walk_backward, label: OP3 bwd, body: op3, task: walk_backward}
+learning:
+  x: env_steps
+  metrics: [actor_return, proposal_return, targets_reached]
+  seeds: 4
+  settings:
+    planner: smc
+    samples: 250
+    horizon: 10
+    temperature: [0.001, 0.01, 0.1]   # 0.01 best except Ant walking (0.1)
+    actors: 64
+    batch: 256
+    trajectory_length: 10
+    replay_trajectories: 1000000
+    rate_limit_actor_steps_per_learner_step: {walking: 8, gttp: 16}
+    mpo_epsilon: [0.1, 0.5]
+    mpo_epsilon_mean: [0.0005, 0.0001, 0.005, 0.01]
+    mpo_epsilon_cov: 0.00001
+    critic: {bins: 101, range: [0, 300], retrace: true}
+    target_update_period: 200
+    adam_lr: {policy: 0.0003, critic: 0.0003, duals: 0.0001, model: 0.0001}
+    value_bootstrap: {walking: true, gttp: false}
+  series:
+    - {id: mpo, label: MPO, settings: {alpha: 1, beta: 0, p_plan: 0}}
+    - {id: mpc_mpo, label: MPC+MPO, settings: {alpha: 1, beta: 0, p_plan: 0.5}}
+    - {id: mpo_bc, label: MPO+BC, settings: {alpha: 1, beta: [0.001, 0.01, 0.1, 1.0], p_plan: 0}}
+    - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {alpha: 1, beta: [0.001, 0.01, 0.1, 1.0], p_plan: 0.5}}
+claims:
+  - id: C6-early
+    text: From scratch, MPC+MPO beats MPO early in actor performance on GTTP.
+    kind: beats
+    rows: [mpc_mpo]
+    baseline: mpo
+    columns: [ant_gttp, op3_gttp]
+    metric: actor_return
+    env_steps: [0, 2.0e7]
+    min_gap_per_step: 0.0
+    min_z: 2.0
+  - id: C6-proposal
+    text: >-
+      Without BC the proposal of MPC+MPO is only as good as MPO's; adding BC
+      fixes that: MPC+MPO+BC's proposal beats MPC+MPO's.
+    kind: beats
+    rows: [mpc_mpo_bc]
+    baseline: mpc_mpo
+    columns: [ant_gttp, op3_gttp]
+    metric: proposal_return
+    min_gap_per_step: 0.0
+    min_z: 2.0
+  - id: C6-best
+    text: MPC+MPO+BC is best in actor and proposal performance on GTTP.
+    kind: beats
+    rows: [mpc_mpo_bc]
+    baseline: mpo
+    columns: [ant_gttp, op3_gttp]
+    metric: actor_return
+    min_gap_per_step: 0.0
+    min_z: 2.0
+  - id: C6-walking
+    text: On walking, the gains are small; well-tuned MPO is a strong baseline.
+    kind: ratio
+    rows: [mpc_mpo_bc]
+    baseline: mpo
+    columns: [ant_walk_backward, op3_walk_backward]
+    metric: actor_return
+    min_ratio: 0.8
+    max_ratio: 1.25

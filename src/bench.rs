@@ -1,0 +1,180 @@
+//! Planner speed, measured in one run: raw `mj_step` throughput, the
+//! ground-truth planners' physics throughput as a ratio of it, and actions
+//! planned per second against the paper's 20 Hz actor budget.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::bodies::Body;
+use crate::env::Env;
+use crate::models::{GroundTruth, Model};
+use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
+use crate::proposals::Gaussian;
+use crate::runner::make_body;
+use crate::sim::{self, Data};
+use crate::Error;
+
+/// The paper's actor budget: actions per second each actor must produce.
+pub const ACTOR_HZ: f64 = 20.0;
+
+#[derive(Clone, Debug)]
+pub struct BenchRow {
+    pub body: String,
+    /// `mj_step`, `smc` or `cem`.
+    pub what: String,
+    pub threads: usize,
+    pub samples: usize,
+    pub horizon: usize,
+    /// Physics steps per second.
+    pub physics_steps_per_s: f64,
+    /// `physics_steps_per_s` over the raw `mj_step` rate at the same thread count.
+    pub ratio_to_raw: f64,
+    /// Planned actions per second (planners only).
+    pub actions_per_s: f64,
+}
+
+/// Raw stepping: `threads` threads, each with its own `MjData`, random
+/// controls held per control step, reset every 200 control steps.
+fn raw_rate(body: &dyn Body, threads: usize, seconds: f64) -> f64 {
+    let steps: u64 = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    let mut data = Data::new(body.scene().clone());
+                    let mut rng = ChaCha8Rng::seed_from_u64(t as u64);
+                    let mut ctrl = vec![0.0; body.action_len()];
+                    let (start, mut n) = (Instant::now(), 0u64);
+                    while start.elapsed().as_secs_f64() < seconds {
+                        body.reset(&mut data, &mut rng);
+                        for _ in 0..200 {
+                            for (c, [lo, hi]) in ctrl.iter_mut().zip(body.ctrl_range()) {
+                                *c = rng.random_range(*lo..*hi);
+                            }
+                            sim::control_step(&mut data, &ctrl, body.substeps());
+                            n += body.substeps() as u64;
+                        }
+                    }
+                    (n, start.elapsed().as_secs_f64())
+                })
+            })
+            .collect();
+        let results: Vec<(u64, f64)> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+        let wall = results.iter().map(|r| r.1).fold(0.0, f64::max);
+        (results.iter().map(|r| r.0).sum::<u64>() as f64 / wall) as u64
+    });
+    steps as f64
+}
+
+/// Plans `plans` actions from a reset state; returns (physics steps/s, actions/s).
+fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_plan: usize, plans: usize) -> (f64, f64) {
+    let task = crate::tasks::make("walk_forward", body.as_ref()).expect("walking exists for every body");
+    let mut env = Env::new(body.clone(), task.clone());
+    env.reset(0);
+    let mut model = GroundTruth::new(body.clone(), task.clone(), rayon::current_num_threads());
+    let proposal = Gaussian::new(1.0, body.ctrl_range());
+    let reward = task.planner_reward();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut root = vec![];
+    let obs = env.obs().to_vec();
+    // One plan to warm up buffers and caches.
+    let mut plan = |model: &mut GroundTruth, root: &mut Vec<f64>, rng: &mut ChaCha8Rng| {
+        model.root_state(&env, root);
+        let parts = PlanningParts { model, proposal: &proposal, reward: reward.as_ref() };
+        planner.plan(parts, root, &obs, rng);
+    };
+    plan(&mut model, &mut root, &mut rng);
+    let start = Instant::now();
+    for _ in 0..plans {
+        plan(&mut model, &mut root, &mut rng);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let physics = (plans * model_steps_per_plan * body.substeps()) as f64;
+    (physics / wall, plans as f64 / wall)
+}
+
+/// Runs the whole benchmark; `quick` shortens every measurement (for a smoke test).
+pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
+    let mut rows = vec![];
+    let raw_seconds = if quick { 0.05 } else { 1.0 };
+    let sizes: &[(usize, usize)] = if quick { &[(16, 4)] } else { &[(250, 10), (2000, 30)] };
+    for name in ["ant", "op3"] {
+        let body = make_body(name)?;
+        for threads in [1, 2] {
+            let raw = raw_rate(body.as_ref(), threads, raw_seconds);
+            rows.push(BenchRow {
+                body: name.into(),
+                what: "mj_step".into(),
+                threads,
+                samples: 0,
+                horizon: 0,
+                physics_steps_per_s: raw,
+                ratio_to_raw: 1.0,
+                actions_per_s: 0.0,
+            });
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
+            for &(samples, horizon) in sizes {
+                let plans = if quick { 1 } else if samples * horizon > 10_000 { 2 } else { 20 };
+                let iterations = 2;
+                let mut smc = Smc::new(SmcConfig { horizon, samples, temperature: 0.1 });
+                let mut cem = Cem::new(CemConfig {
+                    horizon,
+                    samples,
+                    elite_fraction: 0.3,
+                    iterations,
+                    init_std: 0.5,
+                    action_range: body.ctrl_range().to_vec(),
+                });
+                let cases: [(&str, &mut dyn Planner, usize); 2] = [
+                    ("smc", &mut smc, samples * horizon),
+                    ("cem", &mut cem, samples * horizon * iterations + horizon - 1),
+                ];
+                for (what, planner, steps) in cases {
+                    let (physics, actions) = pool.install(|| planner_rate(body.clone(), planner, steps, plans));
+                    rows.push(BenchRow {
+                        body: name.into(),
+                        what: what.into(),
+                        threads,
+                        samples,
+                        horizon,
+                        physics_steps_per_s: physics,
+                        ratio_to_raw: physics / raw,
+                        actions_per_s: actions,
+                    });
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
+pub fn csv(rows: &[BenchRow]) -> String {
+    let mut out = String::from("body,what,threads,samples,horizon,physics_steps_per_s,ratio_to_raw,actions_per_s\n");
+    for r in rows {
+        out.push_str(&format!(
+            "{},{},{},{},{},{:.0},{:.3},{:.3}\n",
+            r.body, r.what, r.threads, r.samples, r.horizon, r.physics_steps_per_s, r.ratio_to_raw, r.actions_per_s
+        ));
+    }
+    out
+}
+
+pub fn markdown(rows: &[BenchRow]) -> String {
+    let mut md = String::from(
+        "| body | what | threads | S | H | physics steps/s | ratio to raw mj_step | actions/s (vs 20 Hz) |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let (s, h, a) = if r.what == "mj_step" {
+            ("–".into(), "–".into(), "–".into())
+        } else {
+            (r.samples.to_string(), r.horizon.to_string(), format!("{:.2} ({:.1} %)", r.actions_per_s, 100.0 * r.actions_per_s / ACTOR_HZ))
+        };
+        md.push_str(&format!(
+            "| {} | {} | {} | {s} | {h} | {:.0} | {:.2} | {a} |\n",
+            r.body, r.what, r.threads, r.physics_steps_per_s, r.ratio_to_raw
+        ));
+    }
+    md
+}

@@ -1,0 +1,49 @@
+//! The command line: `list` shows every entry's status, an entry that is not
+//! runnable yet says what it needs and fails, `check` on the folder reports
+//! every claim.
+
+use std::process::Command;
+
+fn mbrl(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mbrl")).current_dir(env!("CARGO_MANIFEST_DIR")).args(args).output().unwrap()
+}
+
+#[test]
+fn list_shows_every_entry_with_its_status() {
+    let out = mbrl(&["list", "experiments"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.lines().count(), 17, "{text}");
+    let line = |id: &str| text.lines().find(|l| l.starts_with(&format!("{id} "))).unwrap_or_else(|| panic!("{id} missing: {text}")).to_string();
+    assert!(line("fig8").contains("runnable now"), "{}", line("fig8"));
+    assert!(line("table1").contains("runnable now (some parts need"), "{}", line("table1"));
+    assert!(line("fig2").contains("needs the actor/learner loop"), "{}", line("fig2"));
+    assert!(line("fig17").contains("needs stochastic"), "{}", line("fig17"));
+}
+
+#[test]
+fn an_entry_not_runnable_yet_says_what_it_needs_and_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "run", "experiments/fig3.yaml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("fig3 is not runnable yet") && err.contains("model and proposal transfer"), "{err}");
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "figure", "experiments/fig3.yaml", "--out", dir.path().to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().path().extension().is_some_and(|x| x == "png")), "a placeholder plot was written");
+}
+
+#[test]
+fn check_on_the_folder_reports_every_claim() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "check", "experiments", "--budget", "small"]);
+    // Nothing was run here: every claim is "not runnable yet", none failed.
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report = std::fs::read_to_string(dir.path().join("claims.md")).unwrap();
+    for n in 1..=8 {
+        assert!(report.contains(&format!("| C{n}")), "C{n} missing from the summary");
+    }
+    assert!(report.contains("not runnable yet: needs the actor/learner loop"), "{report}");
+    assert!(report.contains("meaningful at budget paper only"), "{report}");
+    assert!(!report.contains("FAIL"));
+}
