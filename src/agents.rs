@@ -26,8 +26,9 @@ pub enum Agent {
 }
 
 impl Agent {
-    /// Builds the agent a job describes, for `env`; `workers` MjData step planner particles.
-    pub fn for_job(job: &JobSpec, env: &Env, workers: usize) -> Result<Self, Error> {
+    /// Builds the agent a job describes, for `env`; planner particles are
+    /// stepped in parallel on the current rayon pool.
+    pub fn for_job(job: &JobSpec, env: &Env) -> Result<Self, Error> {
         let body = env.body();
         let p = &job.params;
         let proposal: Box<dyn Proposal> = match job.proposal {
@@ -38,7 +39,7 @@ impl Agent {
             return Ok(Agent::ProposalOnly { proposal });
         }
         let model: Box<dyn Model> = match job.model {
-            ModelKind::GroundTruth => Box::new(GroundTruth::new(body.clone(), env.task().clone(), workers)),
+            ModelKind::GroundTruth => Box::new(GroundTruth::for_current_pool(body.clone(), env.task().clone())),
             ModelKind::Pretrained => return Err(Error::NotBuilt("the pre-trained learned model".into())),
             ModelKind::None => return Err(Error::Job(format!("row {}: a planner needs a model", job.row))),
         };

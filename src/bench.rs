@@ -5,14 +5,14 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::bodies::Body;
 use crate::env::Env;
 use crate::models::{GroundTruth, Model};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
-use crate::proposals::Gaussian;
+use crate::proposals::{Gaussian, Proposal};
 use crate::runner::make_body;
 use crate::sim::{self, Data};
 use crate::Error;
@@ -36,23 +36,32 @@ pub struct BenchRow {
     pub actions_per_s: f64,
 }
 
-/// Raw stepping: `threads` threads, each with its own `MjData`, random
-/// controls held per control step, reset every 200 control steps.
-fn raw_rate(body: &dyn Body, threads: usize, seconds: f64) -> f64 {
-    let steps: u64 = std::thread::scope(|scope| {
+/// Raw stepping on `threads` threads, each with its own `MjData`, over the
+/// states a planner visits: from the reset state, `horizon` control steps of
+/// Gaussian (σ = 1, clipped) controls, then back to the reset state. With
+/// `horizon` = 0 the body runs freely instead (reset every 200 steps).
+fn raw_rate(body: &dyn Body, threads: usize, horizon: usize, seconds: f64) -> f64 {
+    let results: Vec<(u64, f64)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
                 scope.spawn(move || {
                     let mut data = Data::new(body.scene().clone());
                     let mut rng = ChaCha8Rng::seed_from_u64(t as u64);
+                    body.reset(&mut data, &mut ChaCha8Rng::seed_from_u64(0));
+                    let mut root = vec![0.0; sim::state_len(body.scene())];
+                    sim::save_state(&data, &mut root);
+                    let proposal = Gaussian::new(1.0, body.ctrl_range());
                     let mut ctrl = vec![0.0; body.action_len()];
                     let (start, mut n) = (Instant::now(), 0u64);
+                    let rollout = if horizon == 0 { 200 } else { horizon };
                     while start.elapsed().as_secs_f64() < seconds {
-                        body.reset(&mut data, &mut rng);
-                        for _ in 0..200 {
-                            for (c, [lo, hi]) in ctrl.iter_mut().zip(body.ctrl_range()) {
-                                *c = rng.random_range(*lo..*hi);
-                            }
+                        if horizon == 0 {
+                            body.reset(&mut data, &mut rng);
+                        } else {
+                            sim::restore_state(&mut data, &root);
+                        }
+                        for _ in 0..rollout {
+                            proposal.sample(&[], &mut rng, &mut ctrl);
                             sim::control_step(&mut data, &ctrl, body.substeps());
                             n += body.substeps() as u64;
                         }
@@ -61,11 +70,10 @@ fn raw_rate(body: &dyn Body, threads: usize, seconds: f64) -> f64 {
                 })
             })
             .collect();
-        let results: Vec<(u64, f64)> = handles.into_iter().map(|h| h.join().unwrap()).collect();
-        let wall = results.iter().map(|r| r.1).fold(0.0, f64::max);
-        (results.iter().map(|r| r.0).sum::<u64>() as f64 / wall) as u64
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    steps as f64
+    let wall = results.iter().map(|r| r.1).fold(0.0, f64::max);
+    results.iter().map(|r| r.0).sum::<u64>() as f64 / wall
 }
 
 /// Plans `plans` actions from a reset state; returns (physics steps/s, actions/s).
@@ -73,7 +81,7 @@ fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_
     let task = crate::tasks::make("walk_forward", body.as_ref()).expect("walking exists for every body");
     let mut env = Env::new(body.clone(), task.clone());
     env.reset(0);
-    let mut model = GroundTruth::new(body.clone(), task.clone(), rayon::current_num_threads());
+    let mut model = GroundTruth::for_current_pool(body.clone(), task.clone());
     let proposal = Gaussian::new(1.0, body.ctrl_range());
     let reward = task.planner_reward();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
@@ -103,19 +111,31 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
     for name in ["ant", "op3"] {
         let body = make_body(name)?;
         for threads in [1, 2] {
-            let raw = raw_rate(body.as_ref(), threads, raw_seconds);
+            let free = raw_rate(body.as_ref(), threads, 0, raw_seconds);
             rows.push(BenchRow {
                 body: name.into(),
-                what: "mj_step".into(),
+                what: "mj_step (free run)".into(),
                 threads,
                 samples: 0,
                 horizon: 0,
-                physics_steps_per_s: raw,
+                physics_steps_per_s: free,
                 ratio_to_raw: 1.0,
                 actions_per_s: 0.0,
             });
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             for &(samples, horizon) in sizes {
+                // The baseline: the same physics without the planner around it.
+                let raw = raw_rate(body.as_ref(), threads, horizon, raw_seconds);
+                rows.push(BenchRow {
+                    body: name.into(),
+                    what: "mj_step (planner states)".into(),
+                    threads,
+                    samples: 0,
+                    horizon,
+                    physics_steps_per_s: raw,
+                    ratio_to_raw: 1.0,
+                    actions_per_s: 0.0,
+                });
                 let plans = if quick { 1 } else if samples * horizon > 10_000 { 2 } else { 20 };
                 let iterations = 2;
                 let mut smc = Smc::new(SmcConfig { horizon, samples, temperature: 0.1 });
@@ -166,8 +186,8 @@ pub fn markdown(rows: &[BenchRow]) -> String {
         "| body | what | threads | S | H | physics steps/s | ratio to raw mj_step | actions/s (vs 20 Hz) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        let (s, h, a) = if r.what == "mj_step" {
-            ("–".into(), "–".into(), "–".into())
+        let (s, h, a) = if r.what.starts_with("mj_step") {
+            ("–".into(), if r.horizon > 0 { r.horizon.to_string() } else { "–".into() }, "–".into())
         } else {
             (r.samples.to_string(), r.horizon.to_string(), format!("{:.2} ({:.1} %)", r.actions_per_s, 100.0 * r.actions_per_s / ACTOR_HZ))
         };

@@ -368,7 +368,7 @@ fn run_job(job: &JobSpec, store: &Store, eps_bar: &ProgressBar) -> Result<(Vec<E
     let body = make_body(&job.body)?;
     let task = crate::tasks::make(&job.task, body.as_ref())?;
     let mut env = Env::new(body, task);
-    let mut agent = Agent::for_job(job, &env, rayon::current_num_threads())?;
+    let mut agent = Agent::for_job(job, &env)?;
     for k in done_before..job.episodes {
         records.push(run_episode(job, &id, &mut env, &mut agent, k)?);
         store.save_job(job, &records)?;

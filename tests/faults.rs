@@ -170,7 +170,7 @@ fn a_diverging_simulation_is_an_error() {
     let mut env = Env::new(body, task);
     let entry = Entry::parse(SWEEP, Path::new("sweep.yaml")).unwrap();
     let job = entry.expand("tiny").unwrap().remove(0);
-    let mut agent = Agent::for_job(&job, &env, 1).unwrap();
+    let mut agent = Agent::for_job(&job, &env).unwrap();
     let err = runner::run_episode(&job, &job.id(), &mut env, &mut agent, 0).unwrap_err();
     assert!(err.to_string().contains("diverged") && err.to_string().contains("step 5"), "{err}");
 }

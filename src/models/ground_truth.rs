@@ -13,6 +13,9 @@ use crate::env::{clip_action, observe, Env};
 use crate::sim::{self, Data};
 use crate::tasks::{Goal, Task};
 
+/// Chunks of particles per worker thread (see [`GroundTruth::for_current_pool`]).
+pub const CHUNKS_PER_THREAD: usize = 16;
+
 pub struct GroundTruth {
     body: Arc<dyn Body>,
     task: Arc<dyn Task>,
@@ -34,6 +37,13 @@ impl GroundTruth {
         // As the env does before its first reset; `root_state` replaces it before every plan.
         let goal = task.new_goal(body.as_ref(), &workers[0], 0, &mut ChaCha8Rng::seed_from_u64(0));
         Self { body, task, workers, goal, state_len, obs_len, clipped: Vec::new() }
+    }
+
+    /// One `MjData` per chunk, `CHUNKS_PER_THREAD` chunks per thread of the
+    /// current rayon pool: particles differ in cost (contacts), and smaller
+    /// chunks let work stealing even the threads out.
+    pub fn for_current_pool(body: Arc<dyn Body>, task: Arc<dyn Task>) -> Self {
+        Self::new(body, task, CHUNKS_PER_THREAD * rayon::current_num_threads())
     }
 
     fn chunk_rows(&self, rows: usize) -> usize {
