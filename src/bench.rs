@@ -76,6 +76,14 @@ fn raw_rate(body: &dyn Body, threads: usize, horizon: usize, seconds: f64) -> f6
     results.iter().map(|r| r.0).sum::<u64>() as f64 / wall
 }
 
+/// Repetitions of every measurement; the best is kept, since on a shared
+/// machine interference only ever slows a run down.
+pub const REPEATS: usize = 3;
+
+fn best_of(mut measure: impl FnMut() -> (f64, f64)) -> (f64, f64) {
+    (0..REPEATS).map(|_| measure()).fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+}
+
 /// Plans `plans` actions from a reset state; returns (physics steps/s, actions/s).
 fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_plan: usize, plans: usize) -> (f64, f64) {
     let task = crate::tasks::make("walk_forward", body.as_ref()).expect("walking exists for every body");
@@ -94,24 +102,25 @@ fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_
         planner.plan(parts, root, &obs, rng);
     };
     plan(&mut model, &mut root, &mut rng);
-    let start = Instant::now();
-    for _ in 0..plans {
-        plan(&mut model, &mut root, &mut rng);
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let physics = (plans * model_steps_per_plan * body.substeps()) as f64;
-    (physics / wall, plans as f64 / wall)
+    best_of(|| {
+        let start = Instant::now();
+        for _ in 0..plans {
+            plan(&mut model, &mut root, &mut rng);
+        }
+        let wall = start.elapsed().as_secs_f64();
+        ((plans * model_steps_per_plan * body.substeps()) as f64 / wall, plans as f64 / wall)
+    })
 }
 
 /// Runs the whole benchmark; `quick` shortens every measurement (for a smoke test).
 pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
     let mut rows = vec![];
-    let raw_seconds = if quick { 0.05 } else { 1.0 };
+    let raw_seconds = if quick { 0.05 } else { 0.6 };
     let sizes: &[(usize, usize)] = if quick { &[(16, 4)] } else { &[(250, 10), (2000, 30)] };
     for name in ["ant", "op3"] {
         let body = make_body(name)?;
         for threads in [1, 2] {
-            let free = raw_rate(body.as_ref(), threads, 0, raw_seconds);
+            let free = best_of(|| (raw_rate(body.as_ref(), threads, 0, raw_seconds), 0.0)).0;
             rows.push(BenchRow {
                 body: name.into(),
                 what: "mj_step (free run)".into(),
@@ -125,7 +134,7 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             for &(samples, horizon) in sizes {
                 // The baseline: the same physics without the planner around it.
-                let raw = raw_rate(body.as_ref(), threads, horizon, raw_seconds);
+                let raw = best_of(|| (raw_rate(body.as_ref(), threads, horizon, raw_seconds), 0.0)).0;
                 rows.push(BenchRow {
                     body: name.into(),
                     what: "mj_step (planner states)".into(),
@@ -136,7 +145,7 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
                     ratio_to_raw: 1.0,
                     actions_per_s: 0.0,
                 });
-                let plans = if quick { 1 } else if samples * horizon > 10_000 { 2 } else { 20 };
+                let plans = if quick { 1 } else if samples * horizon > 10_000 { 1 } else { 10 };
                 let iterations = 2;
                 let mut smc = Smc::new(SmcConfig { horizon, samples, temperature: 0.1 });
                 let mut cem = Cem::new(CemConfig {

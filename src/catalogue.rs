@@ -590,23 +590,17 @@ impl Entry {
         if !missing.is_empty() {
             return Status::Needs(missing.iter().map(|c| c.describe().to_string()).collect());
         }
-        let runnable_rows = self.rows.iter().filter(|r| Self::row_needs(r).is_empty()).count();
-        let runnable_cols = self.columns.iter().filter(|c| Self::column_needs(c).is_empty()).count();
-        if runnable_rows == 0 || runnable_cols == 0 {
-            let mut needs: Vec<String> = self.rows.iter().flat_map(Self::row_needs).collect();
-            needs.extend(self.columns.iter().flat_map(Self::column_needs));
-            needs.sort();
-            needs.dedup();
-            return Status::Needs(needs);
+        let mut parts: Vec<String> = self.rows.iter().flat_map(Self::row_needs).collect();
+        parts.extend(self.columns.iter().flat_map(Self::column_needs));
+        parts.sort();
+        parts.dedup();
+        let runnable_rows = self.rows.iter().any(|r| Self::row_needs(r).is_empty());
+        let runnable_cols = self.columns.iter().any(|c| Self::column_needs(c).is_empty());
+        if runnable_rows && runnable_cols {
+            Status::Runnable { partial: parts }
+        } else {
+            Status::Needs(parts)
         }
-        let partial: Vec<String> = {
-            let mut v: Vec<String> = self.rows.iter().flat_map(Self::row_needs).collect();
-            v.extend(self.columns.iter().flat_map(Self::column_needs));
-            v.sort();
-            v.dedup();
-            v
-        };
-        Status::Runnable { partial }
     }
 
     /// What the column needs that this build lacks.

@@ -6,10 +6,9 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{egocentric_proprio, Body};
-use crate::obs::ObsLayout;
+use super::{egocentric_proprio, Body, Rig};
 use crate::geometry::Vec3;
-use crate::sim::{self, Data, Scene};
+use crate::sim::{self, Data};
 use crate::Error;
 
 /// Physics timestep (s). Four substeps give the paper's 0.02 s control step.
@@ -49,18 +48,9 @@ pub fn scene_xml(ant_xml: &str) -> Result<String, String> {
 }
 
 pub struct Ant {
-    scene: Scene,
-    layout: ObsLayout,
-    ctrl_range: Vec<[f64; 2]>,
-    /// qpos addresses of the 8 hinge joints, in actuator order.
-    joint_qpos: Vec<usize>,
-    /// qvel addresses of the same joints.
-    joint_qvel: Vec<usize>,
-    joint_range: Vec<[f64; 2]>,
+    rig: Rig,
     /// The ankle capsules whose far ends are the feet (end effectors).
     foot_geoms: Vec<usize>,
-    /// Every body but the world: torso, then each leg's three links.
-    pose_bodies: Vec<usize>,
 }
 
 impl Ant {
@@ -76,47 +66,24 @@ impl Ant {
                 path.display()
             ))
         })?;
-        let xml = scene_xml(&text).map_err(|e| Error::Scene(format!("{}: {e}", path.display())))?;
-        let scene = sim::compile(&xml, &path.display().to_string())?;
-        Self::from_scene(scene)
-    }
-
-    fn from_scene(scene: Scene) -> Result<Self, Error> {
-        let find = |kind: MjtObjBase, name: &str| {
-            scene
-                .name_to_id(kind, name)
-                .ok_or_else(|| Error::Scene(format!("Ant scene has no {kind:?} `{name}`")))
-        };
-        let mut joint_qpos = Vec::new();
-        let mut joint_qvel = Vec::new();
-        let mut joint_range = Vec::new();
-        let mut foot_geoms = Vec::new();
-        for leg in LEGS {
-            for part in ["hip", "ankle"] {
-                let j = find(MjtObjBase::mjOBJ_JOINT, &format!("{leg}_{part}"))?;
-                joint_qpos.push(scene.jnt_qposadr()[j] as usize);
-                joint_qvel.push(scene.jnt_dofadr()[j] as usize);
-                joint_range.push(scene.jnt_range()[j]);
-            }
-            foot_geoms.push(find(MjtObjBase::mjOBJ_GEOM, &format!("{leg}_ankle_geom"))?);
-        }
-        let ctrl_range = scene.actuator_ctrlrange().to_vec();
-        let layout = ObsLayout::new()
-            .with("joint_angles", joint_qpos.len())
-            .with("joint_velocities", joint_qvel.len())
-            .with("linear_velocity", 3)
-            .with("angular_velocity", 3)
-            .with("end_effectors", 3 * foot_geoms.len())
-            .with("world_z_axis", 3);
-        let pose_bodies = (1..scene.ffi().nbody as usize).collect();
-        Ok(Self { scene, layout, ctrl_range, joint_qpos, joint_qvel, joint_range, foot_geoms, pose_bodies })
+        let origin = path.display().to_string();
+        let xml = scene_xml(&text).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
+        let scene = sim::compile(&xml, &origin)?;
+        let joints: Vec<String> = LEGS.iter().flat_map(|leg| ["hip", "ankle"].map(|p| format!("{leg}_{p}"))).collect();
+        let joints: Vec<&str> = joints.iter().map(String::as_str).collect();
+        let rig = Rig::new(scene, &joints, LEGS.len(), &origin)?;
+        let foot_geoms = LEGS
+            .iter()
+            .map(|leg| rig.id(MjtObjBase::mjOBJ_GEOM, &format!("{leg}_ankle_geom"), &origin))
+            .collect::<Result<_, _>>()?;
+        Ok(Self { rig, foot_geoms })
     }
 
     /// World position of a toe: the far end of ankle capsule `g`.
     fn toe(&self, data: &Data, g: usize) -> Vec3 {
         // MuJoCo points a `fromto` capsule's z axis from its end back to its
         // start, so the far end is the centre minus half-length along z.
-        let (c, m, half) = (data.geom_xpos()[g], data.geom_xmat()[g], self.scene.geom_size()[g][1]);
+        let (c, m, half) = (data.geom_xpos()[g], data.geom_xmat()[g], self.rig.scene.geom_size()[g][1]);
         [c[0] - half * m[2], c[1] - half * m[5], c[2] - half * m[8]]
     }
 }
@@ -126,57 +93,33 @@ impl Body for Ant {
         "ant"
     }
 
-    fn scene(&self) -> &Scene {
-        &self.scene
+    fn rig(&self) -> &Rig {
+        &self.rig
     }
 
     fn substeps(&self) -> usize {
         SUBSTEPS
     }
 
-    fn ctrl_range(&self) -> &[[f64; 2]] {
-        &self.ctrl_range
-    }
-
-    fn proprio_layout(&self) -> &ObsLayout {
-        &self.layout
-    }
-
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {
         let toes = self.foot_geoms.iter().map(|&g| self.toe(data, g));
-        egocentric_proprio(data, &self.joint_qpos, &self.joint_qvel, toes, out);
+        egocentric_proprio(data, &self.rig, toes, out);
     }
 
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng) {
         data.reset();
-        for (i, &a) in self.joint_qpos.iter().enumerate() {
-            let [lo, hi] = self.joint_range[i];
+        for (i, &a) in self.rig.joint_qpos.iter().enumerate() {
+            let [lo, hi] = self.rig.joint_range[i];
             let noise = rng.random_range(-RESET_JOINT_NOISE..RESET_JOINT_NOISE);
             data.qpos_mut()[a] = (data.qpos()[a] + noise).clamp(lo, hi);
         }
         data.forward();
     }
 
-    fn joint_qpos(&self) -> &[usize] {
-        &self.joint_qpos
-    }
-
-    fn joint_qvel(&self) -> &[usize] {
-        &self.joint_qvel
-    }
-
-    fn joint_range(&self) -> &[[f64; 2]] {
-        &self.joint_range
-    }
-
-    fn pose_bodies(&self) -> &[usize] {
-        &self.pose_bodies
-    }
-
     /// Torques of at most 1 % of the range: with the joints' unit stiffness and
     /// gear 75 that spans the joint ranges instead of pinning them at a limit.
     fn pose_control(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
-        self.ctrl_range.iter().map(|[lo, hi]| 0.01 * rng.random_range(*lo..*hi)).collect()
+        self.rig.ctrl_range.iter().map(|[lo, hi]| 0.01 * rng.random_range(*lo..*hi)).collect()
     }
 
     fn end_effectors(&self, data: &Data) -> Vec<Vec3> {

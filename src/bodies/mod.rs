@@ -3,19 +3,73 @@
 pub mod ant;
 pub mod op3;
 
+use mujoco_rs::prelude::*;
 use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::{quat_to_mat, sub, to_body_frame, Vec3};
 use crate::obs::ObsLayout;
 use crate::sim::{Data, Scene};
+use crate::Error;
 
 /// The body names a catalogue may use.
 pub const BODIES: [&str; 2] = ["ant", "op3"];
 
+/// What every body reads off its compiled scene: actuated joints, control
+/// ranges, pose bodies and the proprioception layout.
+pub struct Rig {
+    pub scene: Scene,
+    pub layout: ObsLayout,
+    pub ctrl_range: Vec<[f64; 2]>,
+    /// qpos and qvel addresses of the actuated hinge joints, in actuator order.
+    pub joint_qpos: Vec<usize>,
+    pub joint_qvel: Vec<usize>,
+    /// Joint limits; an unlimited joint takes its actuator's control range.
+    pub joint_range: Vec<[f64; 2]>,
+    /// Every body but the world.
+    pub pose_bodies: Vec<usize>,
+}
+
+impl Rig {
+    /// The rig of `scene` with `joints` in actuator order and `end_effectors` end effectors.
+    pub fn new(scene: Scene, joints: &[&str], end_effectors: usize, origin: &str) -> Result<Self, Error> {
+        let mut rig = Rig {
+            ctrl_range: scene.actuator_ctrlrange().to_vec(),
+            pose_bodies: (1..scene.ffi().nbody as usize).collect(),
+            layout: ObsLayout::new()
+                .with("joint_angles", joints.len())
+                .with("joint_velocities", joints.len())
+                .with("linear_velocity", 3)
+                .with("angular_velocity", 3)
+                .with("end_effectors", 3 * end_effectors)
+                .with("world_z_axis", 3),
+            joint_qpos: vec![],
+            joint_qvel: vec![],
+            joint_range: vec![],
+            scene,
+        };
+        for (i, name) in joints.iter().enumerate() {
+            let j = rig.id(MjtObjBase::mjOBJ_JOINT, name, origin)?;
+            let s = &rig.scene;
+            rig.joint_qpos.push(s.jnt_qposadr()[j] as usize);
+            rig.joint_qvel.push(s.jnt_dofadr()[j] as usize);
+            rig.joint_range.push(if s.jnt_limited()[j] { s.jnt_range()[j] } else { rig.ctrl_range[i] });
+        }
+        Ok(rig)
+    }
+
+    /// Id of a named object of the scene.
+    pub fn id(&self, kind: MjtObjBase, name: &str, origin: &str) -> Result<usize, Error> {
+        self.scene.name_to_id(kind, name).ok_or_else(|| Error::Scene(format!("{origin}: no {kind:?} `{name}`")))
+    }
+}
+
 /// A simulated robot: its scene, control timing and egocentric proprioception.
 pub trait Body: Send + Sync {
     fn name(&self) -> &'static str;
-    fn scene(&self) -> &Scene;
+    fn rig(&self) -> &Rig;
+    fn scene(&self) -> &Scene {
+        &self.rig().scene
+    }
     /// Physics steps per control step.
     fn substeps(&self) -> usize;
     /// Seconds per control step.
@@ -23,24 +77,36 @@ pub trait Body: Send + Sync {
         self.scene().opt().timestep * self.substeps() as f64
     }
     /// Control range `[low, high]` of each actuator.
-    fn ctrl_range(&self) -> &[[f64; 2]];
+    fn ctrl_range(&self) -> &[[f64; 2]] {
+        &self.rig().ctrl_range
+    }
     fn action_len(&self) -> usize {
         self.ctrl_range().len()
     }
     /// Named groups of the proprioceptive observation.
-    fn proprio_layout(&self) -> &ObsLayout;
+    fn proprio_layout(&self) -> &ObsLayout {
+        &self.rig().layout
+    }
     /// Writes proprioception; `data`'s kinematics must be current.
     fn observe_proprio(&self, data: &Data, out: &mut [f64]);
     /// Sets an initial state drawn from `rng`, with kinematics computed.
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng);
     /// qpos addresses of the actuated hinge joints, in actuator order.
-    fn joint_qpos(&self) -> &[usize];
+    fn joint_qpos(&self) -> &[usize] {
+        &self.rig().joint_qpos
+    }
     /// qvel addresses of the same joints.
-    fn joint_qvel(&self) -> &[usize];
+    fn joint_qvel(&self) -> &[usize] {
+        &self.rig().joint_qvel
+    }
     /// Limits of the same joints.
-    fn joint_range(&self) -> &[[f64; 2]];
+    fn joint_range(&self) -> &[[f64; 2]] {
+        &self.rig().joint_range
+    }
     /// Ids of the bodies whose positions and orientations define a pose.
-    fn pose_bodies(&self) -> &[usize];
+    fn pose_bodies(&self) -> &[usize] {
+        &self.rig().pose_bodies
+    }
     /// Id of the root (free-joint) body.
     fn root_body(&self) -> usize {
         1
@@ -66,13 +132,8 @@ pub trait Body: Send + Sync {
 /// The egocentric proprioception both bodies share, in the paper's groups:
 /// joint angles, joint velocities, root linear and angular velocity, end
 /// effectors relative to the root, and the world z axis, all in the root frame.
-pub fn egocentric_proprio(
-    data: &Data,
-    joint_qpos: &[usize],
-    joint_qvel: &[usize],
-    end_effectors: impl Iterator<Item = Vec3>,
-    out: &mut [f64],
-) {
+pub fn egocentric_proprio(data: &Data, rig: &Rig, end_effectors: impl Iterator<Item = Vec3>, out: &mut [f64]) {
+    let (joint_qpos, joint_qvel) = (&rig.joint_qpos, &rig.joint_qvel);
     let qpos = data.qpos();
     let qvel = data.qvel();
     let r = quat_to_mat(&qpos[3..7]);
@@ -81,10 +142,10 @@ pub fn egocentric_proprio(
         out[k..k + vals.len()].copy_from_slice(vals);
         k += vals.len();
     };
-    for &a in joint_qpos {
+    for &a in joint_qpos.iter() {
         put(&[qpos[a]]);
     }
-    for &a in joint_qvel {
+    for &a in joint_qvel.iter() {
         put(&[qvel[a]]);
     }
     // Free joint: linear velocity is in the world frame, angular in the body frame.

@@ -8,10 +8,9 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{egocentric_proprio, Body};
+use super::{egocentric_proprio, Body, Rig};
 use crate::geometry::{quat_to_mat, Vec3};
-use crate::obs::ObsLayout;
-use crate::sim::{self, Data, Scene};
+use crate::sim::{self, Data};
 use crate::Error;
 
 /// Six 0.005 s physics steps per 0.03 s control step (the paper's OP3 dt).
@@ -42,14 +41,8 @@ pub fn default_xml_path() -> PathBuf {
 }
 
 pub struct Op3 {
-    scene: Scene,
-    layout: ObsLayout,
-    ctrl_range: Vec<[f64; 2]>,
-    joint_qpos: Vec<usize>,
-    joint_qvel: Vec<usize>,
-    joint_range: Vec<[f64; 2]>,
+    rig: Rig,
     sites: Vec<usize>,
-    pose_bodies: Vec<usize>,
     /// The `stand` keyframe's joint angles: reset pose and walking pose.
     stand: Vec<f64>,
     stand_key: usize,
@@ -64,44 +57,14 @@ impl Op3 {
         let origin = path.display().to_string();
         let xml = std::fs::read_to_string(path).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
         let scene = sim::compile(&xml, &origin)?;
-        let find = |kind: MjtObjBase, name: &str| {
-            scene.name_to_id(kind, name).ok_or_else(|| Error::Scene(format!("{origin}: no {kind:?} `{name}`")))
-        };
-        let mut joint_qpos = vec![];
-        let mut joint_qvel = vec![];
-        let mut joint_range = vec![];
-        for (i, name) in JOINTS.iter().enumerate() {
-            let j = find(MjtObjBase::mjOBJ_JOINT, name)?;
-            joint_qpos.push(scene.jnt_qposadr()[j] as usize);
-            joint_qvel.push(scene.jnt_dofadr()[j] as usize);
-            // The model's joints are unlimited; the position targets bound them.
-            let limited = scene.jnt_limited()[j];
-            joint_range.push(if limited { scene.jnt_range()[j] } else { scene.actuator_ctrlrange()[i] });
-        }
-        let sites = END_EFFECTORS.iter().map(|s| find(MjtObjBase::mjOBJ_SITE, s)).collect::<Result<Vec<_>, _>>()?;
-        let stand_key = find(MjtObjBase::mjOBJ_KEY, "stand")?;
-        let nq = scene.ffi().nq as usize;
-        let key_qpos = &scene.key_qpos()[stand_key * nq..(stand_key + 1) * nq];
-        let stand = joint_qpos.iter().map(|&a| key_qpos[a]).collect();
-        let layout = ObsLayout::new()
-            .with("joint_angles", JOINTS.len())
-            .with("joint_velocities", JOINTS.len())
-            .with("linear_velocity", 3)
-            .with("angular_velocity", 3)
-            .with("end_effectors", 3 * sites.len())
-            .with("world_z_axis", 3);
-        Ok(Self {
-            ctrl_range: scene.actuator_ctrlrange().to_vec(),
-            pose_bodies: (1..scene.ffi().nbody as usize).collect(),
-            scene,
-            layout,
-            joint_qpos,
-            joint_qvel,
-            joint_range,
-            sites,
-            stand,
-            stand_key,
-        })
+        // The model's joints are unlimited: the position targets bound them.
+        let rig = Rig::new(scene, &JOINTS, END_EFFECTORS.len(), &origin)?;
+        let sites = END_EFFECTORS.iter().map(|s| rig.id(MjtObjBase::mjOBJ_SITE, s, &origin)).collect::<Result<Vec<_>, _>>()?;
+        let stand_key = rig.id(MjtObjBase::mjOBJ_KEY, "stand", &origin)?;
+        let nq = rig.scene.ffi().nq as usize;
+        let key_qpos = &rig.scene.key_qpos()[stand_key * nq..(stand_key + 1) * nq];
+        let stand = rig.joint_qpos.iter().map(|&a| key_qpos[a]).collect();
+        Ok(Self { rig, sites, stand, stand_key })
     }
 
     /// Joint angles of the standing keyframe.
@@ -115,50 +78,26 @@ impl Body for Op3 {
         "op3"
     }
 
-    fn scene(&self) -> &Scene {
-        &self.scene
+    fn rig(&self) -> &Rig {
+        &self.rig
     }
 
     fn substeps(&self) -> usize {
         SUBSTEPS
     }
 
-    fn ctrl_range(&self) -> &[[f64; 2]] {
-        &self.ctrl_range
-    }
-
-    fn proprio_layout(&self) -> &ObsLayout {
-        &self.layout
-    }
-
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {
         let sites = self.sites.iter().map(|&s| data.site_xpos()[s]);
-        egocentric_proprio(data, &self.joint_qpos, &self.joint_qvel, sites, out);
+        egocentric_proprio(data, &self.rig, sites, out);
     }
 
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng) {
         data.reset_keyframe(self.stand_key).expect("the stand keyframe exists");
-        for (i, &a) in self.joint_qpos.iter().enumerate() {
+        for (i, &a) in self.rig.joint_qpos.iter().enumerate() {
             let noise = rng.random_range(-RESET_JOINT_NOISE..RESET_JOINT_NOISE);
             data.qpos_mut()[a] = self.stand[i] + noise;
         }
         data.forward();
-    }
-
-    fn joint_qpos(&self) -> &[usize] {
-        &self.joint_qpos
-    }
-
-    fn joint_qvel(&self) -> &[usize] {
-        &self.joint_qvel
-    }
-
-    fn joint_range(&self) -> &[[f64; 2]] {
-        &self.joint_range
-    }
-
-    fn pose_bodies(&self) -> &[usize] {
-        &self.pose_bodies
     }
 
     fn end_effectors(&self, data: &Data) -> Vec<Vec3> {
@@ -173,7 +112,7 @@ impl Body for Op3 {
     fn pose_control(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
         self.stand
             .iter()
-            .zip(&self.ctrl_range)
+            .zip(&self.rig.ctrl_range)
             .map(|(q, [lo, hi])| (q + rng.random_range(-POSE_TARGET_SPREAD..POSE_TARGET_SPREAD)).clamp(*lo, *hi))
             .collect()
     }

@@ -15,6 +15,8 @@ use crate::tasks::{Goal, Task};
 
 /// Chunks of particles per worker thread (see [`GroundTruth::for_current_pool`]).
 pub const CHUNKS_PER_THREAD: usize = 16;
+/// The fewest particles a chunk steps (see `GroundTruth::chunk_rows`).
+pub const MIN_CHUNK_ROWS: usize = 8;
 
 pub struct GroundTruth {
     body: Arc<dyn Body>,
@@ -46,8 +48,10 @@ impl GroundTruth {
         Self::new(body, task, CHUNKS_PER_THREAD * rayon::current_num_threads())
     }
 
+    /// Particles per chunk: spread over every `MjData`, but never fewer than
+    /// `MIN_CHUNK_ROWS`, below which scheduling costs more than it evens out.
     fn chunk_rows(&self, rows: usize) -> usize {
-        rows.div_ceil(self.workers.len()).max(1)
+        rows.div_ceil(self.workers.len()).max(MIN_CHUNK_ROWS)
     }
 }
 
