@@ -164,6 +164,7 @@ fn real_main() -> Result<ExitCode> {
             let entries = if catalogue.is_dir() { Entry::load_dir(&catalogue)? } else { vec![Entry::load(&catalogue)?] };
             let mut all = String::new();
             let mut failed = false;
+            let mut checked = vec![];
             for entry in &entries {
                 let results = if entry.budgets.contains_key(&budget) && entry.status().runnable() {
                     let records = runner::load_results(entry, &budget, &cli.results)?;
@@ -179,10 +180,11 @@ fn real_main() -> Result<ExitCode> {
                     std::fs::write(dir.join("claims.md"), &md)?;
                 }
                 all.push_str(&md);
+                checked.push((entry, results));
             }
             if catalogue.is_dir() {
                 std::fs::create_dir_all(&cli.results)?;
-                let summary = report::claims_summary(&entries, &budget, &cli.results)?;
+                let summary = report::claims_summary(&budget, &checked);
                 all = format!("{summary}\n{all}");
                 std::fs::write(cli.results.join("claims.md"), &all)?;
                 eprintln!("wrote {}", cli.results.join("claims.md").display());

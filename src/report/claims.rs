@@ -171,14 +171,13 @@ pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> V
         .claims
         .iter()
         .map(|claim| {
+            // What the entry lacks comes first; then what the claim's own rows and columns lack.
+            let needs = match entry.status() {
+                crate::catalogue::Status::Needs(needs) => needs,
+                crate::catalogue::Status::Runnable { .. } => claim_needs(entry, claim),
+            };
             let (verdict, evidence) = match &claim.budgets {
-                _ if matches!(entry.status(), crate::catalogue::Status::Needs(_)) => {
-                    let crate::catalogue::Status::Needs(needs) = entry.status() else { unreachable!() };
-                    (Verdict::NotRunnable(format!("needs {}", needs.join(", "))), vec![])
-                }
-                _ if !claim_needs(entry, claim).is_empty() => {
-                    (Verdict::NotRunnable(format!("needs {}", claim_needs(entry, claim).join(", "))), vec![])
-                }
+                _ if !needs.is_empty() => (Verdict::NotRunnable(format!("needs {}", needs.join(", "))), vec![]),
                 Some(at) if !at.iter().any(|b| b == budget) => {
                     (Verdict::NotRunnable(format!("meaningful at budget {} only", at.join(", "))), vec![])
                 }
@@ -207,17 +206,12 @@ pub fn claims_markdown(entry: &Entry, budget: &str, results: &[ClaimResult]) -> 
     md
 }
 
-/// One line per claim of every entry: id, entry, verdict. Reads each
-/// runnable entry's results at `budget` from `results_root`.
-pub fn claims_summary(entries: &[Entry], budget: &str, results_root: &std::path::Path) -> Result<String, crate::Error> {
+/// One line per claim of every entry: id, entry, verdict, from results
+/// already checked by [`check_claims`].
+pub fn claims_summary(budget: &str, checked: &[(&Entry, Vec<ClaimResult>)]) -> String {
     let mut md = format!("# Claims of the paper (budget `{budget}`)\n\n| claim | entry | verdict |\n|---|---|---|\n");
-    for entry in entries {
-        let records = if entry.budgets.contains_key(budget) && entry.status().runnable() {
-            crate::runner::load_results(entry, budget, results_root)?
-        } else {
-            vec![]
-        };
-        for r in check_claims(entry, budget, &records) {
+    for (entry, results) in checked {
+        for r in results {
             let v = match &r.verdict {
                 Verdict::Pass => "PASS".to_string(),
                 Verdict::Fail => "**FAIL**".to_string(),
@@ -226,5 +220,5 @@ pub fn claims_summary(entries: &[Entry], budget: &str, results_root: &std::path:
             let _ = writeln!(md, "| {} | {} | {v} |", r.id, entry.entry);
         }
     }
-    Ok(md)
+    md
 }
