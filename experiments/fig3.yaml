@@ -40,6 +40,7 @@ claims:
     metric: actor_return
     min_ratio: 0.8
     max_ratio: 1.25
+    control: C8-proposal-same-task
   - id: C8-finetune
     text: A fine-tuned model beats a frozen one.
     kind: beats
@@ -70,3 +71,4 @@ claims:
     metric: actor_return
     min_ratio: 0.0
     max_ratio: 0.95
+    control: C8-proposal-same-task

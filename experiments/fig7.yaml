@@ -9,6 +9,8 @@ figure:
   log_x: true
   metrics: [return, targets]
   best_agent: {ant_gttp: 650}
+  # The paper's Ant GTTP episodes taken as 500 steps (see table1's paper budget).
+  paper_episode_length: 500
 
 columns:
   - {id: ant_gttp, label: Ant go-to-target-pose, body: ant, task: gttp, near_optimal: 650}
@@ -27,9 +29,9 @@ sweep:
 
 budgets:
   paper:
-    description: The paper's horizon (H = 30) and sample counts, 100 episodes of 1000 steps.
+    description: The paper's horizon (H = 30) and sample counts, 100 episodes of 500 steps (10 s, as table1's Ant GTTP).
     episodes: 100
-    episode_length: 1000
+    episode_length: 500
   small:
     description: >-
       H = 10, S from 10 to 300, 5 episodes of 150 steps: about two minutes

@@ -49,13 +49,21 @@ claims:
     text: >-
       On OP3 GTTP a Gaussian proposal fails even with many samples: SMC
       reaches a target in only 1-2 % of episodes (paper, up to 25,600
-      samples). Here: at most 5 % of the episodes of every setting.
+      samples). Here: at most 5 % of the episodes of every setting. It fails
+      if SMC with a Gaussian reaches targets more often; a broken planner
+      would pass it, so it is unsupported until its positive control
+      C5-op3-pretrained (the same planner improving with a pre-trained
+      proposal) passes.
     kind: reached_at_most
     rows: [gt_smc_gaussian]
     columns: [op3_gttp]
     max_fraction: 0.05
+    control: C5-op3-pretrained
   - id: C5-op3-pretrained
-    text: With a pre-trained proposal, SMC on OP3 GTTP improves with the number of samples.
+    text: >-
+      With a pre-trained proposal, SMC on OP3 GTTP improves with the number
+      of samples. It fails if the return at the most samples is not 0.05 per
+      step and 3 standard errors above that at the fewest.
     kind: increases
     rows: [gt_smc_pretrained]
     columns: [op3_gttp]

@@ -152,16 +152,24 @@ budgets:
   paper:
     description: >-
       The paper's setting: H = 30, S = 2000, the rest of the F.1 grid swept,
-      100 episodes of 1000 steps. Days of CPU time per column.
+      100 episodes of 1000 steps (500 on Ant GTTP). Days of CPU time per
+      column.
     episodes: 100
     episode_length: 1000
     sweep: {horizon: [30], samples: [2000]}
+    # Ant GTTP episodes of 10 s: with the curriculum's first target at phase
+    # 1 this reproduces the paper's Gaussian row (188 +- 11 vs 197 +- 2; the
+    # README's deviations say why).
+    per_column:
+      ant_gttp: {episode_length: 500}
   small:
     description: >-
-      A few minutes on 2 cores: all six columns, H = 10, S = 100, one
-      setting per planner (SMC tau = 0.1; CEM E = 0.3, I = 2,
-      sigma_init = 0.5), 6 episodes of at most 150 steps (3 s of simulated
-      time on the Ant, 4.5 s on the OP3; an OP3 episode ends when it falls).
+      A few minutes on 2 cores: all six columns, H = 10, S = 100, 6 episodes
+      of at most 150 steps (3 s of simulated time on the Ant, 4.5 s on the
+      OP3; an OP3 episode ends when it falls). SMC: tau = 0.1 on walking,
+      0.01 on GTTP (the paper's best values, F.2 and Fig. 7). CEM: E = 0.3,
+      I = 2, sigma_init = 0.5, except on Ant walking, where a part of the F.1
+      grid is swept (E in {0.15, 0.3}, I in {2, 4}, sigma_init in {0.5, 1}).
     episodes: 6
     episode_length: 150
     sweep:
@@ -172,6 +180,52 @@ budgets:
       elite_fraction: [0.3]
       iterations: [2]
       init_std: [0.5]
+    per_column:
+      ant_walk_forward:
+        sweep: {elite_fraction: [0.15, 0.3], iterations: [2, 4], init_std: [0.5, 1.0]}
+      ant_walk_backward:
+        sweep: {elite_fraction: [0.15, 0.3], iterations: [2, 4], init_std: [0.5, 1.0]}
+      ant_gttp:
+        sweep: {temperature: [0.01]}
+      op3_gttp:
+        sweep: {temperature: [0.01]}
+  small_warm:
+    description: >-
+      The small budget's Ant walking columns with CEM warm-started from the
+      previous plan shifted by one step (not in Alg. 3; MJPC and mbrl-lib do
+      it): what a warm start does to CEM at this budget.
+    episodes: 6
+    episode_length: 150
+    columns: [ant_walk_forward, ant_walk_backward]
+    sweep:
+      horizon: [10]
+      samples: [100]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.15, 0.3]
+      iterations: [2, 4]
+      init_std: [0.5, 1.0]
+      warm_start: [true]
+  small_fall:
+    description: >-
+      The small budget's OP3 columns with particles that fall earning no
+      further reward in the planners (the paper does not say whether its
+      planners stop scoring fallen particles).
+    episodes: 6
+    episode_length: 150
+    columns: [op3_walk_forward, op3_walk_backward, op3_gttp]
+    sweep:
+      horizon: [10]
+      samples: [100]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.3]
+      iterations: [2]
+      init_std: [0.5]
+      fall_termination: [true]
+    per_column:
+      op3_gttp:
+        sweep: {temperature: [0.01]}
 
 claims:
   - id: C1-ant
@@ -181,7 +235,8 @@ claims:
       Gaussian proposal alone by a wide margin (paper: 0 -> ~750 over 1000
       steps). At the small budget (S = 100, H = 10) a wide margin is taken
       as at least 0.1 m/s more speed along the corridor, and 3 standard
-      errors.
+      errors. It fails if either planner walks no faster than random
+      actions, e.g. a planner that ignores its reward.
     kind: beats
     rows: [gt_cem_gaussian, gt_smc_gaussian]
     baseline: gaussian
@@ -194,17 +249,22 @@ claims:
       on the OP3: both planners stay far below the near-optimal agent on all
       three OP3 tasks (paper: at most 13 vs 480-730). Here: at most a quarter
       of the near-optimal return per step (the paper's returns taken over
-      1000-step episodes).
+      1000-step episodes). It fails if a planner gets the OP3 walking or
+      matching poses at a quarter of the near-optimal rate; a broken planner
+      would pass it, so its positive control C1-ant (the same planners
+      helping on the Ant) must pass too.
     kind: below_near_optimal
     rows: [gt_cem_gaussian, gt_smc_gaussian]
     columns: [op3_walk_forward, op3_walk_backward, op3_gttp]
     max_fraction: 0.25
     paper_episode_length: 1000
+    control: C1-ant
   - id: C2
     text: >-
       Planning with a pre-trained task-agnostic proposal far exceeds both the
       Gaussian-proposal planner and the proposal alone (paper, Ant walking:
-      615 -> 1291).
+      615 -> 1291). It fails if planning adds less than 0.2 per step over the
+      proposal alone.
     kind: beats
     rows: [gt_cem_pretrained, gt_smc_pretrained]
     baseline: pretrained
@@ -212,7 +272,10 @@ claims:
     min_gap_per_step: 0.2
     min_z: 3.0
   - id: C2-vs-gaussian-planner
-    text: The same planners with the pre-trained proposal beat them with the Gaussian one.
+    text: >-
+      The same planners with the pre-trained proposal beat them with the
+      Gaussian one. It fails if the pre-trained proposal adds less than 0.1
+      per step to SMC.
     kind: beats
     rows: [gt_smc_pretrained]
     baseline: gt_smc_gaussian
@@ -222,7 +285,8 @@ claims:
   - id: C3
     text: >-
       A pre-trained learned model plans about as well as the ground truth when
-      the proposal is good (paper: 1177 vs 1064 on Ant forward).
+      the proposal is good (paper: 1177 vs 1064 on Ant forward). It fails if
+      the learned model's return is outside 0.7-1.4 of the ground truth's.
     kind: ratio
     rows: [pt_smc_pretrained]
     baseline: gt_smc_pretrained
@@ -232,21 +296,39 @@ claims:
   - id: C4
     text: >-
       SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant
-      walking: 717 vs 780). Meaningful at the paper's budget: with S = 100 a
-      CEM elite set is 30 plans, and CEM falls far behind SMC.
+      walking: 717 vs 780, a ratio of 0.92). Checked at every budget: at
+      the small one CEM's best of a part of the F.1 grid (E, I, sigma_init)
+      is compared. It fails if SMC's return is outside 0.7-1.4 of CEM's;
+      two broken planners would be similar too, so its positive control
+      C1-ant (both planners beating random actions) must pass.
     kind: ratio
     rows: [gt_smc_gaussian]
     baseline: gt_cem_gaussian
     columns: [ant_walk_forward, ant_walk_backward]
     min_ratio: 0.7
     max_ratio: 1.4
-    budgets: [paper]
-  - id: C4-gttp
-    text: On the harder GTTP tasks SMC slightly outperforms CEM (paper, OP3 GTTP with a pre-trained proposal; CEM has numerical issues).
+    control: C1-ant
+  - id: C4-gttp-gaussian
+    text: >-
+      On GTTP SMC slightly outperforms CEM: with the pre-trained model and
+      the Gaussian proposal on Ant GTTP (paper: 411 +- 15 vs 365 +- 16, a
+      gap of 0.046 per step and 2.1 standard errors). It fails if SMC is
+      not ahead by 0.02 per step and 2 standard errors.
     kind: beats
-    rows: [gt_smc_pretrained]
-    baseline: gt_cem_pretrained
+    rows: [pt_smc_gaussian]
+    baseline: pt_cem_gaussian
     columns: [ant_gttp]
-    min_gap_per_step: 0.0
-    min_z: 1.0
-    budgets: [paper]
+    min_gap_per_step: 0.02
+    min_z: 2.0
+  - id: C4-gttp-pretrained
+    text: >-
+      On GTTP SMC slightly outperforms CEM: with the pre-trained model and
+      the pre-trained proposal on Ant and OP3 GTTP (paper: 420 +- 14 vs
+      349 +- 16, and 170 +- 7 vs 100 +- 5). It fails if SMC is not ahead by
+      0.02 per step and 2 standard errors on both.
+    kind: beats
+    rows: [pt_smc_pretrained]
+    baseline: pt_cem_pretrained
+    columns: [ant_gttp, op3_gttp]
+    min_gap_per_step: 0.02
+    min_z: 2.0

@@ -32,14 +32,17 @@ impl Agent {
         let body = env.body();
         let p = &job.params;
         let proposal: Box<dyn Proposal> = match job.proposal {
-            ProposalKind::Gaussian => Box::new(Gaussian::new(p.proposal_std, body.ctrl_range())),
+            ProposalKind::Gaussian => Box::new(Gaussian::new(p.proposal_std, &body.action_range())),
             ProposalKind::Pretrained => return Err(Error::NotBuilt("the pre-trained proposal".into())),
         };
         if job.planner == PlannerKind::None {
             return Ok(Agent::ProposalOnly { proposal });
         }
         let model: Box<dyn Model> = match job.model {
-            ModelKind::GroundTruth => Box::new(GroundTruth::for_current_pool(body.clone(), env.task().clone())),
+            ModelKind::GroundTruth => Box::new(
+                GroundTruth::for_current_pool(body.clone(), env.task().clone())
+                    .with_fall_termination(p.fall_termination.unwrap_or(false)),
+            ),
             ModelKind::Pretrained => return Err(Error::NotBuilt("the pre-trained learned model".into())),
             ModelKind::None => return Err(Error::Job(format!("row {}: a planner needs a model", job.row))),
         };
@@ -57,7 +60,8 @@ impl Agent {
                 elite_fraction: needf(p.elite_fraction, "elite_fraction")?,
                 iterations: need(p.iterations, "iterations")?,
                 init_std: needf(p.init_std, "init_std")?,
-                action_range: body.ctrl_range().to_vec(),
+                action_range: body.action_range(),
+                warm_start: p.warm_start.unwrap_or(false),
             })),
             PlannerKind::None => unreachable!("handled above"),
         };
@@ -65,7 +69,14 @@ impl Agent {
         Ok(Agent::Mpc { planner, model, proposal, reward, root: vec![] })
     }
 
-    /// Chooses the action for the environment's current state; returns the
+    /// Starts an episode: a planner forgets its previous plan.
+    pub fn reset(&mut self) {
+        if let Agent::Mpc { planner, .. } = self {
+            planner.reset();
+        }
+    }
+
+    /// Chooses the normalised action (in `[-1, 1]`) for the environment's current state; returns the
     /// numerical warnings raised while planning.
     pub fn act(&mut self, env: &Env, rng: &mut ChaCha8Rng, action: &mut [f64]) -> u64 {
         match self {

@@ -50,8 +50,8 @@ fn raw_rate(body: &dyn Body, threads: usize, horizon: usize, seconds: f64) -> f6
                     body.reset(&mut data, &mut ChaCha8Rng::seed_from_u64(0));
                     let mut root = vec![0.0; sim::state_len(body.scene())];
                     sim::save_state(&data, &mut root);
-                    let proposal = Gaussian::new(1.0, body.ctrl_range());
-                    let mut ctrl = vec![0.0; body.action_len()];
+                    let proposal = Gaussian::new(1.0, &body.action_range());
+                    let (mut action, mut ctrl) = (vec![0.0; body.action_len()], vec![0.0; body.action_len()]);
                     let (start, mut n) = (Instant::now(), 0u64);
                     let rollout = if horizon == 0 { 200 } else { horizon };
                     while start.elapsed().as_secs_f64() < seconds {
@@ -61,7 +61,8 @@ fn raw_rate(body: &dyn Body, threads: usize, horizon: usize, seconds: f64) -> f6
                             sim::restore_state(&mut data, &root);
                         }
                         for _ in 0..rollout {
-                            proposal.sample(&[], &mut rng, &mut ctrl);
+                            proposal.sample(&[], &mut rng, &mut action);
+                            body.action_to_ctrl(&action, &mut ctrl);
                             sim::control_step(&mut data, &ctrl, body.substeps());
                             n += body.substeps() as u64;
                         }
@@ -90,7 +91,7 @@ fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_
     let mut env = Env::new(body.clone(), task.clone());
     env.reset(0);
     let mut model = GroundTruth::for_current_pool(body.clone(), task.clone());
-    let proposal = Gaussian::new(1.0, body.ctrl_range());
+    let proposal = Gaussian::new(1.0, &body.action_range());
     let reward = task.planner_reward();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut root = vec![];
@@ -154,7 +155,8 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
                     elite_fraction: 0.3,
                     iterations,
                     init_std: 0.5,
-                    action_range: body.ctrl_range().to_vec(),
+                    action_range: body.action_range(),
+                    warm_start: false,
                 });
                 let cases: [(&str, &mut dyn Planner, usize); 2] = [
                     ("smc", &mut smc, samples * horizon),

@@ -287,6 +287,20 @@ pub struct Sweep {
     pub elite_fraction: Option<Vec<f64>>,
     pub iterations: Option<Vec<i64>>,
     pub init_std: Option<Vec<f64>>,
+    /// CEM: warm-start each plan from the previous one, shifted by a step (not in Alg. 3).
+    pub warm_start: Option<Vec<bool>>,
+    /// Planners: a particle whose body fell earns no further reward (the paper is silent).
+    pub fall_termination: Option<Vec<bool>>,
+}
+
+/// What a budget changes for one column: its episode length and sweep keys.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColumnBudget {
+    pub episode_length: Option<i64>,
+    /// Keys given here replace the budget's (and the entry's) sweep lists for this column.
+    #[serde(default)]
+    pub sweep: Sweep,
 }
 
 /// A named budget: episode count and length, column subset, sweep overrides.
@@ -301,6 +315,25 @@ pub struct Budget {
     /// Keys given here replace the entry's sweep lists.
     #[serde(default)]
     pub sweep: Sweep,
+    /// Per column id: a different episode length or sweep (e.g. the GTTP temperature).
+    #[serde(default)]
+    pub per_column: BTreeMap<String, ColumnBudget>,
+}
+
+impl Budget {
+    /// The sweep of column `col`: the entry's, overridden by the budget's, then by the column's.
+    pub fn sweep_for(&self, entry_sweep: &Sweep, col: &str) -> Sweep {
+        let s = entry_sweep.overridden_by(&self.sweep);
+        match self.per_column.get(col) {
+            Some(c) => s.overridden_by(&c.sweep),
+            None => s,
+        }
+    }
+
+    /// The episode length of column `col`.
+    pub fn episode_length_for(&self, col: &str) -> usize {
+        self.per_column.get(col).and_then(|c| c.episode_length).unwrap_or(self.episode_length) as usize
+    }
 }
 
 /// A claim of the paper, checked over the best setting of each cell.
@@ -334,6 +367,11 @@ pub struct Claim {
     /// claim is about (checked once learning results exist).
     pub metric: Option<String>,
     pub env_steps: Option<[f64; 2]>,
+    /// The positive control of a negative claim ("X does not help"): the id
+    /// of a claim of the same entry, at the same budget, that shows the same
+    /// machinery working. While it does not pass, the negative claim is
+    /// `unsupported`: a broken planner would pass it too.
+    pub control: Option<String>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -352,6 +390,14 @@ pub enum ClaimKind {
     ReachedAtMost,
 }
 
+impl ClaimKind {
+    /// Claims that something does not help or stays low: a broken agent
+    /// passes them too, so they need a positive `control`.
+    pub fn is_negative(self) -> bool {
+        matches!(self, ClaimKind::BelowNearOptimal | ClaimKind::ReachedAtMost)
+    }
+}
+
 /// The resolved hyper-parameters of one job; fields a planner does not use are `None`.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct Params {
@@ -362,6 +408,11 @@ pub struct Params {
     pub elite_fraction: Option<f64>,
     pub iterations: Option<usize>,
     pub init_std: Option<f64>,
+    /// Unset when the budget leaves the option at its default (off), so job ids stay stable.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fall_termination: Option<bool>,
 }
 
 /// One unit of work: a (row, column, setting) cell run for `episodes` episodes.
@@ -473,14 +524,27 @@ impl Entry {
                 }
             }
             check_sweep(&b.sweep, &format!("budgets.{name}.sweep"))?;
-            let effective = self.sweep.overridden_by(&b.sweep);
-            for row in &self.rows {
-                for key in effective.missing_for(row.planner) {
+            for (c, cb) in &b.per_column {
+                if !column_ids.contains(&c.as_str()) {
+                    return Err(format!("budgets.{name}.per_column.{c}: no such column (columns: {column_ids:?})"));
+                }
+                if let Some(len) = cb.episode_length.filter(|l| *l < 1) {
                     return Err(format!(
-                        "sweep.{key}: missing, and row `{}` (planner {:?}) needs it under budget `{name}` \
-                         (fix: add `{key}: [...]` to `sweep` or to `budgets.{name}.sweep`)",
-                        row.id, row.planner
+                        "budgets.{name}.per_column.{c}.episode_length: must be at least 1, got {len} (fix: a positive number of steps)"
                     ));
+                }
+                check_sweep(&cb.sweep, &format!("budgets.{name}.per_column.{c}.sweep"))?;
+            }
+            for col in &self.columns {
+                let effective = b.sweep_for(&self.sweep, &col.id);
+                for row in &self.rows {
+                    for key in effective.missing_for(row.planner) {
+                        return Err(format!(
+                            "sweep.{key}: missing, and row `{}` (planner {:?}) needs it under budget `{name}` \
+                             (fix: add `{key}: [...]` to `sweep` or to `budgets.{name}.sweep`)",
+                            row.id, row.planner
+                        ));
+                    }
                 }
             }
         }
@@ -531,6 +595,20 @@ impl Entry {
                     need("max_ratio", claim.max_ratio.is_some())?;
                 }
                 ClaimKind::ReachedAtMost => need("max_fraction", claim.max_fraction.is_some())?,
+            }
+            match &claim.control {
+                None if claim.kind.is_negative() => {
+                    return Err(format!(
+                        "claims[{i}] ({}): a `{:?}` claim passes for a broken agent too; it needs `control:` \
+                         (fix: the id of a claim of this entry that shows the same machinery working)",
+                        claim.id, claim.kind
+                    ))
+                }
+                Some(c) if !self.claims.iter().any(|o| &o.id == c && o.id != claim.id) => {
+                    let ids: Vec<&str> = self.claims.iter().map(|c| c.id.as_str()).collect();
+                    return Err(format!("claims[{i}].control: no other claim `{c}` in this entry (claims: {ids:?})"));
+                }
+                _ => {}
             }
             for (j, b) in claim.budgets.iter().flatten().enumerate() {
                 if !self.budgets.contains_key(b) {
@@ -622,12 +700,12 @@ impl Entry {
             return Err(Error::NotBuilt(format!("{} is not runnable yet: it needs {}", self.entry, needs.join(", "))));
         }
         let budget = self.budget(budget_name)?;
-        let sweep = self.sweep.overridden_by(&budget.sweep);
         let mut jobs = vec![];
         for col in self.budget_columns(budget) {
             if !Self::column_needs(col).is_empty() {
                 continue;
             }
+            let sweep = budget.sweep_for(&self.sweep, &col.id);
             for row in &self.rows {
                 if !Self::row_needs(row).is_empty() {
                     continue;
@@ -644,7 +722,7 @@ impl Entry {
                         proposal: row.proposal,
                         params,
                         episodes: budget.episodes as usize,
-                        episode_length: budget.episode_length as usize,
+                        episode_length: budget.episode_length_for(&col.id),
                         seed: self.seed,
                     });
                 }
@@ -684,6 +762,8 @@ fn check_sweep(s: &Sweep, at: &str) -> Result<(), String> {
         ("elite_fraction", s.elite_fraction.as_ref().map(Vec::len)),
         ("iterations", s.iterations.as_ref().map(Vec::len)),
         ("init_std", s.init_std.as_ref().map(Vec::len)),
+        ("warm_start", s.warm_start.as_ref().map(Vec::len)),
+        ("fall_termination", s.fall_termination.as_ref().map(Vec::len)),
     ];
     for (name, len) in all {
         if len == Some(0) {
@@ -722,6 +802,8 @@ impl Sweep {
             elite_fraction: over.elite_fraction.clone().or_else(|| self.elite_fraction.clone()),
             iterations: over.iterations.clone().or_else(|| self.iterations.clone()),
             init_std: over.init_std.clone().or_else(|| self.init_std.clone()),
+            warm_start: over.warm_start.clone().or_else(|| self.warm_start.clone()),
+            fall_termination: over.fall_termination.clone().or_else(|| self.fall_termination.clone()),
         }
     }
 
@@ -746,6 +828,15 @@ impl Sweep {
         } else {
             (none_f.clone(), none_i, none_f)
         };
+        // Boolean options: a value only where the sweep sets one and the planner uses it.
+        let bools = |v: &Option<Vec<bool>>, used: bool| -> Vec<Option<bool>> {
+            match v {
+                Some(v) if used => v.iter().map(|b| Some(*b)).collect(),
+                _ => vec![None],
+            }
+        };
+        let warm = bools(&self.warm_start, planner == PlannerKind::Cem);
+        let falls = bools(&self.fall_termination, planner != PlannerKind::None);
         let mut out = vec![];
         for &proposal_std in &stds {
             for &horizon in &h {
@@ -754,15 +845,21 @@ impl Sweep {
                         for &elite_fraction in &elite {
                             for &iterations in &iters {
                                 for &init_std in &init {
-                                    out.push(Params {
-                                        proposal_std,
-                                        horizon,
-                                        samples,
-                                        temperature,
-                                        elite_fraction,
-                                        iterations,
-                                        init_std,
-                                    });
+                                    for &warm_start in &warm {
+                                        for &fall_termination in &falls {
+                                            out.push(Params {
+                                                proposal_std,
+                                                horizon,
+                                                samples,
+                                                temperature,
+                                                elite_fraction,
+                                                iterations,
+                                                init_std,
+                                                warm_start,
+                                                fall_termination,
+                                            });
+                                        }
+                                    }
                                 }
                             }
                         }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::bodies::Body;
+use crate::bodies::{clip_unit, Body};
 use crate::obs::ObsLayout;
 use crate::sim::{self, Data};
 use crate::tasks::{Goal, StepView, Task};
@@ -29,12 +29,6 @@ pub fn observe(body: &dyn Body, task: &dyn Task, goal: &Goal, data: &Data, out: 
     task.observe(body, data, goal, &mut out[n..]);
 }
 
-/// Clamps each action component to its actuator's control range.
-pub fn clip_action(range: &[[f64; 2]], action: &mut [f64]) {
-    for (a, [lo, hi]) in action.iter_mut().zip(range) {
-        *a = if a.is_nan() { 0.0 } else { a.clamp(*lo, *hi) };
-    }
-}
 
 pub struct Env {
     body: Arc<dyn Body>,
@@ -43,7 +37,9 @@ pub struct Env {
     layout: ObsLayout,
     obs: Vec<f64>,
     next_obs: Vec<f64>,
+    /// The last action, normalised to `[-1, 1]`, and the actuator control it maps to.
     action: Vec<f64>,
+    ctrl: Vec<f64>,
     goal: Goal,
     /// Goals achieved this episode, and consecutive steps above the success threshold.
     achieved: usize,
@@ -60,7 +56,8 @@ impl Env {
         let action = vec![0.0; body.action_len()];
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let goal = task.new_goal(body.as_ref(), &data, 0, &mut rng);
-        Self { body, task, data, layout, obs: vec![0.0; n], next_obs: vec![0.0; n], action, goal, achieved: 0, streak: 0, rng }
+        let ctrl = action.clone();
+        Self { body, task, data, layout, obs: vec![0.0; n], next_obs: vec![0.0; n], action, ctrl, goal, achieved: 0, streak: 0, rng }
     }
 
     pub fn body(&self) -> &Arc<dyn Body> {
@@ -105,11 +102,13 @@ impl Env {
         self.achieved
     }
 
-    /// Applies `action` (clipped to the control range) for one control step.
+    /// Applies the normalised `action` (clipped to `[-1, 1]`, then mapped
+    /// onto the actuators' control ranges) for one control step.
     pub fn step(&mut self, action: &[f64]) -> Step {
         self.action.copy_from_slice(action);
-        clip_action(self.body.ctrl_range(), &mut self.action);
-        let warnings = sim::control_step(&mut self.data, &self.action, self.body.substeps());
+        clip_unit(&mut self.action);
+        self.body.action_to_ctrl(&self.action, &mut self.ctrl);
+        let warnings = sim::control_step(&mut self.data, &self.ctrl, self.body.substeps());
         self.data.kinematics();
         self.data.com_pos();
         let (body, task) = (self.body.as_ref(), self.task.as_ref());

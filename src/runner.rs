@@ -1,7 +1,9 @@
 //! Runs jobs in parallel, one row per finished episode in an atomic results
 //! file per job; a rerun resumes from whatever episodes are already stored.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -75,6 +77,7 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent
     let seed = episode_seed(job, k);
     let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[job_id, &k.to_string()]));
     env.reset(seed);
+    agent.reset();
     let mut action = vec![0.0; env.body().action_len()];
     let (mut ret, mut warnings, mut length) = (0.0, 0, 0);
     while length < job.episode_length {
@@ -131,6 +134,7 @@ impl Store {
         }
         let file = std::fs::File::open(&path).map_err(|e| Error::Results(format!("{}: {e}", path.display())))?;
         let df = ParquetReader::new(file)
+            .read_parallel(ParallelStrategy::None)
             .finish()
             .map_err(|e| Error::Results(format!("{}: {e}", path.display())))?;
         records_from_frame(&df, job).map_err(|e| Error::Results(format!("{}: {e}", path.display())))
@@ -187,9 +191,13 @@ fn write_frame(path: &Path, records: &[EpisodeRecord]) -> Result<(), Error> {
         let tmp = path.with_extension(format!("{ext}.tmp"));
         let file = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
         if parquet {
-            ParquetWriter::new(file).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
+            // Serially: a write from inside a job would otherwise wait on
+            // polars' own thread pool, and rayon lets the waiting thread take
+            // up another job meanwhile, so a job's file appeared only once
+            // every job stacked on top of it had finished.
+            ParquetWriter::new(file).set_parallel(false).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
         } else {
-            CsvWriter::new(file).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
+            CsvWriter::new(file).n_threads(1).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
         }
         std::fs::rename(&tmp, &target).map_err(|e| io_err(&target, e))?;
     }
@@ -217,6 +225,8 @@ fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         Column::new("elite_fraction".into(), records.iter().map(|r| r.job.params.elite_fraction).collect::<Vec<_>>()),
         Column::new("iterations".into(), records.iter().map(|r| r.job.params.iterations.map(|v| v as u64)).collect::<Vec<_>>()),
         Column::new("init_std".into(), records.iter().map(|r| r.job.params.init_std).collect::<Vec<_>>()),
+        Column::new("warm_start".into(), records.iter().map(|r| r.job.params.warm_start).collect::<Vec<_>>()),
+        Column::new("fall_termination".into(), records.iter().map(|r| r.job.params.fall_termination).collect::<Vec<_>>()),
         Column::new("episode_length".into(), records.iter().map(|r| r.job.episode_length as u64).collect::<Vec<_>>()),
         Column::new("base_seed".into(), records.iter().map(|r| r.job.seed).collect::<Vec<_>>()),
         Column::new("episode".into(), records.iter().map(|r| r.episode as u64).collect::<Vec<_>>()),
@@ -273,7 +283,7 @@ fn records_from_frame(df: &DataFrame, job: &JobSpec) -> PolarsResult<Vec<Episode
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub results_root: PathBuf,
-    /// Show progress bars (off in tests).
+    /// Show progress: bars on a terminal, else a line per finished job (off in tests).
     pub progress: bool,
 }
 
@@ -293,11 +303,15 @@ pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary,
     let jobs = entry.expand(budget)?;
     let store = Store::new(&opts.results_root, &entry.entry);
     let total_episodes: usize = jobs.iter().map(|j| j.episodes).sum();
-    let multi = MultiProgress::with_draw_target(if opts.progress {
+    // Bars on a terminal; without one (CI logs, `| tee`) one line per finished job.
+    let terminal = std::io::stderr().is_terminal();
+    let log_lines = opts.progress && !terminal;
+    let multi = MultiProgress::with_draw_target(if opts.progress && terminal {
         ProgressDrawTarget::stderr()
     } else {
         ProgressDrawTarget::hidden()
     });
+    let finished = AtomicUsize::new(0);
     let style = ProgressStyle::with_template("{prefix:>9} [{bar:30}] {pos}/{len} {elapsed_precise} (eta {eta}) {msg}")
         .expect("valid template")
         .progress_chars("=> ");
@@ -309,6 +323,7 @@ pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary,
         .map(|job| {
             let id = job.id();
             let label = format!("{} / {} [{id}]", job.row, job.column);
+            let started = Instant::now();
             let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_job(job, &store, &eps_bar)))
                 .unwrap_or_else(|panic| {
                     let msg = panic
@@ -319,6 +334,18 @@ pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary,
                     Err(Error::Job(format!("panicked: {msg}")))
                 });
             jobs_bar.inc(1);
+            let left = jobs.len() - 1 - finished.fetch_add(1, Ordering::SeqCst);
+            if log_lines {
+                let what = match &outcome {
+                    Ok((records, 0)) => format!("already complete ({} episodes)", records.len()),
+                    Ok((records, _)) => {
+                        let mean = records.iter().map(|r| r.ret).sum::<f64>() / records.len().max(1) as f64;
+                        format!("return {mean:.1} over {} episodes", records.len())
+                    }
+                    Err(e) => format!("FAILED: {e}"),
+                };
+                eprintln!("{}: {label}: {what}, {:.1} s, {left} jobs left", entry.entry, started.elapsed().as_secs_f64());
+            }
             match &outcome {
                 Ok(_) => store.clear_failure(job),
                 Err(e) => {
@@ -377,7 +404,8 @@ fn run_job(job: &JobSpec, store: &Store, eps_bar: &ProgressBar) -> Result<(Vec<E
     Ok((records, job.episodes - done_before))
 }
 
-/// Loads the stored records of every job of `budget` (unfinished jobs give what they have).
+/// Loads the stored records of every job of `budget` (unfinished jobs give
+/// what they have; the report counts only complete jobs, see `report::Cell`).
 pub fn load_results(entry: &Entry, budget: &str, results_root: &Path) -> Result<Vec<EpisodeRecord>, Error> {
     let store = Store::new(results_root, &entry.entry);
     let mut out = vec![];

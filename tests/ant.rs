@@ -50,8 +50,9 @@ fn standing_observation_is_sensible() {
     let feet = &obs[e.layout().range("end_effectors")];
     for foot in feet.chunks(3) {
         let reach = (foot[0] * foot[0] + foot[1] * foot[1]).sqrt();
-        // Hip (0.28) + leg (0.28) + ankle (0.57) along the diagonal, bent down.
-        assert!(reach > 0.6 && reach < 1.2 && foot[2] < 0.0, "foot at {foot:?}");
+        // dm_control's feet: the foot bodies (ankle joints), hip (0.28) + leg
+        // (0.28) out along the diagonal, level with the torso centre.
+        assert!((reach - 0.566).abs() < 0.05 && foot[2].abs() < 0.1, "foot at {foot:?}");
     }
 }
 

@@ -19,8 +19,11 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     assert_eq!(entry.columns.len(), 6);
     assert_eq!(entry.rows.len(), 10);
     let small = entry.expand("small").unwrap();
-    // The three Gaussian-proposal rows on all six columns, one setting each.
-    assert_eq!(small.len(), 18);
+    // The three Gaussian-proposal rows on all six columns, one setting each,
+    // but CEM on the two Ant walking columns: 2 E x 2 I x 2 σ_init.
+    assert_eq!(small.len(), 4 * 3 + 2 * (1 + 1 + 8));
+    let gttp_smc = small.iter().find(|j| j.column == "ant_gttp" && j.row == "gt_smc_gaussian").unwrap();
+    assert_eq!(gttp_smc.params.temperature, Some(0.01), "GTTP uses the paper's τ = 0.01");
     let paper = entry.expand("paper").unwrap();
     // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72.
     assert_eq!(paper.len(), 6 * (3 + 9 + 72));
@@ -91,4 +94,14 @@ fn a_learning_entry_must_say_what_it_needs() {
     assert!(e.contains("needs") && e.contains("learning"), "{e}");
     let e = error_of(&text.replace("needs: [learning, learned_model]", "needs: [learnig]"));
     assert!(e.contains("needs") && e.contains("learnig"), "{e}");
+}
+
+#[test]
+fn a_negative_claim_without_a_positive_control_is_refused() {
+    let yaml = GOOD.replace("    control: C1-ant\n", "");
+    let err = Entry::parse(&yaml, Path::new("experiments/table1.yaml")).unwrap_err().to_string();
+    assert!(err.contains("C1-op3") && err.contains("control"), "{err}");
+    let yaml = GOOD.replace("    control: C1-ant\n", "    control: C9\n");
+    let err = Entry::parse(&yaml, Path::new("experiments/table1.yaml")).unwrap_err().to_string();
+    assert!(err.contains("control") && err.contains("C9"), "{err}");
 }

@@ -2,6 +2,8 @@
 //! runnable yet says what it needs and fails, `check` on the folder reports
 //! every claim.
 
+mod common;
+
 use std::process::Command;
 
 fn mbrl(args: &[&str]) -> std::process::Output {
@@ -23,7 +25,7 @@ fn list_shows_every_entry_with_its_status() {
 
 #[test]
 fn an_entry_not_runnable_yet_says_what_it_needs_and_fails() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = mbrl(&["--results", dir.path().to_str().unwrap(), "run", "experiments/fig3.yaml"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -35,7 +37,7 @@ fn an_entry_not_runnable_yet_says_what_it_needs_and_fails() {
 
 #[test]
 fn check_on_the_folder_reports_every_claim() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = mbrl(&["--results", dir.path().to_str().unwrap(), "check", "experiments", "--budget", "small"]);
     // Nothing was run here: every claim is "not runnable yet", none failed.
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -2,6 +2,8 @@
 //! lost or duplicated; a panicking job is recorded and retried; a diverging
 //! simulation is an error, not a result.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 use std::sync::Arc;
@@ -59,7 +61,7 @@ fn returns(entry: &Entry, root: &Path) -> Vec<(String, usize, u64)> {
 
 #[test]
 fn a_killed_run_resumes_to_the_same_results() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let catalogue = write_catalogue(dir.path());
     let entry = Entry::parse(SWEEP, &catalogue).unwrap();
     let jobs = entry.expand("tiny").unwrap();
@@ -103,7 +105,7 @@ fn a_killed_run_resumes_to_the_same_results() {
 
 #[test]
 fn a_panicking_job_is_recorded_marked_and_retried() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let catalogue = write_catalogue(dir.path());
     let cat = catalogue.to_str().unwrap();
     let root = dir.path().join("results");

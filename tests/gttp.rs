@@ -136,7 +136,9 @@ fn target_sampling_respects_headings_and_the_curriculum() {
         let mut seen_wide = false;
         for achieved in [0usize, 1, 2, 4, 9] {
             let (lo, hi) = p.distance_range(achieved);
-            let f = (achieved as f64 / 4.0).min(1.0);
+            // The first target is drawn at the curriculum's first phase (`first_phase` 1).
+            let f = ((achieved + p.first_phase) as f64 / 4.0).min(1.0);
+            assert_eq!(p.first_phase, 1);
             assert!((lo - f * p.min_distance).abs() < 1e-12 && (hi - f * p.max_distance).abs() < 1e-12);
             for _ in 0..300 {
                 let Goal::Pose(t) = task.new_goal(body.as_ref(), &data, achieved, &mut rng) else { panic!() };
@@ -203,9 +205,8 @@ fn shipped_pose_sets_load_and_are_within_joint_limits() {
 
 #[test]
 fn env_counts_targets_and_resamples_on_success() {
-    // At m = 0 the first target sits where the Ant stands (distance 0); with a
-    // ground-truth SMC planner the Ant should often reach targets, but this test
-    // only pins the bookkeeping: every achieved step sets a new, different goal.
+    // The first target is near the Ant (the curriculum's first phase); this
+    // test only pins the bookkeeping: every achieved step sets a new goal.
     let body = ant();
     let mut env = gttp_env(body);
     env.reset(5);
@@ -224,4 +225,25 @@ fn env_counts_targets_and_resamples_on_success() {
     }
     assert_eq!(env.achieved(), achieved);
     let _ = previous;
+}
+
+#[test]
+fn ant_target_poses_span_every_joint() {
+    // Poses pinned at a joint limit (as when the pose controller loses to
+    // gravity) make targets that differ only in placement.
+    let body = ant();
+    let poses = PoseSet::load(&default_path("ant"), body.as_ref()).unwrap();
+    for (j, [lo, hi]) in body.joint_range().iter().enumerate() {
+        let vals: Vec<f64> = poses.poses.iter().map(|p| p[5 + j]).collect();
+        let n = vals.len() as f64;
+        let mean = vals.iter().sum::<f64>() / n;
+        let std = (vals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let range = hi - lo;
+        assert!(std >= 0.1 * range, "joint {j}: spread {std:.3} is under 10 % of its range {range:.3}");
+        let at_limit = vals.iter().filter(|v| (*v - lo).abs() < 0.01 * range || (hi - *v).abs() < 0.01 * range).count();
+        assert!((at_limit as f64) < 0.5 * n, "joint {j}: {at_limit} of {n} poses sit at a limit");
+    }
+    let heights: Vec<f64> = poses.poses.iter().map(|p| p[0]).collect();
+    let (lo, hi) = heights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| (a.min(h), b.max(h)));
+    assert!(hi - lo > 0.05, "root heights {lo:.3}-{hi:.3}: the poses barely differ in posture");
 }

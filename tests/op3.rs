@@ -49,8 +49,8 @@ fn observation_sizes_and_timing() {
     let walk = tasks::make("walk_forward", body.as_ref()).unwrap();
     assert_eq!(body.proprio_layout().len() + walk.layout().len(), 67);
     let gttp = tasks::make("gttp", body.as_ref()).unwrap();
-    // 20 joints + root 3 + 21 bodies (torso and 20 links) x (3 + 4); the paper's is 163.
-    assert_eq!(gttp.layout().len(), 20 + 3 + 21 * 7);
+    // 20 joints + root 3 + 20 jointed links x (3 + 4), without the torso: the paper's 163.
+    assert_eq!(gttp.layout().len(), 163);
 }
 
 #[test]
@@ -88,4 +88,30 @@ fn fall_detector() {
     data.qpos_mut()[2] = 0.1;
     data.forward();
     assert!(body.has_fallen(&data));
+}
+
+#[test]
+fn fall_termination_marks_fallen_particles_terminal() {
+    use mbrl_amortize::models::{GroundTruth, Model};
+    let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
+    let task = tasks::make("walk_forward", body.as_ref()).unwrap();
+    let mut env = Env::new(body.clone(), task.clone());
+    env.reset(0);
+    let mut on = GroundTruth::new(body.clone(), task.clone(), 1).with_fall_termination(true);
+    let mut off = GroundTruth::new(body.clone(), task, 1);
+    let (mut s_on, mut s_off) = (vec![], vec![]);
+    on.root_state(&env, &mut s_on);
+    off.root_state(&env, &mut s_off);
+    let mut obs = vec![0.0; on.obs_len()];
+    // Joints thrown to alternate ends of their ranges: the OP3 falls.
+    let action: Vec<f64> = (0..20).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    let mut fell = false;
+    for t in 0..200 {
+        assert_eq!(on.terminal(&s_on), fell, "step {t}: the particle's flag disagrees with the env's fall");
+        on.step(&mut s_on, &action, &mut obs);
+        off.step(&mut s_off, &action, &mut obs);
+        fell |= env.step(&action).terminated;
+    }
+    assert!(fell, "the OP3 never fell");
+    assert!(on.terminal(&s_on) && !off.terminal(&s_off), "without the option no particle is terminal");
 }

@@ -51,6 +51,21 @@ impl Reward for Quadratic {
 
 const RANGE: [[f64; 2]; 1] = [[-1.0, 1.0]];
 
+/// The mean first action of `n` SMC plans from x = 0 towards 0.5, with a
+/// Gaussian proposal of std 0.3 (mean 0).
+fn mean_smc_action(model: &mut dyn Model, config: SmcConfig, seed: u64, n: usize) -> f64 {
+    let reward = Quadratic { target: 0.5 };
+    let proposal = Gaussian::new(0.3, &RANGE);
+    let mut smc = Smc::new(config);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut sum = 0.0;
+    for _ in 0..n {
+        let parts = PlanningParts { model: &mut *model, proposal: &proposal, reward: &reward };
+        sum += smc.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
+    }
+    sum / n as f64
+}
+
 #[test]
 fn smc_finds_the_best_action() {
     let reward = Quadratic { target: 0.5 };
@@ -72,18 +87,7 @@ fn smc_finds_the_best_action() {
 fn smc_with_high_temperature_follows_the_proposal() {
     // At a huge temperature every particle weighs the same, so the returned
     // first action is distributed as the proposal: mean 0, not the optimum.
-    let reward = Quadratic { target: 0.5 };
-    let proposal = Gaussian::new(0.3, &RANGE);
-    let mut smc = Smc::new(SmcConfig { horizon: 1, samples: 50, temperature: 1e9 });
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let mut model = PointMass;
-    let n = 400;
-    let mut sum = 0.0;
-    for _ in 0..n {
-        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
-        sum += smc.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
-    }
-    let mean = sum / n as f64;
+    let mean = mean_smc_action(&mut PointMass, SmcConfig { horizon: 1, samples: 50, temperature: 1e9 }, 1, 400);
     assert!(mean.abs() < 0.06, "mean {mean}");
 }
 
@@ -128,6 +132,7 @@ fn cem(iterations: usize, horizon: usize) -> Cem {
         iterations,
         init_std: 0.5,
         action_range: RANGE.to_vec(),
+        warm_start: false,
     })
 }
 
@@ -175,4 +180,65 @@ fn gaussian_proposal_is_clipped_and_has_its_std() {
     }
     let std = (sum_sq / n as f64).sqrt();
     assert!((std - 0.2).abs() < 0.01, "std {std}");
+}
+
+/// The point mass, with every state terminal: the body "fell" before planning.
+struct AlwaysTerminal;
+
+impl Model for AlwaysTerminal {
+    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>) {
+        PointMass.root_state(env, out)
+    }
+    fn state_len(&self) -> usize {
+        1
+    }
+    fn obs_len(&self) -> usize {
+        1
+    }
+    fn action_len(&self) -> usize {
+        1
+    }
+    fn observe(&mut self, states: &[f64], obs: &mut [f64]) {
+        PointMass.observe(states, obs)
+    }
+    fn step(&mut self, states: &mut [f64], actions: &[f64], next_obs: &mut [f64]) -> u64 {
+        PointMass.step(states, actions, next_obs)
+    }
+    fn terminal(&self, _state: &[f64]) -> bool {
+        true
+    }
+}
+
+#[test]
+fn terminal_particles_earn_no_reward() {
+    // The same set-up as `smc_finds_the_best_action`, but every particle is
+    // terminal: no reward tells them apart, so SMC follows the proposal.
+    let mean = mean_smc_action(&mut AlwaysTerminal, SmcConfig { horizon: 1, samples: 200, temperature: 0.001 }, 7, 300);
+    assert!(mean.abs() < 0.06, "terminal particles were still ranked by reward: mean action {mean}");
+}
+
+#[test]
+fn cem_warm_start_shifts_the_previous_plan() {
+    let reward = Quadratic { target: 0.3 };
+    let proposal = Gaussian::new(1.0, &RANGE);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut planner = cem(15, 3);
+    planner.config.warm_start = true;
+    let mut model = PointMass;
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    planner.plan(parts, &[0.0], &[0.0], &mut rng);
+    let before = planner.mean().to_vec();
+    // One iteration with a negligible std leaves the initial mean in place.
+    planner.config.iterations = 1;
+    planner.config.init_std = 1e-12;
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    planner.plan(parts, &[0.3], &[0.3], &mut rng);
+    let after = planner.mean().to_vec();
+    assert!((after[0] - before[1]).abs() < 1e-9 && (after[1] - before[2]).abs() < 1e-9, "{before:?} -> {after:?}");
+    assert!(after[2].abs() < 1e-9, "the new last step starts at the middle of the action range: {after:?}");
+    // A new episode starts from the proposal again.
+    planner.reset();
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    planner.plan(parts, &[0.0], &[0.0], &mut rng);
+    assert_ne!(planner.mean()[2], 0.0, "after reset the plan came from the proposal");
 }

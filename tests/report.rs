@@ -1,6 +1,8 @@
 //! The report: best-of-sweep cells, claim checks pass and fail on the numbers,
 //! and figures render from stored records.
 
+mod common;
+
 use std::path::Path;
 
 use mbrl_amortize::catalogue::Entry;
@@ -23,7 +25,7 @@ budgets:
   small: {description: test, episodes: 4, episode_length: 100}
 claims:
   - {id: more, text: more samples help, kind: increases, rows: [smc], columns: [fwd], min_gap_per_step: 0.1, min_z: 3}
-  - {id: low, text: far below near-optimal, kind: below_near_optimal, rows: [smc], columns: [fwd], max_fraction: 0.25, paper_episode_length: 1000}
+  - {id: low, text: far below near-optimal, kind: below_near_optimal, rows: [smc], columns: [fwd], max_fraction: 0.25, paper_episode_length: 1000, control: more}
   - {id: beat, text: beats the proposal, kind: beats, rows: [smc], baseline: gaussian, columns: [fwd], min_gap_per_step: 0.1, min_z: 3}
 "#;
 
@@ -83,7 +85,7 @@ fn best_setting_is_the_highest_mean() {
 fn figure_renders_png_svg_and_numbers() {
     let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
     let recs = records(&entry, |s| s.map_or(0.0, |s| (s as f64).ln()));
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let md = report::render_figure(&entry, "small", &recs, dir.path()).unwrap();
     for ext in ["png", "svg"] {
         let len = std::fs::metadata(dir.path().join(format!("figtest.{ext}"))).unwrap().len();
@@ -94,4 +96,55 @@ fn figure_renders_png_svg_and_numbers() {
     assert!(md.contains("not yet available") && md.contains("pre-trained proposal"), "{md}");
     // One line per (row, x) of the planner row, plus the baseline.
     assert_eq!(md.lines().filter(|l| l.starts_with("| fwd | smc |")).count(), 3, "{md}");
+}
+
+/// `records` with job `row` at `samples` cut to its first `keep` episodes.
+fn cut(recs: &[EpisodeRecord], row: &str, samples: Option<usize>, keep: usize) -> Vec<EpisodeRecord> {
+    recs.iter().filter(|r| r.job.row != row || r.job.params.samples != samples || r.episode < keep).cloned().collect()
+}
+
+#[test]
+fn a_partial_job_never_wins_a_cell_or_decides_a_claim() {
+    let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
+    let recs = records(&entry, |s| s.map_or(0.0, |s| s as f64));
+    // The best setting (S = 1000) has run 2 of its 4 episodes.
+    let partial = cut(&recs, "smc", Some(1000), 2);
+    let best = report::best_cells(&partial);
+    let cell = &best[&("smc".to_string(), "fwd".to_string())];
+    assert!(cell.setting.contains("S=100 ") || cell.setting.ends_with("S=100"), "a partial job won: {cell:?}");
+    assert!(cell.complete() && cell.partial_settings == 1, "{cell:?}");
+    // The best of an unfinished sweep decides no claim.
+    let v = verdicts(&entry, &partial);
+    assert!(matches!(&v[2], Verdict::NotRunnable(why) if why.contains("partial")), "{v:?}");
+    // A cell whose only job is partial shows as partial in the table, with its count.
+    let gaussian_partial = cut(&recs, "gaussian", None, 3);
+    let md = report::markdown_table(&entry, "small", &gaussian_partial, &[]);
+    assert!(md.contains("partial: 3 of 4 episodes"), "{md}");
+    assert!(matches!(&verdicts(&entry, &gaussian_partial)[2], Verdict::NotRunnable(why) if why.contains("3 of 4")));
+}
+
+#[test]
+fn a_single_episode_has_no_standard_error() {
+    assert_eq!(report::mean_se(&[3.0]), (3.0, None));
+    let entry = Entry::parse(&FIG.replace("episodes: 4", "episodes: 1"), Path::new("fig.yaml")).unwrap();
+    let recs = records(&entry, |s| s.map_or(0.0, |s| s as f64));
+    let best = report::best_cells(&recs);
+    assert_eq!(best[&("smc".to_string(), "fwd".to_string())].se, None);
+    // Before, s.e. 0 made z infinite and the claim passed on one episode.
+    let v = verdicts(&entry, &recs);
+    assert!(v.iter().all(|v| matches!(v, Verdict::NotRunnable(why) if why.contains("one episode"))), "{v:?}");
+}
+
+#[test]
+fn a_negative_claim_is_unsupported_while_its_control_fails() {
+    let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
+    // A broken planner: flat and low. "Far below near-optimal" holds, but
+    // "more samples help", its control, fails: the claim is not supported.
+    let broken = records(&entry, |_| 1.0);
+    let v = verdicts(&entry, &broken);
+    assert_eq!(v[0], Verdict::Fail);
+    assert!(matches!(&v[1], Verdict::Unsupported(why) if why.contains("more")), "{v:?}");
+    // A working planner that stays low: the control passes and so does the claim.
+    let working = records(&entry, |s| s.map_or(0.0, |s| (s as f64).log10() * 10.0));
+    assert_eq!(verdicts(&entry, &working)[1], Verdict::Pass);
 }

@@ -1,6 +1,8 @@
 //! The runner: results are written per job, a rerun resumes without redoing
 //! finished work, and the same config and seed give the same numbers.
 
+mod common;
+
 use std::path::Path;
 
 use mbrl_amortize::catalogue::Entry;
@@ -36,7 +38,7 @@ fn opts(root: &Path) -> RunOptions {
 
 #[test]
 fn rerun_resumes_without_redoing_finished_jobs() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
     let jobs = entry.expand("tiny").unwrap();
     // Only the Ant column and the rows without a learned model are runnable: 3 rows x 2 σ.
@@ -86,7 +88,7 @@ fn a_changed_setting_is_a_new_job() {
 fn one_and_two_worker_threads_give_identical_returns() {
     let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
     let run_with = |threads: usize| {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::tempdir().unwrap();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let summary = pool.install(|| runner::run(&entry, "tiny", &opts(dir.path())).unwrap());
         let mut out: Vec<_> = summary.records.iter().map(|r| (r.job_id.clone(), r.episode, r.ret.to_bits(), r.length)).collect();

@@ -47,10 +47,18 @@ pub fn scene_xml(ant_xml: &str) -> Result<String, String> {
     Ok(xml)
 }
 
+/// Gains of the joint-space PD controller that holds random target poses
+/// while reference poses are generated, in control units (torque / 75 N m)
+/// per radian and per radian per second: strong enough to hold a leg against
+/// gravity anywhere in its range.
+pub const POSE_KP: f64 = 4.0;
+pub const POSE_KD: f64 = 0.3;
+
 pub struct Ant {
     rig: Rig,
-    /// The ankle capsules whose far ends are the feet (end effectors).
-    foot_geoms: Vec<usize>,
+    /// The four foot bodies: their origins (the ankle joints) are the end
+    /// effectors, as dm_control's Ant walker defines them.
+    foot_bodies: Vec<usize>,
 }
 
 impl Ant {
@@ -72,19 +80,11 @@ impl Ant {
         let joints: Vec<String> = LEGS.iter().flat_map(|leg| ["hip", "ankle"].map(|p| format!("{leg}_{p}"))).collect();
         let joints: Vec<&str> = joints.iter().map(String::as_str).collect();
         let rig = Rig::new(scene, &joints, LEGS.len(), &origin)?;
-        let foot_geoms = LEGS
+        let foot_bodies = LEGS
             .iter()
-            .map(|leg| rig.id(MjtObjBase::mjOBJ_GEOM, &format!("{leg}_ankle_geom"), &origin))
+            .map(|leg| rig.id(MjtObjBase::mjOBJ_BODY, &format!("{leg}_foot"), &origin))
             .collect::<Result<_, _>>()?;
-        Ok(Self { rig, foot_geoms })
-    }
-
-    /// World position of a toe: the far end of ankle capsule `g`.
-    fn toe(&self, data: &Data, g: usize) -> Vec3 {
-        // MuJoCo points a `fromto` capsule's z axis from its end back to its
-        // start, so the far end is the centre minus half-length along z.
-        let (c, m, half) = (data.geom_xpos()[g], data.geom_xmat()[g], self.rig.scene.geom_size()[g][1]);
-        [c[0] - half * m[2], c[1] - half * m[5], c[2] - half * m[8]]
+        Ok(Self { rig, foot_bodies })
     }
 }
 
@@ -102,8 +102,8 @@ impl Body for Ant {
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {
-        let toes = self.foot_geoms.iter().map(|&g| self.toe(data, g));
-        egocentric_proprio(data, &self.rig, toes, out);
+        let feet = self.foot_bodies.iter().map(|&b| data.xpos()[b]);
+        egocentric_proprio(data, &self.rig, feet, out);
     }
 
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng) {
@@ -116,13 +116,22 @@ impl Body for Ant {
         data.forward();
     }
 
-    /// Torques of at most 1 % of the range: with the joints' unit stiffness and
-    /// gear 75 that spans the joint ranges instead of pinning them at a limit.
-    fn pose_control(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
-        self.rig.ctrl_range.iter().map(|[lo, hi]| 0.01 * rng.random_range(*lo..*hi)).collect()
+    /// Joint angles uniform over each joint's whole range.
+    fn pose_target(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        self.rig.joint_range.iter().map(|[lo, hi]| rng.random_range(*lo..*hi)).collect()
+    }
+
+    /// Torque motors: a PD controller towards the target, clipped to the control range.
+    fn pose_control(&self, data: &Data, target: &[f64], ctrl: &mut [f64]) {
+        let (qpos, qvel) = (data.qpos(), data.qvel());
+        for (i, c) in ctrl.iter_mut().enumerate() {
+            let (q, v) = (qpos[self.rig.joint_qpos[i]], qvel[self.rig.joint_qvel[i]]);
+            let [lo, hi] = self.rig.ctrl_range[i];
+            *c = (POSE_KP * (target[i] - q) - POSE_KD * v).clamp(lo, hi);
+        }
     }
 
     fn end_effectors(&self, data: &Data) -> Vec<Vec3> {
-        self.foot_geoms.iter().map(|&g| self.toe(data, g)).collect()
+        self.foot_bodies.iter().map(|&b| data.xpos()[b]).collect()
     }
 }

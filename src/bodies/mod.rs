@@ -14,6 +14,17 @@ use crate::Error;
 /// The body names a catalogue may use.
 pub const BODIES: [&str; 2] = ["ant", "op3"];
 
+/// Every agent-facing action component lies in this range; the body maps it
+/// affinely onto its actuator's control range (see [`Body::action_to_ctrl`]).
+pub const ACTION_RANGE: [f64; 2] = [-1.0, 1.0];
+
+/// Clamps each normalised action component to [`ACTION_RANGE`] (NaN becomes 0).
+pub fn clip_unit(action: &mut [f64]) {
+    for a in action.iter_mut() {
+        *a = if a.is_nan() { 0.0 } else { a.clamp(ACTION_RANGE[0], ACTION_RANGE[1]) };
+    }
+}
+
 /// What every body reads off its compiled scene: actuated joints, control
 /// ranges, pose bodies and the proprioception layout.
 pub struct Rig {
@@ -25,8 +36,11 @@ pub struct Rig {
     pub joint_qvel: Vec<usize>,
     /// Joint limits; an unlimited joint takes its actuator's control range.
     pub joint_range: Vec<[f64; 2]>,
-    /// Every body but the world.
+    /// Every body but the world: the bodies whose poses the GTTP rewards compare.
     pub pose_bodies: Vec<usize>,
+    /// Every body but the world and the root: the bodies the GTTP task
+    /// observation describes (the root's own displacement is the relative root position).
+    pub observed_bodies: Vec<usize>,
 }
 
 impl Rig {
@@ -35,6 +49,7 @@ impl Rig {
         let mut rig = Rig {
             ctrl_range: scene.actuator_ctrlrange().to_vec(),
             pose_bodies: (1..scene.ffi().nbody as usize).collect(),
+            observed_bodies: (2..scene.ffi().nbody as usize).collect(),
             layout: ObsLayout::new()
                 .with("joint_angles", joints.len())
                 .with("joint_velocities", joints.len())
@@ -76,12 +91,26 @@ pub trait Body: Send + Sync {
     fn control_dt(&self) -> f64 {
         self.scene().opt().timestep * self.substeps() as f64
     }
-    /// Control range `[low, high]` of each actuator.
+    /// Control range `[low, high]` of each actuator (the body's own units:
+    /// torque for the Ant, position target in radians for the OP3).
     fn ctrl_range(&self) -> &[[f64; 2]] {
         &self.rig().ctrl_range
     }
     fn action_len(&self) -> usize {
         self.ctrl_range().len()
+    }
+    /// The agent-facing action range of every component: `[-1, 1]`.
+    fn action_range(&self) -> Vec<[f64; 2]> {
+        vec![ACTION_RANGE; self.action_len()]
+    }
+    /// Maps a normalised action (clamped to `[-1, 1]`, NaN as 0) affinely
+    /// onto the actuators' control ranges: -1 is the low end, 1 the high end.
+    /// The one place agent actions become actuator controls.
+    fn action_to_ctrl(&self, action: &[f64], ctrl: &mut [f64]) {
+        for ((c, a), [lo, hi]) in ctrl.iter_mut().zip(action).zip(self.ctrl_range()) {
+            let a = if a.is_nan() { 0.0 } else { a.clamp(ACTION_RANGE[0], ACTION_RANGE[1]) };
+            *c = 0.5 * (lo + hi) + 0.5 * (hi - lo) * a;
+        }
     }
     /// Named groups of the proprioceptive observation.
     fn proprio_layout(&self) -> &ObsLayout {
@@ -107,6 +136,10 @@ pub trait Body: Send + Sync {
     fn pose_bodies(&self) -> &[usize] {
         &self.rig().pose_bodies
     }
+    /// Ids of the bodies the GTTP task observation describes: the pose bodies but the root.
+    fn observed_bodies(&self) -> &[usize] {
+        &self.rig().observed_bodies
+    }
     /// Id of the root (free-joint) body.
     fn root_body(&self) -> usize {
         1
@@ -117,8 +150,11 @@ pub trait Body: Send + Sync {
     fn has_fallen(&self, _data: &Data) -> bool {
         false
     }
-    /// A random control to hold while generating reference poses.
-    fn pose_control(&self, rng: &mut ChaCha8Rng) -> Vec<f64>;
+    /// Random joint angles (within the joint ranges) to hold while generating reference poses.
+    fn pose_target(&self, rng: &mut ChaCha8Rng) -> Vec<f64>;
+    /// The actuator control (the body's units) that drives the joints
+    /// towards `target` from the state in `data`, for generating reference poses.
+    fn pose_control(&self, data: &Data, target: &[f64], ctrl: &mut [f64]);
     /// Joint angles the walking tasks regularise towards, if any, and the weight.
     fn walking_pose(&self) -> Option<(&[f64], f64)> {
         None

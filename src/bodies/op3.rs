@@ -109,12 +109,20 @@ impl Body for Op3 {
         qpos[2] < FALLEN_HEIGHT || quat_to_mat(&qpos[3..7])[8] < FALLEN_UP_COS
     }
 
-    fn pose_control(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    /// The standing pose with every joint shifted by up to `POSE_TARGET_SPREAD`.
+    fn pose_target(&self, rng: &mut ChaCha8Rng) -> Vec<f64> {
         self.stand
             .iter()
             .zip(&self.rig.ctrl_range)
             .map(|(q, [lo, hi])| (q + rng.random_range(-POSE_TARGET_SPREAD..POSE_TARGET_SPREAD)).clamp(*lo, *hi))
             .collect()
+    }
+
+    /// Position actuators: the control is the target itself.
+    fn pose_control(&self, _data: &Data, target: &[f64], ctrl: &mut [f64]) {
+        for ((c, t), [lo, hi]) in ctrl.iter_mut().zip(target).zip(&self.rig.ctrl_range) {
+            *c = t.clamp(*lo, *hi);
+        }
     }
 
     fn walking_pose(&self) -> Option<(&[f64], f64)> {

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::Model;
 use crate::bodies::Body;
-use crate::env::{clip_action, observe, Env};
+use crate::env::{observe, Env};
 use crate::sim::{self, Data};
 use crate::tasks::{Goal, Task};
 
@@ -24,9 +24,15 @@ pub struct GroundTruth {
     workers: Vec<Data>,
     /// The goal observations are computed against, copied from the env at each plan.
     goal: Goal,
+    /// Length of the MuJoCo state; a particle's row has one more number, its fallen flag.
+    sim_len: usize,
     state_len: usize,
     obs_len: usize,
-    clipped: Vec<f64>,
+    ctrl: Vec<f64>,
+    /// Whether a particle that meets the body's fall condition is terminal
+    /// (earns no further reward in the planners); off by default, since the
+    /// paper does not say.
+    terminate_on_fall: bool,
 }
 
 impl GroundTruth {
@@ -34,11 +40,17 @@ impl GroundTruth {
     pub fn new(body: Arc<dyn Body>, task: Arc<dyn Task>, workers: usize) -> Self {
         let scene = body.scene().clone();
         let workers: Vec<Data> = (0..workers.max(1)).map(|_| Data::new(scene.clone())).collect();
-        let state_len = sim::state_len(&scene);
+        let sim_len = sim::state_len(&scene);
         let obs_len = body.proprio_layout().len() + task.layout().len();
         // As the env does before its first reset; `root_state` replaces it before every plan.
         let goal = task.new_goal(body.as_ref(), &workers[0], 0, &mut ChaCha8Rng::seed_from_u64(0));
-        Self { body, task, workers, goal, state_len, obs_len, clipped: Vec::new() }
+        Self { body, task, workers, goal, sim_len, state_len: sim_len + 1, obs_len, ctrl: Vec::new(), terminate_on_fall: false }
+    }
+
+    /// Makes particles that meet the body's fall condition terminal.
+    pub fn with_fall_termination(mut self, on: bool) -> Self {
+        self.terminate_on_fall = on;
+        self
     }
 
     /// One `MjData` per chunk, `CHUNKS_PER_THREAD` chunks per thread of the
@@ -58,8 +70,13 @@ impl GroundTruth {
 impl Model for GroundTruth {
     fn root_state(&mut self, env: &Env, out: &mut Vec<f64>) {
         out.resize(self.state_len, 0.0);
-        env.save_state(out);
+        env.save_state(&mut out[..self.sim_len]);
+        out[self.sim_len] = 0.0;
         self.goal = env.goal().clone();
+    }
+
+    fn terminal(&self, state: &[f64]) -> bool {
+        state[self.sim_len] != 0.0
     }
 
     fn state_len(&self) -> usize {
@@ -77,14 +94,14 @@ impl Model for GroundTruth {
     fn observe(&mut self, states: &[f64], obs: &mut [f64]) {
         let (sl, ol) = (self.state_len, self.obs_len);
         let rows = self.chunk_rows(states.len() / sl);
-        let (body, task, goal) = (self.body.as_ref(), self.task.as_ref(), &self.goal);
+        let (body, task, goal, sim_len) = (self.body.as_ref(), self.task.as_ref(), &self.goal, self.sim_len);
         states
             .par_chunks(rows * sl)
             .zip(obs.par_chunks_mut(rows * ol))
             .zip(self.workers.par_iter_mut())
             .for_each(|((states, obs), data)| {
                 for (s, o) in states.chunks(sl).zip(obs.chunks_mut(ol)) {
-                    sim::restore_state(data, s);
+                    sim::restore_state(data, &s[..sim_len]);
                     data.kinematics();
                     observe(body, task, goal, data, o);
                 }
@@ -94,26 +111,30 @@ impl Model for GroundTruth {
     fn step(&mut self, states: &mut [f64], actions: &[f64], next_obs: &mut [f64]) -> u64 {
         let (sl, ol, al) = (self.state_len, self.obs_len, self.body.action_len());
         let rows = self.chunk_rows(states.len() / sl);
-        self.clipped.clear();
-        self.clipped.extend_from_slice(actions);
-        for a in self.clipped.chunks_mut(al) {
-            clip_action(self.body.ctrl_range(), a);
+        // Normalised actions become actuator controls, as the env maps them.
+        self.ctrl.resize(actions.len(), 0.0);
+        for (a, c) in actions.chunks(al).zip(self.ctrl.chunks_mut(al)) {
+            self.body.action_to_ctrl(a, c);
         }
-        let (body, task, goal) = (self.body.as_ref(), self.task.as_ref(), &self.goal);
-        let substeps = body.substeps();
+        let (body, task, goal, sim_len) = (self.body.as_ref(), self.task.as_ref(), &self.goal, self.sim_len);
+        let (substeps, terminate_on_fall) = (body.substeps(), self.terminate_on_fall);
         states
             .par_chunks_mut(rows * sl)
-            .zip(self.clipped.par_chunks(rows * al))
+            .zip(self.ctrl.par_chunks(rows * al))
             .zip(next_obs.par_chunks_mut(rows * ol))
             .zip(self.workers.par_iter_mut())
             .map(|(((states, actions), obs), data)| {
                 let mut warnings = 0;
                 for ((s, a), o) in states.chunks_mut(sl).zip(actions.chunks(al)).zip(obs.chunks_mut(ol)) {
+                    let (s, fallen) = s.split_at_mut(sim_len);
                     sim::restore_state(data, s);
                     warnings += sim::control_step(data, a, substeps);
                     sim::save_state(data, s);
                     data.kinematics();
                     observe(body, task, goal, data, o);
+                    if terminate_on_fall && body.has_fallen(data) {
+                        fallen[0] = 1.0;
+                    }
                 }
                 warnings
             })

@@ -15,7 +15,13 @@ pub trait Model: Send {
     fn root_state(&mut self, env: &Env, out: &mut Vec<f64>);
     fn state_len(&self) -> usize;
     fn obs_len(&self) -> usize;
+    /// Actions are normalised to `[-1, 1]` per component.
     fn action_len(&self) -> usize;
+    /// Whether the particle in `state` has reached a terminal state (the body
+    /// fell): it earns no further reward. Models without termination say no.
+    fn terminal(&self, _state: &[f64]) -> bool {
+        false
+    }
     /// Observation of each state in `states` (rows), written to `obs`.
     fn observe(&mut self, states: &[f64], obs: &mut [f64]);
     /// Advances every state one control step under its action, in place, and

@@ -20,6 +20,10 @@ pub struct CemConfig {
     pub init_std: f64,
     /// Per-dimension action bounds; candidates are clipped to them.
     pub action_range: Vec<[f64; 2]>,
+    /// Start from the previous plan's mean shifted by one step (the last step
+    /// padded with the middle of the action range), as MJPC and mbrl-lib do,
+    /// instead of a fresh proposal rollout. Alg. 3 has no warm start: off by default.
+    pub warm_start: bool,
 }
 
 pub struct Cem {
@@ -33,6 +37,10 @@ pub struct Cem {
     obs: Vec<f64>,
     next_obs: Vec<f64>,
     step_actions: Vec<f64>,
+    /// Whether each candidate was terminal before the current step.
+    terminal: Vec<bool>,
+    /// The previous plan's mean is valid for a warm start.
+    warm: bool,
 }
 
 impl Cem {
@@ -48,6 +56,8 @@ impl Cem {
             obs: vec![],
             next_obs: vec![],
             step_actions: vec![],
+            terminal: vec![],
+            warm: false,
         }
     }
 
@@ -69,21 +79,31 @@ impl Planner for Cem {
         let plan_len = h * al;
         let mut warnings = 0;
 
-        // Initial plan: one rollout of the proposal through the model.
-        self.mean.resize(plan_len, 0.0);
-        self.states.clear();
-        self.states.extend_from_slice(state);
-        self.obs.clear();
-        self.obs.extend_from_slice(obs);
-        self.next_obs.resize(ol, 0.0);
-        for t in 0..h {
-            let a = &mut self.mean[t * al..(t + 1) * al];
-            proposal.sample(&self.obs, rng, a);
-            if t + 1 < h {
-                warnings += model.step(&mut self.states, a, &mut self.next_obs);
-                std::mem::swap(&mut self.obs, &mut self.next_obs);
+        if self.config.warm_start && self.warm && self.mean.len() == plan_len {
+            // Warm start: the previous mean, one step on; the new last step at the range's middle.
+            self.mean.copy_within(al.., 0);
+            for (j, x) in self.mean[plan_len - al..].iter_mut().enumerate() {
+                let [lo, hi] = self.config.action_range[j];
+                *x = 0.5 * (lo + hi);
+            }
+        } else {
+            // Initial plan: one rollout of the proposal through the model.
+            self.mean.resize(plan_len, 0.0);
+            self.states.clear();
+            self.states.extend_from_slice(state);
+            self.obs.clear();
+            self.obs.extend_from_slice(obs);
+            self.next_obs.resize(ol, 0.0);
+            for t in 0..h {
+                let a = &mut self.mean[t * al..(t + 1) * al];
+                proposal.sample(&self.obs, rng, a);
+                if t + 1 < h {
+                    warnings += model.step(&mut self.states, a, &mut self.next_obs);
+                    std::mem::swap(&mut self.obs, &mut self.next_obs);
+                }
             }
         }
+        self.warm = true;
         self.std.clear();
         self.std.resize(plan_len, self.config.init_std);
 
@@ -110,8 +130,13 @@ impl Planner for Cem {
                 for (k, a) in self.step_actions.chunks_mut(al).enumerate() {
                     a.copy_from_slice(&self.candidates[k * plan_len + t * al..k * plan_len + (t + 1) * al]);
                 }
+                self.terminal.clear();
+                self.terminal.extend(self.states.chunks(sl).map(|st| model.terminal(st)));
                 warnings += model.step(&mut self.states, &self.step_actions, &mut self.next_obs);
                 for k in 0..s {
+                    if self.terminal[k] {
+                        continue; // a fallen candidate earns nothing more
+                    }
                     let r = reward.reward(
                         &self.obs[k * ol..(k + 1) * ol],
                         &self.step_actions[k * al..(k + 1) * al],
@@ -135,5 +160,9 @@ impl Planner for Cem {
             }
         }
         Plan { action: self.mean[..al].to_vec(), warnings }
+    }
+
+    fn reset(&mut self) {
+        self.warm = false;
     }
 }

@@ -31,6 +31,8 @@ pub struct PlanningParts<'a> {
 pub trait Planner: Send {
     /// Plans from model state `state` whose observation is `obs`.
     fn plan(&mut self, parts: PlanningParts<'_>, state: &[f64], obs: &[f64], rng: &mut ChaCha8Rng) -> Plan;
+    /// Forgets anything kept from the previous plan (a new episode starts).
+    fn reset(&mut self) {}
 }
 
 /// Copies row `i` of `src` (rows of `len`) to row `k` of `dst`.

@@ -27,6 +27,8 @@ pub struct Smc {
     indices: Vec<usize>,
     uniforms: Vec<f64>,
     scratch: Vec<f64>,
+    /// Whether each particle was terminal before the current step.
+    terminal: Vec<bool>,
 }
 
 impl Smc {
@@ -43,6 +45,7 @@ impl Smc {
             indices: vec![],
             uniforms: vec![],
             scratch: vec![],
+            terminal: vec![],
         }
     }
 }
@@ -105,10 +108,16 @@ impl Planner for Smc {
             if t == 0 {
                 self.first_actions.copy_from_slice(&self.actions);
             }
+            self.terminal.clear();
+            self.terminal.extend(self.states.chunks(sl).map(|st| model.terminal(st)));
             warnings += model.step(&mut self.states, &self.actions, &mut self.next_obs);
             for i in 0..s {
                 let (o, a, n) = (i * ol, i * al, i * ol);
-                self.rewards[i] = reward.reward(&self.obs[o..o + ol], &self.actions[a..a + al], &self.next_obs[n..n + ol]);
+                self.rewards[i] = if self.terminal[i] {
+                    0.0
+                } else {
+                    reward.reward(&self.obs[o..o + ol], &self.actions[a..a + al], &self.next_obs[n..n + ol])
+                };
             }
             // Without a value function the advantage is the step reward.
             resampling_weights(&self.rewards, temperature, &mut self.weights);

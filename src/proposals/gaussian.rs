@@ -1,4 +1,5 @@
-//! The zero-mean Gaussian proposal with a fixed std, clipped to the control range.
+//! The zero-mean Gaussian proposal with a fixed std in normalised action
+//! units, clipped to the action range (`[-1, 1]` for every body).
 
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};

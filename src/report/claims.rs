@@ -10,7 +10,21 @@ use crate::runner::EpisodeRecord;
 pub enum Verdict {
     Pass,
     Fail,
+    /// A claim that passed on its own numbers, but whose positive control
+    /// did not pass: a broken agent would have passed it too.
+    Unsupported(String),
     NotRunnable(String),
+}
+
+impl Verdict {
+    pub fn label(&self) -> String {
+        match self {
+            Verdict::Pass => "PASS".into(),
+            Verdict::Fail => "FAIL".into(),
+            Verdict::Unsupported(why) => format!("unsupported: {why}"),
+            Verdict::NotRunnable(why) => format!("not runnable yet: {why}"),
+        }
+    }
 }
 
 /// One claim's verdict with the numbers behind it.
@@ -22,23 +36,40 @@ pub struct ClaimResult {
     pub evidence: Vec<String>,
 }
 
-/// `a` beats `b` by `min_gap_per_step` per nominal step and `min_z` combined s.e.
+/// `a` beats `b` by `min_gap_per_step` per nominal step and `min_z` combined
+/// s.e. Both cells are decided (complete, with a standard error).
 fn gap_check(a: &Cell, b: &Cell, min_gap_per_step: f64, min_z: f64) -> (bool, String) {
     let gap = a.mean - b.mean;
-    let se = (a.se * a.se + b.se * b.se).sqrt();
+    let (sa, sb) = (a.se.expect("decided cells have a s.e."), b.se.expect("decided cells have a s.e."));
+    let se = (sa * sa + sb * sb).sqrt();
     let per_step = gap / a.episode_length as f64;
-    let z = if se > 0.0 { gap / se } else if gap > 0.0 { f64::INFINITY } else { 0.0 };
+    // Identical episodes (s.e. 0 on both sides) show no evidence either way.
+    let z = if se > 0.0 { gap / se } else { 0.0 };
     let ok = per_step >= min_gap_per_step && z >= min_z;
     let text = format!(
-        "{:.1} ± {:.1} vs {:.1} ± {:.1}: gap {gap:.1} = {per_step:.3}/step (need ≥ {min_gap_per_step}), \
+        "{} vs {}: gap {gap:.1} = {per_step:.3}/step (need ≥ {min_gap_per_step}), \
          {z:.1} s.e. (need ≥ {min_z}) → {}",
-        a.mean,
-        a.se,
-        b.mean,
-        b.se,
+        a.mean_se_text(1),
+        b.mean_se_text(1),
         if ok { "ok" } else { "FAIL" }
     );
     (ok, text)
+}
+
+/// Why a cell cannot decide a claim, if it cannot.
+fn undecided(row: &str, col: &str, c: &Cell) -> Option<Verdict> {
+    if !c.complete() {
+        Some(Verdict::NotRunnable(format!(
+            "{row} on {col} is partial: {} of {} episodes",
+            c.episodes, c.planned_episodes
+        )))
+    } else if c.partial_settings > 0 {
+        Some(Verdict::NotRunnable(format!("{row} on {col}: {} settings of the sweep are partial", c.partial_settings)))
+    } else if c.se.is_none() {
+        Some(Verdict::NotRunnable(format!("{row} on {col} has one episode: no standard error")))
+    } else {
+        None
+    }
 }
 
 fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdict, Vec<String>) {
@@ -53,8 +84,14 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                 let Some(base) = best.get(&(baseline.to_string(), col.clone())) else {
                     return (missing(baseline, col), evidence);
                 };
+                if let Some(v) = undecided(baseline, col, base) {
+                    return (v, evidence);
+                }
                 for row in &claim.rows {
                     let Some(c) = best.get(&(row.clone(), col.clone())) else { return (missing(row, col), evidence) };
+                    if let Some(v) = undecided(row, col, c) {
+                        return (v, evidence);
+                    }
                     let (ok, text) = gap_check(c, base, claim.min_gap_per_step.unwrap(), claim.min_z.unwrap());
                     evidence.push(format!("{col}: {row} vs {baseline}: {text}"));
                     pass &= ok;
@@ -68,13 +105,15 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                 let limit = claim.max_fraction.unwrap() * near_per_step;
                 for row in &claim.rows {
                     let Some(c) = best.get(&(row.clone(), col.clone())) else { return (missing(row, col), evidence) };
+                    if let Some(v) = undecided(row, col, c) {
+                        return (v, evidence);
+                    }
                     let per_step = c.mean / c.episode_length as f64;
                     let ok = per_step <= limit;
                     evidence.push(format!(
-                        "{col}: {row} {:.1} ± {:.1} over {} steps = {per_step:.3}/step vs near-optimal {near_per_step:.3}/step: \
+                        "{col}: {row} {} over {} steps = {per_step:.3}/step vs near-optimal {near_per_step:.3}/step: \
                          need ≤ {limit:.3} ({} of it) → {}",
-                        c.mean,
-                        c.se,
+                        c.mean_se_text(1),
                         c.episode_length,
                         claim.max_fraction.unwrap(),
                         if ok { "ok" } else { "FAIL" }
@@ -87,17 +126,21 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                 let Some(base) = best.get(&(baseline.to_string(), col.clone())) else {
                     return (missing(baseline, col), evidence);
                 };
+                if let Some(v) = undecided(baseline, col, base) {
+                    return (v, evidence);
+                }
                 let (lo, hi) = (claim.min_ratio.unwrap(), claim.max_ratio.unwrap());
                 for row in &claim.rows {
                     let Some(c) = best.get(&(row.clone(), col.clone())) else { return (missing(row, col), evidence) };
+                    if let Some(v) = undecided(row, col, c) {
+                        return (v, evidence);
+                    }
                     let ratio = c.mean / base.mean;
                     let ok = ratio >= lo && ratio <= hi;
                     evidence.push(format!(
-                        "{col}: {row} {:.1} ± {:.1} / {baseline} {:.1} ± {:.1} = {ratio:.2} (need in [{lo}, {hi}]) → {}",
-                        c.mean,
-                        c.se,
-                        base.mean,
-                        base.se,
+                        "{col}: {row} {} / {baseline} {} = {ratio:.2} (need in [{lo}, {hi}]) → {}",
+                        c.mean_se_text(1),
+                        base.mean_se_text(1),
                         if ok { "ok" } else { "FAIL" }
                     ));
                     pass &= ok;
@@ -109,6 +152,14 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     let all: Vec<&EpisodeRecord> = records.iter().filter(|r| &r.job.row == row && &r.job.column == col).collect();
                     if all.is_empty() {
                         return (missing(row, col), evidence);
+                    }
+                    // Every setting's job must be complete: a partial one decides nothing.
+                    let mut per_job: std::collections::BTreeMap<&str, (usize, usize)> = Default::default();
+                    for r in &all {
+                        per_job.entry(&r.job_id).or_insert((0, r.job.episodes)).0 += 1;
+                    }
+                    if let Some((id, (n, want))) = per_job.iter().find(|(_, (n, want))| n < want) {
+                        return (Verdict::NotRunnable(format!("{row} on {col}: job {id} is partial: {n} of {want} episodes")), evidence);
                     }
                     let reached = all.iter().filter(|r| r.targets > 0).count() as f64 / all.len() as f64;
                     let ok = reached <= limit;
@@ -130,6 +181,10 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                         cells.iter().filter(|(k, _)| &k.row == row && &k.column == col && k.x.is_some()).collect();
                     if line.len() < 2 {
                         return (Verdict::NotRunnable(format!("fewer than two x values for {row} on {col}")), evidence);
+                    }
+                    if let Some((k, c)) = line.iter().find(|(_, c)| undecided(row, col, c).is_some()) {
+                        let v = undecided(&format!("{row} at {x:?} = {}", k.x.unwrap()), col, c).unwrap();
+                        return (v, evidence);
                     }
                     let (lo_key, lo) = line.first().unwrap();
                     let (hi_key, hi) = line.last().unwrap();
@@ -165,8 +220,29 @@ fn claim_needs(entry: &Entry, claim: &Claim) -> Vec<String> {
     needs
 }
 
-/// Checks every claim of the entry over the best cells of `records`, run at `budget`.
+/// Checks every claim of the entry over the best cells of `records`, run at
+/// `budget`; a claim whose positive control does not pass is `Unsupported`.
 pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
+    let mut results = check_each(entry, budget, records);
+    let verdicts: Vec<(String, Verdict)> = results.iter().map(|r| (r.id.clone(), r.verdict.clone())).collect();
+    for (claim, result) in entry.claims.iter().zip(results.iter_mut()) {
+        let Some(control) = &claim.control else { continue };
+        let control_verdict = verdicts.iter().find(|(id, _)| id == control).map(|(_, v)| v.clone());
+        match (&result.verdict, control_verdict) {
+            (Verdict::Pass, Some(Verdict::Pass)) => {
+                result.evidence.push(format!("positive control {control}: PASS"));
+            }
+            (Verdict::Pass, other) => {
+                let why = other.map_or("missing".to_string(), |v| v.label());
+                result.verdict = Verdict::Unsupported(format!("its positive control {control} is {why}"));
+            }
+            _ => {}
+        }
+    }
+    results
+}
+
+fn check_each(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
     entry
         .claims
         .iter()
@@ -193,9 +269,8 @@ pub fn claims_markdown(entry: &Entry, budget: &str, results: &[ClaimResult]) -> 
     let mut md = format!("# Claims of {} (budget `{budget}`)\n\n", entry.entry);
     for r in results {
         let v = match &r.verdict {
-            Verdict::Pass => "PASS".to_string(),
-            Verdict::Fail => "FAIL".to_string(),
             Verdict::NotRunnable(why) => format!("NOT RUNNABLE ({why})"),
+            other => other.label(),
         };
         let _ = writeln!(md, "## {} — {v}\n\n{}\n", r.id, r.text);
         for e in &r.evidence {
@@ -213,9 +288,8 @@ pub fn claims_summary(budget: &str, checked: &[(&Entry, Vec<ClaimResult>)]) -> S
     for (entry, results) in checked {
         for r in results {
             let v = match &r.verdict {
-                Verdict::Pass => "PASS".to_string(),
                 Verdict::Fail => "**FAIL**".to_string(),
-                Verdict::NotRunnable(why) => format!("not runnable yet: {why}"),
+                other => other.label(),
             };
             let _ = writeln!(md, "| {} | {} | {v} |", r.id, entry.entry);
         }

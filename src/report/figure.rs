@@ -63,7 +63,7 @@ const COLORS: [RGBColor; 6] = [
 
 fn metric_of(m: Metric, c: &Cell) -> (f64, f64) {
     match m {
-        Metric::Return => (c.mean, c.se),
+        Metric::Return => (c.mean, c.se.unwrap_or(0.0)),
         Metric::Targets => (c.targets_mean, c.targets_se),
     }
 }
@@ -125,6 +125,31 @@ fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], steps: usize, ce
     out
 }
 
+/// An x axis whose ticks and grid lines sit at given values (the sampled x
+/// values) instead of the axis's own key points: on a log axis those crowd
+/// into overlapping minor labels.
+struct Ticks<R> {
+    inner: R,
+    points: Vec<f64>,
+}
+
+impl<R: Ranged<ValueType = f64>> Ranged for Ticks<R> {
+    type FormatOption = plotters::coord::ranged1d::DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<Hint: plotters::coord::ranged1d::KeyPointHint>(&self, _hint: Hint) -> Vec<f64> {
+        self.points.clone()
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+}
+
 fn short(label: &str) -> &str {
     label.rsplit(' ').next().unwrap_or(label)
 }
@@ -139,6 +164,11 @@ where
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
     let xs: Vec<f64> = panels.iter().flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))).collect();
+    // Ticks and grid lines at the sampled x values only, as a matplotlib plot
+    // with explicit ticks: no crowded minor labels on a log axis.
+    let mut ticks = xs.clone();
+    ticks.sort_by(f64::total_cmp);
+    ticks.dedup();
     let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let (x_lo, x_hi) = if xs.is_empty() { (1.0, 10.0) } else if spec.log_x { (x_lo / 1.5, x_hi * 1.5) } else { (x_lo - 1.0, x_hi + 1.0) };
     for (area, panel) in areas.iter().zip(panels) {
@@ -167,6 +197,8 @@ where
                     .x_desc(spec.x.label())
                     .y_desc(panel.y_label.as_str())
                     .light_line_style(RGBColor(235, 235, 235))
+                    // One light line between labelled ones, as a plain matplotlib grid.
+                    .max_light_lines(1)
                     .x_label_formatter(&|x| format!("{x:.0}"))
                     .y_label_formatter(&|y| format!("{y:.y_decimals$}"))
                     .label_style(("sans-serif", 12))
@@ -228,9 +260,11 @@ where
             }};
         }
         if spec.log_x {
-            plot!(builder.build_cartesian_2d((x_lo..x_hi).log_scale(), (lo - pad)..(hi + pad)).map_err(err)?);
+            let x_axis = Ticks { inner: plotters::coord::combinators::LogCoord::<f64>::from((x_lo..x_hi).log_scale()), points: ticks.clone() };
+            plot!(builder.build_cartesian_2d(x_axis, (lo - pad)..(hi + pad)).map_err(err)?);
         } else {
-            plot!(builder.build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad)).map_err(err)?);
+            let x_axis = Ticks { inner: plotters::coord::types::RangedCoordf64::from(x_lo..x_hi), points: ticks.clone() };
+            plot!(builder.build_cartesian_2d(x_axis, (lo - pad)..(hi + pad)).map_err(err)?);
         }
     }
     root.present().map_err(err)
@@ -243,7 +277,9 @@ pub fn render_figure(entry: &Entry, budget: &str, records: &[EpisodeRecord], dir
     register_font()?;
     let b = entry.budget(budget)?;
     let columns: Vec<String> = entry.budget_columns(b).iter().map(|c| c.id.clone()).collect();
-    let cells = best_cells_by(records, Some(spec.x), spec.series_by);
+    let all_cells = best_cells_by(records, Some(spec.x), spec.series_by);
+    // Only complete jobs are drawn; partial ones are listed as partial below.
+    let cells: BTreeMap<CellKey, Cell> = all_cells.iter().filter(|(_, c)| c.complete()).map(|(k, c)| (k.clone(), c.clone())).collect();
     let panels = panels(entry, spec, &columns, b.episode_length as usize, &cells);
     std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     let cols = columns.len().max(1);
@@ -260,20 +296,20 @@ pub fn render_figure(entry: &Entry, budget: &str, records: &[EpisodeRecord], dir
     let mut md = format!("# {} — {}\n\nBudget `{budget}`: {}\n\n", entry.entry, entry.title, b.description);
     let _ = writeln!(md, "| column | row | {} | series | return (mean ± s.e.) | targets / episode | episodes reaching a target | episodes |", spec.x.label());
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for (k, c) in &cells {
+    for (k, c) in &all_cells {
         let x = k.x.map_or("–".into(), |v| v.to_string());
         let s = k.series.map_or("–".into(), |v| v.to_string());
         let _ = writeln!(
             md,
-            "| {} | {} | {x} | {s} | {:.1} ± {:.1} | {:.2} ± {:.2} | {:.0} % | {} |",
+            "| {} | {} | {x} | {s} | {} | {:.2} ± {:.2} | {:.0} % | {}{} |",
             k.column,
             k.row,
-            c.mean,
-            c.se,
+            c.mean_se_text(1),
             c.targets_mean,
             c.targets_se,
             100.0 * c.reached_fraction,
-            c.episodes
+            c.episodes,
+            if c.complete() { String::new() } else { format!(" of {} (partial: not drawn)", c.planned_episodes) }
         );
     }
     for p in panels.iter().take(columns.len()) {

@@ -19,8 +19,14 @@ use crate::runner::EpisodeRecord;
 pub struct Cell {
     pub job_id: String,
     pub mean: f64,
-    pub se: f64,
+    /// Standard error of the mean; none for a single episode.
+    pub se: Option<f64>,
     pub episodes: usize,
+    /// Episodes the budget asks of the job; the cell is complete when all ran.
+    pub planned_episodes: usize,
+    /// Other jobs (settings) of the same cell that have only some of their
+    /// episodes: while any has, the best of the sweep is not known yet.
+    pub partial_settings: usize,
     /// The job's nominal episode length (episodes may end earlier on a fall).
     pub episode_length: usize,
     pub warnings: u64,
@@ -33,6 +39,27 @@ pub struct Cell {
     pub setting: String,
 }
 
+impl Cell {
+    /// Every episode of the budget ran.
+    pub fn complete(&self) -> bool {
+        self.episodes >= self.planned_episodes
+    }
+
+    /// The cell may decide a claim: complete, its whole sweep finished, and
+    /// a standard error to judge a gap by.
+    pub fn decided(&self) -> bool {
+        self.complete() && self.partial_settings == 0 && self.se.is_some()
+    }
+
+    /// `mean ± s.e.` (`mean ± n/a` for one episode), with `decimals` decimals.
+    pub fn mean_se_text(&self, decimals: usize) -> String {
+        match self.se {
+            Some(se) => format!("{:.decimals$} ± {se:.decimals$}", self.mean),
+            None => format!("{:.decimals$} ± n/a", self.mean),
+        }
+    }
+}
+
 /// Where a cell sits: its row and column, and for figures its x value and series.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct CellKey {
@@ -42,15 +69,15 @@ pub struct CellKey {
     pub series: Option<i64>,
 }
 
-/// Mean and standard error (sample std / sqrt(n); 0 for one value).
-pub fn mean_se(values: &[f64]) -> (f64, f64) {
+/// Mean and standard error (sample std / sqrt(n)); one value has no standard error.
+pub fn mean_se(values: &[f64]) -> (f64, Option<f64>) {
     let n = values.len() as f64;
     let mean = values.iter().sum::<f64>() / n;
     if values.len() < 2 {
-        return (mean, 0.0);
+        return (mean, None);
     }
     let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
+    (mean, Some((var / n).sqrt()))
 }
 
 fn setting_text(r: &EpisodeRecord) -> String {
@@ -67,6 +94,8 @@ fn setting_text(r: &EpisodeRecord) -> String {
     opt("E", p.elite_fraction.map(|v| v.to_string()));
     opt("I", p.iterations.map(|v| v.to_string()));
     opt("σ_init", p.init_std.map(|v| v.to_string()));
+    opt("warm", p.warm_start.map(|v| v.to_string()));
+    opt("fall_term", p.fall_termination.map(|v| v.to_string()));
     parts.join(" ")
 }
 
@@ -81,10 +110,12 @@ fn cell_of(id: &str, rs: &[&EpisodeRecord]) -> Cell {
         mean,
         se,
         episodes: rs.len(),
+        planned_episodes: first.job.episodes,
+        partial_settings: 0,
         episode_length: first.job.episode_length,
         warnings: rs.iter().map(|r| r.warnings).sum(),
         targets_mean,
-        targets_se,
+        targets_se: targets_se.unwrap_or(0.0),
         reached_fraction: rs.iter().filter(|r| r.targets > 0).count() as f64 / rs.len() as f64,
         setting: setting_text(first),
     }
@@ -93,12 +124,18 @@ fn cell_of(id: &str, rs: &[&EpisodeRecord]) -> Cell {
 /// The best setting of every cell, as the paper reports it: the job with the
 /// highest mean return over the sweep. With `x` (and `series`) given, the
 /// cells are split by that hyper-parameter's value, for figures.
+///
+/// Only complete jobs (every episode of the budget) compete: a partial job
+/// never wins over a complete one, and a cell with no complete job shows its
+/// best partial job, marked as such (`Cell::complete` is false). Each cell
+/// counts the partial jobs beside it (`Cell::partial_settings`).
 pub fn best_cells_by(records: &[EpisodeRecord], x: Option<Param>, series: Option<Param>) -> BTreeMap<CellKey, Cell> {
     let mut by_job: BTreeMap<&str, Vec<&EpisodeRecord>> = BTreeMap::new();
     for r in records {
         by_job.entry(&r.job_id).or_default().push(r);
     }
     let mut best: BTreeMap<CellKey, Cell> = BTreeMap::new();
+    let mut partial: BTreeMap<CellKey, usize> = BTreeMap::new();
     for (id, rs) in by_job {
         let cell = cell_of(id, &rs);
         let job = &rs[0].job;
@@ -108,9 +145,17 @@ pub fn best_cells_by(records: &[EpisodeRecord], x: Option<Param>, series: Option
             x: x.and_then(|p| p.value(&job.params)),
             series: series.and_then(|p| p.value(&job.params)),
         };
-        if best.get(&key).is_none_or(|b| cell.mean > b.mean) {
+        if !cell.complete() {
+            *partial.entry(key.clone()).or_default() += 1;
+        }
+        // Complete beats partial; among equals, the higher mean.
+        if best.get(&key).is_none_or(|b| (cell.complete(), cell.mean) > (b.complete(), b.mean)) {
             best.insert(key, cell);
         }
+    }
+    for (key, cell) in best.iter_mut() {
+        let own = usize::from(!cell.complete());
+        cell.partial_settings = partial.get(key).copied().unwrap_or(0) - own;
     }
     best
 }

@@ -67,10 +67,14 @@ fn cell_texts(
                     let failed = failures.iter().find(|(r, c, _)| *r == row.id && *c == col.id);
                     let ours = if !needs.is_empty() {
                         Ours::Unavailable(format!("needs {}", needs.join(" + ")))
+                    } else if let Some(c) = best.get(&(row.id.clone(), col.id.clone())).filter(|c| !c.complete()) {
+                        // A partial job never stands as a result: say how far it got.
+                        Ours::Unavailable(format!("partial: {} of {} episodes", c.episodes, c.planned_episodes))
                     } else if let Some(c) = best.get(&(row.id.clone(), col.id.clone())) {
                         let star = if c.warnings > 0 { "*" } else { "" };
                         let dagger = if failed.is_some() { " †" } else { "" };
-                        Ours::Measured(format!("{:.0} ± {:.0}{star}{dagger}", c.mean, c.se))
+                        let unfinished = if c.partial_settings > 0 { " ‡" } else { "" };
+                        Ours::Measured(format!("{}{star}{dagger}{unfinished}", c.mean_se_text(0)))
                     } else if let Some((_, _, err)) = failed {
                         Ours::Unavailable(format!("failed: {err}"))
                     } else if !run_cols.contains(&col.id.as_str()) {
@@ -92,12 +96,21 @@ pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord], fa
     let texts = cell_texts(entry, budget, &best, failures);
     let mut md = String::new();
     let _ = writeln!(md, "# {} — {}\n", entry.entry, entry.title);
+    let lengths: Vec<String> = entry
+        .budget_columns(b)
+        .iter()
+        .filter(|c| b.per_column.get(&c.id).is_some_and(|p| p.episode_length.is_some()))
+        .map(|c| format!("{} on {}", b.episode_length_for(&c.id), c.label))
+        .collect();
+    let length = if lengths.is_empty() { format!("{}", b.episode_length) } else { format!("{} ({})", b.episode_length, lengths.join(", ")) };
     let _ = writeln!(
         md,
-        "Budget `{budget}`: {} Each cell: **ours** (mean ± s.e. over {} episodes of {} steps, best setting of the sweep) \
-         and the paper's value (100 episodes, H = 30, S = 2000). `*`: MuJoCo raised numerical warnings \
-         (bad qacc/qpos/qvel) while the agent planned or acted.\n",
-        b.description, b.episodes, b.episode_length
+        "Budget `{budget}`: {} Each cell: **ours** (mean ± s.e. over {} episodes of {length} steps, best setting of \
+         the sweep, complete jobs only) and the paper's value (100 episodes, H = 30, S = 2000). `*`: MuJoCo raised \
+         numerical warnings (bad qacc/qpos/qvel) while the agent planned or acted. `‡`: some settings of the \
+         sweep are still partial, so the best of the sweep may change. A job with only some of its episodes is \
+         shown as partial and never counts.\n",
+        b.description, b.episodes
     );
     let _ = write!(md, "| Model | Planner | Proposal |");
     for c in &entry.columns {
@@ -132,7 +145,8 @@ pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord], fa
     }
     let _ = writeln!(md, "\n## Best settings\n\n| Row | Column | Setting | Episodes | Warnings | Job |\n|---|---|---|---|---|---|");
     for ((row, col), c) in &best {
-        let _ = writeln!(md, "| {row} | {col} | {} | {} | {} | `{}` |", c.setting, c.episodes, c.warnings, c.job_id);
+        let partial = if c.complete() { String::new() } else { format!(" (partial, of {})", c.planned_episodes) };
+        let _ = writeln!(md, "| {row} | {col} | {} | {}{partial} | {} | `{}` |", c.setting, c.episodes, c.warnings, c.job_id);
     }
     md
 }

@@ -17,6 +17,9 @@ use crate::obs::ObsLayout;
 use crate::sim::Data;
 use crate::Error;
 
+/// The curriculum phase of the first target (see [`GttpParams::first_phase`]).
+pub const FIRST_PHASE: usize = 1;
+
 /// Which pose reward a body uses (eqs. 8-10 or 11-14).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PoseReward {
@@ -37,6 +40,12 @@ pub struct GttpParams {
     pub min_distance: f64,
     pub max_distance: f64,
     pub phases: usize,
+    /// The curriculum phase of an episode's first target: the distance after
+    /// `m` achieved targets is drawn at phase `m + first_phase`. The text's
+    /// formula read literally (`first_phase` 0) puts the first target where
+    /// the agent stands; 1 reproduces the paper's Gaussian row on Ant GTTP
+    /// (see the README's deviations).
+    pub first_phase: usize,
     /// Half-width of the heading and orientation shifts (rad).
     pub max_shift: f64,
     pub pose_reward: PoseReward,
@@ -56,6 +65,7 @@ impl GttpParams {
                 min_distance: 0.5,
                 max_distance: 5.0,
                 phases: 4,
+                first_phase: FIRST_PHASE,
                 max_shift: shift,
                 pose_reward: PoseReward::Ant,
                 planner_scale: 4.0,
@@ -68,6 +78,7 @@ impl GttpParams {
                 min_distance: 0.05,
                 max_distance: 1.0,
                 phases: 4,
+                first_phase: FIRST_PHASE,
                 max_shift: shift,
                 pose_reward: PoseReward::Op3,
                 planner_scale: 1.0,
@@ -78,7 +89,7 @@ impl GttpParams {
 
     /// The distance range of the next target after `achieved` targets.
     pub fn distance_range(&self, achieved: usize) -> (f64, f64) {
-        let f = (achieved as f64 / self.phases as f64).min(1.0);
+        let f = ((achieved + self.first_phase) as f64 / self.phases as f64).min(1.0);
         (f * self.min_distance, f * self.max_distance)
     }
 }
@@ -130,6 +141,8 @@ pub struct Gttp {
     poses: PoseSet,
     layout: ObsLayout,
     planner_reward: Arc<PlannerReward>,
+    /// Per observed body (`Body::observed_bodies`), its index among the pose bodies.
+    observed: Vec<usize>,
 }
 
 impl Gttp {
@@ -141,7 +154,13 @@ impl Gttp {
 
     pub fn with_poses(body: &dyn Body, poses: PoseSet) -> Result<Self, Error> {
         let params = GttpParams::for_body(body.name())?;
-        let bodies = body.pose_bodies().len();
+        let observed = body
+            .observed_bodies()
+            .iter()
+            .map(|b| body.pose_bodies().iter().position(|p| p == b))
+            .collect::<Option<Vec<usize>>>()
+            .ok_or_else(|| Error::Scene(format!("{}: an observed body is not a pose body", body.name())))?;
+        let bodies = observed.len();
         let layout = ObsLayout::new()
             .with("relative_joint_angles", body.joint_qpos().len())
             .with("relative_root_position", 3)
@@ -154,7 +173,7 @@ impl Gttp {
             joints: body.joint_qpos().len(),
             scale: params.planner_scale,
         });
-        Ok(Self { params, poses, layout, planner_reward })
+        Ok(Self { params, poses, layout, planner_reward, observed })
     }
 
     pub fn params(&self) -> &GttpParams {
@@ -235,9 +254,10 @@ impl Task for Gttp {
     }
 
     /// Relative joint angles `q_ref − q`; the target root relative to the
-    /// agent's root; per pose body, the displacement from the agent's body to
-    /// the target's, in the agent's root frame, and the rotation from the
-    /// agent's body orientation to the target's (`q⁻¹ q_ref`).
+    /// agent's root; per observed body (every body but the root, whose
+    /// displacement is the relative root position), the displacement from the
+    /// agent's body to the target's, in the agent's root frame, and the
+    /// rotation from the agent's body orientation to the target's (`q⁻¹ q_ref`).
     fn observe(&self, body: &dyn Body, data: &Data, goal: &Goal, out: &mut [f64]) {
         let Goal::Pose(t) = goal else { panic!("go-to-target-pose needs a pose goal, got {goal:?}") };
         let qpos = data.qpos();
@@ -252,11 +272,11 @@ impl Task for Gttp {
             put(&[q - qpos[a]]);
         }
         put(&to_body_frame(&r, &sub(&t.root_pos, root)));
-        for (&b, p) in body.pose_bodies().iter().zip(&t.body_pos) {
-            put(&to_body_frame(&r, &sub(p, &data.xpos()[b])));
+        for (&b, &i) in body.observed_bodies().iter().zip(&self.observed) {
+            put(&to_body_frame(&r, &sub(&t.body_pos[i], &data.xpos()[b])));
         }
-        for (&b, q) in body.pose_bodies().iter().zip(&t.body_quat) {
-            put(&quat_mul(&quat_conj(&data.xquat()[b]), q));
+        for (&b, &i) in body.observed_bodies().iter().zip(&self.observed) {
+            put(&quat_mul(&quat_conj(&data.xquat()[b]), &t.body_quat[i]));
         }
     }
 

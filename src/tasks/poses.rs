@@ -2,8 +2,10 @@
 //!
 //! The paper's sets (Ant: states of expert go-to-target policies; OP3: CMU
 //! mocap retargeted) cannot be had here. Ours are poses each body reaches
-//! under its own dynamics: from a reset, hold a random control until the body
-//! settles, keep the state if it is upright and still. `mbrl poses`
+//! under its own dynamics: from a reset, drive the joints towards random
+//! target angles (`Body::pose_target`, `Body::pose_control`: a PD controller
+//! on the Ant's torque motors, the OP3's own position actuators) until the
+//! body settles, and keep the state if it is upright and still. `mbrl poses`
 //! regenerates them; the shipped files are in `assets/poses/`.
 
 use std::path::{Path, PathBuf};
@@ -17,7 +19,7 @@ use crate::geometry::{heading, quat_mul, quat_to_mat, yaw_quat};
 use crate::sim::{self, Data};
 use crate::Error;
 
-/// Seconds a random control is held before the pose is read.
+/// Seconds a random joint target is held before the pose is read.
 pub const SETTLE_SECONDS: f64 = 1.5;
 /// A settled pose has every generalised velocity below this (m/s or rad/s).
 pub const STILL_SPEED: f64 = 0.25;
@@ -123,9 +125,11 @@ impl PoseSet {
                 )));
             }
             body.reset(&mut data, &mut rng);
-            let ctrl = body.pose_control(&mut rng);
+            let target = body.pose_target(&mut rng);
+            let mut ctrl = vec![0.0; body.ctrl_range().len()];
             let mut diverged = false;
             for _ in 0..steps {
+                body.pose_control(&data, &target, &mut ctrl);
                 diverged |= sim::control_step(&mut data, &ctrl, body.substeps()) > 0;
             }
             data.kinematics();

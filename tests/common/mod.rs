@@ -1,0 +1,33 @@
+//! Test helpers shared by the integration tests.
+//!
+//! A temporary folder by hand rather than the `tempfile` crate: as a
+//! dev-dependency it switches on features of crates polars also uses, so
+//! `cargo test` and `cargo build` would compile polars twice.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A fresh folder under the system's temporary folder, removed on drop.
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Makes a new empty temporary folder, unique to this process and call.
+pub fn tempdir() -> std::io::Result<TempDir> {
+    static COUNT: AtomicUsize = AtomicUsize::new(0);
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let name = format!("mbrl-test-{}-{}-{nanos}", std::process::id(), COUNT.fetch_add(1, Ordering::SeqCst));
+    let path = std::env::temp_dir().join(name);
+    std::fs::create_dir_all(&path)?;
+    Ok(TempDir(path))
+}
