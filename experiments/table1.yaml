@@ -164,7 +164,7 @@ budgets:
       ant_gttp: {episode_length: 500}
   small:
     description: >-
-      A few minutes on 2 cores: all six columns, H = 10, S = 100, 6 episodes
+      About 20 minutes on 2 cores: all six columns, H = 10, S = 100, 6 episodes
       of at most 150 steps (3 s of simulated time on the Ant, 4.5 s on the
       OP3; an OP3 episode ends when it falls). SMC: tau = 0.1 on walking,
       0.01 on GTTP (the paper's best values, F.2 and Fig. 7). CEM: E = 0.3,
