@@ -19,7 +19,7 @@ learning:
     - {id: s250_p1, label: "S = 250, p_plan 1.0", settings: {samples: 250, p_plan: 1.0}}
 claims:
   - id: C7-samples
-    text: The number of samples matters little around S = 250.
+    text: The number of samples matters little around S = 250. It fails if the ratio leaves 0.8-1.25; its control C7-p-plan shows the same runs telling settings apart.
     kind: ratio
     rows: [s50_p05, s1000_p05]
     baseline: s250_p05
@@ -27,8 +27,9 @@ claims:
     metric: actor_return
     min_ratio: 0.8
     max_ratio: 1.25
+    control: C7-p-plan
   - id: C7-p-plan
-    text: p_plan = 0.5 slightly beats p_plan = 1.0.
+    text: p_plan = 0.5 slightly beats p_plan = 1.0. It fails if p_plan = 0.5 is not 1 standard error ahead.
     kind: beats
     rows: [s250_p05]
     baseline: s250_p1

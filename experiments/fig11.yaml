@@ -18,7 +18,7 @@ learning:
     - {id: h10_p1, label: "H = 10, p_plan 1.0", settings: {horizon: 10, p_plan: 1.0}}
 claims:
   - id: C7-horizon
-    text: The horizon matters little around H = 10.
+    text: The horizon matters little around H = 10. It fails if the ratio leaves 0.8-1.25 (no claim of this entry can serve as its positive control yet).
     kind: ratio
     rows: [h5_p05, h20_p05]
     baseline: h10_p05

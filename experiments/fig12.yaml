@@ -19,7 +19,7 @@ learning:
     - {id: without_value, label: without V, settings: {value_bootstrap: false}}
 claims:
   - id: C7-value-walking
-    text: Value bootstrapping in the planner helps walking.
+    text: Value bootstrapping in the planner helps walking. It fails if bootstrapping is not 2 standard errors ahead.
     kind: beats
     rows: [with_value]
     baseline: without_value
@@ -28,7 +28,7 @@ claims:
     min_gap_per_step: 0.0
     min_z: 2.0
   - id: C7-value-gttp
-    text: Value bootstrapping in the planner hurts OP3 GTTP.
+    text: Value bootstrapping in the planner hurts OP3 GTTP. It fails if planning without it is not 2 standard errors ahead.
     kind: beats
     rows: [without_value]
     baseline: with_value

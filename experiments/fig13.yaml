@@ -22,7 +22,7 @@ learning:
     - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {p_plan: 0.5, beta: [0.001, 0.01, 0.1, 1.0]}}
 claims:
   - id: C6-forward-walking
-    text: On forward walking the planner adds little over well-tuned MPO.
+    text: On forward walking the planner adds little over well-tuned MPO. It fails if the ratio leaves 0.8-1.25 (no claim of this entry can serve as its positive control yet).
     kind: ratio
     rows: [mpc_mpo_bc]
     baseline: mpo

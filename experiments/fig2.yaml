@@ -43,7 +43,7 @@ learning:
     - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {alpha: 1, beta: [0.001, 0.01, 0.1, 1.0], p_plan: 0.5}}
 claims:
   - id: C6-early
-    text: From scratch, MPC+MPO beats MPO early in actor performance on GTTP.
+    text: From scratch, MPC+MPO beats MPO early in actor performance on GTTP. It fails if MPC+MPO is not 2 standard errors ahead over the first 2e7 steps.
     kind: beats
     rows: [mpc_mpo]
     baseline: mpo
@@ -55,7 +55,8 @@ claims:
   - id: C6-proposal
     text: >-
       Without BC the proposal of MPC+MPO is only as good as MPO's; adding BC
-      fixes that: MPC+MPO+BC's proposal beats MPC+MPO's.
+      fixes that: MPC+MPO+BC's proposal beats MPC+MPO's. It fails if the BC
+      proposal is not 2 standard errors ahead.
     kind: beats
     rows: [mpc_mpo_bc]
     baseline: mpc_mpo
@@ -64,7 +65,7 @@ claims:
     min_gap_per_step: 0.0
     min_z: 2.0
   - id: C6-best
-    text: MPC+MPO+BC is best in actor and proposal performance on GTTP.
+    text: MPC+MPO+BC is best in actor and proposal performance on GTTP. It fails if any other variant comes within 2 standard errors.
     kind: beats
     rows: [mpc_mpo_bc]
     baseline: mpo
@@ -73,7 +74,7 @@ claims:
     min_gap_per_step: 0.0
     min_z: 2.0
   - id: C6-walking
-    text: On walking, the gains are small; well-tuned MPO is a strong baseline.
+    text: On walking, the gains are small; well-tuned MPO is a strong baseline. It fails if the ratio leaves 0.8-1.25; broken agents are similar too, so its control C6-best must pass.
     kind: ratio
     rows: [mpc_mpo_bc]
     baseline: mpo
@@ -81,3 +82,4 @@ claims:
     metric: actor_return
     min_ratio: 0.8
     max_ratio: 1.25
+    control: C6-best

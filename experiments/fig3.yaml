@@ -32,7 +32,7 @@ learning:
     - {id: proposal_transfer, label: MPC+MPO+BC + proposal transfer, settings: {proposal: transferred}}
 claims:
   - id: C8-model
-    text: Transferring the model (frozen or fine-tuned) gives little over learning it anew.
+    text: Transferring the model (frozen or fine-tuned) gives little over learning it anew. It fails if the ratio leaves 0.8-1.25; a broken transfer gives little too, so its control C8-proposal-same-task must pass.
     kind: ratio
     rows: [finetune, frozen]
     baseline: mpc_mpo_bc
@@ -42,7 +42,7 @@ claims:
     max_ratio: 1.25
     control: C8-proposal-same-task
   - id: C8-finetune
-    text: A fine-tuned model beats a frozen one.
+    text: A fine-tuned model beats a frozen one. It fails if fine-tuning is not 2 standard errors ahead.
     kind: beats
     rows: [finetune]
     baseline: frozen
@@ -51,7 +51,7 @@ claims:
     min_gap_per_step: 0.0
     min_z: 2.0
   - id: C8-proposal-same-task
-    text: Transferring the proposal GTTP -> GTTP speeds learning.
+    text: Transferring the proposal GTTP -> GTTP speeds learning. It fails if transfer is not 2 standard errors ahead over the first 5e7 steps.
     kind: beats
     rows: [proposal_transfer]
     baseline: mpc_mpo_bc
@@ -63,7 +63,9 @@ claims:
   - id: C8-proposal-across-tasks
     text: >-
       Proposal transfer across tasks (forward walking -> GTTP, GTTP ->
-      backward walking) hurts, most for the OP3.
+      backward walking) hurts, most for the OP3. It fails if the transferred
+      agent reaches 0.95 of the baseline; a broken transfer hurts too, so its
+      control C8-proposal-same-task must pass.
     kind: ratio
     rows: [proposal_transfer]
     baseline: mpc_mpo_bc

@@ -47,7 +47,7 @@ claims:
     text: >-
       On the Ant, more planner samples give more return (Fig. 7): SMC with the
       Gaussian proposal on go-to-target-pose gains from the fewest to the most
-      samples (at least 0.05 reward per step and 3 standard errors). Only the
+      samples (at least 0.05 reward per step and 3 standard errors); it fails if they do not. Only the
       paper budget can show it: a reached target adds 50 to an episode, so
       5 short episodes spread too much (small budget, S 10 -> 300:
       136 +- 12 -> 151 +- 13).

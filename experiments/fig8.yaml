@@ -48,7 +48,7 @@ claims:
     text: >-
       On the Ant, more planner samples give more return (Fig. 8): SMC with the
       Gaussian proposal gains from the fewest to the most samples on both
-      walking tasks (here: at least 0.1 m/s and 3 standard errors).
+      walking tasks (here: at least 0.1 m/s and 3 standard errors). It fails if more samples do not buy that much speed.
     kind: increases
     rows: [gt_smc_gaussian]
     columns: [ant_walk_forward, ant_walk_backward]
