@@ -45,12 +45,6 @@ impl Cell {
         self.episodes >= self.planned_episodes
     }
 
-    /// The cell may decide a claim: complete, its whole sweep finished, and
-    /// a standard error to judge a gap by.
-    pub fn decided(&self) -> bool {
-        self.complete() && self.partial_settings == 0 && self.se.is_some()
-    }
-
     /// `mean ± s.e.` (`mean ± n/a` for one episode), with `decimals` decimals.
     pub fn mean_se_text(&self, decimals: usize) -> String {
         match self.se {
