@@ -415,9 +415,20 @@ pub struct Params {
     pub fall_termination: Option<bool>,
 }
 
+/// What an episode means: bumped whenever a change to bodies, tasks, agents
+/// or planners changes the numbers a job gives, so that stored results of an
+/// older meaning get new job ids and are never resumed as if they were current.
+/// 2: normalised actions, dm_control's Ant feet, new Ant poses, the GTTP
+/// observation without the root body and the first target at phase 1.
+pub const RESULTS_VERSION: u32 = 2;
+
 /// One unit of work: a (row, column, setting) cell run for `episodes` episodes.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct JobSpec {
+    /// [`RESULTS_VERSION`] of the build that expanded the job: part of its
+    /// id, not of its configuration hash (which seeds its random streams).
+    #[serde(skip)]
+    pub version: u32,
     pub entry: String,
     pub row: String,
     pub column: String,
@@ -433,10 +444,17 @@ pub struct JobSpec {
 }
 
 impl JobSpec {
-    /// Hash of the resolved configuration: the job's id and its file name.
-    pub fn id(&self) -> String {
+    /// Hash of the resolved configuration: seeds the agent's random stream,
+    /// so bumping [`RESULTS_VERSION`] alone changes no number.
+    pub fn config_hash(&self) -> String {
         let json = serde_json::to_string(self).expect("a job spec serialises");
         let digest = Sha256::digest(json.as_bytes());
+        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The job's id and file name: the configuration hash under the results version.
+    pub fn id(&self) -> String {
+        let digest = Sha256::digest(format!("v{}:{}", self.version, self.config_hash()).as_bytes());
         digest[..8].iter().map(|b| format!("{b:02x}")).collect()
     }
 }
@@ -712,6 +730,7 @@ impl Entry {
                 }
                 for params in sweep.settings(row.planner) {
                     jobs.push(JobSpec {
+                        version: RESULTS_VERSION,
                         entry: self.entry.clone(),
                         row: row.id.clone(),
                         column: col.id.clone(),

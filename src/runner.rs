@@ -75,7 +75,7 @@ pub fn make_body(name: &str) -> Result<Arc<dyn Body>, Error> {
 pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent, k: usize) -> Result<EpisodeRecord, Error> {
     let start = Instant::now();
     let seed = episode_seed(job, k);
-    let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[job_id, &k.to_string()]));
+    let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[&job.config_hash(), &k.to_string()]));
     env.reset(seed);
     agent.reset();
     let mut action = vec![0.0; env.body().action_len()];

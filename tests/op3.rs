@@ -60,13 +60,14 @@ fn fall_detector() {
     let mut env = Env::new(body.clone(), task);
     // Holding the standing pose: no fall for 3 s.
     env.reset(0);
-    let stand = Op3::load().unwrap().standing_pose().to_vec();
+    // The standing joint angles as normalised actions: targets over ±π rad.
+    let stand: Vec<f64> = Op3::load().unwrap().standing_pose().iter().map(|q| q / std::f64::consts::PI).collect();
     for _ in 0..100 {
         assert!(!env.step(&stand).terminated, "fell while standing");
     }
-    // Random position targets (the Gaussian proposal, std 1): it falls, and the episode ends.
+    // Random position targets (the Gaussian proposal, std 1 in normalised units): it falls, and the episode ends.
     env.reset(1);
-    let g = Gaussian::new(1.0, body.ctrl_range());
+    let g = Gaussian::new(1.0, &body.action_range());
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let mut a = vec![0.0; 20];
     let mut fell_at = None;

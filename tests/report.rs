@@ -124,6 +124,16 @@ fn a_partial_job_never_wins_a_cell_or_decides_a_claim() {
 }
 
 #[test]
+fn a_setting_not_run_yet_leaves_the_claim_undecided() {
+    let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
+    let recs = records(&entry, |s| s.map_or(0.0, |s| s as f64));
+    // S = 1000 has not started: no record says it exists, the budget does.
+    let missing: Vec<_> = recs.iter().filter(|r| !(r.job.row == "smc" && r.job.params.samples == Some(1000))).cloned().collect();
+    let v = verdicts(&entry, &missing);
+    assert!(matches!(&v[2], Verdict::NotRunnable(why) if why.contains("2 of 3 settings")), "{v:?}");
+}
+
+#[test]
 fn a_single_episode_has_no_standard_error() {
     assert_eq!(report::mean_se(&[3.0]), (3.0, None));
     let entry = Entry::parse(&FIG.replace("episodes: 4", "episodes: 1"), Path::new("fig.yaml")).unwrap();

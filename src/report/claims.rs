@@ -161,6 +161,9 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     if let Some((id, (n, want))) = per_job.iter().find(|(_, (n, want))| n < want) {
                         return (Verdict::NotRunnable(format!("{row} on {col}: job {id} is partial: {n} of {want} episodes")), evidence);
                     }
+                    if all.len() < 2 {
+                        return (Verdict::NotRunnable(format!("{row} on {col} has one episode: too few to judge a fraction")), evidence);
+                    }
                     let reached = all.iter().filter(|r| r.targets > 0).count() as f64 / all.len() as f64;
                     let ok = reached <= limit;
                     evidence.push(format!(
@@ -224,22 +227,63 @@ fn claim_needs(entry: &Entry, claim: &Claim) -> Vec<String> {
 /// `budget`; a claim whose positive control does not pass is `Unsupported`.
 pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
     let mut results = check_each(entry, budget, records);
-    let verdicts: Vec<(String, Verdict)> = results.iter().map(|r| (r.id.clone(), r.verdict.clone())).collect();
+    // A control may have a control of its own: apply them until nothing
+    // changes (at most once per claim, since a downgrade is never undone).
+    for _ in 0..entry.claims.len() {
+        let verdicts: Vec<(String, Verdict)> = results.iter().map(|r| (r.id.clone(), r.verdict.clone())).collect();
+        let mut changed = false;
+        for (claim, result) in entry.claims.iter().zip(results.iter_mut()) {
+            let Some(control) = &claim.control else { continue };
+            if result.verdict != Verdict::Pass {
+                continue;
+            }
+            match verdicts.iter().find(|(id, _)| id == control).map(|(_, v)| v.clone()) {
+                Some(Verdict::Pass) => {}
+                other => {
+                    let why = other.map_or("missing".to_string(), |v| v.label());
+                    result.verdict = Verdict::Unsupported(format!("its positive control {control} is {why}"));
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
     for (claim, result) in entry.claims.iter().zip(results.iter_mut()) {
-        let Some(control) = &claim.control else { continue };
-        let control_verdict = verdicts.iter().find(|(id, _)| id == control).map(|(_, v)| v.clone());
-        match (&result.verdict, control_verdict) {
-            (Verdict::Pass, Some(Verdict::Pass)) => {
-                result.evidence.push(format!("positive control {control}: PASS"));
-            }
-            (Verdict::Pass, other) => {
-                let why = other.map_or("missing".to_string(), |v| v.label());
-                result.verdict = Verdict::Unsupported(format!("its positive control {control} is {why}"));
-            }
-            _ => {}
+        if let (Some(control), Verdict::Pass) = (&claim.control, &result.verdict) {
+            result.evidence.push(format!("positive control {control}: PASS"));
         }
     }
     results
+}
+
+/// Why the claim's cells are not all finished, if they are not: every job
+/// the budget expands to for the claim's rows and columns must have run all
+/// its episodes (a job not started yet leaves no record, so the records
+/// alone cannot tell).
+fn unfinished_sweep(entry: &Entry, budget: &str, claim: &Claim, records: &[EpisodeRecord]) -> Option<String> {
+    let jobs = entry.expand(budget).ok()?;
+    let rows: Vec<&String> = claim.rows.iter().chain(claim.baseline.iter()).collect();
+    for col in &claim.columns {
+        for row in &rows {
+            let want: Vec<_> = jobs.iter().filter(|j| &&j.row == row && &j.column == col).collect();
+            let done = want
+                .iter()
+                .filter(|j| {
+                    let id = j.id();
+                    records.iter().filter(|r| r.job_id == id).count() >= j.episodes
+                })
+                .count();
+            if done < want.len() {
+                return Some(format!(
+                    "{row} on {col}: {done} of {} settings complete (the others partial or not run)",
+                    want.len()
+                ));
+            }
+        }
+    }
+    None
 }
 
 fn check_each(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
@@ -257,7 +301,14 @@ fn check_each(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<Cla
                 Some(at) if !at.iter().any(|b| b == budget) => {
                     (Verdict::NotRunnable(format!("meaningful at budget {} only", at.join(", "))), vec![])
                 }
-                _ => check_one(entry, claim, records),
+                _ => {
+                    let (verdict, evidence) = check_one(entry, claim, records);
+                    // A verdict over part of the sweep is no verdict.
+                    match (&verdict, unfinished_sweep(entry, budget, claim, records)) {
+                        (Verdict::Pass | Verdict::Fail, Some(why)) => (Verdict::NotRunnable(why), evidence),
+                        _ => (verdict, evidence),
+                    }
+                }
             };
             ClaimResult { id: claim.id.clone(), text: claim.text.clone(), verdict, evidence }
         })
