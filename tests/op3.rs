@@ -116,3 +116,23 @@ fn fall_termination_marks_fallen_particles_terminal() {
     assert!(fell, "the OP3 never fell");
     assert!(on.terminal(&s_on) && !off.terminal(&s_off), "without the option no particle is terminal");
 }
+
+#[test]
+fn normalised_actions_map_onto_the_control_range() {
+    let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
+    let n = body.action_len();
+    let mut ctrl = vec![0.0; n];
+    for (a, pick) in [(-1.0, 0usize), (1.0, 1), (5.0, 1), (-5.0, 0)] {
+        body.action_to_ctrl(&vec![a; n], &mut ctrl);
+        for (c, r) in ctrl.iter().zip(body.ctrl_range()) {
+            assert!((c - r[pick]).abs() < 1e-12, "action {a} gave {c}, want {}", r[pick]);
+        }
+    }
+    body.action_to_ctrl(&vec![f64::NAN; n], &mut ctrl);
+    for (c, [lo, hi]) in ctrl.iter().zip(body.ctrl_range()) {
+        assert!((c - 0.5 * (lo + hi)).abs() < 1e-12, "NaN maps to the middle of the range");
+    }
+    // The OP3's position targets span ±π: half an action is π/2 rad.
+    body.action_to_ctrl(&vec![0.5; n], &mut ctrl);
+    assert!(ctrl.iter().all(|c| (c - std::f64::consts::FRAC_PI_2).abs() < 1e-5), "{ctrl:?}");
+}
