@@ -18,11 +18,18 @@ pub const BODIES: [&str; 2] = ["ant", "op3"];
 /// affinely onto its actuator's control range (see [`Body::action_to_ctrl`]).
 pub const ACTION_RANGE: [f64; 2] = [-1.0, 1.0];
 
+/// One normalised action component clamped to [`ACTION_RANGE`] (NaN becomes 0).
+fn unit(a: f64) -> f64 {
+    if a.is_nan() {
+        0.0
+    } else {
+        a.clamp(ACTION_RANGE[0], ACTION_RANGE[1])
+    }
+}
+
 /// Clamps each normalised action component to [`ACTION_RANGE`] (NaN becomes 0).
 pub fn clip_unit(action: &mut [f64]) {
-    for a in action.iter_mut() {
-        *a = if a.is_nan() { 0.0 } else { a.clamp(ACTION_RANGE[0], ACTION_RANGE[1]) };
-    }
+    action.iter_mut().for_each(|a| *a = unit(*a));
 }
 
 /// What every body reads off its compiled scene: actuated joints, control
@@ -108,8 +115,7 @@ pub trait Body: Send + Sync {
     /// The one place agent actions become actuator controls.
     fn action_to_ctrl(&self, action: &[f64], ctrl: &mut [f64]) {
         for ((c, a), [lo, hi]) in ctrl.iter_mut().zip(action).zip(self.ctrl_range()) {
-            let a = if a.is_nan() { 0.0 } else { a.clamp(ACTION_RANGE[0], ACTION_RANGE[1]) };
-            *c = 0.5 * (lo + hi) + 0.5 * (hi - lo) * a;
+            *c = 0.5 * (lo + hi) + 0.5 * (hi - lo) * unit(*a);
         }
     }
     /// Named groups of the proprioceptive observation.

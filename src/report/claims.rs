@@ -153,14 +153,7 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     if all.is_empty() {
                         return (missing(row, col), evidence);
                     }
-                    // Every setting's job must be complete: a partial one decides nothing.
-                    let mut per_job: std::collections::BTreeMap<&str, (usize, usize)> = Default::default();
-                    for r in &all {
-                        per_job.entry(&r.job_id).or_insert((0, r.job.episodes)).0 += 1;
-                    }
-                    if let Some((id, (n, want))) = per_job.iter().find(|(_, (n, want))| n < want) {
-                        return (Verdict::NotRunnable(format!("{row} on {col}: job {id} is partial: {n} of {want} episodes")), evidence);
-                    }
+                    // Partial or missing settings are caught by `unfinished_sweep`.
                     if all.len() < 2 {
                         return (Verdict::NotRunnable(format!("{row} on {col} has one episode: too few to judge a fraction")), evidence);
                     }
@@ -264,17 +257,15 @@ pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> V
 /// alone cannot tell).
 fn unfinished_sweep(entry: &Entry, budget: &str, claim: &Claim, records: &[EpisodeRecord]) -> Option<String> {
     let jobs = entry.expand(budget).ok()?;
+    let mut stored: std::collections::HashMap<&str, usize> = Default::default();
+    for r in records {
+        *stored.entry(r.job_id.as_str()).or_default() += 1;
+    }
     let rows: Vec<&String> = claim.rows.iter().chain(claim.baseline.iter()).collect();
     for col in &claim.columns {
         for row in &rows {
             let want: Vec<_> = jobs.iter().filter(|j| &&j.row == row && &j.column == col).collect();
-            let done = want
-                .iter()
-                .filter(|j| {
-                    let id = j.id();
-                    records.iter().filter(|r| r.job_id == id).count() >= j.episodes
-                })
-                .count();
+            let done = want.iter().filter(|j| stored.get(j.id().as_str()).copied().unwrap_or(0) >= j.episodes).count();
             if done < want.len() {
                 return Some(format!(
                     "{row} on {col}: {done} of {} settings complete (the others partial or not run)",

@@ -65,12 +65,13 @@ fn cell_texts(
                     let mut needs = Entry::row_needs(row);
                     needs.extend(Entry::column_needs(col));
                     let failed = failures.iter().find(|(r, c, _)| *r == row.id && *c == col.id);
+                    let cell = best.get(&(row.id.clone(), col.id.clone()));
                     let ours = if !needs.is_empty() {
                         Ours::Unavailable(format!("needs {}", needs.join(" + ")))
-                    } else if let Some(c) = best.get(&(row.id.clone(), col.id.clone())).filter(|c| !c.complete()) {
+                    } else if let Some(c) = cell.filter(|c| !c.complete()) {
                         // A partial job never stands as a result: say how far it got.
                         Ours::Unavailable(format!("partial: {} of {} episodes", c.episodes, c.planned_episodes))
-                    } else if let Some(c) = best.get(&(row.id.clone(), col.id.clone())) {
+                    } else if let Some(c) = cell {
                         let star = if c.warnings > 0 { "*" } else { "" };
                         let dagger = if failed.is_some() { " †" } else { "" };
                         let unfinished = if c.partial_settings > 0 { " ‡" } else { "" };
