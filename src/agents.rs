@@ -4,9 +4,9 @@ use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::catalogue::{JobSpec, ModelKind, PlannerKind, ProposalKind};
+use crate::job::{JobSpec, ModelKind, PlannerKind, ProposalKind};
 use crate::env::Env;
-use crate::models::{GroundTruth, Model};
+use crate::models::{GroundTruth, Model, RootView};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
 use crate::proposals::{Gaussian, Proposal};
 use crate::tasks::Reward;
@@ -21,7 +21,9 @@ pub enum Agent {
         model: Box<dyn Model>,
         proposal: Box<dyn Proposal>,
         reward: Arc<dyn Reward>,
+        /// The model's state to plan from, and the simulator state it is made from.
         root: Vec<f64>,
+        physics: Vec<f64>,
     },
 }
 
@@ -66,7 +68,7 @@ impl Agent {
             PlannerKind::None => unreachable!("handled above"),
         };
         let reward = env.task().planner_reward();
-        Ok(Agent::Mpc { planner, model, proposal, reward, root: vec![] })
+        Ok(Agent::Mpc { planner, model, proposal, reward, root: vec![], physics: vec![] })
     }
 
     /// Starts an episode: a planner forgets its previous plan.
@@ -84,8 +86,8 @@ impl Agent {
                 proposal.sample(env.obs(), rng, action);
                 0
             }
-            Agent::Mpc { planner, model, proposal, reward, root } => {
-                model.root_state(env, root);
+            Agent::Mpc { planner, model, proposal, reward, root, physics } => {
+                model.root_state(&RootView::of_env(env, physics), root);
                 let parts = PlanningParts { model: model.as_mut(), proposal: proposal.as_ref(), reward: reward.as_ref() };
                 let plan = planner.plan(parts, root, env.obs(), rng);
                 action.copy_from_slice(&plan.action);

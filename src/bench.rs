@@ -8,13 +8,13 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::bodies::Body;
+use crate::bodies::{Body, BodyKind};
 use crate::env::Env;
-use crate::models::{GroundTruth, Model};
+use crate::models::{GroundTruth, Model, RootView};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
 use crate::proposals::{Gaussian, Proposal};
-use crate::runner::make_body;
 use crate::sim::{self, Data};
+use crate::tasks::TaskKind;
 use crate::Error;
 
 /// The paper's actor budget: actions per second each actor must produce.
@@ -87,18 +87,18 @@ fn best_of(mut measure: impl FnMut() -> (f64, f64)) -> (f64, f64) {
 
 /// Plans `plans` actions from a reset state; returns (physics steps/s, actions/s).
 fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_plan: usize, plans: usize) -> (f64, f64) {
-    let task = crate::tasks::make("walk_forward", body.as_ref()).expect("walking exists for every body");
+    let task = TaskKind::WalkForward.make(body.as_ref()).expect("walking exists for every body");
     let mut env = Env::new(body.clone(), task.clone());
     env.reset(0);
     let mut model = GroundTruth::for_current_pool(body.clone(), task.clone());
     let proposal = Gaussian::new(1.0, &body.action_range());
     let reward = task.planner_reward();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut root = vec![];
+    let (mut root, mut physics) = (vec![], vec![]);
     let obs = env.obs().to_vec();
     // One plan to warm up buffers and caches.
     let mut plan = |model: &mut GroundTruth, root: &mut Vec<f64>, rng: &mut ChaCha8Rng| {
-        model.root_state(&env, root);
+        model.root_state(&RootView::of_env(&env, &mut physics), root);
         let parts = PlanningParts { model, proposal: &proposal, reward: reward.as_ref() };
         planner.plan(parts, root, &obs, rng);
     };
@@ -118,8 +118,8 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
     let mut rows = vec![];
     let raw_seconds = if quick { 0.05 } else { 0.6 };
     let sizes: &[(usize, usize)] = if quick { &[(16, 4)] } else { &[(250, 10), (2000, 30)] };
-    for name in ["ant", "op3"] {
-        let body = make_body(name)?;
+    for kind in [BodyKind::Ant, BodyKind::Op3] {
+        let (name, body) = (kind.name(), kind.load()?);
         for threads in [1, 2] {
             let free = best_of(|| (raw_rate(body.as_ref(), threads, 0, raw_seconds), 0.0)).0;
             rows.push(BenchRow {

@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
+use crate::job::{BodyKind, JobSpec, ModelKind, Params, PlannerKind, ProposalKind, TaskKind, RESULTS_VERSION};
 use crate::Error;
 
 /// One table or figure of the paper, declared in YAML (see `experiments/`).
@@ -213,8 +213,8 @@ pub struct Column {
     pub id: String,
     /// Header shown in tables.
     pub label: String,
-    pub body: String,
-    pub task: String,
+    pub body: BodyKind,
+    pub task: TaskKind,
     /// The paper's "near-optimal agent" return for this column.
     pub near_optimal: Option<f64>,
 }
@@ -236,29 +236,6 @@ pub struct Row {
     /// code's own capability list decides, see [`Entry::row_needs`]).
     #[serde(default)]
     pub needs: Vec<String>,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ModelKind {
-    None,
-    GroundTruth,
-    Pretrained,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum PlannerKind {
-    None,
-    Smc,
-    Cem,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ProposalKind {
-    Gaussian,
-    Pretrained,
 }
 
 /// A value the paper reports: `[mean, standard error]`, or a marker.
@@ -336,33 +313,22 @@ impl Budget {
     }
 }
 
-/// A claim of the paper, checked over the best setting of each cell.
+/// A claim of the paper, checked over the best setting of each cell: the
+/// fields every claim has, and its kind with the kind's own fields.
+///
+/// No `deny_unknown_fields` here: serde does not combine it with `flatten`.
+/// Unknown keys are still refused, by [`ClaimKind`], which receives every
+/// key this struct does not take.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Claim {
     pub id: String,
     pub text: String,
-    pub kind: ClaimKind,
     /// Rows the claim is about, in every one of `columns`.
     pub rows: Vec<String>,
     pub columns: Vec<String>,
-    /// `beats`: the row every one of `rows` must beat.
-    pub baseline: Option<String>,
-    /// `beats`, `increases`: least gap in return per (nominal) episode step.
-    pub min_gap_per_step: Option<f64>,
-    /// `beats`, `increases`: least gap in combined standard errors.
-    pub min_z: Option<f64>,
-    /// `below_near_optimal`: most return per step, as a fraction of the
-    /// paper's near-optimal return per step.
-    pub max_fraction: Option<f64>,
-    /// `below_near_optimal`: steps the paper's near-optimal return is over.
-    pub paper_episode_length: Option<f64>,
     /// Budgets at which the claim is meaningful (all when absent); at others
     /// `check` reports it as not runnable instead of failing it.
     pub budgets: Option<Vec<String>>,
-    /// `ratio`: bounds of mean(row) / mean(baseline).
-    pub min_ratio: Option<f64>,
-    pub max_ratio: Option<f64>,
     /// Learning entries: the metric and the range of environment steps the
     /// claim is about (checked once learning results exist).
     pub metric: Option<String>,
@@ -372,100 +338,61 @@ pub struct Claim {
     /// machinery working. While it does not pass, the negative claim is
     /// `unsupported`: a broken planner would pass it too.
     pub control: Option<String>,
+    /// `kind:` and the fields that kind needs; a field of another kind is refused.
+    #[serde(flatten)]
+    pub kind: ClaimKind,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ClaimKind {
-    /// Every row beats `baseline` by at least `min_gap_per_step` and `min_z`.
-    Beats,
-    /// Every row stays below `max_fraction` of the column's near-optimal return.
-    BelowNearOptimal,
+    /// Every row beats `baseline` by at least `min_gap_per_step` (return per
+    /// nominal episode step) and `min_z` (combined standard errors).
+    Beats { baseline: String, min_gap_per_step: f64, min_z: f64 },
+    /// Every row's return per step stays below `max_fraction` of the column's
+    /// near-optimal return per step, that return being over `paper_episode_length` steps.
+    BelowNearOptimal { max_fraction: f64, paper_episode_length: f64 },
     /// In a figure, every row's return at the largest x beats its return at
     /// the smallest x by at least `min_gap_per_step` and `min_z`.
-    Increases,
+    Increases { min_gap_per_step: f64, min_z: f64 },
     /// mean(row) / mean(baseline) lies in [`min_ratio`, `max_ratio`] for every row.
-    Ratio,
+    Ratio { baseline: String, min_ratio: f64, max_ratio: f64 },
     /// Every row reaches a target in at most `max_fraction` of its episodes.
-    ReachedAtMost,
+    ReachedAtMost { max_fraction: f64 },
 }
 
 impl ClaimKind {
     /// Claims that something does not help or stays low: a broken agent
     /// passes them too, so they need a positive `control`.
-    pub fn is_negative(self) -> bool {
-        matches!(self, ClaimKind::BelowNearOptimal | ClaimKind::ReachedAtMost)
+    pub fn is_negative(&self) -> bool {
+        matches!(self, ClaimKind::BelowNearOptimal { .. } | ClaimKind::ReachedAtMost { .. })
+    }
+
+    /// The kind's name in the catalogue (`beats`, `below_near_optimal`, ...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            ClaimKind::Beats { .. } => "beats",
+            ClaimKind::BelowNearOptimal { .. } => "below_near_optimal",
+            ClaimKind::Increases { .. } => "increases",
+            ClaimKind::Ratio { .. } => "ratio",
+            ClaimKind::ReachedAtMost { .. } => "reached_at_most",
+        }
+    }
+
+    /// The row every claimed row is compared with, for kinds that have one.
+    pub fn baseline(&self) -> Option<&str> {
+        match self {
+            ClaimKind::Beats { baseline, .. } | ClaimKind::Ratio { baseline, .. } => Some(baseline),
+            _ => None,
+        }
     }
 }
 
-/// The resolved hyper-parameters of one job; fields a planner does not use are `None`.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct Params {
-    pub proposal_std: f64,
-    pub horizon: Option<usize>,
-    pub samples: Option<usize>,
-    pub temperature: Option<f64>,
-    pub elite_fraction: Option<f64>,
-    pub iterations: Option<usize>,
-    pub init_std: Option<f64>,
-    /// Unset when the budget leaves the option at its default (off), so job ids stay stable.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub warm_start: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fall_termination: Option<bool>,
-}
-
-/// What an episode means: bumped whenever a change to bodies, tasks, agents
-/// or planners changes the numbers a job gives, so that stored results of an
-/// older meaning get new job ids and are never resumed as if they were current.
-/// 2: normalised actions, dm_control's Ant feet, new Ant poses, the GTTP
-/// observation without the root body and the first target at phase 1.
-pub const RESULTS_VERSION: u32 = 2;
-
-/// One unit of work: a (row, column, setting) cell run for `episodes` episodes.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct JobSpec {
-    /// [`RESULTS_VERSION`] of the build that expanded the job: part of its
-    /// id, not of its configuration hash (which seeds its random streams).
-    #[serde(skip)]
-    pub version: u32,
-    pub entry: String,
-    pub row: String,
-    pub column: String,
-    pub body: String,
-    pub task: String,
-    pub model: ModelKind,
-    pub planner: PlannerKind,
-    pub proposal: ProposalKind,
-    pub params: Params,
-    pub episodes: usize,
-    pub episode_length: usize,
-    pub seed: u64,
-}
-
-impl JobSpec {
-    /// Hash of the resolved configuration: seeds the agent's random stream,
-    /// so bumping [`RESULTS_VERSION`] alone changes no number.
-    pub fn config_hash(&self) -> String {
-        let json = serde_json::to_string(self).expect("a job spec serialises");
-        let digest = Sha256::digest(json.as_bytes());
-        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+impl Claim {
+    /// The claimed rows and the baseline, if any: every row whose cells decide the claim.
+    pub fn rows_and_baseline(&self) -> impl Iterator<Item = &str> {
+        self.rows.iter().map(String::as_str).chain(self.kind.baseline())
     }
-
-    /// The job's id and file name: the configuration hash under the results version.
-    pub fn id(&self) -> String {
-        let digest = Sha256::digest(format!("v{}:{}", self.version, self.config_hash()).as_bytes());
-        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
-    }
-}
-
-/// Capabilities this build has; anything else is reported as "needs ...".
-pub fn missing_capability_of_body(body: &str) -> Option<String> {
-    (!crate::bodies::BODIES.contains(&body)).then(|| format!("{} body", body.to_uppercase()))
-}
-
-pub fn missing_capability_of_task(task: &str) -> Option<String> {
-    (!crate::tasks::TASKS.contains(&task)).then(|| format!("{} task", task.to_uppercase()))
 }
 
 impl Entry {
@@ -583,43 +510,17 @@ impl Entry {
             return Err("figure: missing (fix: a figure entry needs `figure: {x: samples, metrics: [return]}`)".into());
         }
         for (i, claim) in self.claims.iter().enumerate() {
-            let need = |field: &str, present: bool| {
-                if present {
-                    Ok(())
-                } else {
-                    Err(format!("claims[{i}].{field}: missing; a `{:?}` claim needs it", claim.kind))
-                }
-            };
-            match claim.kind {
-                ClaimKind::Beats => {
-                    need("baseline", claim.baseline.is_some())?;
-                    need("min_gap_per_step", claim.min_gap_per_step.is_some())?;
-                    need("min_z", claim.min_z.is_some())?;
-                }
-                ClaimKind::Increases => {
-                    need("min_gap_per_step", claim.min_gap_per_step.is_some())?;
-                    need("min_z", claim.min_z.is_some())?;
-                    if self.figure.is_none() {
-                        return Err(format!("claims[{i}]: an `increases` claim needs a figure entry (with an x axis)"));
-                    }
-                }
-                ClaimKind::BelowNearOptimal => {
-                    need("max_fraction", claim.max_fraction.is_some())?;
-                    need("paper_episode_length", claim.paper_episode_length.is_some())?;
-                }
-                ClaimKind::Ratio => {
-                    need("baseline", claim.baseline.is_some())?;
-                    need("min_ratio", claim.min_ratio.is_some())?;
-                    need("max_ratio", claim.max_ratio.is_some())?;
-                }
-                ClaimKind::ReachedAtMost => need("max_fraction", claim.max_fraction.is_some())?,
+            // The kind's own fields were checked when the file was read (serde).
+            if matches!(claim.kind, ClaimKind::Increases { .. }) && self.figure.is_none() {
+                return Err(format!("claims[{i}]: an `increases` claim needs a figure entry (with an x axis)"));
             }
             match &claim.control {
                 None if claim.kind.is_negative() => {
                     return Err(format!(
-                        "claims[{i}] ({}): a `{:?}` claim passes for a broken agent too; it needs `control:` \
+                        "claims[{i}] ({}): a `{}` claim passes for a broken agent too; it needs `control:` \
                          (fix: the id of a claim of this entry that shows the same machinery working)",
-                        claim.id, claim.kind
+                        claim.id,
+                        claim.kind.name()
                     ))
                 }
                 Some(c) if !self.claims.iter().any(|o| &o.id == c && o.id != claim.id) => {
@@ -633,8 +534,8 @@ impl Entry {
                     return Err(format!("claims[{i}].budgets[{j}]: no budget `{b}` (budgets: {:?})", self.budgets.keys().collect::<Vec<_>>()));
                 }
             }
-            for r in claim.rows.iter().chain(claim.baseline.iter()) {
-                if !row_ids.contains(&r.as_str()) {
+            for r in claim.rows_and_baseline() {
+                if !row_ids.contains(&r) {
                     return Err(format!("claims[{i}] ({}): no row `{r}` (rows: {row_ids:?})", claim.id));
                 }
             }
@@ -701,7 +602,9 @@ impl Entry {
 
     /// What the column needs that this build lacks.
     pub fn column_needs(col: &Column) -> Vec<String> {
-        missing_capability_of_body(&col.body).into_iter().chain(missing_capability_of_task(&col.task)).collect()
+        let body = (!col.body.built()).then(|| format!("{} body", col.body.name().to_uppercase()));
+        let task = (!col.task.built()).then(|| format!("{} task", col.task.name().to_uppercase()));
+        body.into_iter().chain(task).collect()
     }
 
     /// Columns the budget runs (its subset, or all).
@@ -734,8 +637,8 @@ impl Entry {
                         entry: self.entry.clone(),
                         row: row.id.clone(),
                         column: col.id.clone(),
-                        body: col.body.clone(),
-                        task: col.task.clone(),
+                        body: col.body,
+                        task: col.task,
                         model: row.model,
                         planner: row.planner,
                         proposal: row.proposal,

@@ -2,7 +2,7 @@
 //! and planner amortization for continuous control* (Byravan et al., ICLR 2022).
 //!
 //! Data flows one way: catalogue → jobs → runner (env + agent) → results store
-//! → report (tables, claims).
+//! → report (tables, claims). `job` is the typed job all of them share.
 
 pub mod agents;
 pub mod bench;
@@ -10,11 +10,13 @@ pub mod bodies;
 pub mod catalogue;
 pub mod env;
 pub mod geometry;
+pub mod job;
 pub mod models;
 pub mod obs;
 pub mod planners;
 pub mod proposals;
 pub mod report;
+pub mod results;
 pub mod runner;
 pub mod sim;
 pub mod tasks;

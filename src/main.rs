@@ -6,8 +6,10 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
+use mbrl_amortize::bodies::BodyKind;
 use mbrl_amortize::catalogue::{Entry, Status};
 use mbrl_amortize::report::{self, Verdict};
+use mbrl_amortize::results::{EpisodeRecord, Store};
 use mbrl_amortize::runner::{self, RunOptions};
 use mbrl_amortize::tasks::poses::{self, PoseSet};
 
@@ -64,7 +66,7 @@ enum Command {
     /// Regenerate a body's reference poses for go-to-target-pose (assets/poses/<body>.csv).
     Poses {
         #[arg(long)]
-        body: String,
+        body: BodyKind,
         #[arg(long, default_value_t = 200)]
         count: usize,
         #[arg(long, default_value_t = 0)]
@@ -108,6 +110,11 @@ fn ensure_runnable(entry: &Entry) -> Result<()> {
     Ok(())
 }
 
+/// The stored episodes of every job `budget` expands to.
+fn load_episodes(entry: &Entry, budget: &str, results_root: &std::path::Path) -> Result<Vec<EpisodeRecord>> {
+    Ok(Store::new(results_root, &entry.entry).load_episodes(&entry.expand(budget)?)?)
+}
+
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
@@ -139,8 +146,8 @@ fn real_main() -> Result<ExitCode> {
             let entry = Entry::load(&catalogue)?;
             ensure_runnable(&entry)?;
             entry.budget(&budget)?;
-            let records = runner::load_results(&entry, &budget, &cli.results)?;
-            let failures = runner::load_failures(&entry, &budget, &cli.results)?;
+            let (store, jobs) = (Store::new(&cli.results, &entry.entry), entry.expand(&budget)?);
+            let (records, failures) = (store.load_episodes(&jobs)?, store.failures(&jobs));
             let dir = cli.results.join(&entry.entry);
             std::fs::create_dir_all(&dir)?;
             let md = report::markdown_table(&entry, &budget, &records, &failures);
@@ -154,7 +161,7 @@ fn real_main() -> Result<ExitCode> {
             let entry = Entry::load(&catalogue)?;
             ensure_runnable(&entry)?;
             entry.budget(&budget)?;
-            let records = runner::load_results(&entry, &budget, &cli.results)?;
+            let records = load_episodes(&entry, &budget, &cli.results)?;
             let md = report::render_figure(&entry, &budget, &records, &out)?;
             println!("{md}");
             eprintln!("wrote {}/{}.png, .svg and .md", out.display(), entry.entry);
@@ -167,7 +174,7 @@ fn real_main() -> Result<ExitCode> {
             let mut checked = vec![];
             for entry in &entries {
                 let results = if entry.budgets.contains_key(&budget) && entry.status().runnable() {
-                    let records = runner::load_results(entry, &budget, &cli.results)?;
+                    let records = load_episodes(entry, &budget, &cli.results)?;
                     report::check_claims(entry, &budget, &records)
                 } else {
                     report::check_claims(entry, &budget, &[])
@@ -206,11 +213,11 @@ fn real_main() -> Result<ExitCode> {
             }
         }
         Command::Poses { body, count, seed, out } => {
-            let b = runner::make_body(&body)?;
+            let b = body.load()?;
             let poses = PoseSet::generate(b.as_ref(), count, seed)?;
-            let path = out.unwrap_or_else(|| poses::default_path(&body));
+            let path = out.unwrap_or_else(|| poses::default_path(body.name()));
             poses.save(&path, b.as_ref())?;
-            eprintln!("wrote {} poses of the {body} to {}", poses.len(), path.display());
+            eprintln!("wrote {} poses of the {} to {}", poses.len(), body.name(), path.display());
         }
         Command::Bench { out, quick } => {
             let rows = mbrl_amortize::bench::run(quick)?;

@@ -5,14 +5,14 @@ use std::sync::Arc;
 
 use mbrl_amortize::bodies::{ant::Ant, Body};
 use mbrl_amortize::env::Env;
-use mbrl_amortize::models::{GroundTruth, Model};
-use mbrl_amortize::tasks;
+use mbrl_amortize::models::{GroundTruth, Model, RootView};
+use mbrl_amortize::tasks::TaskKind;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn env(task: &str) -> Env {
+fn env(task: TaskKind) -> Env {
     let body: Arc<dyn Body> = Arc::new(Ant::load().expect("run `make assets` first"));
-    let task = tasks::make(task, body.as_ref()).unwrap();
+    let task = task.make(body.as_ref()).unwrap();
     Env::new(body, task)
 }
 
@@ -23,7 +23,7 @@ fn random_actions(n: usize, seed: u64) -> Vec<[f64; 8]> {
 
 #[test]
 fn observation_groups_and_sizes() {
-    let e = env("walk_forward");
+    let e = env(TaskKind::WalkForward);
     let proprio = e.body().proprio_layout();
     assert_eq!(proprio.len(), 37, "the paper's Ant proprioception is 37-d");
     assert_eq!(
@@ -37,7 +37,7 @@ fn observation_groups_and_sizes() {
 
 #[test]
 fn standing_observation_is_sensible() {
-    let mut e = env("walk_forward");
+    let mut e = env(TaskKind::WalkForward);
     e.reset(0);
     for _ in 0..50 {
         e.step(&[0.0; 8]);
@@ -58,7 +58,7 @@ fn standing_observation_is_sensible() {
 
 #[test]
 fn restoring_a_state_reproduces_the_trajectory_bit_for_bit() {
-    let mut e = env("walk_forward");
+    let mut e = env(TaskKind::WalkForward);
     e.reset(1);
     for a in random_actions(20, 2) {
         e.step(&a);
@@ -77,7 +77,7 @@ fn restoring_a_state_reproduces_the_trajectory_bit_for_bit() {
 #[test]
 fn moving_forward_is_rewarded_forward_and_penalised_backward() {
     // Push the Ant along +x: velocity along the corridor is the reward.
-    for (task, sign) in [("walk_forward", 1.0), ("walk_backward", -1.0)] {
+    for (task, sign) in [(TaskKind::WalkForward, 1.0), (TaskKind::WalkBackward, -1.0)] {
         let mut e = env(task);
         e.reset(4);
         let mut state = vec![0.0; e.state_len()];
@@ -86,18 +86,18 @@ fn moving_forward_is_rewarded_forward_and_penalised_backward() {
         state[1 + 15] = 1.5;
         e.restore_state(&state);
         let total: f64 = (0..10).map(|_| e.step(&[0.0; 8]).reward).sum();
-        assert!(sign * total > 1.0, "{task}: return {total} for a forward push");
+        assert!(sign * total > 1.0, "{task:?}: return {total} for a forward push");
     }
 }
 
 #[test]
 fn ground_truth_model_steps_like_the_environment() {
-    let mut e = env("walk_backward");
+    let mut e = env(TaskKind::WalkBackward);
     e.reset(9);
     let mut model = GroundTruth::new(e.body().clone(), e.task().clone(), 3);
     let actions = random_actions(5, 10);
     let mut root = vec![];
-    model.root_state(&e, &mut root);
+    model.root_state(&RootView::of_env(&e, &mut vec![]), &mut root);
     // Five copies of the root state, each stepped with its own action, in one batch.
     let mut states: Vec<f64> = (0..5).flat_map(|_| root.clone()).collect();
     let flat: Vec<f64> = actions.iter().flatten().copied().collect();

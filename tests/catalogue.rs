@@ -105,3 +105,18 @@ fn a_negative_claim_without_a_positive_control_is_refused() {
     let err = Entry::parse(&yaml, Path::new("experiments/table1.yaml")).unwrap_err().to_string();
     assert!(err.contains("control") && err.contains("C9"), "{err}");
 }
+
+#[test]
+fn a_claim_missing_or_mixing_its_kinds_fields_is_refused() {
+    // C1-ant (claims[0]) is a `beats` claim; C1-op3 (claims[1]) a `below_near_optimal` one.
+    let e = error_of(&GOOD.replacen("    min_z: 3.0\n", "", 1));
+    assert!(e.contains("experiments/broken.yaml") && e.contains("claims[0]") && e.contains("min_z"), "{e}");
+    let e = error_of(&GOOD.replacen("    max_fraction: 0.25\n", "    max_fraction: 0.25\n    min_z: 2.0\n", 1));
+    assert!(e.contains("claims[1]") && e.contains("min_z") && e.contains("max_fraction"), "{e}");
+}
+
+#[test]
+fn unknown_body_is_named_with_the_accepted_ones() {
+    let e = error_of(&GOOD.replacen("body: ant", "body: cheetah", 1));
+    assert!(e.contains("columns[0].body") && e.contains("cheetah") && e.contains("`op3`"), "{e}");
+}

@@ -14,9 +14,10 @@ use mbrl_amortize::bodies::{ant::Ant, Body};
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::env::Env;
 use mbrl_amortize::obs::ObsLayout;
+use mbrl_amortize::results::Store;
 use mbrl_amortize::runner::{self, INJECT_PANIC_VAR};
 use mbrl_amortize::sim::Data;
-use mbrl_amortize::tasks::{self, Goal, Outcome, Reward, StepView, Task};
+use mbrl_amortize::tasks::{Goal, Outcome, Reward, StepView, Task, TaskKind};
 use rand_chacha::ChaCha8Rng;
 
 const SWEEP: &str = r#"
@@ -50,7 +51,8 @@ fn write_catalogue(dir: &Path) -> std::path::PathBuf {
 }
 
 fn returns(entry: &Entry, root: &Path) -> Vec<(String, usize, u64)> {
-    let mut out: Vec<_> = runner::load_results(entry, "tiny", root)
+    let mut out: Vec<_> = Store::new(root, &entry.entry)
+        .load_episodes(&entry.expand("tiny").unwrap())
         .unwrap()
         .into_iter()
         .map(|r| (r.job_id, r.episode, r.ret.to_bits()))
@@ -69,7 +71,7 @@ fn a_killed_run_resumes_to_the_same_results() {
 
     // Start a run and kill it (SIGKILL) as soon as the first planner job has stored an episode.
     let mut child = mbrl(&killed, &["run", catalogue.to_str().unwrap(), "--budget", "tiny", "--quiet"]).spawn().unwrap();
-    let store = runner::Store::new(&killed, "sweep");
+    let store = Store::new(&killed, "sweep");
     let planner_jobs: Vec<_> = jobs.iter().filter(|j| j.row == "smc").collect();
     let start = Instant::now();
     while !planner_jobs.iter().any(|j| store.job_path(&j.id()).exists()) {
@@ -119,12 +121,13 @@ fn a_panicking_job_is_recorded_marked_and_retried() {
     assert!(t.contains("Failed jobs"), "{t}");
     // The other row still ran.
     let entry = Entry::parse(SWEEP, &catalogue).unwrap();
-    let records = runner::load_results(&entry, "tiny", &root).unwrap();
+    let (store, jobs) = (Store::new(&root, "sweep"), entry.expand("tiny").unwrap());
+    let records = store.load_episodes(&jobs).unwrap();
     assert_eq!(records.iter().filter(|r| r.job.row == "gaussian").count(), 2 * 3);
     assert!(records.iter().all(|r| r.job.row != "smc"));
     // Without the fault, a rerun retries and clears the failures.
     assert!(mbrl(&root, &["run", cat, "--budget", "tiny", "--quiet"]).status().unwrap().success());
-    assert!(runner::load_failures(&entry, "tiny", &root).unwrap().is_empty());
+    assert!(store.failures(&jobs).is_empty());
     assert!(!table(&root).contains("failed"));
 }
 
@@ -167,7 +170,7 @@ impl Task for Diverging {
 #[test]
 fn a_diverging_simulation_is_an_error() {
     let body: Arc<dyn Body> = Arc::new(Ant::load().unwrap());
-    let inner = tasks::make("walk_forward", body.as_ref()).unwrap();
+    let inner = TaskKind::WalkForward.make(body.as_ref()).unwrap();
     let task = Arc::new(Diverging { inner, steps: 0.into() });
     let mut env = Env::new(body, task);
     let entry = Entry::parse(SWEEP, Path::new("sweep.yaml")).unwrap();

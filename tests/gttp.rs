@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use mbrl_amortize::bodies::{ant::Ant, op3::Op3, Body};
+use mbrl_amortize::bodies::{ant::Ant, op3::Op3, Body, BodyKind};
 use mbrl_amortize::env::Env;
 use mbrl_amortize::geometry::{heading, quat_mul, yaw_quat};
 use mbrl_amortize::sim::Data;
@@ -33,13 +33,13 @@ fn target(body: &dyn Body, i: usize, x: f64) -> TargetPose {
 fn identical_pose_gives_the_maximal_pose_reward() {
     let a = target(ant().as_ref(), 3, 0.0);
     assert!((ant_pose_reward(&a, &a) - 1.0).abs() < 1e-12);
-    let p = GttpParams::for_body("ant").unwrap();
+    let p = GttpParams::for_body(BodyKind::Ant).unwrap();
     assert!((dense_reward(&p, &a, &[0.0; 8], &a) - 1.0).abs() < 1e-12, "0.6 · 1 + 0.4");
 
     let o = target(op3().as_ref(), 3, 0.0);
     let still = [0.0; 20];
     assert!((op3_pose_reward(&o, &still, &o) - 1.9).abs() < 1e-12, "0.1 + 1 + 0.15 + 0.65");
-    let p = GttpParams::for_body("op3").unwrap();
+    let p = GttpParams::for_body(BodyKind::Op3).unwrap();
     assert!((dense_reward(&p, &o, &still, &o) - (0.6 * 1.9 + 0.4)).abs() < 1e-12);
     // Moving joints lower r_vel: exp(-0.1 · 20) instead of 1.
     let moving = [1.0; 20];
@@ -49,7 +49,7 @@ fn identical_pose_gives_the_maximal_pose_reward() {
 #[test]
 fn reward_falls_with_distance() {
     for body in [ant(), op3()] {
-        let p = GttpParams::for_body(body.name()).unwrap();
+        let p = GttpParams::for_body(body.kind()).unwrap();
         let t = target(body.as_ref(), 5, 0.0);
         let joint_vel = vec![0.0; body.joint_qpos().len()];
         let rewards: Vec<f64> = [0.0, 0.05, 0.2, 0.5, 1.0, 3.0]
@@ -69,7 +69,7 @@ fn ant_dense_reward_by_hand() {
     // distances enter. d = d_root = 1:
     // r_pose = 0.5 e^-1 (0.4 + 0.6) + 0.5 e^-0.1; r = 0.6 e^-(1/0.3)^2 r_pose + 0.4 e^-(1/2)^2.
     let body = ant();
-    let p = GttpParams::for_body("ant").unwrap();
+    let p = GttpParams::for_body(BodyKind::Ant).unwrap();
     let (t, a) = (target(body.as_ref(), 2, 0.0), target(body.as_ref(), 2, 1.0));
     let r_pose = 0.5 * (-1f64).exp() + 0.5 * (-0.1f64).exp();
     let want = 0.6 * (-(1.0f64 / 0.3).powi(2)).exp() * r_pose + 0.4 * (-0.25f64).exp();

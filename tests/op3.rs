@@ -7,7 +7,7 @@ use mbrl_amortize::bodies::{op3::Op3, Body};
 use mbrl_amortize::env::Env;
 use mbrl_amortize::proposals::{Gaussian, Proposal};
 use mbrl_amortize::sim::Data;
-use mbrl_amortize::tasks;
+use mbrl_amortize::tasks::TaskKind;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -46,9 +46,9 @@ fn observation_sizes_and_timing() {
     assert_eq!(body.proprio_layout().len(), 64, "the paper's OP3 proprioception is 64-d");
     assert_eq!(body.action_len(), 20);
     assert!((body.control_dt() - 0.03).abs() < 1e-12);
-    let walk = tasks::make("walk_forward", body.as_ref()).unwrap();
+    let walk = TaskKind::WalkForward.make(body.as_ref()).unwrap();
     assert_eq!(body.proprio_layout().len() + walk.layout().len(), 67);
-    let gttp = tasks::make("gttp", body.as_ref()).unwrap();
+    let gttp = TaskKind::Gttp.make(body.as_ref()).unwrap();
     // 20 joints + root 3 + 20 jointed links x (3 + 4), without the torso: the paper's 163.
     assert_eq!(gttp.layout().len(), 163);
 }
@@ -56,7 +56,7 @@ fn observation_sizes_and_timing() {
 #[test]
 fn fall_detector() {
     let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
-    let task = tasks::make("walk_forward", body.as_ref()).unwrap();
+    let task = TaskKind::WalkForward.make(body.as_ref()).unwrap();
     let mut env = Env::new(body.clone(), task);
     // Holding the standing pose: no fall for 3 s.
     env.reset(0);
@@ -93,16 +93,17 @@ fn fall_detector() {
 
 #[test]
 fn fall_termination_marks_fallen_particles_terminal() {
-    use mbrl_amortize::models::{GroundTruth, Model};
+    use mbrl_amortize::models::{GroundTruth, Model, RootView};
     let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
-    let task = tasks::make("walk_forward", body.as_ref()).unwrap();
+    let task = TaskKind::WalkForward.make(body.as_ref()).unwrap();
     let mut env = Env::new(body.clone(), task.clone());
     env.reset(0);
     let mut on = GroundTruth::new(body.clone(), task.clone(), 1).with_fall_termination(true);
     let mut off = GroundTruth::new(body.clone(), task, 1);
     let (mut s_on, mut s_off) = (vec![], vec![]);
-    on.root_state(&env, &mut s_on);
-    off.root_state(&env, &mut s_off);
+    let mut physics = vec![];
+    on.root_state(&RootView::of_env(&env, &mut physics), &mut s_on);
+    off.root_state(&RootView::of_env(&env, &mut physics), &mut s_off);
     let mut obs = vec![0.0; on.obs_len()];
     // Joints thrown to alternate ends of their ranges: the OP3 falls.
     let action: Vec<f64> = (0..20).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();

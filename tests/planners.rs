@@ -1,7 +1,6 @@
 //! SMC and CEM on a small analytic model whose best action is known.
 
-use mbrl_amortize::env::Env;
-use mbrl_amortize::models::Model;
+use mbrl_amortize::models::{Model, RootView};
 use mbrl_amortize::planners::smc::{draw_indices, resampling_weights};
 use mbrl_amortize::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
 use mbrl_amortize::proposals::{Gaussian, Proposal};
@@ -13,9 +12,9 @@ use rand_chacha::ChaCha8Rng;
 struct PointMass;
 
 impl Model for PointMass {
-    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>) {
+    fn root_state(&mut self, root: &RootView<'_>, out: &mut Vec<f64>) {
         out.clear();
-        out.extend_from_slice(&env.obs()[..1]);
+        out.extend_from_slice(&root.obs[..1]);
     }
     fn state_len(&self) -> usize {
         1
@@ -182,12 +181,27 @@ fn gaussian_proposal_is_clipped_and_has_its_std() {
     assert!((std - 0.2).abs() < 0.01, "std {std}");
 }
 
+#[test]
+fn a_batch_draws_what_one_row_at_a_time_draws() {
+    // The planners draw a whole step's particles in one call; the numbers
+    // must be those of one call per particle, in particle order.
+    let g = Gaussian::new(0.7, &[[-1.0, 1.0], [-0.5, 0.5], [-1.0, 1.0]]);
+    let mut batch = [0.0; 12];
+    g.sample_batch(&[], &mut ChaCha8Rng::seed_from_u64(5), &mut batch);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut rows = [0.0; 12];
+    for row in rows.chunks_mut(3) {
+        g.sample(&[], &mut rng, row);
+    }
+    assert_eq!(batch, rows);
+}
+
 /// The point mass, with every state terminal: the body "fell" before planning.
 struct AlwaysTerminal;
 
 impl Model for AlwaysTerminal {
-    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>) {
-        PointMass.root_state(env, out)
+    fn root_state(&mut self, root: &RootView<'_>, out: &mut Vec<f64>) {
+        PointMass.root_state(root, out)
     }
     fn state_len(&self) -> usize {
         1

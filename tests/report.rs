@@ -7,7 +7,7 @@ use std::path::Path;
 
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::report::{self, Verdict};
-use mbrl_amortize::runner::EpisodeRecord;
+use mbrl_amortize::results::EpisodeRecord;
 
 const FIG: &str = r#"
 entry: figtest

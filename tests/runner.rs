@@ -6,7 +6,8 @@ mod common;
 use std::path::Path;
 
 use mbrl_amortize::catalogue::Entry;
-use mbrl_amortize::runner::{self, RunOptions, Store};
+use mbrl_amortize::results::Store;
+use mbrl_amortize::runner::{self, RunOptions};
 
 const TINY: &str = r#"
 entry: tiny

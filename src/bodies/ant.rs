@@ -6,7 +6,7 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{egocentric_proprio, Body, Rig};
+use super::{egocentric_proprio, Body, BodyKind, Rig};
 use crate::geometry::Vec3;
 use crate::sim::{self, Data};
 use crate::Error;
@@ -89,8 +89,8 @@ impl Ant {
 }
 
 impl Body for Ant {
-    fn name(&self) -> &'static str {
-        "ant"
+    fn kind(&self) -> BodyKind {
+        BodyKind::Ant
     }
 
     fn rig(&self) -> &Rig {

@@ -3,16 +3,70 @@
 pub mod ant;
 pub mod op3;
 
+use std::str::FromStr;
+use std::sync::Arc;
+
 use mujoco_rs::prelude::*;
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::{quat_to_mat, sub, to_body_frame, Vec3};
 use crate::obs::ObsLayout;
 use crate::sim::{Data, Scene};
 use crate::Error;
 
-/// The body names a catalogue may use.
-pub const BODIES: [&str; 2] = ["ant", "op3"];
+/// The bodies a catalogue column may name (`body:`), under their serde names
+/// (`ant`, `op3`, ...), which also go into job hashes and results files.
+/// `walker` and `humanoid` (the DM Control Suite, Fig. 20) are declared so
+/// that columns naming them parse and report what they need.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyKind {
+    Ant,
+    Op3,
+    Walker,
+    Humanoid,
+}
+
+impl BodyKind {
+    pub const ALL: [BodyKind; 4] = [BodyKind::Ant, BodyKind::Op3, BodyKind::Walker, BodyKind::Humanoid];
+
+    /// The catalogue name, as serde writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            BodyKind::Ant => "ant",
+            BodyKind::Op3 => "op3",
+            BodyKind::Walker => "walker",
+            BodyKind::Humanoid => "humanoid",
+        }
+    }
+
+    /// Whether this build can load the body.
+    pub fn built(self) -> bool {
+        matches!(self, BodyKind::Ant | BodyKind::Op3)
+    }
+
+    /// Compiles the body's scene.
+    pub fn load(self) -> Result<Arc<dyn Body>, Error> {
+        match self {
+            BodyKind::Ant => Ok(Arc::new(ant::Ant::load()?)),
+            BodyKind::Op3 => Ok(Arc::new(op3::Op3::load()?)),
+            BodyKind::Walker | BodyKind::Humanoid => Err(Error::NotBuilt(format!("the {} body", self.name()))),
+        }
+    }
+}
+
+/// For the command line: a body by its catalogue name.
+impl FromStr for BodyKind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL.into_iter().find(|b| b.name() == s).ok_or_else(|| {
+            let names: Vec<&str> = Self::ALL.iter().map(|b| b.name()).collect();
+            format!("no body `{s}` (bodies: {})", names.join(", "))
+        })
+    }
+}
 
 /// Every agent-facing action component lies in this range; the body maps it
 /// affinely onto its actuator's control range (see [`Body::action_to_ctrl`]).
@@ -87,7 +141,11 @@ impl Rig {
 
 /// A simulated robot: its scene, control timing and egocentric proprioception.
 pub trait Body: Send + Sync {
-    fn name(&self) -> &'static str;
+    fn kind(&self) -> BodyKind;
+    /// The catalogue name (`ant`, `op3`).
+    fn name(&self) -> &'static str {
+        self.kind().name()
+    }
     fn rig(&self) -> &Rig;
     fn scene(&self) -> &Scene {
         &self.rig().scene

@@ -8,7 +8,7 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{egocentric_proprio, Body, Rig};
+use super::{egocentric_proprio, Body, BodyKind, Rig};
 use crate::geometry::{quat_to_mat, Vec3};
 use crate::sim::{self, Data};
 use crate::Error;
@@ -74,8 +74,8 @@ impl Op3 {
 }
 
 impl Body for Op3 {
-    fn name(&self) -> &'static str {
-        "op3"
+    fn kind(&self) -> BodyKind {
+        BodyKind::Op3
     }
 
     fn rig(&self) -> &Rig {

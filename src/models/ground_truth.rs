@@ -7,9 +7,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::Model;
+use super::{Model, RootView};
 use crate::bodies::Body;
-use crate::env::{observe, Env};
+use crate::env::observe;
 use crate::sim::{self, Data};
 use crate::tasks::{Goal, Task};
 
@@ -68,11 +68,12 @@ impl GroundTruth {
 }
 
 impl Model for GroundTruth {
-    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>) {
+    fn root_state(&mut self, root: &RootView<'_>, out: &mut Vec<f64>) {
+        let physics = root.physics.expect("the ground-truth model starts from the simulator's state");
         out.resize(self.state_len, 0.0);
-        env.save_state(&mut out[..self.sim_len]);
+        out[..self.sim_len].copy_from_slice(physics);
         out[self.sim_len] = 0.0;
-        self.goal = env.goal().clone();
+        self.goal = root.goal.clone();
     }
 
     fn terminal(&self, state: &[f64]) -> bool {

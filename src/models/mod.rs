@@ -5,14 +5,38 @@ pub mod ground_truth;
 pub use ground_truth::GroundTruth;
 
 use crate::env::Env;
+use crate::tasks::Goal;
+
+/// What a model may start planning from: the state the agent is in, as
+/// much of it as is known. A learned model reads the observation only, so it
+/// needs no simulator; the ground truth reads the physics state.
+pub struct RootView<'a> {
+    /// The full observation (proprioception, then task groups).
+    pub obs: &'a [f64],
+    /// The simulator state, as [`Env::save_state`] writes it, when there is a simulator.
+    pub physics: Option<&'a [f64]>,
+    /// The goal observations are relative to.
+    pub goal: &'a Goal,
+}
+
+impl<'a> RootView<'a> {
+    /// The view of `env`'s current state; its physics state is saved into
+    /// `physics`, a buffer the caller keeps (no allocation per step).
+    pub fn of_env(env: &'a Env, physics: &'a mut Vec<f64>) -> Self {
+        physics.resize(env.state_len(), 0.0);
+        env.save_state(physics);
+        let physics: &'a Vec<f64> = physics;
+        Self { obs: env.obs(), physics: Some(physics), goal: env.goal() }
+    }
+}
 
 /// Steps a batch of states. States are opaque rows of `state_len` numbers
 /// (physics state for the simulator, observations for a learned model); the
 /// planner only copies them, and reads the observations the model writes.
 pub trait Model: Send {
-    /// The model state that corresponds to the environment's current state
-    /// (and the goal the model's observations are relative to).
-    fn root_state(&mut self, env: &Env, out: &mut Vec<f64>);
+    /// The model state that corresponds to `root` (and the goal the model's
+    /// observations are relative to, from then on).
+    fn root_state(&mut self, root: &RootView<'_>, out: &mut Vec<f64>);
     fn state_len(&self) -> usize;
     fn obs_len(&self) -> usize;
     /// Actions are normalised to `[-1, 1]` per component.

@@ -102,9 +102,7 @@ impl Planner for Smc {
         fill_rows(&mut self.obs, obs);
         let mut warnings = 0;
         for t in 0..horizon.max(1) {
-            for (o, a) in self.obs.chunks(ol).zip(self.actions.chunks_mut(al)) {
-                proposal.sample(o, rng, a);
-            }
+            proposal.sample_batch(&self.obs, rng, &mut self.actions);
             if t == 0 {
                 self.first_actions.copy_from_slice(&self.actions);
             }

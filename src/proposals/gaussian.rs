@@ -22,10 +22,14 @@ impl Proposal for Gaussian {
         self.range.len()
     }
 
-    fn sample(&self, _obs: &[f64], rng: &mut ChaCha8Rng, action: &mut [f64]) {
-        for (a, [lo, hi]) in action.iter_mut().zip(&self.range) {
-            let z: f64 = StandardNormal.sample(rng);
-            *a = (self.std * z).clamp(*lo, *hi);
+    fn sample_batch(&self, _obs: &[f64], rng: &mut ChaCha8Rng, actions: &mut [f64]) {
+        // Row by row, component by component: the order one draw per row
+        // used to take, so batching changed no number.
+        for row in actions.chunks_mut(self.range.len()) {
+            for (a, [lo, hi]) in row.iter_mut().zip(&self.range) {
+                let z: f64 = StandardNormal.sample(rng);
+                *a = (self.std * z).clamp(*lo, *hi);
+            }
         }
     }
 }

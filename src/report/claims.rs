@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use super::{best_cells, best_cells_by, Cell, CellKey};
 use crate::catalogue::{Claim, ClaimKind, Entry};
-use crate::runner::EpisodeRecord;
+use crate::results::EpisodeRecord;
 
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Verdict {
@@ -79,8 +79,7 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
     let missing = |row: &str, col: &str| Verdict::NotRunnable(format!("no results for {row} on {col}"));
     for col in &claim.columns {
         match claim.kind {
-            ClaimKind::Beats => {
-                let baseline = claim.baseline.as_deref().expect("validated");
+            ClaimKind::Beats { ref baseline, min_gap_per_step, min_z } => {
                 let Some(base) = best.get(&(baseline.to_string(), col.clone())) else {
                     return (missing(baseline, col), evidence);
                 };
@@ -92,17 +91,17 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     if let Some(v) = undecided(row, col, c) {
                         return (v, evidence);
                     }
-                    let (ok, text) = gap_check(c, base, claim.min_gap_per_step.unwrap(), claim.min_z.unwrap());
+                    let (ok, text) = gap_check(c, base, min_gap_per_step, min_z);
                     evidence.push(format!("{col}: {row} vs {baseline}: {text}"));
                     pass &= ok;
                 }
             }
-            ClaimKind::BelowNearOptimal => {
+            ClaimKind::BelowNearOptimal { max_fraction, paper_episode_length } => {
                 let Some(near) = entry.column(col).and_then(|c| c.near_optimal) else {
                     return (Verdict::NotRunnable(format!("column {col} has no near_optimal value")), evidence);
                 };
-                let near_per_step = near / claim.paper_episode_length.unwrap();
-                let limit = claim.max_fraction.unwrap() * near_per_step;
+                let near_per_step = near / paper_episode_length;
+                let limit = max_fraction * near_per_step;
                 for row in &claim.rows {
                     let Some(c) = best.get(&(row.clone(), col.clone())) else { return (missing(row, col), evidence) };
                     if let Some(v) = undecided(row, col, c) {
@@ -115,21 +114,19 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                          need ≤ {limit:.3} ({} of it) → {}",
                         c.mean_se_text(1),
                         c.episode_length,
-                        claim.max_fraction.unwrap(),
+                        max_fraction,
                         if ok { "ok" } else { "FAIL" }
                     ));
                     pass &= ok;
                 }
             }
-            ClaimKind::Ratio => {
-                let baseline = claim.baseline.as_deref().expect("validated");
+            ClaimKind::Ratio { ref baseline, min_ratio: lo, max_ratio: hi } => {
                 let Some(base) = best.get(&(baseline.to_string(), col.clone())) else {
                     return (missing(baseline, col), evidence);
                 };
                 if let Some(v) = undecided(baseline, col, base) {
                     return (v, evidence);
                 }
-                let (lo, hi) = (claim.min_ratio.unwrap(), claim.max_ratio.unwrap());
                 for row in &claim.rows {
                     let Some(c) = best.get(&(row.clone(), col.clone())) else { return (missing(row, col), evidence) };
                     if let Some(v) = undecided(row, col, c) {
@@ -146,8 +143,7 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     pass &= ok;
                 }
             }
-            ClaimKind::ReachedAtMost => {
-                let limit = claim.max_fraction.unwrap();
+            ClaimKind::ReachedAtMost { max_fraction: limit } => {
                 for row in &claim.rows {
                     let all: Vec<&EpisodeRecord> = records.iter().filter(|r| &r.job.row == row && &r.job.column == col).collect();
                     if all.is_empty() {
@@ -169,7 +165,7 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     pass &= ok;
                 }
             }
-            ClaimKind::Increases => {
+            ClaimKind::Increases { min_gap_per_step, min_z } => {
                 let x = entry.figure.as_ref().expect("validated").x;
                 let cells = best_cells_by(records, Some(x), None);
                 for row in &claim.rows {
@@ -184,7 +180,7 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
                     }
                     let (lo_key, lo) = line.first().unwrap();
                     let (hi_key, hi) = line.last().unwrap();
-                    let (ok, text) = gap_check(hi, lo, claim.min_gap_per_step.unwrap(), claim.min_z.unwrap());
+                    let (ok, text) = gap_check(hi, lo, min_gap_per_step, min_z);
                     let curve: Vec<String> =
                         line.iter().map(|(k, c)| format!("{}: {:.1}", k.x.unwrap(), c.mean)).collect();
                     evidence.push(format!(
@@ -204,9 +200,7 @@ fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdic
 /// What the rows and columns a claim is about need that this build lacks.
 fn claim_needs(entry: &Entry, claim: &Claim) -> Vec<String> {
     let mut needs: Vec<String> = claim
-        .rows
-        .iter()
-        .chain(claim.baseline.iter())
+        .rows_and_baseline()
         .filter_map(|id| entry.row(id))
         .flat_map(Entry::row_needs)
         .chain(claim.columns.iter().filter_map(|id| entry.column(id)).flat_map(Entry::column_needs))
@@ -261,10 +255,10 @@ fn unfinished_sweep(entry: &Entry, budget: &str, claim: &Claim, records: &[Episo
     for r in records {
         *stored.entry(r.job_id.as_str()).or_default() += 1;
     }
-    let rows: Vec<&String> = claim.rows.iter().chain(claim.baseline.iter()).collect();
+    let rows: Vec<&str> = claim.rows_and_baseline().collect();
     for col in &claim.columns {
         for row in &rows {
-            let want: Vec<_> = jobs.iter().filter(|j| &&j.row == row && &j.column == col).collect();
+            let want: Vec<_> = jobs.iter().filter(|j| j.row == *row && &j.column == col).collect();
             let done = want.iter().filter(|j| stored.get(j.id().as_str()).copied().unwrap_or(0) >= j.episodes).count();
             if done < want.len() {
                 return Some(format!(

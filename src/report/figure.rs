@@ -12,8 +12,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{best_cells_by, Cell, CellKey};
-use crate::catalogue::{Entry, FigureSpec, Metric, PlannerKind};
-use crate::runner::EpisodeRecord;
+use crate::catalogue::{Entry, FigureSpec, Metric};
+use crate::job::PlannerKind;
+use crate::results::EpisodeRecord;
 use crate::Error;
 
 /// Where `make assets` puts the font text is drawn with (from the matplotlib wheel).

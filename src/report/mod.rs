@@ -12,7 +12,7 @@ pub use table::{latex_table, markdown_table};
 use std::collections::BTreeMap;
 
 use crate::catalogue::Param;
-use crate::runner::EpisodeRecord;
+use crate::results::EpisodeRecord;
 
 /// Statistics of one job's episodes.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,8 +4,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use super::{best_cells, Cell};
-use crate::catalogue::{Entry, ModelKind, PlannerKind, ProposalKind, Reported, ReportedMarker, Row};
-use crate::runner::EpisodeRecord;
+use crate::catalogue::{Entry, Reported, ReportedMarker, Row};
+use crate::job::{ModelKind, PlannerKind, ProposalKind};
+use crate::results::{EpisodeRecord, Failure};
 
 fn kind_name(row: &Row) -> [String; 3] {
     let model = match row.model {
@@ -40,9 +41,6 @@ enum Ours {
     /// Why there is no number: what is missing, or that it was not run.
     Unavailable(String),
 }
-
-/// A failed job: (row, column, error).
-pub type Failure = (String, String, String);
 
 /// Text of every cell: ours and the paper's. A cell with a failed job is
 /// marked `†` (or shows the failure when nothing else ran).

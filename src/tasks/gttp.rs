@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::poses::{self, uniform, PoseSet};
 use super::{Goal, Outcome, Reward, StepView, Task};
-use crate::bodies::Body;
+use crate::bodies::{Body, BodyKind};
 use crate::geometry::{dist_sq, heading, quat_angle, quat_conj, quat_dist_sq, quat_mul, sub, to_body_frame, Quat, Vec3};
 use crate::obs::ObsLayout;
 use crate::sim::Data;
@@ -54,10 +54,10 @@ pub struct GttpParams {
 }
 
 impl GttpParams {
-    pub fn for_body(body: &str) -> Result<Self, Error> {
+    pub fn for_body(body: BodyKind) -> Result<Self, Error> {
         let shift = 120f64.to_radians();
         match body {
-            "ant" => Ok(Self {
+            BodyKind::Ant => Ok(Self {
                 distance_scale: 1.0,
                 threshold: 0.8,
                 steps_over: 10,
@@ -70,7 +70,7 @@ impl GttpParams {
                 pose_reward: PoseReward::Ant,
                 planner_scale: 4.0,
             }),
-            "op3" => Ok(Self {
+            BodyKind::Op3 => Ok(Self {
                 distance_scale: 4.0,
                 threshold: 0.65,
                 steps_over: 1,
@@ -83,7 +83,7 @@ impl GttpParams {
                 pose_reward: PoseReward::Op3,
                 planner_scale: 1.0,
             }),
-            other => Err(Error::NotBuilt(format!("go-to-target-pose for the {other} body"))),
+            other => Err(Error::NotBuilt(format!("go-to-target-pose for the {} body", other.name()))),
         }
     }
 
@@ -153,7 +153,7 @@ impl Gttp {
     }
 
     pub fn with_poses(body: &dyn Body, poses: PoseSet) -> Result<Self, Error> {
-        let params = GttpParams::for_body(body.name())?;
+        let params = GttpParams::for_body(body.kind())?;
         let observed = body
             .observed_bodies()
             .iter()

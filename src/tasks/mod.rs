@@ -7,6 +7,7 @@ pub mod walk;
 use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 use crate::bodies::Body;
 use crate::obs::ObsLayout;
@@ -62,15 +63,50 @@ pub trait Task: Send + Sync {
     fn planner_reward(&self) -> Arc<dyn Reward>;
 }
 
-/// The task names a catalogue may use.
-pub const TASKS: [&str; 3] = ["walk_forward", "walk_backward", "gttp"];
+/// The tasks a catalogue column may name (`task:`), under their serde names
+/// (`walk_forward`, `gttp`, ...), which also go into job hashes and results
+/// files. `stand`, `walk` and `run` (the DM Control Suite's, Fig. 20) are
+/// declared so that columns naming them parse and report what they need.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskKind {
+    WalkForward,
+    WalkBackward,
+    /// Go-to-target-pose.
+    Gttp,
+    Stand,
+    Walk,
+    Run,
+}
 
-/// Builds the task `name` for `body`.
-pub fn make(name: &str, body: &dyn Body) -> Result<Arc<dyn Task>, crate::Error> {
-    match name {
-        "walk_forward" => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Forward))),
-        "walk_backward" => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Backward))),
-        "gttp" => Ok(Arc::new(gttp::Gttp::new(body)?)),
-        other => Err(crate::Error::NotBuilt(format!("task `{other}`"))),
+impl TaskKind {
+    pub const ALL: [TaskKind; 6] =
+        [TaskKind::WalkForward, TaskKind::WalkBackward, TaskKind::Gttp, TaskKind::Stand, TaskKind::Walk, TaskKind::Run];
+
+    /// The catalogue name, as serde writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskKind::WalkForward => "walk_forward",
+            TaskKind::WalkBackward => "walk_backward",
+            TaskKind::Gttp => "gttp",
+            TaskKind::Stand => "stand",
+            TaskKind::Walk => "walk",
+            TaskKind::Run => "run",
+        }
+    }
+
+    /// Whether this build has the task (for the bodies it is built for).
+    pub fn built(self) -> bool {
+        matches!(self, TaskKind::WalkForward | TaskKind::WalkBackward | TaskKind::Gttp)
+    }
+
+    /// Builds the task for `body`.
+    pub fn make(self, body: &dyn Body) -> Result<Arc<dyn Task>, crate::Error> {
+        match self {
+            TaskKind::WalkForward => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Forward))),
+            TaskKind::WalkBackward => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Backward))),
+            TaskKind::Gttp => Ok(Arc::new(gttp::Gttp::new(body)?)),
+            TaskKind::Stand | TaskKind::Walk | TaskKind::Run => Err(crate::Error::NotBuilt(format!("task `{}`", self.name()))),
+        }
     }
 }

@@ -1,0 +1,116 @@
+//! The typed job: which body, task, model, planner and proposal, with which
+//! settings, for how many episodes. One value shared by the catalogue (which
+//! expands budgets into jobs), the runner, the agents and the results store.
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+pub use crate::bodies::BodyKind;
+pub use crate::tasks::TaskKind;
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    None,
+    GroundTruth,
+    Pretrained,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerKind {
+    None,
+    Smc,
+    Cem,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ProposalKind {
+    Gaussian,
+    Pretrained,
+}
+
+/// The resolved hyper-parameters of one job; fields a planner does not use are `None`.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Params {
+    pub proposal_std: f64,
+    pub horizon: Option<usize>,
+    pub samples: Option<usize>,
+    pub temperature: Option<f64>,
+    pub elite_fraction: Option<f64>,
+    pub iterations: Option<usize>,
+    pub init_std: Option<f64>,
+    /// Unset when the budget leaves the option at its default (off), so job ids stay stable.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fall_termination: Option<bool>,
+}
+
+/// What an episode means: bumped whenever a change to bodies, tasks, agents
+/// or planners changes the numbers a job gives, so that stored results of an
+/// older meaning get new job ids and are never resumed as if they were current.
+/// 2: normalised actions, dm_control's Ant feet, new Ant poses, the GTTP
+/// observation without the root body and the first target at phase 1.
+pub const RESULTS_VERSION: u32 = 2;
+
+/// One unit of work: a (row, column, setting) cell run for `episodes` episodes.
+///
+/// The field order and the serialised names are part of every job's
+/// [`JobSpec::config_hash`], which seeds its random streams: reordering or
+/// renaming a field changes every number.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct JobSpec {
+    /// [`RESULTS_VERSION`] of the build that expanded the job: part of its
+    /// id, not of its configuration hash (which seeds its random streams).
+    #[serde(skip)]
+    pub version: u32,
+    pub entry: String,
+    pub row: String,
+    pub column: String,
+    pub body: BodyKind,
+    pub task: TaskKind,
+    pub model: ModelKind,
+    pub planner: PlannerKind,
+    pub proposal: ProposalKind,
+    pub params: Params,
+    pub episodes: usize,
+    pub episode_length: usize,
+    pub seed: u64,
+}
+
+impl JobSpec {
+    /// Hash of the resolved configuration: seeds the agent's random stream,
+    /// so bumping [`RESULTS_VERSION`] alone changes no number.
+    pub fn config_hash(&self) -> String {
+        let json = serde_json::to_string(self).expect("a job spec serialises");
+        let digest = Sha256::digest(json.as_bytes());
+        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The job's id and file name: the configuration hash under the results version.
+    pub fn id(&self) -> String {
+        let digest = Sha256::digest(format!("v{}:{}", self.version, self.config_hash()).as_bytes());
+        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{BodyKind, TaskKind};
+
+    /// `name()` feeds the results files and the "needs" texts, serde the job
+    /// hashes: they must agree.
+    #[test]
+    fn kind_names_are_the_serde_names() {
+        let quoted = |name: &str| format!("\"{name}\"");
+        for b in BodyKind::ALL {
+            assert_eq!(serde_json::to_string(&b).unwrap(), quoted(b.name()));
+            assert_eq!(b.name().parse::<BodyKind>(), Ok(b));
+        }
+        for t in TaskKind::ALL {
+            assert_eq!(serde_json::to_string(&t).unwrap(), quoted(t.name()));
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! The results store: one folder per catalogue entry, one atomic file per job
+//! and record kind, plus failure notes. Record kinds live in their own files
+//! (`episodes`: one row per finished evaluation episode); each turns its
+//! records into a table and back, and leaves files and folders to this module.
+
+pub mod episodes;
+
+pub use episodes::EpisodeRecord;
+
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+use crate::job::JobSpec;
+use crate::Error;
+
+/// A failed job: (row, column, error).
+pub type Failure = (String, String, String);
+
+/// Where an entry's results live: `<root>/<entry>/`.
+pub struct Store {
+    dir: PathBuf,
+}
+
+impl Store {
+    pub fn new(root: &Path, entry: &str) -> Self {
+        Self { dir: root.join(entry) }
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// `<dir>/<folder>/<id>.parquet`: a job's file of one record kind.
+    fn job_file(&self, folder: &str, id: &str) -> PathBuf {
+        self.dir.join(folder).join(format!("{id}.parquet"))
+    }
+
+    fn failure_path(&self, id: &str) -> PathBuf {
+        self.dir.join("failures").join(format!("{id}.txt"))
+    }
+
+    /// Records why a job failed; the table marks its cell and a rerun retries it.
+    pub fn save_failure(&self, job: &JobSpec, error: &str) -> Result<(), Error> {
+        let path = self.failure_path(&job.id());
+        let dir = path.parent().expect("has a folder");
+        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+        let text = format!("row: {}\ncolumn: {}\nparams: {}\nerror: {error}\n", job.row, job.column, serde_json::to_string(&job.params).unwrap());
+        std::fs::write(&path, text).map_err(|e| io_err(&path, e))
+    }
+
+    pub fn clear_failure(&self, job: &JobSpec) {
+        let _ = std::fs::remove_file(self.failure_path(&job.id()));
+    }
+
+    /// The recorded error of a failed job, if any.
+    pub fn failure(&self, job: &JobSpec) -> Option<String> {
+        let text = std::fs::read_to_string(self.failure_path(&job.id())).ok()?;
+        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
+    }
+
+    /// The recorded failures of `jobs`.
+    pub fn failures(&self, jobs: &[JobSpec]) -> Vec<Failure> {
+        jobs.iter().filter_map(|job| self.failure(job).map(|e| (job.row.clone(), job.column.clone(), e))).collect()
+    }
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Results(format!("{}: {e}", path.display()))
+}
+
+/// Atomic write of `df` to `path` (Parquet) and its `.csv` sibling: each to a
+/// temporary file first, then renamed, so a killed run leaves the old file or
+/// the new one, never half of one.
+fn write_frame(path: &Path, mut df: DataFrame) -> Result<(), Error> {
+    let dir = path.parent().expect("results paths have a folder");
+    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    for (ext, parquet) in [("parquet", true), ("csv", false)] {
+        let target = path.with_extension(ext);
+        let tmp = path.with_extension(format!("{ext}.tmp"));
+        let file = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+        if parquet {
+            // Serially: a write from inside a job would otherwise wait on
+            // polars' own thread pool, and rayon lets the waiting thread take
+            // up another job meanwhile, so a job's file appeared only once
+            // every job stacked on top of it had finished.
+            ParquetWriter::new(file).set_parallel(false).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
+        } else {
+            CsvWriter::new(file).n_threads(1).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
+        }
+        std::fs::rename(&tmp, &target).map_err(|e| io_err(&target, e))?;
+    }
+    Ok(())
+}
+
+/// The table stored at `path`; `None` when there is no file.
+fn read_frame(path: &Path) -> Result<Option<DataFrame>, Error> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
+    let df = ParquetReader::new(file).read_parallel(ParallelStrategy::None).finish().map_err(|e| io_err(path, e))?;
+    Ok(Some(df))
+}
