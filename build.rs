@@ -8,7 +8,8 @@ fn main() {
     if let Ok(dir) = std::env::var("MUJOCO_DYNAMIC_LINK_DIR") {
         println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
     }
-    for path in [".git/HEAD", ".git/index", ".git/refs"] {
+    // `.git/logs/HEAD` changes with every commit, checkout and reset.
+    for path in [".git/HEAD", ".git/index", ".git/refs", ".git/logs/HEAD"] {
         if std::path::Path::new(path).exists() {
             println!("cargo::rerun-if-changed={path}");
         }

@@ -6,7 +6,7 @@ kind: learning
 description: >-
   As Fig. 2 for forward walking on the Ant and the OP3; solid the actor,
   dashed the amortised policy alone.
-needs: [learning, learned_model]
+needs: [learning]
 columns:
   - {id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}
   - {id: op3_walk_forward, label: OP3 fwd, body: op3, task: walk_forward}
@@ -15,6 +15,39 @@ learning:
   metrics: [actor_return, proposal_return]
   seeds: 4
   settings: {planner: smc, samples: 250, horizon: 10, temperature: 0.1, value_bootstrap: true}
+  # The paper's settings where 2 cores allow; layer sizes are not in the
+  # paper (the `paper` budget uses acme's MPO defaults, the learner's own).
+  budgets:
+    small:
+      description: >-
+        CI-sized: Ant forward walking, MPO and MPO+BC (β = 0.1), 2 seeds, 30k env steps of
+        250-step episodes, small networks and batch. Early learning only;
+        the MPC series need the learned model.
+      seeds: 2
+      env_steps: 30000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_walk_forward]
+      series: [mpo, mpo_bc]
+      bc_weight: [0.1]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
+    paper:
+      description: The paper's settings (4 seeds, 1000-step episodes, acme-sized networks, batch 256); days of CPU per curve.
+      seeds: 4
+      env_steps: 20000000
+      episode_length: 1000
+      eval_every: 100000
+      eval_episodes: 4
+      checkpoint_every: 100000
+      checkpoint_replay: false
   series:
     - {id: mpo, label: MPO, settings: {p_plan: 0, beta: 0}}
     - {id: mpc_mpo, label: MPC+MPO, settings: {p_plan: 0.5, beta: 0}}

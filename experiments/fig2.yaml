@@ -9,7 +9,7 @@ description: >-
   Left and centre: GTTP on the Ant and the OP3 (reward and targets reached);
   right: backward walking. Solid: actor performance (p_plan of actions from
   the planner); dashed: the proposal's mean action without planning.
-needs: [learning, learned_model]
+needs: [learning]
 columns:
   - {id: ant_gttp, label: Ant GTTP, body: ant, task: gttp}
   - {id: op3_gttp, label: OP3 GTTP, body: op3, task: gttp}
@@ -36,6 +36,39 @@ learning:
     target_update_period: 200
     adam_lr: {policy: 0.0003, critic: 0.0003, duals: 0.0001, model: 0.0001}
     value_bootstrap: {walking: true, gttp: false}
+  # The paper's settings where 2 cores allow; layer sizes are not in the
+  # paper (the `paper` budget uses acme's MPO defaults, the learner's own).
+  budgets:
+    small:
+      description: >-
+        CI-sized: Ant backward walking, MPO and MPO+BC (β = 0.1), 2 seeds, 30k env steps of
+        250-step episodes, small networks and batch. Early learning only;
+        the MPC series need the learned model.
+      seeds: 2
+      env_steps: 30000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_walk_backward]
+      series: [mpo, mpo_bc]
+      bc_weight: [0.1]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
+    paper:
+      description: The paper's settings (4 seeds, 1000-step episodes, acme-sized networks, batch 256); days of CPU per curve.
+      seeds: 4
+      env_steps: 20000000
+      episode_length: 1000
+      eval_every: 100000
+      eval_episodes: 4
+      checkpoint_every: 100000
+      checkpoint_replay: false
   series:
     - {id: mpo, label: MPO, settings: {alpha: 1, beta: 0, p_plan: 0}}
     - {id: mpc_mpo, label: MPC+MPO, settings: {alpha: 1, beta: 0, p_plan: 0.5}}

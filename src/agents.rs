@@ -8,6 +8,7 @@ use crate::job::{JobSpec, ModelKind, PlannerKind, ProposalKind};
 use crate::env::Env;
 use crate::models::{GroundTruth, Model, RootView};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
+use crate::proposals::network::NetworkProposal;
 use crate::proposals::{Gaussian, Proposal};
 use crate::tasks::Reward;
 use crate::Error;
@@ -35,7 +36,9 @@ impl Agent {
         let p = &job.params;
         let proposal: Box<dyn Proposal> = match job.proposal {
             ProposalKind::Gaussian => Box::new(Gaussian::new(p.proposal_std, &body.action_range())),
-            ProposalKind::Pretrained => return Err(Error::NotBuilt("the pre-trained proposal".into())),
+            ProposalKind::Pretrained => {
+                Box::new(NetworkProposal::pretrained(&pretrained_dir(&job.column), env.layout().len())?)
+            }
         };
         if job.planner == PlannerKind::None {
             return Ok(Agent::ProposalOnly { proposal });
@@ -95,4 +98,13 @@ impl Agent {
             }
         }
     }
+}
+
+/// Where `make pretrain` puts a column's pre-trained proposal:
+/// `$MBRL_PRETRAINED_DIR/<column>`, else `assets/pretrained/<column>`.
+pub fn pretrained_dir(column: &str) -> std::path::PathBuf {
+    std::env::var_os("MBRL_PRETRAINED_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| crate::asset_dir().join("pretrained"))
+        .join(column)
 }

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 pub use crate::bodies::BodyKind;
+pub use crate::learning::LearnerConfig;
 pub use crate::tasks::TaskKind;
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -84,15 +85,73 @@ impl JobSpec {
     /// Hash of the resolved configuration: seeds the agent's random stream,
     /// so bumping [`RESULTS_VERSION`] alone changes no number.
     pub fn config_hash(&self) -> String {
-        let json = serde_json::to_string(self).expect("a job spec serialises");
-        let digest = Sha256::digest(json.as_bytes());
-        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+        config_hash(self)
     }
 
     /// The job's id and file name: the configuration hash under the results version.
     pub fn id(&self) -> String {
-        let digest = Sha256::digest(format!("v{}:{}", self.version, self.config_hash()).as_bytes());
-        digest[..8].iter().map(|b| format!("{b:02x}")).collect()
+        versioned_id(self.version, &self.config_hash())
+    }
+}
+
+fn hex8(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)[..8].iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn config_hash(job: &impl Serialize) -> String {
+    hex8(serde_json::to_string(job).expect("a job serialises").as_bytes())
+}
+
+fn versioned_id(version: u32, config_hash: &str) -> String {
+    hex8(format!("v{version}:{config_hash}").as_bytes())
+}
+
+/// What a learning curve means: bumped whenever a change to the learner,
+/// replay or acting changes the curve a training job gives (see [`RESULTS_VERSION`]).
+pub const TRAINING_VERSION: u32 = 1;
+
+/// How long a training run is, and how often it is measured and saved.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunLength {
+    /// Environment steps of the whole run.
+    pub env_steps: u64,
+    pub episode_length: usize,
+    /// Environment steps between evaluation points of the curve.
+    pub eval_every: u64,
+    /// Episodes of the policy's mean action at each point.
+    pub eval_episodes: usize,
+    /// Environment steps between checkpoints (taken at the next episode end).
+    pub checkpoint_every: u64,
+    /// Keep replay's contents in checkpoints (exact resume; large at paper sizes).
+    pub checkpoint_replay: bool,
+}
+
+/// A training run: one (series, column, β, seed) of a learning entry's budget.
+/// Its configuration hash seeds the learner, the actor and replay.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct TrainSpec {
+    /// [`TRAINING_VERSION`]: part of the id, not of the configuration hash.
+    #[serde(skip)]
+    pub version: u32,
+    pub entry: String,
+    pub series: String,
+    pub column: String,
+    pub body: BodyKind,
+    pub task: TaskKind,
+    /// Probability of acting with the planner (Alg. 1); 0 for model-free series.
+    pub p_plan: f64,
+    pub seed: u64,
+    pub learner: LearnerConfig,
+    pub length: RunLength,
+}
+
+impl TrainSpec {
+    pub fn config_hash(&self) -> String {
+        config_hash(self)
+    }
+
+    pub fn id(&self) -> String {
+        versioned_id(self.version, &self.config_hash())
     }
 }
 

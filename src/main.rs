@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
 use mbrl_amortize::bodies::BodyKind;
-use mbrl_amortize::catalogue::{Entry, Status};
+use mbrl_amortize::catalogue::{Entry, EntryKind, Status};
 use mbrl_amortize::report::{self, Verdict};
 use mbrl_amortize::results::{EpisodeRecord, Store};
 use mbrl_amortize::runner::{self, RunOptions};
@@ -36,6 +36,19 @@ enum Command {
         /// Hide progress bars.
         #[arg(long)]
         quiet: bool,
+    },
+    /// Train a learning entry's agents (resuming), then export each column's
+    /// pre-trained proposal and policy with a manifest.
+    Pretrain {
+        #[arg(default_value = "experiments/pretrain.yaml")]
+        catalogue: PathBuf,
+        #[arg(long, default_value = "pretrain")]
+        budget: String,
+        #[arg(long, default_value = "assets/pretrained")]
+        out: PathBuf,
+        /// Evaluation episodes recorded in each manifest.
+        #[arg(long, default_value_t = 10)]
+        eval_episodes: usize,
     },
     /// Render the entry's table (Markdown and LaTeX) from stored results.
     Table {
@@ -117,10 +130,40 @@ fn load_episodes(entry: &Entry, budget: &str, results_root: &std::path::Path) ->
 
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
+    // candle's element-wise ops otherwise spin a thread pool of their own
+    // beside rayon's; one thread each keeps a training job on one core.
+    if std::env::var_os("CANDLE_NUM_THREADS").is_none() {
+        std::env::set_var("CANDLE_NUM_THREADS", "1");
+    }
     if let Some(n) = cli.threads {
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("setting up the thread pool")?;
     }
     match cli.command {
+        Command::Run { catalogue, budget, quiet } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
+            let entry = Entry::load(&catalogue)?;
+            let opts = RunOptions { results_root: cli.results.clone(), progress: !quiet };
+            let start = std::time::Instant::now();
+            let summary = runner::train::run_training(&entry, &budget, &opts)?;
+            eprintln!(
+                "{}: {} training jobs ({} already complete) in {:.1} s, curves in {}",
+                entry.entry,
+                summary.jobs,
+                summary.skipped,
+                start.elapsed().as_secs_f64(),
+                cli.results.join(&entry.entry).join("curves").display()
+            );
+            if !summary.failures.is_empty() {
+                for (job, err) in &summary.failures {
+                    eprintln!("failed: {job}: {err}");
+                }
+                return Ok(ExitCode::from(1));
+            }
+        }
+        Command::Pretrain { catalogue, budget, out, eval_episodes } => {
+            let entry = Entry::load(&catalogue)?;
+            let opts = RunOptions { results_root: cli.results.clone(), progress: true };
+            runner::pretrain::pretrain(&entry, &budget, &opts, &out, eval_episodes)?;
+        }
         Command::Run { catalogue, budget, quiet } => {
             let entry = Entry::load(&catalogue)?;
             let opts = RunOptions { results_root: cli.results.clone(), progress: !quiet };
@@ -227,6 +270,17 @@ fn real_main() -> Result<ExitCode> {
             std::fs::write(&out, mbrl_amortize::bench::csv(&rows))?;
             println!("{}", mbrl_amortize::bench::markdown(&rows));
             eprintln!("wrote {}", out.display());
+        }
+        Command::Jobs { catalogue, budget } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
+            let entry = Entry::load(&catalogue)?;
+            for job in entry.expand_training(&budget)? {
+                println!("{} {} {} bc_weight={} seed={} env_steps={}", job.id(), job.series, job.column, job.learner.bc_weight, job.seed, job.length.env_steps);
+            }
+            for s in entry.learning.iter().flat_map(|l| &l.series) {
+                if let Some(n) = s.needs() {
+                    println!("series {}: needs {n}", s.id);
+                }
+            }
         }
         Command::Jobs { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;

@@ -1,10 +1,13 @@
 //! The results store: one folder per catalogue entry, one atomic file per job
 //! and record kind, plus failure notes. Record kinds live in their own files
-//! (`episodes`: one row per finished evaluation episode); each turns its
+//! (`episodes`: one row per finished evaluation episode; `curves`: one row
+//! per evaluation point of a training job); each turns its
 //! records into a table and back, and leaves files and folders to this module.
 
+pub mod curves;
 pub mod episodes;
 
+pub use curves::CurvePoint;
 pub use episodes::EpisodeRecord;
 
 use std::path::{Path, PathBuf};

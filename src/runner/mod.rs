@@ -3,6 +3,8 @@
 //! top to bottom: `eval` (episodes of a fixed agent).
 
 mod eval;
+pub mod pretrain;
+pub mod train;
 
 pub use eval::run_episode;
 

@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 use crate::job::{BodyKind, JobSpec, ModelKind, Params, PlannerKind, ProposalKind, TaskKind, RESULTS_VERSION};
 use crate::Error;
 
+mod learning;
+
+pub use learning::{LearningBudget, LearningSeries, LearningSpec};
+
 /// One table or figure of the paper, declared in YAML (see `experiments/`).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -86,7 +90,7 @@ pub enum Capability {
 
 impl Capability {
     /// Capabilities this build has.
-    pub const BUILT: [Capability; 0] = [];
+    pub const BUILT: [Capability; 2] = [Capability::Learning, Capability::PretrainedProposal];
 
     pub fn built(self) -> bool {
         Self::BUILT.contains(&self)
@@ -105,32 +109,6 @@ impl Capability {
             Capability::PaperText => "a description (the paper's text ends before it)",
         }
     }
-}
-
-/// Series, axes and settings of a learning-curve entry, as the paper gives them.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LearningSpec {
-    /// The x axis (environment steps) and the metrics plotted against it.
-    pub x: String,
-    pub metrics: Vec<String>,
-    /// Seeds per curve.
-    pub seeds: u32,
-    pub series: Vec<LearningSeries>,
-    /// Fixed settings of every run (planner, learner, replay), by name.
-    #[serde(default)]
-    pub settings: BTreeMap<String, serde_yaml::Value>,
-}
-
-/// One agent variant of a learning-curve figure.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LearningSeries {
-    pub id: String,
-    pub label: String,
-    /// Its settings beyond the entry's (`p_plan`, `bc_weight`, transfer, ...).
-    #[serde(default)]
-    pub settings: BTreeMap<String, serde_yaml::Value>,
 }
 
 /// A swept integer hyper-parameter a figure can use as its x axis or series.
@@ -503,6 +481,9 @@ impl Entry {
         if self.kind == EntryKind::Learning && self.learning.is_none() {
             return Err("learning: missing (fix: a learning entry needs `learning: {x, metrics, seeds, series}`)".into());
         }
+        if let Some(l) = &self.learning {
+            l.validate(&column_ids)?;
+        }
         if !runs_jobs && self.needs.is_empty() {
             return Err(format!("needs: empty; a `{:?}` entry must say what it needs (fix: e.g. `needs: [learning]`)", self.kind));
         }
@@ -529,9 +510,11 @@ impl Entry {
                 }
                 _ => {}
             }
+            let learning_budgets: Vec<&String> = self.learning.iter().flat_map(|l| l.budgets.keys()).collect();
             for (j, b) in claim.budgets.iter().flatten().enumerate() {
-                if !self.budgets.contains_key(b) {
-                    return Err(format!("claims[{i}].budgets[{j}]: no budget `{b}` (budgets: {:?})", self.budgets.keys().collect::<Vec<_>>()));
+                if !self.budgets.contains_key(b) && !learning_budgets.contains(&b) {
+                    let all: Vec<&String> = self.budgets.keys().chain(learning_budgets.iter().copied()).collect();
+                    return Err(format!("claims[{i}].budgets[{j}]: no budget `{b}` (budgets: {all:?})"));
                 }
             }
             for r in claim.rows_and_baseline() {
@@ -589,9 +572,11 @@ impl Entry {
         }
         let mut parts: Vec<String> = self.rows.iter().flat_map(Self::row_needs).collect();
         parts.extend(self.columns.iter().flat_map(Self::column_needs));
+        let series = self.learning.iter().flat_map(|l| &l.series);
+        parts.extend(series.clone().filter_map(|s| s.needs().map(|n| format!("{}: {n}", s.id))));
         parts.sort();
         parts.dedup();
-        let runnable_rows = self.rows.iter().any(|r| Self::row_needs(r).is_empty());
+        let runnable_rows = self.rows.iter().any(|r| Self::row_needs(r).is_empty()) || series.clone().any(|s| s.needs().is_none());
         let runnable_cols = self.columns.iter().any(|c| Self::column_needs(c).is_empty());
         if runnable_rows && runnable_cols {
             Status::Runnable { partial: parts }

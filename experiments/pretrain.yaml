@@ -1,0 +1,62 @@
+# `make pretrain`: the near-optimal agents of Table 1's columns and the
+# pre-trained task-agnostic proposals distilled from them (Sec. 5.1, App. E):
+# an MPO agent per column, its proposal (proprioception only) trained by BC
+# on the executed actions alongside. `mbrl pretrain` trains (resuming), then
+# writes assets/pretrained/<column>/{proposal,policy}.safetensors and a
+# manifest (budget, env steps, evaluation return, config hash, revision).
+entry: pretrain
+title: Near-optimal agents and pre-trained proposals for Table 1
+kind: learning
+description: >-
+  The paper pre-trains an MPO agent per task to near-optimal returns and
+  distils a proprioception-only proposal from it. Here the agents are as
+  strong as the budget allows on 2 cores; the manifests and the README say
+  how strong each is.
+needs: [learning]
+seed: 0
+columns:
+  - {id: ant_walk_forward,  label: Ant fwd,  body: ant, task: walk_forward}
+  - {id: ant_walk_backward, label: Ant bwd,  body: ant, task: walk_backward}
+  - {id: ant_gttp,          label: Ant GTTP, body: ant, task: gttp}
+  - {id: op3_walk_forward,  label: OP3 fwd,  body: op3, task: walk_forward}
+  - {id: op3_walk_backward, label: OP3 bwd,  body: op3, task: walk_backward}
+  - {id: op3_gttp,          label: OP3 GTTP, body: op3, task: gttp}
+learning:
+  x: env_steps
+  metrics: [actor_return, proposal_return]
+  seeds: 1
+  series:
+    - {id: mpo, label: MPO, settings: {alpha: 1, beta: 0, p_plan: 0}}
+  # The paper's near-optimal returns per 1000-step episode (Table 1).
+  reference: {ant_walk_forward: 1580, ant_walk_backward: 1580, ant_gttp: 650, op3_walk_forward: 480, op3_walk_backward: 570, op3_gttp: 730}
+  budgets:
+    pretrain:
+      description: >-
+        What the committed assets/pretrained/ came from: one seed per column,
+        250-step episodes, small networks; the Ant walking columns get the most
+        steps (about 40 minutes each on one core), the others about 20 minutes.
+      seeds: 1
+      env_steps: 300000
+      env_steps_per_column: {ant_walk_forward: 600000, ant_walk_backward: 600000}
+      episode_length: 250
+      eval_every: 20000
+      eval_episodes: 2
+      checkpoint_every: 20000
+      checkpoint_replay: false
+      learner: &small_learner
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
+    ci:
+      description: "A smoke test of `mbrl pretrain`, minutes: Ant forward walking only, 6k steps."
+      seeds: 1
+      env_steps: 6000
+      episode_length: 250
+      eval_every: 2000
+      eval_episodes: 1
+      checkpoint_every: 2000
+      columns: [ant_walk_forward]
+      learner: *small_learner

@@ -1,0 +1,234 @@
+//! Learning entries: series, the paper's settings, and budgets that expand
+//! into training jobs (one per series, column, BC weight and seed).
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+use super::{Capability, Entry};
+use crate::job::{LearnerConfig, RunLength, TaskKind, TrainSpec, TRAINING_VERSION};
+use crate::Error;
+
+/// Series, axes and settings of a learning-curve entry, as the paper gives them.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearningSpec {
+    /// The x axis (environment steps) and the metrics plotted against it.
+    pub x: String,
+    pub metrics: Vec<String>,
+    /// Seeds per curve in the paper.
+    pub seeds: u32,
+    pub series: Vec<LearningSeries>,
+    /// The paper's settings of every run (planner, learner, replay), by name:
+    /// documentation; what runs is the budget's resolved `learner`.
+    #[serde(default)]
+    pub settings: BTreeMap<String, serde_yaml::Value>,
+    /// Budgets a training run can be made at.
+    #[serde(default)]
+    pub budgets: BTreeMap<String, LearningBudget>,
+    /// The paper's reference lines per column (e.g. the near-optimal return), drawn dashed.
+    #[serde(default)]
+    pub reference: BTreeMap<String, f64>,
+}
+
+/// One agent variant of a learning-curve figure.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearningSeries {
+    pub id: String,
+    pub label: String,
+    /// `alpha` (MPO weight), `beta` (BC weight: a number or a list to sweep),
+    /// `p_plan`; other keys document transfer settings.
+    #[serde(default)]
+    pub settings: BTreeMap<String, serde_yaml::Value>,
+}
+
+/// A budget of a learning entry: run length, seeds, and the learner's settings.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearningBudget {
+    pub description: String,
+    pub seeds: u64,
+    pub env_steps: u64,
+    pub episode_length: usize,
+    pub eval_every: u64,
+    #[serde(default = "two")]
+    pub eval_episodes: usize,
+    pub checkpoint_every: u64,
+    #[serde(default = "yes")]
+    pub checkpoint_replay: bool,
+    /// Column ids to run (all when absent).
+    pub columns: Option<Vec<String>>,
+    /// Series ids to run (all when absent).
+    pub series: Option<Vec<String>>,
+    /// Replaces every BC series' list of β.
+    pub bc_weight: Option<Vec<f64>>,
+    /// Per column id: a different number of environment steps (e.g. more
+    /// for the columns that need it most).
+    #[serde(default)]
+    pub env_steps_per_column: BTreeMap<String, u64>,
+    /// Learner settings by name (see `learning::LearnerConfig`); the rest keep
+    /// the paper's defaults, and the rate limit defaults to 8 actor steps per
+    /// learner step on walking, 16 on go-to-target-pose.
+    #[serde(default)]
+    pub learner: serde_yaml::Mapping,
+}
+
+fn two() -> usize {
+    2
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// What a series asks of the agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SeriesSettings {
+    pub mpo_weight: f64,
+    pub bc_weights: Vec<f64>,
+    pub p_plan: f64,
+}
+
+impl LearningSeries {
+    pub fn resolved(&self) -> Result<SeriesSettings, String> {
+        let num = |key: &str, default: f64| -> Result<f64, String> {
+            match self.settings.get(key) {
+                None => Ok(default),
+                Some(v) => v.as_f64().ok_or_else(|| format!("series `{}`: settings.{key}: expected a number, got {v:?}", self.id)),
+            }
+        };
+        let bc_weights = match self.settings.get("beta") {
+            None => vec![0.0],
+            Some(serde_yaml::Value::Sequence(vs)) => vs
+                .iter()
+                .map(|v| v.as_f64().ok_or_else(|| format!("series `{}`: settings.beta: expected numbers, got {v:?}", self.id)))
+                .collect::<Result<_, _>>()?,
+            Some(v) => vec![v.as_f64().ok_or_else(|| format!("series `{}`: settings.beta: expected a number or a list, got {v:?}", self.id))?],
+        };
+        Ok(SeriesSettings { mpo_weight: num("alpha", 1.0)?, bc_weights, p_plan: num("p_plan", 0.0)? })
+    }
+
+    /// What this build lacks for the series: planning in the actor loop needs a learned model.
+    pub fn needs(&self) -> Option<&'static str> {
+        let planning = self.resolved().map(|s| s.p_plan > 0.0).unwrap_or(false);
+        (planning && !Capability::LearnedModel.built()).then_some("a learned model (planning in the actor loop)")
+    }
+}
+
+impl LearningSpec {
+    /// Checks budgets and series; messages name the field.
+    pub fn validate(&self, column_ids: &[&str]) -> Result<(), String> {
+        let series_ids: Vec<&str> = self.series.iter().map(|s| s.id.as_str()).collect();
+        for s in &self.series {
+            s.resolved().map_err(|e| format!("learning.{e}"))?;
+        }
+        for (name, b) in &self.budgets {
+            let at = format!("learning.budgets.{name}");
+            for (field, v) in [("seeds", b.seeds), ("env_steps", b.env_steps), ("eval_every", b.eval_every), ("checkpoint_every", b.checkpoint_every)] {
+                if v == 0 {
+                    return Err(format!("{at}.{field}: must be at least 1 (fix: a positive number)"));
+                }
+            }
+            if b.episode_length == 0 {
+                return Err(format!("{at}.episode_length: must be at least 1 (fix: a positive number of steps)"));
+            }
+            for c in b.columns.iter().flatten() {
+                if !column_ids.contains(&c.as_str()) {
+                    return Err(format!("{at}.columns: no column `{c}` (columns: {column_ids:?})"));
+                }
+            }
+            for (c, steps) in &b.env_steps_per_column {
+                if !column_ids.contains(&c.as_str()) {
+                    return Err(format!("{at}.env_steps_per_column.{c}: no such column (columns: {column_ids:?})"));
+                }
+                if *steps == 0 {
+                    return Err(format!("{at}.env_steps_per_column.{c}: must be at least 1"));
+                }
+            }
+            for s in b.series.iter().flatten() {
+                if !series_ids.contains(&s.as_str()) {
+                    return Err(format!("{at}.series: no series `{s}` (series: {series_ids:?})"));
+                }
+            }
+            learner_config(&b.learner, TaskKind::WalkForward).map_err(|e| format!("{at}.learner: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// The learner's settings: the paper's defaults, the task's rate limit, then `overrides`.
+pub fn learner_config(overrides: &serde_yaml::Mapping, task: TaskKind) -> Result<LearnerConfig, String> {
+    let mut config: LearnerConfig = serde_yaml::from_value(serde_yaml::Value::Mapping(overrides.clone()))
+        .map_err(|e| format!("{e} (fix: a field of the learner's settings, see experiments/README.md)"))?;
+    if !overrides.contains_key("actor_steps_per_learner_step") {
+        config.actor_steps_per_learner_step = if task == TaskKind::Gttp { 16.0 } else { 8.0 };
+    }
+    Ok(config)
+}
+
+impl Entry {
+    pub fn learning_budget(&self, name: &str) -> Result<&LearningBudget, Error> {
+        let budgets = self.learning.as_ref().map(|l| &l.budgets);
+        budgets.and_then(|b| b.get(name)).ok_or_else(|| Error::Catalogue {
+            file: self.source.display().to_string(),
+            msg: format!(
+                "learning.budgets.{name}: no such budget (budgets: {:?})",
+                budgets.map(|b| b.keys().collect::<Vec<_>>()).unwrap_or_default()
+            ),
+        })
+    }
+
+    /// Every training job of the budget, over runnable series and columns.
+    pub fn expand_training(&self, budget_name: &str) -> Result<Vec<TrainSpec>, Error> {
+        let spec = self.learning.as_ref().ok_or_else(|| Error::Job(format!("{} is not a learning entry", self.entry)))?;
+        let missing = self.entry_needs();
+        if !missing.is_empty() {
+            let needs: Vec<&str> = missing.iter().map(|c| c.describe()).collect();
+            return Err(Error::NotBuilt(format!("{} is not runnable yet: it needs {}", self.entry, needs.join(", "))));
+        }
+        let budget = self.learning_budget(budget_name)?;
+        let err = |msg: String| Error::Catalogue { file: self.source.display().to_string(), msg };
+        let mut jobs = vec![];
+        for col in self.columns.iter().filter(|c| budget.columns.as_ref().is_none_or(|ids| ids.contains(&c.id))) {
+            if !Self::column_needs(col).is_empty() {
+                continue;
+            }
+            let base = learner_config(&budget.learner, col.task).map_err(|e| err(format!("learning.budgets.{budget_name}.learner: {e}")))?;
+            for series in spec.series.iter().filter(|s| budget.series.as_ref().is_none_or(|ids| ids.contains(&s.id))) {
+                if series.needs().is_some() {
+                    continue;
+                }
+                let s = series.resolved().map_err(err)?;
+                let betas = match &budget.bc_weight {
+                    Some(over) if s.bc_weights.iter().any(|b| *b > 0.0) => over.clone(),
+                    _ => s.bc_weights.clone(),
+                };
+                for &bc_weight in &betas {
+                    for seed in 0..budget.seeds {
+                        jobs.push(TrainSpec {
+                            version: TRAINING_VERSION,
+                            entry: self.entry.clone(),
+                            series: series.id.clone(),
+                            column: col.id.clone(),
+                            body: col.body,
+                            task: col.task,
+                            p_plan: s.p_plan,
+                            seed: self.seed.wrapping_add(seed),
+                            learner: LearnerConfig { mpo_weight: s.mpo_weight, bc_weight, ..base.clone() },
+                            length: RunLength {
+                                env_steps: budget.env_steps_per_column.get(&col.id).copied().unwrap_or(budget.env_steps),
+                                episode_length: budget.episode_length,
+                                eval_every: budget.eval_every,
+                                eval_episodes: budget.eval_episodes,
+                                checkpoint_every: budget.checkpoint_every,
+                                checkpoint_replay: budget.checkpoint_replay,
+                            },
+                        });
+                    }
+                }
+            }
+        }
+        Ok(jobs)
+    }
+}

@@ -1,0 +1,409 @@
+//! One learner step of MPO(+BC) with a distributional Retrace critic, and
+//! BC of the task-agnostic proposal alongside (Alg. 1's learner loop, SPEC §3).
+//! Read top to bottom: targets from the target networks, critic loss, E-step,
+//! M-step with trust regions, BC, one backward pass, four optimisers.
+
+use std::collections::HashMap;
+
+use candle_core::{Result, Tensor, Var, D};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use super::config::LearnerConfig;
+use super::mpo;
+use super::optim::Adam;
+use super::replay::Batch;
+use super::retrace::{self, Sequence};
+use super::rng_state::RngState;
+use super::two_hot;
+use crate::nets::{diag_gaussian_log_prob, DistributionalCritic, GaussianNet, ParamSet, DEVICE};
+
+/// Sizes the networks are built for.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Dims {
+    pub obs: usize,
+    /// The proprioceptive prefix of the observation (the proposal's input).
+    pub proprio: usize,
+    pub actions: usize,
+}
+
+/// What one learner step measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LearnerMetrics {
+    pub critic_loss: f64,
+    pub policy_loss: f64,
+    pub bc_loss: f64,
+    pub proposal_bc_loss: f64,
+    pub kl_mean: f64,
+    pub kl_cov: f64,
+    pub temperature: f64,
+    pub alpha_mean: f64,
+    pub alpha_cov: f64,
+    /// Mean target-critic value of the sampled states.
+    pub q_mean: f64,
+}
+
+pub struct Learner {
+    pub config: LearnerConfig,
+    pub dims: Dims,
+    pub policy: GaussianNet,
+    target_policy: GaussianNet,
+    pub critic: DistributionalCritic,
+    target_critic: DistributionalCritic,
+    pub proposal: GaussianNet,
+    /// Unconstrained temperature η and multipliers α_μ, α_Σ.
+    duals: ParamSet,
+    eta: Tensor,
+    alpha_mean: Tensor,
+    alpha_cov: Tensor,
+    policy_opt: Adam,
+    critic_opt: Adam,
+    dual_opt: Adam,
+    proposal_opt: Adam,
+    steps: u64,
+    /// Noise of the E-step's action samples.
+    rng: ChaCha8Rng,
+}
+
+impl Learner {
+    pub fn new(config: LearnerConfig, dims: Dims, seed: u64) -> Result<Self> {
+        let mut init = ChaCha8Rng::seed_from_u64(seed);
+        let c = &config;
+        let policy = GaussianNet::new(dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
+        let target_policy = GaussianNet::new(dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
+        target_policy.params.copy_from(&policy.params)?;
+        let critic_in = dims.obs + dims.actions;
+        let critic = DistributionalCritic::new(critic_in, &c.critic_hidden, c.bins, c.value_range, &mut init)?;
+        let target_critic = DistributionalCritic::new(critic_in, &c.critic_hidden, c.bins, c.value_range, &mut init)?;
+        target_critic.params.copy_from(&critic.params)?;
+        let proposal = GaussianNet::new(dims.proprio, &c.proposal_hidden, dims.actions, &mut init)?;
+        let mut duals = ParamSet::new();
+        let eta = duals.add("eta", vec![mpo::raw_for(c.init_temperature) as f32], &[1])?;
+        let alpha_mean = duals.add("alpha_mean", vec![mpo::raw_for(c.init_alpha_mean) as f32], &[1])?;
+        let alpha_cov = duals.add("alpha_cov", vec![mpo::raw_for(c.init_alpha_cov) as f32], &[1])?;
+        let clip = Some(c.max_grad_norm);
+        let policy_opt = Adam::for_params(&policy.params, c.policy_lr, clip)?;
+        let critic_opt = Adam::for_params(&critic.params, c.critic_lr, clip)?;
+        let dual_opt = Adam::for_params(&duals, c.dual_lr, clip)?;
+        let proposal_opt = Adam::for_params(&proposal.params, c.proposal_lr, clip)?;
+        let rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_1ea7);
+        Ok(Self {
+            config,
+            dims,
+            policy,
+            target_policy,
+            critic,
+            target_critic,
+            proposal,
+            duals,
+            eta,
+            alpha_mean,
+            alpha_cov,
+            policy_opt,
+            critic_opt,
+            dual_opt,
+            proposal_opt,
+            steps: 0,
+            rng,
+        })
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// One update from `batch` (B sequences of T steps).
+    pub fn step(&mut self, batch: &Batch) -> Result<LearnerMetrics> {
+        let c = self.config.clone();
+        let Dims { obs: o, actions: a, .. } = self.dims;
+        let t = c.sequence;
+        let b = batch.rewards.len() / t;
+        let (m, n) = (b * (t + 1), c.action_samples);
+        let obs = Tensor::from_slice(&batch.obs, (m, o), &DEVICE)?;
+        // The first T states of each sequence: those with a logged action.
+        let first_t = |x: &Tensor, w: usize| -> Result<Tensor> { x.reshape((b, t + 1, w))?.narrow(1, 0, t)?.reshape((b * t, w)) };
+        let obs_t = first_t(&obs, o)?;
+        let actions = Tensor::from_slice(&batch.actions, (b * t, a), &DEVICE)?;
+
+        // Target networks: N actions per state from π', their values under Q'.
+        let (t_mean, t_std) = self.target_policy.forward(&obs)?;
+        let (t_mean, t_std) = (t_mean.detach(), t_std.detach());
+        let noise: Vec<f32> = (0..n * m * a).map(|_| StandardNormal.sample(&mut self.rng)).collect();
+        let noise = Tensor::from_vec(noise, (n, m, a), &DEVICE)?;
+        let sampled = noise.broadcast_mul(&t_std.unsqueeze(0)?)?.broadcast_add(&t_mean.unsqueeze(0)?)?;
+        let obs_rep = obs.unsqueeze(0)?.broadcast_as((n, m, o))?.contiguous()?.reshape((n * m, o))?;
+        // The critic only ever sees executed, in-range actions.
+        let sampled_in_range = sampled.reshape((n * m, a))?.clamp(-1f32, 1f32)?;
+        let q_sampled = self.target_critic.mean(&self.target_critic.logits(&obs_rep, &sampled_in_range)?)?;
+        let q_sampled = q_sampled.reshape((n, m))?.t()?.contiguous()?.detach(); // [m, n]
+        let values = q_sampled.mean(1)?.to_vec1::<f32>()?;
+        let q_logged = self.target_critic.mean(&self.target_critic.logits(&obs_t, &actions)?)?.detach().to_vec1::<f32>()?;
+        let log_pi = diag_gaussian_log_prob(&actions, &first_t(&t_mean, a)?, &first_t(&t_std, a)?)?.to_vec1::<f32>()?;
+
+        // Retrace targets per sequence, projected two-hot onto the support.
+        let mut target_probs = Vec::with_capacity(b * t * c.bins);
+        let mut g = vec![0.0; t];
+        for s in 0..b {
+            let f = |v: &[f32], lo: usize, len: usize| v[lo..lo + len].iter().map(|&x| x as f64).collect::<Vec<f64>>();
+            let log_ratio: Vec<f64> = (0..t).map(|k| (log_pi[s * t + k] - batch.behaviour_log_prob[s * t + k]) as f64).collect();
+            let seq = Sequence {
+                rewards: &f(&batch.rewards, s * t, t),
+                continues: &f(&batch.continues, s * t, t),
+                q: &f(&q_logged, s * t, t),
+                values: &f(&values, s * (t + 1), t + 1),
+                log_ratio: &log_ratio,
+            };
+            retrace::targets(&seq, c.discount, c.retrace_lambda, &mut g);
+            for &target in &g {
+                two_hot::project(target, c.bins, c.value_range, &mut target_probs);
+            }
+        }
+        let target_probs = Tensor::from_vec(target_probs, (b * t, c.bins), &DEVICE)?;
+        let logits = self.critic.logits(&obs_t, &actions)?;
+        let critic_loss = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?.mean_all()?.neg()?;
+
+        // E-step: weights exp(Q/η) over the N samples; η fitted to ε.
+        let eta = mpo::positive(&self.eta)?;
+        let eta_loss = mpo::temperature_loss(&q_sampled, &eta, c.epsilon)?;
+        let weights = mpo::weights(&q_sampled, &eta)?.t()?; // [n, m]
+
+        // M-step: decoupled mean and covariance, each under its trust region.
+        let (mean, std) = self.policy.forward(&obs)?;
+        let bcast = |x: &Tensor| x.unsqueeze(0)?.broadcast_as((n, m, a));
+        let lp_mean = diag_gaussian_log_prob(&sampled, &bcast(&mean)?, &bcast(&t_std)?)?;
+        let lp_cov = diag_gaussian_log_prob(&sampled, &bcast(&t_mean)?, &bcast(&std)?)?;
+        let weighted_ll = (weights * (lp_mean + lp_cov)?)?.sum(0)?.mean_all()?;
+        let kl_mean = mpo::kl_mean(&mean, &t_mean, &t_std)?;
+        let kl_cov = mpo::kl_cov(&std, &t_std)?;
+        let (alpha_mean, alpha_cov) = (mpo::positive(&self.alpha_mean)?, mpo::positive(&self.alpha_cov)?);
+        let policy_loss = ((weighted_ll.neg()? + alpha_mean.detach().broadcast_mul(&kl_mean)?.sum_all()?)? + alpha_cov.detach().broadcast_mul(&kl_cov)?.sum_all()?)?;
+        let alpha_loss = (alpha_mean.broadcast_mul(&(c.epsilon_mean - kl_mean.detach())?)? + alpha_cov.broadcast_mul(&(c.epsilon_cov - kl_cov.detach())?)?)?.sum_all()?;
+
+        // BC on the executed actions (eq. 1, 4), for the policy and the proposal.
+        let bc_loss = diag_gaussian_log_prob(&actions, &first_t(&mean, a)?, &first_t(&std, a)?)?.mean_all()?.neg()?;
+        let (p_mean, p_std) = self.proposal.forward(&obs_t)?;
+        let proposal_bc = diag_gaussian_log_prob(&actions, &p_mean, &p_std)?.mean_all()?.neg()?;
+
+        // The four parts share no parameters: one backward pass serves all.
+        let total = (((&critic_loss + (&policy_loss * c.mpo_weight)?)? + (&bc_loss * c.bc_weight)?)? + ((eta_loss + alpha_loss)? + &proposal_bc)?)?;
+        let grads = total.backward()?;
+        self.critic_opt.step(&grads)?;
+        self.policy_opt.step(&grads)?;
+        self.dual_opt.step(&grads)?;
+        self.proposal_opt.step(&grads)?;
+        self.steps += 1;
+        if self.steps % c.target_period == 0 {
+            self.target_policy.params.copy_from(&self.policy.params)?;
+            self.target_critic.params.copy_from(&self.critic.params)?;
+        }
+        let scalar = |x: &Tensor| -> Result<f64> { Ok(x.flatten_all()?.to_vec1::<f32>()?[0] as f64) };
+        Ok(LearnerMetrics {
+            critic_loss: scalar(&critic_loss)?,
+            policy_loss: scalar(&policy_loss)?,
+            bc_loss: scalar(&bc_loss)?,
+            proposal_bc_loss: scalar(&proposal_bc)?,
+            kl_mean: scalar(&kl_mean)?,
+            kl_cov: scalar(&kl_cov)?,
+            temperature: scalar(&eta)?,
+            alpha_mean: scalar(&alpha_mean)?,
+            alpha_cov: scalar(&alpha_cov)?,
+            q_mean: values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
+        })
+    }
+
+    /// Every tensor of the learner (networks, targets, duals, optimiser moments).
+    pub fn save_into(&self, map: &mut HashMap<String, Tensor>) -> Result<()> {
+        self.policy.params.save_into("policy", map)?;
+        self.target_policy.params.save_into("target_policy", map)?;
+        self.critic.params.save_into("critic", map)?;
+        self.target_critic.params.save_into("target_critic", map)?;
+        self.proposal.params.save_into("proposal", map)?;
+        self.duals.save_into("duals", map)?;
+        self.policy_opt.save_into("opt.policy", map)?;
+        self.critic_opt.save_into("opt.critic", map)?;
+        self.dual_opt.save_into("opt.duals", map)?;
+        self.proposal_opt.save_into("opt.proposal", map)
+    }
+
+    pub fn load_from(&mut self, map: &HashMap<String, Tensor>) -> Result<()> {
+        self.policy.params.load_from("policy", map)?;
+        self.target_policy.params.load_from("target_policy", map)?;
+        self.critic.params.load_from("critic", map)?;
+        self.target_critic.params.load_from("target_critic", map)?;
+        self.proposal.params.load_from("proposal", map)?;
+        self.duals.load_from("duals", map)?;
+        self.policy_opt.load_from("opt.policy", map)?;
+        self.critic_opt.load_from("opt.critic", map)?;
+        self.dual_opt.load_from("opt.duals", map)?;
+        self.proposal_opt.load_from("opt.proposal", map)
+    }
+
+    /// Counters and the noise RNG, for a checkpoint's state file.
+    pub fn state(&self) -> LearnerState {
+        LearnerState { steps: self.steps, rng: RngState::of(&self.rng) }
+    }
+
+    pub fn restore_state(&mut self, s: &LearnerState) {
+        self.steps = s.steps;
+        self.rng = s.rng.restore();
+    }
+
+    /// The duals' current values (for tests and logs).
+    pub fn dual_vars(&self) -> Vec<&Var> {
+        self.duals.vars().collect()
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LearnerState {
+    pub steps: u64,
+    pub rng: RngState,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learning::replay::{Replay, SequenceShape};
+    use rand::Rng;
+
+    fn tiny_config() -> LearnerConfig {
+        LearnerConfig {
+            policy_hidden: vec![16],
+            critic_hidden: vec![16],
+            proposal_hidden: vec![16],
+            batch: 4,
+            sequence: 3,
+            action_samples: 5,
+            ..LearnerConfig::default()
+        }
+    }
+
+    fn filled_replay(dims: Dims, t: usize) -> Replay {
+        let shape = SequenceShape { steps: t, obs: dims.obs, actions: dims.actions };
+        let mut replay = Replay::new(shape, 100);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..20 {
+            let mut u = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<f32>>();
+            let seq = Batch {
+                obs: u((t + 1) * dims.obs),
+                actions: u(t * dims.actions),
+                rewards: u(t).iter().map(|x| x + 1.0).collect(),
+                continues: vec![1.0; t],
+                behaviour_log_prob: vec![-1.0; t],
+            };
+            replay.insert(&seq);
+        }
+        replay
+    }
+
+    fn all_tensors(l: &Learner) -> Vec<(String, Vec<f32>)> {
+        let mut map = HashMap::new();
+        l.save_into(&mut map).unwrap();
+        let mut v: Vec<(String, Vec<f32>)> = map
+            .into_iter()
+            .filter(|(_, t)| t.dtype() == candle_core::DType::F32)
+            .map(|(k, t)| (k, t.flatten_all().unwrap().to_vec1::<f32>().unwrap()))
+            .collect();
+        v.sort_by(|a, b| a.0.cmp(&b.0));
+        v
+    }
+
+    #[test]
+    fn a_checkpointed_learner_continues_bit_identically() {
+        let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+        let replay = filled_replay(dims, 3);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut a = Learner::new(tiny_config(), dims, 7).unwrap();
+        for _ in 0..3 {
+            a.step(&replay.sample(4, &mut rng)).unwrap();
+        }
+        let mut map = HashMap::new();
+        a.save_into(&mut map).unwrap();
+        let state = a.state();
+        let mut b = Learner::new(tiny_config(), dims, 99).unwrap();
+        b.load_from(&map).unwrap();
+        b.restore_state(&state);
+        assert_eq!(all_tensors(&a), all_tensors(&b));
+        let batch = replay.sample(4, &mut rng);
+        let (ma, mb) = (a.step(&batch).unwrap(), b.step(&batch).unwrap());
+        assert_eq!(ma, mb);
+        assert_eq!(all_tensors(&a), all_tensors(&b));
+    }
+
+    #[test]
+    fn bc_raises_the_log_likelihood_of_its_data() {
+        let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+        let replay = filled_replay(dims, 3);
+        let config = LearnerConfig { bc_weight: 1.0, mpo_weight: 0.0, policy_lr: 3e-3, proposal_lr: 3e-3, ..tiny_config() };
+        let mut l = Learner::new(config, dims, 5).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let fixed = replay.sample(8, &mut rng);
+        let first = l.step(&fixed).unwrap();
+        let mut last = first;
+        for _ in 0..150 {
+            last = l.step(&fixed).unwrap();
+        }
+        assert!(last.bc_loss < first.bc_loss - 0.3, "policy BC loss {} → {}", first.bc_loss, last.bc_loss);
+        assert!(last.proposal_bc_loss < first.proposal_bc_loss - 0.3, "proposal BC loss {} → {}", first.proposal_bc_loss, last.proposal_bc_loss);
+    }
+
+    #[test]
+    fn the_critic_learns_the_return_of_a_constant_reward() {
+        // r = 1 everywhere, no termination: Q → 1/(1 − γ) = 10 with γ = 0.9.
+        let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+        let mut replay = filled_replay(dims, 3);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..100 {
+            let mut seq = replay.sample(1, &mut rng);
+            seq.rewards = vec![1.0; 3];
+            replay.insert(&seq);
+        }
+        let config = LearnerConfig { discount: 0.9, critic_lr: 1e-2, target_period: 5, value_range: [0.0, 30.0], ..tiny_config() };
+        let mut l = Learner::new(config, dims, 5).unwrap();
+        let mut m = LearnerMetrics::default();
+        for _ in 0..800 {
+            m = l.step(&replay.sample(4, &mut rng)).unwrap();
+        }
+        assert!((m.q_mean - 10.0).abs() < 1.5, "Q = {}", m.q_mean);
+    }
+}
+
+#[cfg(test)]
+mod speed_probe {
+    use super::*;
+    use crate::learning::replay::{Replay, SequenceShape};
+    use rand::Rng;
+    use std::time::Instant;
+
+    #[test]
+    #[ignore]
+    fn probe() {
+        let dims = Dims { obs: 102, proprio: 90, actions: 8 };
+        for (name, cfg) in [
+            ("small", LearnerConfig { policy_hidden: vec![128, 128], critic_hidden: vec![128, 128], proposal_hidden: vec![128, 128], batch: 32, action_samples: 10, ..LearnerConfig::default() }),
+            ("mid", LearnerConfig { policy_hidden: vec![256, 256], critic_hidden: vec![256, 256], proposal_hidden: vec![256, 256], batch: 64, action_samples: 20, ..LearnerConfig::default() }),
+            ("paper", LearnerConfig::default()),
+        ] {
+            let t = cfg.sequence;
+            let mut replay = Replay::new(SequenceShape { steps: t, obs: dims.obs, actions: dims.actions }, 100);
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            for _ in 0..50 {
+                let mut u = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<f32>>();
+                let seq = Batch { obs: u((t + 1) * dims.obs), actions: u(t * dims.actions), rewards: u(t), continues: vec![1.0; t], behaviour_log_prob: vec![-1.0; t] };
+                replay.insert(&seq);
+            }
+            let mut l = Learner::new(cfg.clone(), dims, 1).unwrap();
+            let b = replay.sample(cfg.batch, &mut rng);
+            l.step(&b).unwrap();
+            let start = Instant::now();
+            let mut n = 0;
+            while start.elapsed().as_secs_f64() < 5.0 {
+                l.step(&b).unwrap();
+                n += 1;
+            }
+            eprintln!("{name}: {:.1} steps/s", n as f64 / start.elapsed().as_secs_f64());
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! Adam (no weight decay) with its moments in the open, so a checkpoint can
+//! save and restore them; gradients clipped by their global norm first.
+//! candle's `AdamW` decays weights by default and keeps its moments private.
+
+use std::collections::HashMap;
+
+use candle_core::{backprop::GradStore, Result, Tensor, Var};
+
+use crate::nets::ParamSet;
+
+pub struct Adam {
+    lr: f64,
+    beta1: f64,
+    beta2: f64,
+    eps: f64,
+    /// Largest global gradient norm; larger gradients are scaled down to it.
+    max_grad_norm: Option<f64>,
+    vars: Vec<Var>,
+    m: Vec<Var>,
+    v: Vec<Var>,
+    step: u64,
+}
+
+impl Adam {
+    pub fn new<'a>(vars: impl IntoIterator<Item = &'a Var>, lr: f64, max_grad_norm: Option<f64>) -> Result<Self> {
+        let vars: Vec<Var> = vars.into_iter().cloned().collect();
+        let zeros = |v: &Var| Var::from_tensor(&v.as_tensor().zeros_like()?);
+        let m = vars.iter().map(zeros).collect::<Result<Vec<_>>>()?;
+        let v = vars.iter().map(zeros).collect::<Result<Vec<_>>>()?;
+        Ok(Self { lr, beta1: 0.9, beta2: 0.999, eps: 1e-8, max_grad_norm, vars, m, v, step: 0 })
+    }
+
+    pub fn for_params(params: &ParamSet, lr: f64, max_grad_norm: Option<f64>) -> Result<Self> {
+        Self::new(params.vars(), lr, max_grad_norm)
+    }
+
+    /// One update from `grads`; parameters without a gradient stay. Returns
+    /// the global gradient norm before clipping.
+    pub fn step(&mut self, grads: &GradStore) -> Result<f64> {
+        let gs: Vec<Option<Tensor>> = self.vars.iter().map(|v| grads.get(v).cloned()).collect();
+        let mut sq = 0.0;
+        for g in gs.iter().flatten() {
+            sq += g.sqr()?.sum_all()?.to_scalar::<f32>()? as f64;
+        }
+        let norm = sq.sqrt();
+        let scale = match self.max_grad_norm {
+            Some(max) if norm > max => max / norm,
+            _ => 1.0,
+        };
+        self.step += 1;
+        let t = self.step as i32;
+        let (c1, c2) = (1.0 - self.beta1.powi(t), 1.0 - self.beta2.powi(t));
+        for (((var, g), m), v) in self.vars.iter().zip(&gs).zip(&self.m).zip(&self.v) {
+            let Some(g) = g else { continue };
+            let g = (g * scale)?;
+            let m_new = ((m.as_tensor() * self.beta1)? + (&g * (1.0 - self.beta1))?)?;
+            let v_new = ((v.as_tensor() * self.beta2)? + (g.sqr()? * (1.0 - self.beta2))?)?;
+            let update = ((&m_new / c1)? / ((&v_new / c2)?.sqrt()? + self.eps)?)?;
+            var.set(&(var.as_tensor() - (update * self.lr)?)?)?;
+            m.set(&m_new)?;
+            v.set(&v_new)?;
+        }
+        Ok(norm)
+    }
+
+    pub fn save_into(&self, prefix: &str, map: &mut HashMap<String, Tensor>) -> Result<()> {
+        for (i, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
+            map.insert(format!("{prefix}.m.{i}"), m.as_tensor().copy()?);
+            map.insert(format!("{prefix}.v.{i}"), v.as_tensor().copy()?);
+        }
+        let step = [(self.step & 0xffff_ffff) as u32, (self.step >> 32) as u32];
+        map.insert(format!("{prefix}.step"), Tensor::from_slice(&step, 2, &crate::nets::DEVICE)?);
+        Ok(())
+    }
+
+    pub fn load_from(&mut self, prefix: &str, map: &HashMap<String, Tensor>) -> Result<()> {
+        let get = |k: String| map.get(&k).cloned().ok_or_else(|| candle_core::Error::Msg(format!("checkpoint has no `{k}`")));
+        for (i, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
+            m.set(&get(format!("{prefix}.m.{i}"))?)?;
+            v.set(&get(format!("{prefix}.v.{i}"))?)?;
+        }
+        let step = get(format!("{prefix}.step"))?.to_vec1::<u32>()?;
+        self.step = step[0] as u64 | (step[1] as u64) << 32;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nets::DEVICE;
+
+    #[test]
+    fn adam_descends_a_quadratic_and_clips_its_gradient() {
+        let x = Var::from_tensor(&Tensor::new(&[3.0f32, -2.0], &DEVICE).unwrap()).unwrap();
+        let mut opt = Adam::new([&x], 0.1, Some(1.0)).unwrap();
+        let mut first_norm = 0.0;
+        for i in 0..200 {
+            let loss = x.as_tensor().sqr().unwrap().sum_all().unwrap();
+            let norm = opt.step(&loss.backward().unwrap()).unwrap();
+            if i == 0 {
+                first_norm = norm;
+            }
+        }
+        assert!((first_norm - (36.0f64 + 16.0).sqrt()).abs() < 1e-4);
+        for v in x.as_tensor().to_vec1::<f32>().unwrap() {
+            assert!(v.abs() < 0.05, "{v}");
+        }
+    }
+}

@@ -1,0 +1,240 @@
+//! Replay of fixed-length sequences (T steps and T + 1 observations), a ring
+//! of `capacity` sequences sampled uniformly with replacement, and the
+//! actor-side writer that cuts episodes into such sequences.
+
+use std::collections::HashMap;
+
+use candle_core::{Result, Tensor};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::nets::DEVICE;
+
+/// Sizes of one sequence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SequenceShape {
+    pub steps: usize,
+    pub obs: usize,
+    pub actions: usize,
+}
+
+/// B sequences, each field flat and row-major: `obs` `[B, T+1, O]`,
+/// `actions` `[B, T, A]`, the rest `[B, T]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Batch {
+    pub obs: Vec<f32>,
+    pub actions: Vec<f32>,
+    pub rewards: Vec<f32>,
+    /// 0 where the step ended the episode by termination, else 1.
+    pub continues: Vec<f32>,
+    /// log μ(a_t|s_t) of the behaviour policy at acting time.
+    pub behaviour_log_prob: Vec<f32>,
+}
+
+impl Batch {
+    fn fields(&self) -> [&Vec<f32>; 5] {
+        [&self.obs, &self.actions, &self.rewards, &self.continues, &self.behaviour_log_prob]
+    }
+
+    fn fields_mut(&mut self) -> [&mut Vec<f32>; 5] {
+        [&mut self.obs, &mut self.actions, &mut self.rewards, &mut self.continues, &mut self.behaviour_log_prob]
+    }
+}
+
+const FIELD_NAMES: [&str; 5] = ["obs", "actions", "rewards", "continues", "behaviour_log_prob"];
+
+impl SequenceShape {
+    fn field_lens(&self) -> [usize; 5] {
+        let t = self.steps;
+        [(t + 1) * self.obs, t * self.actions, t, t, t]
+    }
+}
+
+pub struct Replay {
+    shape: SequenceShape,
+    capacity: usize,
+    /// Sequences stored field by field, `len` of them, the oldest overwritten next at `next`.
+    data: Batch,
+    len: usize,
+    next: usize,
+}
+
+impl Replay {
+    pub fn new(shape: SequenceShape, capacity: usize) -> Self {
+        Self { shape, capacity, data: Batch::default(), len: 0, next: 0 }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn shape(&self) -> SequenceShape {
+        self.shape
+    }
+
+    /// Stores one sequence (a batch of one), evicting the oldest when full.
+    pub fn insert(&mut self, seq: &Batch) {
+        let lens = self.shape.field_lens();
+        let slot = self.next;
+        for ((dst, src), n) in self.data.fields_mut().into_iter().zip(seq.fields()).zip(lens) {
+            debug_assert_eq!(src.len(), n);
+            if slot == dst.len() / n {
+                dst.extend_from_slice(src);
+            } else {
+                dst[slot * n..(slot + 1) * n].copy_from_slice(src);
+            }
+        }
+        self.next = (self.next + 1) % self.capacity;
+        self.len = (self.len + 1).min(self.capacity);
+    }
+
+    /// `b` sequences drawn uniformly with replacement.
+    pub fn sample(&self, b: usize, rng: &mut ChaCha8Rng) -> Batch {
+        let lens = self.shape.field_lens();
+        let mut out = Batch::default();
+        for _ in 0..b {
+            let i = rng.random_range(0..self.len);
+            for ((dst, src), n) in out.fields_mut().into_iter().zip(self.data.fields()).zip(lens) {
+                dst.extend_from_slice(&src[i * n..(i + 1) * n]);
+            }
+        }
+        out
+    }
+
+    /// Writes the contents into a checkpoint under `replay.*`.
+    pub fn save_into(&self, map: &mut HashMap<String, Tensor>) -> Result<()> {
+        for (name, v) in FIELD_NAMES.iter().zip(self.data.fields()) {
+            map.insert(format!("replay.{name}"), Tensor::from_slice(v, v.len(), &DEVICE)?);
+        }
+        let cursor = [self.len as u32, self.next as u32];
+        map.insert("replay.cursor".into(), Tensor::from_slice(&cursor, 2, &DEVICE)?);
+        Ok(())
+    }
+
+    pub fn load_from(&mut self, map: &HashMap<String, Tensor>) -> Result<()> {
+        let get = |k: &str| map.get(k).ok_or_else(|| candle_core::Error::Msg(format!("checkpoint has no `{k}`")));
+        for (name, v) in FIELD_NAMES.iter().zip(self.data.fields_mut()) {
+            *v = get(&format!("replay.{name}"))?.to_vec1::<f32>()?;
+        }
+        let cursor = get("replay.cursor")?.to_vec1::<u32>()?;
+        (self.len, self.next) = (cursor[0] as usize, cursor[1] as usize);
+        Ok(())
+    }
+}
+
+/// One actor step as replay stores it.
+pub struct Transition<'a> {
+    pub obs: &'a [f64],
+    pub action: &'a [f64],
+    pub behaviour_log_prob: f64,
+    pub reward: f64,
+    pub terminal: bool,
+    pub next_obs: &'a [f64],
+}
+
+/// Cuts an episode into sequences of T steps, one every T steps; at the
+/// episode's end a last, overlapping sequence covers its final T steps, so
+/// no step (and in particular no terminal step) is left out.
+pub struct SequenceWriter {
+    shape: SequenceShape,
+    episode: Batch,
+    steps: usize,
+    emitted_to: usize,
+}
+
+impl SequenceWriter {
+    pub fn new(shape: SequenceShape) -> Self {
+        Self { shape, episode: Batch::default(), steps: 0, emitted_to: 0 }
+    }
+
+    /// Adds one step; returns the sequence it completes, if any.
+    pub fn push(&mut self, tr: &Transition<'_>) -> Option<Batch> {
+        if self.steps == 0 {
+            self.episode.obs.extend(tr.obs.iter().map(|&x| x as f32));
+        }
+        self.episode.obs.extend(tr.next_obs.iter().map(|&x| x as f32));
+        self.episode.actions.extend(tr.action.iter().map(|&x| x as f32));
+        self.episode.rewards.push(tr.reward as f32);
+        self.episode.continues.push(if tr.terminal { 0.0 } else { 1.0 });
+        self.episode.behaviour_log_prob.push(tr.behaviour_log_prob as f32);
+        self.steps += 1;
+        (self.steps - self.emitted_to == self.shape.steps).then(|| {
+            self.emitted_to = self.steps;
+            self.window(self.steps - self.shape.steps)
+        })
+    }
+
+    /// Ends the episode: returns the overlapping last sequence when steps
+    /// after the last emitted one remain, and forgets the episode.
+    pub fn finish(&mut self) -> Option<Batch> {
+        let last = (self.steps > self.emitted_to && self.steps >= self.shape.steps).then(|| self.window(self.steps - self.shape.steps));
+        *self = Self::new(self.shape);
+        last
+    }
+
+    fn window(&self, start: usize) -> Batch {
+        let SequenceShape { steps: t, obs: o, actions: a } = self.shape;
+        let e = &self.episode;
+        Batch {
+            obs: e.obs[start * o..(start + t + 1) * o].to_vec(),
+            actions: e.actions[start * a..(start + t) * a].to_vec(),
+            rewards: e.rewards[start..start + t].to_vec(),
+            continues: e.continues[start..start + t].to_vec(),
+            behaviour_log_prob: e.behaviour_log_prob[start..start + t].to_vec(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn step(i: usize, terminal: bool) -> (Vec<f64>, Vec<f64>, f64, bool, Vec<f64>) {
+        (vec![i as f64], vec![-(i as f64)], i as f64, terminal, vec![(i + 1) as f64])
+    }
+
+    #[test]
+    fn the_writer_cuts_sequences_and_covers_the_episode_end() {
+        let shape = SequenceShape { steps: 3, obs: 1, actions: 1 };
+        let mut w = SequenceWriter::new(shape);
+        let mut out = vec![];
+        for i in 0..7 {
+            let (o, a, r, t, n) = step(i, i == 6);
+            let tr = Transition { obs: &o, action: &a, behaviour_log_prob: 0.0, reward: r, terminal: t, next_obs: &n };
+            out.extend(w.push(&tr));
+        }
+        out.extend(w.finish());
+        assert_eq!(out.len(), 3);
+        assert_eq!(out[0].obs, vec![0.0, 1.0, 2.0, 3.0]);
+        assert_eq!(out[1].rewards, vec![3.0, 4.0, 5.0]);
+        // The last covers steps 4..7 and ends on the terminal step.
+        assert_eq!(out[2].rewards, vec![4.0, 5.0, 6.0]);
+        assert_eq!(out[2].continues, vec![1.0, 1.0, 0.0]);
+        assert_eq!(out[2].obs, vec![4.0, 5.0, 6.0, 7.0]);
+    }
+
+    #[test]
+    fn replay_evicts_the_oldest_and_round_trips_through_a_checkpoint() {
+        let shape = SequenceShape { steps: 1, obs: 1, actions: 1 };
+        let mut r = Replay::new(shape, 2);
+        for i in 0..3 {
+            let f = i as f32;
+            r.insert(&Batch { obs: vec![f, f], actions: vec![f], rewards: vec![f], continues: vec![1.0], behaviour_log_prob: vec![0.0] });
+        }
+        assert_eq!(r.len(), 2);
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let b = r.sample(50, &mut rng);
+        assert!(b.rewards.iter().all(|&x| x == 1.0 || x == 2.0), "sequence 0 was evicted");
+        let mut map = HashMap::new();
+        r.save_into(&mut map).unwrap();
+        let mut back = Replay::new(shape, 2);
+        back.load_from(&map).unwrap();
+        let mut rng2 = ChaCha8Rng::seed_from_u64(0);
+        assert_eq!(back.sample(50, &mut rng2), b);
+    }
+}

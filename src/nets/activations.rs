@@ -1,0 +1,120 @@
+//! ELU (α = 1) and tanh as one fused op each way. candle builds ELU's
+//! gradient from six temporaries (two masks, their casts, sums, products)
+//! and calls glibc's scalar `expf`/`tanhf`; in a learner step these were the
+//! largest costs, so forward and backward are each one vectorised pass here.
+
+use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
+
+use super::fast_math;
+
+/// `elu(x) = x` for x > 0, `e^x − 1` otherwise, f32 only.
+pub fn elu(xs: &Tensor) -> Result<Tensor> {
+    xs.contiguous()?.apply_op1(Elu)
+}
+
+fn contiguous_f32<'a>(s: &'a CpuStorage, l: &Layout) -> Result<&'a [f32]> {
+    let (start, end) = l.contiguous_offsets().ok_or_else(|| candle_core::Error::Msg("elu: non-contiguous input".into()))?;
+    Ok(&s.as_slice::<f32>()?[start..end])
+}
+
+struct Elu;
+
+impl CustomOp1 for Elu {
+    fn name(&self) -> &'static str {
+        "elu-fused"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        let x = contiguous_f32(s, l)?;
+        let y: Vec<f32> = x.iter().map(|&v| if v > 0.0 { v } else { fast_math::exp(v) - 1.0 }).collect();
+        Ok((CpuStorage::F32(y), l.shape().clone()))
+    }
+
+    fn bwd(&self, _arg: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &EluGrad)?))
+    }
+}
+
+/// `grad · elu'(x)`, from the output `y`: elu' is 1 where y > 0, else y + 1.
+struct EluGrad;
+
+impl CustomOp2 for EluGrad {
+    fn name(&self) -> &'static str {
+        "elu-fused-grad"
+    }
+
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (y, g) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
+        let out: Vec<f32> = y.iter().zip(g).map(|(&y, &g)| if y > 0.0 { g } else { g * (y + 1.0) }).collect();
+        Ok((CpuStorage::F32(out), l1.shape().clone()))
+    }
+}
+
+/// `tanh(x)`, f32 only.
+pub fn tanh(xs: &Tensor) -> Result<Tensor> {
+    xs.contiguous()?.apply_op1(Tanh)
+}
+
+struct Tanh;
+
+impl CustomOp1 for Tanh {
+    fn name(&self) -> &'static str {
+        "tanh-fused"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        let y: Vec<f32> = contiguous_f32(s, l)?.iter().map(|&v| fast_math::tanh(v)).collect();
+        Ok((CpuStorage::F32(y), l.shape().clone()))
+    }
+
+    fn bwd(&self, _arg: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &TanhGrad)?))
+    }
+}
+
+/// `grad · (1 − y²)`.
+struct TanhGrad;
+
+impl CustomOp2 for TanhGrad {
+    fn name(&self) -> &'static str {
+        "tanh-fused-grad"
+    }
+
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (y, g) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
+        let out: Vec<f32> = y.iter().zip(g).map(|(&y, &g)| g * (1.0 - y * y)).collect();
+        Ok((CpuStorage::F32(out), l1.shape().clone()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nets::DEVICE;
+    use candle_core::Var;
+
+    #[test]
+    fn fused_elu_matches_candles_elu_and_its_gradient() {
+        check(|x| elu(x), |x| x.elu(1.0));
+    }
+
+    #[test]
+    fn fused_tanh_matches_candles_tanh_and_its_gradient() {
+        check(|x| tanh(x), |x| x.tanh());
+    }
+
+    fn check(ours: impl Fn(&Tensor) -> Result<Tensor>, theirs: impl Fn(&Tensor) -> Result<Tensor>) {
+        let x = Var::from_tensor(&Tensor::new(&[-3.0f32, -0.5, 0.0, 0.25, 2.0], &DEVICE).unwrap()).unwrap();
+        let ours = ours(x.as_tensor()).unwrap();
+        let theirs = theirs(x.as_tensor()).unwrap();
+        for (a, b) in ours.to_vec1::<f32>().unwrap().iter().zip(theirs.to_vec1::<f32>().unwrap()) {
+            assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+        let g_ours = (ours * 3.0).unwrap().sum_all().unwrap().backward().unwrap();
+        let g_theirs = (theirs * 3.0).unwrap().sum_all().unwrap().backward().unwrap();
+        let (a, b) = (g_ours.get(&x).unwrap().to_vec1::<f32>().unwrap(), g_theirs.get(&x).unwrap().to_vec1::<f32>().unwrap());
+        for (a, b) in a.iter().zip(&b) {
+            assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+    }
+}

@@ -1,0 +1,22 @@
+//! Neural-network pieces (candle, CPU, f32): parameters, layers, heads and
+//! row <-> tensor conversion. The bottom of the import graph: proposals,
+//! models and the learner use it; it uses nothing of the harness.
+
+pub mod critic;
+pub mod activations;
+pub mod fast_math;
+pub mod gaussian;
+pub mod mlp;
+pub mod params;
+pub mod rows;
+
+pub use critic::DistributionalCritic;
+pub use gaussian::{diag_gaussian_log_prob, GaussianNet};
+pub use mlp::Mlp;
+pub use params::ParamSet;
+pub use rows::{rows_to_tensor, tensor_to_rows};
+
+pub use candle_core::{Device, Result, Tensor};
+
+/// Every network runs on the CPU in f32.
+pub const DEVICE: Device = Device::Cpu;

@@ -1,0 +1,176 @@
+//! Learning curves: one row per evaluation point of a training job, in
+//! `<entry>/curves/<job-id>.parquet` (+ `.csv`). A job's file is rewritten
+//! at each checkpoint, so a killed run leaves the curve up to its last one.
+
+use std::path::PathBuf;
+
+use polars::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{io_err, read_frame, write_frame, Store};
+use crate::job::TrainSpec;
+use crate::Error;
+
+const CURVES_FOLDER: &str = "curves";
+
+/// One evaluation point of a training run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    pub env_steps: u64,
+    pub learner_steps: u64,
+    pub episodes: u64,
+    /// Mean return and targets reached of the actor's episodes since the
+    /// previous point (none before the first episode).
+    pub actor_return: Option<f64>,
+    pub actor_targets: Option<f64>,
+    /// Mean return and targets of the policy's mean action alone (Fig. 2's dashed lines).
+    pub proposal_return: f64,
+    pub proposal_targets: f64,
+    /// Learner means since the previous point (none before the first learner step).
+    pub critic_loss: Option<f64>,
+    pub policy_loss: Option<f64>,
+    pub bc_loss: Option<f64>,
+    pub proposal_bc_loss: Option<f64>,
+    pub kl_mean: Option<f64>,
+    pub kl_cov: Option<f64>,
+    pub temperature: Option<f64>,
+    pub q_mean: Option<f64>,
+    /// Seconds since the run started, over all its resumptions.
+    pub wall_s: f64,
+}
+
+/// A metric of a curve point, by the name the catalogue uses.
+pub fn metric(p: &CurvePoint, name: &str) -> Option<f64> {
+    match name {
+        "actor_return" => p.actor_return,
+        "proposal_return" => Some(p.proposal_return),
+        "targets_reached" | "actor_targets" => p.actor_targets,
+        "proposal_targets" => Some(p.proposal_targets),
+        "critic_loss" => p.critic_loss,
+        "kl_mean" => p.kl_mean,
+        "kl_cov" => p.kl_cov,
+        "temperature" => p.temperature,
+        _ => None,
+    }
+}
+
+/// Metric names [`metric`] knows.
+pub const METRICS: [&str; 9] =
+    ["actor_return", "proposal_return", "targets_reached", "actor_targets", "proposal_targets", "critic_loss", "kl_mean", "kl_cov", "temperature"];
+
+impl Store {
+    pub fn curve_path(&self, id: &str) -> PathBuf {
+        self.job_file(CURVES_FOLDER, id)
+    }
+
+    /// Writes a training job's curve so far, atomically, as Parquet and CSV.
+    pub fn save_curve(&self, job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> Result<(), Error> {
+        let path = self.curve_path(&job.id());
+        write_frame(&path, frame_of(job, points, git_rev).map_err(|e| io_err(&path, e))?)
+    }
+
+    /// The stored curve of a job; empty when none.
+    pub fn load_curve(&self, job: &TrainSpec) -> Result<Vec<CurvePoint>, Error> {
+        let path = self.curve_path(&job.id());
+        match read_frame(&path)? {
+            None => Ok(vec![]),
+            Some(df) => points_from_frame(&df, &job.id()).map_err(|e| io_err(&path, e)),
+        }
+    }
+}
+
+/// Whether a stored curve covers the job's whole run.
+pub fn complete(job: &TrainSpec, points: &[CurvePoint]) -> bool {
+    points.last().is_some_and(|p| p.env_steps >= job.length.env_steps)
+}
+
+fn frame_of(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> PolarsResult<DataFrame> {
+    let n = points.len();
+    let same = |v: String| vec![v; n];
+    let name = |k: &dyn erased::Named| k.serde_name();
+    let opt = |f: fn(&CurvePoint) -> Option<f64>| points.iter().map(f).collect::<Vec<_>>();
+    let cols = vec![
+        Column::new("entry".into(), same(job.entry.clone())),
+        Column::new("job_id".into(), same(job.id())),
+        Column::new("series".into(), same(job.series.clone())),
+        Column::new("column".into(), same(job.column.clone())),
+        Column::new("body".into(), same(name(&job.body))),
+        Column::new("task".into(), same(name(&job.task))),
+        Column::new("seed".into(), vec![job.seed; n]),
+        Column::new("p_plan".into(), vec![job.p_plan; n]),
+        Column::new("bc_weight".into(), vec![job.learner.bc_weight; n]),
+        Column::new("env_steps".into(), points.iter().map(|p| p.env_steps).collect::<Vec<_>>()),
+        Column::new("learner_steps".into(), points.iter().map(|p| p.learner_steps).collect::<Vec<_>>()),
+        Column::new("episodes".into(), points.iter().map(|p| p.episodes).collect::<Vec<_>>()),
+        Column::new("actor_return".into(), opt(|p| p.actor_return)),
+        Column::new("actor_targets".into(), opt(|p| p.actor_targets)),
+        Column::new("proposal_return".into(), points.iter().map(|p| p.proposal_return).collect::<Vec<_>>()),
+        Column::new("proposal_targets".into(), points.iter().map(|p| p.proposal_targets).collect::<Vec<_>>()),
+        Column::new("critic_loss".into(), opt(|p| p.critic_loss)),
+        Column::new("policy_loss".into(), opt(|p| p.policy_loss)),
+        Column::new("bc_loss".into(), opt(|p| p.bc_loss)),
+        Column::new("proposal_bc_loss".into(), opt(|p| p.proposal_bc_loss)),
+        Column::new("kl_mean".into(), opt(|p| p.kl_mean)),
+        Column::new("kl_cov".into(), opt(|p| p.kl_cov)),
+        Column::new("temperature".into(), opt(|p| p.temperature)),
+        Column::new("q_mean".into(), opt(|p| p.q_mean)),
+        Column::new("wall_s".into(), points.iter().map(|p| p.wall_s).collect::<Vec<_>>()),
+        Column::new("git_rev".into(), same(git_rev.to_string())),
+    ];
+    DataFrame::new(n, cols)
+}
+
+/// Kinds written by their serde names.
+mod erased {
+    pub trait Named {
+        fn serde_name(&self) -> String;
+    }
+
+    impl<T: serde::Serialize> Named for T {
+        fn serde_name(&self) -> String {
+            serde_json::to_string(self).expect("a kind serialises").trim_matches('"').to_string()
+        }
+    }
+}
+
+fn points_from_frame(df: &DataFrame, id: &str) -> PolarsResult<Vec<CurvePoint>> {
+    let ids = df.column("job_id")?.str()?;
+    let u = |name: &str| -> PolarsResult<Vec<u64>> {
+        let c = df.column(name)?.u64()?;
+        Ok((0..c.len()).map(|i| c.get(i).unwrap_or(0)).collect())
+    };
+    let f = |name: &str| -> PolarsResult<Vec<Option<f64>>> {
+        let c = df.column(name)?.f64()?;
+        Ok((0..c.len()).map(|i| c.get(i)).collect())
+    };
+    let (env_steps, learner_steps, episodes) = (u("env_steps")?, u("learner_steps")?, u("episodes")?);
+    let (actor_return, actor_targets) = (f("actor_return")?, f("actor_targets")?);
+    let (proposal_return, proposal_targets) = (f("proposal_return")?, f("proposal_targets")?);
+    let (critic_loss, policy_loss, bc_loss, proposal_bc_loss) = (f("critic_loss")?, f("policy_loss")?, f("bc_loss")?, f("proposal_bc_loss")?);
+    let (kl_mean, kl_cov, temperature, q_mean, wall_s) = (f("kl_mean")?, f("kl_cov")?, f("temperature")?, f("q_mean")?, f("wall_s")?);
+    let mut out = Vec::with_capacity(df.height());
+    for i in 0..df.height() {
+        if ids.get(i) != Some(id) {
+            polars_bail!(ComputeError: "row {i} belongs to job {:?}, not {id}", ids.get(i));
+        }
+        out.push(CurvePoint {
+            env_steps: env_steps[i],
+            learner_steps: learner_steps[i],
+            episodes: episodes[i],
+            actor_return: actor_return[i],
+            actor_targets: actor_targets[i],
+            proposal_return: proposal_return[i].unwrap_or(f64::NAN),
+            proposal_targets: proposal_targets[i].unwrap_or(f64::NAN),
+            critic_loss: critic_loss[i],
+            policy_loss: policy_loss[i],
+            bc_loss: bc_loss[i],
+            proposal_bc_loss: proposal_bc_loss[i],
+            kl_mean: kl_mean[i],
+            kl_cov: kl_cov[i],
+            temperature: temperature[i],
+            q_mean: q_mean[i],
+            wall_s: wall_s[i].unwrap_or(0.0),
+        });
+    }
+    Ok(out)
+}

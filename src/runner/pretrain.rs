@@ -1,0 +1,149 @@
+//! `make pretrain`: trains a learning entry's agents (one per column), then
+//! exports each column's task-agnostic proposal (proprioception → Gaussian,
+//! distilled by BC alongside the agent) and policy with a manifest, under
+//! `assets/pretrained/<column>/`, for Table 1's "pre-trained proposal" rows.
+
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::train::{checkpoint_dir, run_training, Seeds};
+use super::{RunOptions, GIT_REV};
+use crate::catalogue::Entry;
+use crate::env::Env;
+use crate::job::TrainSpec;
+use crate::learning::checkpoint;
+use crate::nets::GaussianNet;
+use crate::proposals::network::{Manifest, MANIFEST_FILE, POLICY_FILE, PROPOSAL_FILE};
+use crate::results::{curves, Store};
+use crate::Error;
+
+/// Trains (or resumes) every job of `budget`, then exports, per column, the
+/// seed whose final policy-mean return is highest.
+pub fn pretrain(entry: &Entry, budget: &str, opts: &RunOptions, out: &Path, eval_episodes: usize) -> Result<Vec<Manifest>, Error> {
+    let summary = run_training(entry, budget, opts)?;
+    if let Some((job, e)) = summary.failures.first() {
+        return Err(Error::Job(format!("pre-training {job} failed: {e}")));
+    }
+    let store = Store::new(&opts.results_root, &entry.entry);
+    let jobs = entry.expand_training(budget)?;
+    let mut columns: Vec<&str> = jobs.iter().map(|j| j.column.as_str()).collect();
+    columns.dedup();
+    let mut manifests = vec![];
+    for col in columns {
+        let mut best: Option<(&TrainSpec, f64)> = None;
+        for job in jobs.iter().filter(|j| j.column == col) {
+            let curve = store.load_curve(job)?;
+            if !curves::complete(job, &curve) {
+                return Err(Error::Job(format!("{col}: job {} has no complete curve; rerun `make pretrain`", job.id())));
+            }
+            let last = curve.last().expect("complete").proposal_return;
+            if best.is_none_or(|(_, b)| last > b) {
+                best = Some((job, last));
+            }
+        }
+        let (job, _) = best.expect("a column has jobs");
+        let m = export(job, &store, budget, &out.join(col), eval_episodes)?;
+        eprintln!(
+            "{col}: proposal {:.1} ± {:.1}, policy mean {:.1} ± {:.1} over {} episodes of {} steps -> {}",
+            m.proposal_return[0],
+            m.proposal_return[1],
+            m.policy_mean_return[0],
+            m.policy_mean_return[1],
+            m.eval_episodes,
+            m.eval_episode_length,
+            out.join(col).display()
+        );
+        manifests.push(m);
+    }
+    Ok(manifests)
+}
+
+fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episodes: usize) -> Result<Manifest, Error> {
+    let ckpt = checkpoint_dir(store, job);
+    let (tensors, state) = checkpoint::load::<serde_json::Value>(&ckpt)?
+        .ok_or_else(|| Error::Job(format!("{}: no checkpoint to export", ckpt.display())))?;
+    let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", ckpt.display()));
+    let body = job.body.load()?;
+    let task = job.task.make(body.as_ref())?;
+    let mut env = Env::new(body.clone(), task);
+    let (obs_len, proprio_len, action_len) = (env.layout().len(), body.proprio_layout().len(), body.action_len());
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let proposal = GaussianNet::new(proprio_len, &job.learner.proposal_hidden, action_len, &mut rng).map_err(nn)?;
+    proposal.params.load_from("proposal", &tensors).map_err(nn)?;
+    let policy = GaussianNet::new(obs_len, &job.learner.policy_hidden, action_len, &mut rng).map_err(nn)?;
+    policy.params.load_from("policy", &tensors).map_err(nn)?;
+
+    let seeds = Seeds::of(job);
+    let length = job.length.episode_length;
+    let mut eval = |net: &GaussianNet, sample: bool| -> Result<[f64; 2], Error> {
+        let mut rets = vec![];
+        let mut rng = ChaCha8Rng::seed_from_u64(seeds.learner ^ 0xe7a1);
+        let mut action = vec![0.0; action_len];
+        for k in 0..eval_episodes {
+            let mut obs = env.reset(seeds.eval_episode(1000 + k as u64)).to_vec();
+            let mut ret = 0.0;
+            for _ in 0..length {
+                net.act(&obs, obs_len, &mut rng, !sample, &mut action, None).map_err(nn)?;
+                let step = env.step(&action);
+                ret += step.reward;
+                obs.clear();
+                obs.extend_from_slice(env.obs());
+                if step.terminated {
+                    break;
+                }
+            }
+            rets.push(ret);
+        }
+        Ok(mean_se(&rets))
+    };
+    let proposal_return = eval(&proposal, true)?;
+    let policy_mean_return = eval(&policy, false)?;
+
+    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    let mut prop_map = std::collections::HashMap::new();
+    proposal.params.save_into("proposal", &mut prop_map).map_err(nn)?;
+    candle_core::safetensors::save(&prop_map, dir.join(PROPOSAL_FILE)).map_err(nn)?;
+    let mut pol_map = std::collections::HashMap::new();
+    policy.params.save_into("policy", &mut pol_map).map_err(nn)?;
+    candle_core::safetensors::save(&pol_map, dir.join(POLICY_FILE)).map_err(nn)?;
+    let counter = |k: &str| state.get(k).and_then(|v| v.as_u64()).unwrap_or(0);
+    let manifest = Manifest {
+        entry: job.entry.clone(),
+        budget: budget.to_string(),
+        column: job.column.clone(),
+        series: job.series.clone(),
+        bc_weight: job.learner.bc_weight,
+        seed: job.seed,
+        job_id: job.id(),
+        config_hash: job.config_hash(),
+        git_rev: GIT_REV.to_string(),
+        env_steps: counter("env_steps"),
+        learner_steps: state.pointer("/learner/steps").and_then(|v| v.as_u64()).unwrap_or(0),
+        obs_len,
+        proprio_len,
+        action_len,
+        proposal_hidden: job.learner.proposal_hidden.clone(),
+        policy_hidden: job.learner.policy_hidden.clone(),
+        eval_episodes,
+        eval_episode_length: length,
+        proposal_return,
+        policy_mean_return,
+    };
+    let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises");
+    std::fs::write(dir.join(MANIFEST_FILE), text + "\n").map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    Ok(manifest)
+}
+
+/// Mean and standard error (0 for a single value).
+fn mean_se(xs: &[f64]) -> [f64; 2] {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    if xs.len() < 2 {
+        return [mean, 0.0];
+    }
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    [mean, (var / n).sqrt()]
+}
+

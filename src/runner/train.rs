@@ -1,0 +1,365 @@
+//! A training run of the model-free agent, read top to bottom (CleanRL's
+//! shape): the actor steps the environment with policy samples, replay
+//! cuts its episodes into sequences, and the learner steps whenever the
+//! rate limiter says the actor is ahead. Actor and learner interleave by
+//! the rate ratio in one process, so a seed gives one curve, bit-identical
+//! on any thread count; a checkpoint at an episode boundary makes a killed
+//! run resume onto the same curve.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::{derive_seed, GIT_REV};
+use crate::env::Env;
+use crate::job::{RunLength, TrainSpec};
+use crate::learning::checkpoint;
+use crate::learning::learner::LearnerState;
+use crate::learning::rng_state::RngState;
+use crate::learning::{Dims, Learner, LearnerMetrics, RateLimiter, Replay, SequenceShape, SequenceWriter, Transition};
+use crate::results::{CurvePoint, Store};
+use crate::Error;
+
+/// Sums since the last curve point.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct Accumulator {
+    episodes: u64,
+    ret: f64,
+    targets: f64,
+    steps: u64,
+    metrics: Vec<f64>,
+}
+
+impl Accumulator {
+    fn add_metrics(&mut self, m: &LearnerMetrics) {
+        let v = metric_values(m);
+        self.metrics.resize(v.len(), 0.0);
+        self.metrics.iter_mut().zip(v).for_each(|(a, b)| *a += b);
+        self.steps += 1;
+    }
+
+    fn mean_metrics(&self) -> Option<LearnerMetrics> {
+        if self.steps == 0 {
+            return None;
+        }
+        let v: Vec<f64> = self.metrics.iter().map(|x| x / self.steps as f64).collect();
+        Some(LearnerMetrics {
+            critic_loss: v[0],
+            policy_loss: v[1],
+            bc_loss: v[2],
+            proposal_bc_loss: v[3],
+            kl_mean: v[4],
+            kl_cov: v[5],
+            temperature: v[6],
+            alpha_mean: v[7],
+            alpha_cov: v[8],
+            q_mean: v[9],
+        })
+    }
+}
+
+fn metric_values(m: &LearnerMetrics) -> Vec<f64> {
+    vec![m.critic_loss, m.policy_loss, m.bc_loss, m.proposal_bc_loss, m.kl_mean, m.kl_cov, m.temperature, m.alpha_mean, m.alpha_cov, m.q_mean]
+}
+
+/// Everything of a run that is not a tensor, as a checkpoint keeps it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct RunState {
+    env_steps: u64,
+    episodes: u64,
+    next_eval: u64,
+    next_checkpoint: u64,
+    wall_s: f64,
+    limiter: RateLimiter,
+    learner: LearnerState,
+    actor_rng: RngState,
+    replay_rng: RngState,
+    acc: Accumulator,
+    curve: Vec<CurvePoint>,
+    replay_kept: bool,
+}
+
+/// A finished run, or (with `stop_after`) one cut short as by a kill.
+pub struct Outcome {
+    pub curve: Vec<CurvePoint>,
+    pub learner: Learner,
+    /// Whether the run reached its full length.
+    pub complete: bool,
+}
+
+/// The seeds of a run, derived from its configuration hash.
+pub struct Seeds {
+    pub learner: u64,
+    pub actor: u64,
+    pub replay: u64,
+    /// Episode `k`'s initial state and goals: `episode(k)`.
+    pub episode_base: u64,
+}
+
+impl Seeds {
+    pub fn of(job: &TrainSpec) -> Self {
+        Self::from(derive_seed(&[&job.config_hash()]))
+    }
+
+    pub fn from(base: u64) -> Self {
+        let mix = |k: u64| base.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(k.wrapping_mul(0xbf58_476d_1ce4_e5b9));
+        Self { learner: mix(1), actor: mix(2), replay: mix(3), episode_base: mix(4) }
+    }
+
+    fn episode(&self, k: u64) -> u64 {
+        self.episode_base ^ k.wrapping_mul(0x94d0_49bb_1331_11eb)
+    }
+
+    /// Evaluation episodes: their own seeds, the same at every point of the curve.
+    pub fn eval_episode(&self, k: u64) -> u64 {
+        self.episode(u64::MAX - k)
+    }
+}
+
+/// Where a training job keeps its checkpoint: `<entry>/checkpoints/<id>`.
+pub fn checkpoint_dir(store: &Store, job: &TrainSpec) -> PathBuf {
+    store.dir().join("checkpoints").join(job.id())
+}
+
+/// Runs (or resumes from its checkpoint) a training job, writing its curve to
+/// `store` at every checkpoint. `stop_after` ends it after that many episodes
+/// of this call without saving, as a kill would (tests of resume).
+pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<Outcome, Error> {
+    let started = Instant::now();
+    let nn = |e: candle_core::Error| Error::Job(format!("learner: {e}"));
+    let (config, length, seeds) = (&job.learner, &job.length, &Seeds::of(job));
+    let checkpoint_dir = &checkpoint_dir(store, job);
+    let body = job.body.load()?;
+    let task = job.task.make(body.as_ref())?;
+    let mut env = Env::new(body.clone(), task);
+    let dims = Dims { obs: env.layout().len(), proprio: body.proprio_layout().len(), actions: body.action_len() };
+    let shape = SequenceShape { steps: config.sequence, obs: dims.obs, actions: dims.actions };
+    let mut learner = Learner::new(config.clone(), dims, seeds.learner).map_err(nn)?;
+    let mut replay = Replay::new(shape, config.replay_capacity);
+    let mut state = RunState {
+        env_steps: 0,
+        episodes: 0,
+        next_eval: 0,
+        next_checkpoint: length.checkpoint_every,
+        wall_s: 0.0,
+        limiter: RateLimiter::new(1.0 / config.actor_steps_per_learner_step, config.min_replay_steps, config.rate_error_buffer),
+        learner: learner.state(),
+        actor_rng: RngState::of(&ChaCha8Rng::seed_from_u64(seeds.actor)),
+        replay_rng: RngState::of(&ChaCha8Rng::seed_from_u64(seeds.replay)),
+        acc: Accumulator::default(),
+        curve: vec![],
+        replay_kept: length.checkpoint_replay,
+    };
+    if let Some((tensors, saved)) = checkpoint::load::<RunState>(checkpoint_dir)? {
+        learner.load_from(&tensors).map_err(nn)?;
+        if saved.replay_kept {
+            replay.load_from(&tensors).map_err(nn)?;
+        }
+        learner.restore_state(&saved.learner);
+        state = saved;
+    }
+    let (mut actor_rng, mut replay_rng) = (state.actor_rng.restore(), state.replay_rng.restore());
+    let mut obs = vec![];
+    let mut action = vec![0.0; dims.actions];
+    let mut log_prob = [0.0];
+    let mut episodes_now = 0;
+
+    while state.env_steps < length.env_steps {
+        if state.env_steps >= state.next_eval {
+            let point = measure(&mut env, &learner, &mut state, length, seeds, started).map_err(nn)?;
+            state.curve.push(point);
+            state.next_eval += length.eval_every;
+        }
+
+        // One actor episode; the learner steps whenever the actor is ahead.
+        obs.clear();
+        obs.extend_from_slice(env.reset(seeds.episode(state.episodes)));
+        let mut writer = SequenceWriter::new(shape);
+        let mut ret = 0.0;
+        for _ in 0..length.episode_length {
+            while !state.limiter.can_insert() {
+                let batch = replay.sample(config.batch, &mut replay_rng);
+                let m = learner.step(&batch).map_err(nn)?;
+                state.acc.add_metrics(&m);
+                state.limiter.sample();
+            }
+            learner.policy.act(&obs, dims.obs, &mut actor_rng, false, &mut action, Some(&mut log_prob)).map_err(nn)?;
+            let step = env.step(&action);
+            if !step.reward.is_finite() || !env.obs().iter().all(|v| v.is_finite()) {
+                return Err(Error::Job(format!("simulation diverged at env step {}", state.env_steps)));
+            }
+            let tr = Transition { obs: &obs, action: &action, behaviour_log_prob: log_prob[0], reward: step.reward, terminal: step.terminated, next_obs: env.obs() };
+            if let Some(seq) = writer.push(&tr) {
+                replay.insert(&seq);
+            }
+            state.limiter.insert();
+            state.env_steps += 1;
+            ret += step.reward;
+            obs.clear();
+            obs.extend_from_slice(env.obs());
+            if step.terminated {
+                break;
+            }
+        }
+        if let Some(seq) = writer.finish() {
+            replay.insert(&seq);
+        }
+        state.episodes += 1;
+        state.acc.episodes += 1;
+        state.acc.ret += ret;
+        state.acc.targets += env.achieved() as f64;
+        episodes_now += 1;
+
+        let last = state.env_steps >= length.env_steps;
+        if state.env_steps >= state.next_checkpoint || last {
+            while state.next_checkpoint <= state.env_steps {
+                state.next_checkpoint += length.checkpoint_every;
+            }
+            save(checkpoint_dir, &state, &learner, &replay, &actor_rng, &replay_rng, started)?;
+            store.save_curve(job, &state.curve, GIT_REV)?;
+        }
+        // A kill: whatever came after the last checkpoint is lost.
+        if stop_after == Some(episodes_now) && !last {
+            return Ok(Outcome { curve: state.curve, learner, complete: false });
+        }
+    }
+    // The final point: after the last episode.
+    if state.curve.last().map(|p| p.env_steps) != Some(state.env_steps) {
+        let point = measure(&mut env, &learner, &mut state, length, seeds, started).map_err(nn)?;
+        state.curve.push(point);
+        save(checkpoint_dir, &state, &learner, &replay, &actor_rng, &replay_rng, started)?;
+        store.save_curve(job, &state.curve, GIT_REV)?;
+    }
+    Ok(Outcome { curve: state.curve, learner, complete: true })
+}
+
+fn save(
+    dir: &std::path::Path,
+    state: &RunState,
+    learner: &Learner,
+    replay: &Replay,
+    actor_rng: &ChaCha8Rng,
+    replay_rng: &ChaCha8Rng,
+    started: Instant,
+) -> Result<(), Error> {
+    let nn = |e: candle_core::Error| Error::Job(format!("checkpoint: {e}"));
+    let mut tensors = std::collections::HashMap::new();
+    learner.save_into(&mut tensors).map_err(nn)?;
+    if state.replay_kept {
+        replay.save_into(&mut tensors).map_err(nn)?;
+    }
+    let mut saved = state.clone();
+    saved.learner = learner.state();
+    saved.actor_rng = RngState::of(actor_rng);
+    saved.replay_rng = RngState::of(replay_rng);
+    saved.wall_s = state.wall_s + started.elapsed().as_secs_f64();
+    checkpoint::save(dir, &tensors, &saved)
+}
+
+/// The curve point now: the actor's and learner's means since the last
+/// point, and an evaluation of the policy's mean action.
+fn measure(env: &mut Env, learner: &Learner, state: &mut RunState, length: &RunLength, seeds: &Seeds, started: Instant) -> candle_core::Result<CurvePoint> {
+    let (ret, targets) = evaluate(env, learner, length, seeds)?;
+    let acc = std::mem::take(&mut state.acc);
+    let n = acc.episodes.max(1) as f64;
+    let m = acc.mean_metrics();
+    Ok(CurvePoint {
+        env_steps: state.env_steps,
+        learner_steps: learner.steps(),
+        episodes: state.episodes,
+        actor_return: (acc.episodes > 0).then(|| acc.ret / n),
+        actor_targets: (acc.episodes > 0).then(|| acc.targets / n),
+        proposal_return: ret,
+        proposal_targets: targets,
+        critic_loss: m.map(|m| m.critic_loss),
+        policy_loss: m.map(|m| m.policy_loss),
+        bc_loss: m.map(|m| m.bc_loss),
+        proposal_bc_loss: m.map(|m| m.proposal_bc_loss),
+        kl_mean: m.map(|m| m.kl_mean),
+        kl_cov: m.map(|m| m.kl_cov),
+        temperature: m.map(|m| m.temperature),
+        q_mean: m.map(|m| m.q_mean),
+        wall_s: state.wall_s + started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Mean return and targets of the policy's mean action over the evaluation episodes.
+fn evaluate(env: &mut Env, learner: &Learner, length: &RunLength, seeds: &Seeds) -> candle_core::Result<(f64, f64)> {
+    let dims = learner.dims;
+    let mut action = vec![0.0; dims.actions];
+    let mut unused = ChaCha8Rng::seed_from_u64(0);
+    let (mut total, mut targets) = (0.0, 0.0);
+    for k in 0..length.eval_episodes {
+        let mut obs = env.reset(seeds.eval_episode(k as u64)).to_vec();
+        for _ in 0..length.episode_length {
+            learner.policy.act(&obs, dims.obs, &mut unused, true, &mut action, None)?;
+            let step = env.step(&action);
+            total += step.reward;
+            obs.clear();
+            obs.extend_from_slice(env.obs());
+            if step.terminated {
+                break;
+            }
+        }
+        targets += env.achieved() as f64;
+    }
+    let n = length.eval_episodes.max(1) as f64;
+    Ok((total / n, targets / n))
+}
+
+
+/// What a training run of an entry did.
+#[derive(Debug, Default)]
+pub struct TrainSummary {
+    pub jobs: usize,
+    /// Jobs whose curve was already complete.
+    pub skipped: usize,
+    pub failures: Vec<(String, String)>,
+}
+
+/// Runs every unfinished training job of `budget`, two at a time on two
+/// cores (each job is one thread: actor and learner interleaved).
+pub fn run_training(entry: &crate::catalogue::Entry, budget: &str, opts: &super::RunOptions) -> Result<TrainSummary, Error> {
+    use rayon::prelude::*;
+    let jobs = entry.expand_training(budget)?;
+    let store = Store::new(&opts.results_root, &entry.entry);
+    let outcomes: Vec<Result<bool, (String, String)>> = jobs
+        .par_iter()
+        .map(|job| {
+            let label = format!("{} / {} / β {} / seed {} [{}]", job.series, job.column, job.learner.bc_weight, job.seed, job.id());
+            let started = Instant::now();
+            let done = store.load_curve(job).map(|c| crate::results::curves::complete(job, &c)).unwrap_or(false);
+            let outcome = if done {
+                Ok(false)
+            } else {
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| train(job, &store, None)))
+                    .unwrap_or_else(|_| Err(Error::Job("the training run panicked".into())))
+                    .map(|_| true)
+            };
+            if opts.progress {
+                let what = match &outcome {
+                    Ok(false) => "already complete".to_string(),
+                    Ok(true) => {
+                        let curve = store.load_curve(job).unwrap_or_default();
+                        let last = curve.last().cloned().unwrap_or_default();
+                        format!("policy-mean return {:.1} after {} env steps", last.proposal_return, last.env_steps)
+                    }
+                    Err(e) => format!("FAILED: {e}"),
+                };
+                eprintln!("{}: {label}: {what}, {:.0} s", entry.entry, started.elapsed().as_secs_f64());
+            }
+            outcome.map_err(|e| (label, e.to_string()))
+        })
+        .collect();
+    let mut summary = TrainSummary { jobs: jobs.len(), ..Default::default() };
+    for o in outcomes {
+        match o {
+            Ok(ran) => summary.skipped += usize::from(!ran),
+            Err(f) => summary.failures.push(f),
+        }
+    }
+    Ok(summary)
+}

@@ -1,0 +1,84 @@
+//! Training runs: a killed run resumes onto the same curve, and the curve
+//! does not depend on the number of threads.
+
+mod common;
+
+use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::job::TrainSpec;
+use mbrl_amortize::results::{curves, CurvePoint, Store};
+use mbrl_amortize::runner::train::train;
+
+const ENTRY: &str = r#"
+entry: tiny_learning
+title: A tiny training run
+kind: learning
+needs: [learning]
+columns:
+  - {id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}
+learning:
+  x: env_steps
+  metrics: [actor_return, proposal_return]
+  seeds: 1
+  series:
+    - {id: mpo_bc, label: MPO+BC, settings: {beta: 0.1}}
+  budgets:
+    tiny:
+      description: 600 steps, checkpoints every 200.
+      seeds: 1
+      env_steps: 600
+      episode_length: 100
+      eval_every: 200
+      eval_episodes: 1
+      checkpoint_every: 200
+      learner:
+        policy_hidden: [32, 32]
+        critic_hidden: [32, 32]
+        proposal_hidden: [32]
+        batch: 8
+        action_samples: 4
+        min_replay_steps: 100
+        replay_capacity: 1000
+"#;
+
+fn job() -> TrainSpec {
+    let entry = Entry::parse(ENTRY, std::path::Path::new("tiny.yaml")).unwrap();
+    let mut jobs = entry.expand_training("tiny").unwrap();
+    assert_eq!(jobs.len(), 1);
+    jobs.remove(0)
+}
+
+fn without_wall(curve: &[CurvePoint]) -> Vec<CurvePoint> {
+    curve.iter().cloned().map(|p| CurvePoint { wall_s: 0.0, ..p }).collect()
+}
+
+#[test]
+fn a_killed_training_run_resumes_onto_the_same_curve() {
+    let job = job();
+    let dir = common::tempdir().unwrap();
+    let whole_store = Store::new(&dir.path().join("whole"), &job.entry);
+    let whole = train(&job, &whole_store, None).unwrap();
+    assert!(whole.complete);
+    assert_eq!(whole.curve.len(), 4, "points at 0, 200, 400, 600 steps");
+    assert!(whole.learner.steps() > 0);
+    assert_eq!(without_wall(&whole_store.load_curve(&job).unwrap()), without_wall(&whole.curve), "the stored curve is the run's");
+    // Killed after 3 episodes: the checkpoint at 200 steps survives, the third episode is lost.
+    let cut_store = Store::new(&dir.path().join("cut"), &job.entry);
+    let first = train(&job, &cut_store, Some(3)).unwrap();
+    assert!(!first.complete);
+    assert!(!curves::complete(&job, &cut_store.load_curve(&job).unwrap()));
+    let resumed = train(&job, &cut_store, None).unwrap();
+    assert!(resumed.complete);
+    assert_eq!(without_wall(&resumed.curve), without_wall(&whole.curve));
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_curve() {
+    let job = job();
+    let dir = common::tempdir().unwrap();
+    let run = |threads: usize| {
+        let store = Store::new(&dir.path().join(format!("t{threads}")), &job.entry);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| train(&job, &store, None).unwrap().curve)
+    };
+    assert_eq!(without_wall(&run(1)), without_wall(&run(2)));
+}
