@@ -34,10 +34,10 @@ learning:
       description: >-
         What the committed assets/pretrained/ came from: one seed per column,
         250-step episodes, small networks; the Ant walking columns get the most
-        steps (about 40 minutes each on one core), the others about 20 minutes.
+        steps (about 35 minutes each on one core), the others about 17 minutes.
       seeds: 1
-      env_steps: 300000
-      env_steps_per_column: {ant_walk_forward: 600000, ant_walk_backward: 600000}
+      env_steps: 250000
+      env_steps_per_column: {ant_walk_forward: 500000, ant_walk_backward: 500000}
       episode_length: 250
       eval_every: 20000
       eval_episodes: 2
