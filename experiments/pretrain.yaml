@@ -34,10 +34,11 @@ learning:
       description: >-
         What the committed assets/pretrained/ came from: one seed per column,
         250-step episodes, small networks; the Ant walking columns get the most
-        steps (about 35 minutes each on one core), the others about 17 minutes.
+        steps (about 25 minutes each on one of 2 busy cores), the others about
+        12 minutes.
       seeds: 1
-      env_steps: 250000
-      env_steps_per_column: {ant_walk_forward: 500000, ant_walk_backward: 500000}
+      env_steps: 120000
+      env_steps_per_column: {ant_walk_forward: 250000, ant_walk_backward: 250000}
       episode_length: 250
       eval_every: 20000
       eval_episodes: 2
