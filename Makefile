@@ -20,14 +20,16 @@ BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
 CARGO ?= cargo
 
-.PHONY: all setup assets build test table1 $(FIGURES) list claims bench poses clean-results help
+.PHONY: all setup assets build test learning-test table1 pretrain $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
 help:
 	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
 	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md, check its claims"
-	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner speed"
+	@echo "make fig2 | fig13 [BUDGET=…]      train the MPO and MPO+BC series, render the learning curves"
+	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents, export assets/pretrained/<column>/"
+	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION) and the Ant model"
 
@@ -68,6 +70,16 @@ build: assets
 
 test: assets
 	$(CARGO) test --release --no-fail-fast
+
+# A short Ant walking MPO run must improve its return (minutes: CI, not `make test`).
+learning-test: assets
+	$(CARGO) test --release --test training -- --ignored
+
+# Near-optimal agents and pre-trained proposals for Table 1 (resumes; see
+# experiments/pretrain.yaml). The committed assets/pretrained/ came from it.
+PRETRAIN_BUDGET ?= pretrain
+pretrain: build
+	nice $(BIN) pretrain experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET) --out assets/pretrained
 
 # Run, tabulate, check. A rerun resumes: finished jobs are kept.
 table1: build

@@ -39,6 +39,13 @@ pub enum Error {
     Results(String),
 }
 
+/// The catalogue folder: `$MBRL_EXPERIMENTS_DIR`, else the crate's `experiments/`.
+pub fn experiments_dir() -> PathBuf {
+    std::env::var_os("MBRL_EXPERIMENTS_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments"))
+}
+
 /// Folder of model assets: `$MBRL_ASSET_DIR`, else the crate's `assets/`.
 pub fn asset_dir() -> PathBuf {
     std::env::var_os("MBRL_ASSET_DIR")

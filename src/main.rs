@@ -88,7 +88,8 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Measure planner speed: raw mj_step, SMC and CEM throughput, actions per second.
+    /// Measure speed: raw mj_step, SMC and CEM throughput, actions per second;
+    /// learner steps per second and a training run's env steps per second.
     Bench {
         /// CSV output.
         #[arg(long, default_value = "results/bench.csv")]
@@ -200,6 +201,12 @@ fn real_main() -> Result<ExitCode> {
             println!("{md}");
             eprintln!("wrote {}", dir.join(format!("{}.md", entry.entry)).display());
         }
+        Command::Figure { catalogue, budget, out } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
+            let entry = Entry::load(&catalogue)?;
+            let md = report::render_learning_curves(&entry, &budget, &Store::new(&cli.results, &entry.entry), &out)?;
+            println!("{md}");
+            eprintln!("wrote {}/{}.png, .svg and .md", out.display(), entry.entry);
+        }
         Command::Figure { catalogue, budget, out } => {
             let entry = Entry::load(&catalogue)?;
             ensure_runnable(&entry)?;
@@ -270,6 +277,11 @@ fn real_main() -> Result<ExitCode> {
             std::fs::write(&out, mbrl_amortize::bench::csv(&rows))?;
             println!("{}", mbrl_amortize::bench::markdown(&rows));
             eprintln!("wrote {}", out.display());
+            let learner = mbrl_amortize::bench::learner::run(quick)?;
+            let learner_out = out.with_file_name("bench_learner.csv");
+            std::fs::write(&learner_out, mbrl_amortize::bench::learner::csv(&learner))?;
+            println!("{}", mbrl_amortize::bench::learner::markdown(&learner));
+            eprintln!("wrote {}", learner_out.display());
         }
         Command::Jobs { catalogue, budget } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
             let entry = Entry::load(&catalogue)?;

@@ -19,14 +19,16 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     assert_eq!(entry.columns.len(), 6);
     assert_eq!(entry.rows.len(), 10);
     let small = entry.expand("small").unwrap();
-    // The three Gaussian-proposal rows on all six columns, one setting each,
-    // but CEM on the two Ant walking columns: 2 E x 2 I x 2 σ_init.
-    assert_eq!(small.len(), 4 * 3 + 2 * (1 + 1 + 8));
+    // The three Gaussian-proposal rows and the three pre-trained-proposal rows
+    // on all six columns, one setting each, but CEM on the two Ant walking
+    // columns: 2 E x 2 I x 2 σ_init.
+    assert_eq!(small.len(), 2 * (4 * 3 + 2 * (1 + 1 + 8)));
     let gttp_smc = small.iter().find(|j| j.column == "ant_gttp" && j.row == "gt_smc_gaussian").unwrap();
     assert_eq!(gttp_smc.params.temperature, Some(0.01), "GTTP uses the paper's τ = 0.01");
     let paper = entry.expand("paper").unwrap();
-    // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72.
-    assert_eq!(paper.len(), 6 * (3 + 9 + 72));
+    // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72;
+    // the pre-trained proposal has no σ to sweep: 1, 3τ, 2E x 3I x 4σ_init.
+    assert_eq!(paper.len(), 6 * (3 + 9 + 72) + 6 * (1 + 3 + 24));
     assert!(paper.iter().all(|j| j.params.horizon.is_none_or(|h| h == 30)));
 }
 
@@ -72,12 +74,14 @@ fn a_claim_naming_a_missing_row_is_refused() {
 fn the_catalogue_declares_every_table_and_figure_and_every_claim() {
     let entries = Entry::load_dir(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"))).unwrap();
     let ids: Vec<&str> = entries.iter().map(|e| e.entry.as_str()).collect();
-    let mut want = vec!["table1".to_string(), "fig2".into(), "fig3".into()];
+    let mut want = vec!["table1".to_string(), "pretrain".into(), "fig2".into(), "fig3".into()];
     want.extend((7..=20).map(|n| format!("fig{n}")));
     assert_eq!(ids, want.iter().map(String::as_str).collect::<Vec<_>>(), "entries, in order");
     for e in &entries {
         match e.status() {
-            Status::Runnable { .. } => assert!(["table1", "fig7", "fig8", "fig9"].contains(&e.entry.as_str()), "{}", e.entry),
+            Status::Runnable { .. } => {
+                assert!(["table1", "pretrain", "fig2", "fig7", "fig8", "fig9", "fig13"].contains(&e.entry.as_str()), "{}", e.entry)
+            }
             Status::Needs(needs) => assert!(!needs.is_empty() && e.expand("paper").is_err(), "{}", e.entry),
         }
     }
@@ -90,9 +94,10 @@ fn the_catalogue_declares_every_table_and_figure_and_every_claim() {
 #[test]
 fn a_learning_entry_must_say_what_it_needs() {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/fig2.yaml")).unwrap();
-    let e = error_of(&text.replace("needs: [learning, learned_model]", "needs: []"));
+    assert!(text.contains("needs: [learning]"));
+    let e = error_of(&text.replace("needs: [learning]", "needs: []"));
     assert!(e.contains("needs") && e.contains("learning"), "{e}");
-    let e = error_of(&text.replace("needs: [learning, learned_model]", "needs: [learnig]"));
+    let e = error_of(&text.replace("needs: [learning]", "needs: [learnig]"));
     assert!(e.contains("needs") && e.contains("learnig"), "{e}");
 }
 

@@ -18,7 +18,7 @@ columns:
   - {id: fwd, label: Ant fwd, body: ant, task: walk_forward, near_optimal: 2000}
 rows:
   - {id: smc, label: SMC, model: ground_truth, planner: smc, proposal: gaussian}
-  - {id: smc_pt, model: ground_truth, planner: smc, proposal: pretrained}
+  - {id: smc_pt, model: pretrained, planner: smc, proposal: pretrained}
   - {id: gaussian, model: none, planner: none, proposal: gaussian}
 sweep: {horizon: [10], samples: [10, 100, 1000], proposal_std: [1.0], temperature: [0.1]}
 budgets:
@@ -93,7 +93,7 @@ fn figure_renders_png_svg_and_numbers() {
     }
     let svg = std::fs::read_to_string(dir.path().join("figtest.svg")).unwrap();
     assert!(svg.contains("best agent") && svg.contains("no planning"), "legend entries missing");
-    assert!(md.contains("not yet available") && md.contains("pre-trained proposal"), "{md}");
+    assert!(md.contains("not yet available") && md.contains("pre-trained model"), "{md}");
     // One line per (row, x) of the planner row, plus the baseline.
     assert_eq!(md.lines().filter(|l| l.starts_with("| fwd | smc |")).count(), 3, "{md}");
 }

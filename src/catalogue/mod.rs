@@ -616,7 +616,12 @@ impl Entry {
                 if !Self::row_needs(row).is_empty() {
                     continue;
                 }
-                for params in sweep.settings(row.planner) {
+                // A network proposal has no std to sweep.
+                let row_sweep = match row.proposal {
+                    ProposalKind::Pretrained => Sweep { proposal_std: Some(vec![1.0]), ..sweep.clone() },
+                    ProposalKind::Gaussian => sweep.clone(),
+                };
+                for params in row_sweep.settings(row.planner) {
                     jobs.push(JobSpec {
                         version: RESULTS_VERSION,
                         entry: self.entry.clone(),

@@ -204,6 +204,15 @@ fn claim_needs(entry: &Entry, claim: &Claim) -> Vec<String> {
         .filter_map(|id| entry.row(id))
         .flat_map(Entry::row_needs)
         .chain(claim.columns.iter().filter_map(|id| entry.column(id)).flat_map(Entry::column_needs))
+        // A learning entry's claims name its series, which may need more than the entry does.
+        .chain(
+            entry
+                .learning
+                .iter()
+                .flat_map(|l| &l.series)
+                .filter(|s| claim.rows_and_baseline().any(|id| id == s.id))
+                .filter_map(|s| s.needs().map(|n| format!("{}: {n}", s.id))),
+        )
         .collect();
     needs.sort();
     needs.dedup();
@@ -283,6 +292,10 @@ fn check_each(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<Cla
             };
             let (verdict, evidence) = match &claim.budgets {
                 _ if !needs.is_empty() => (Verdict::NotRunnable(format!("needs {}", needs.join(", "))), vec![]),
+                // Its numbers are learning curves, which the checks (over episode tables) do not read.
+                _ if entry.kind == crate::catalogue::EntryKind::Learning => {
+                    (Verdict::NotRunnable("checks of learning-curve claims are not built (see `mbrl figure` for the curves)".into()), vec![])
+                }
                 Some(at) if !at.iter().any(|b| b == budget) => {
                     (Verdict::NotRunnable(format!("meaningful at budget {} only", at.join(", "))), vec![])
                 }

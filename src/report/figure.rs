@@ -24,7 +24,7 @@ pub fn font_path() -> PathBuf {
 
 static FONT: OnceLock<Result<(), String>> = OnceLock::new();
 
-fn register_font() -> Result<(), Error> {
+pub(crate) fn register_font() -> Result<(), Error> {
     FONT.get_or_init(|| {
         let path = font_path();
         let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e} (run `make assets`)", path.display()))?;
@@ -53,7 +53,7 @@ struct Panel {
     unavailable: Vec<String>,
 }
 
-const COLORS: [RGBColor; 6] = [
+pub(crate) const COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),

@@ -2,10 +2,12 @@
 //! SVG) and claim checks. The report knows results, not planners.
 
 pub mod claims;
+pub mod curves;
 pub mod figure;
 pub mod table;
 
 pub use claims::{check_claims, claims_markdown, claims_summary, ClaimResult, Verdict};
+pub use curves::render_learning_curves;
 pub use figure::render_figure;
 pub use table::{latex_table, markdown_table};
 

@@ -1,0 +1,485 @@
+//! Learning-curve figures (Figs. 2 and 13 style) of a learning entry: one
+//! panel per column and metric, one line per series (and β) with its mean
+//! ± 1 s.e. over seeds against environment steps. Solid: the actor (planner
+//! and policy, as the series acts); dashed: the policy's mean action alone.
+//! Written as PNG and SVG, with the numbers beside them as Markdown.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::figure::{register_font, COLORS};
+use super::mean_se;
+use crate::catalogue::{Entry, LearningSpec};
+use crate::job::{TaskKind, TrainSpec};
+use crate::results::curves::{self, CurvePoint};
+use crate::results::Store;
+use crate::Error;
+
+/// A training job of the budget with its stored curve (empty when not run).
+struct StoredCurve {
+    job: TrainSpec,
+    points: Vec<CurvePoint>,
+}
+
+/// One line of the figure: a series at one BC weight, the same colour in every panel.
+#[derive(Clone)]
+struct Line {
+    series: String,
+    bc_weight: f64,
+    label: String,
+    color: RGBColor,
+}
+
+/// One metric at one env step, over the seeds that have it.
+#[derive(Clone, Copy)]
+struct Stat {
+    mean: f64,
+    se: Option<f64>,
+    seeds: usize,
+}
+
+/// The complete curves of one (line, column), reduced to mean ± s.e. per
+/// metric at the env steps they all share.
+struct Aggregate {
+    line: usize,
+    column: String,
+    seeds: usize,
+    steps: Vec<u64>,
+    /// Per metric of `learning.metrics`, one entry per step (none: no seed has it).
+    stats: BTreeMap<String, Vec<Option<Stat>>>,
+}
+
+/// How a metric is drawn: the actor solid, the policy's mean action alone dashed.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Stroke {
+    Solid,
+    Dashed,
+}
+
+/// Metrics drawn together in one panel (the actor and proposal returns), with its axis label.
+fn panel_group(metric: &str) -> (&'static str, &'static str) {
+    match metric {
+        "actor_return" | "proposal_return" => ("return", "episode return"),
+        "targets_reached" | "actor_targets" | "proposal_targets" => ("targets", "targets reached per episode"),
+        "critic_loss" => ("critic_loss", "critic loss"),
+        "kl_mean" => ("kl_mean", "KL of the mean"),
+        "kl_cov" => ("kl_cov", "KL of the covariance"),
+        "temperature" => ("temperature", "MPO temperature"),
+        _ => ("other", "value"),
+    }
+}
+
+/// The actor's own measurements (planner and policy as the series acts).
+const ACTOR_METRICS: [&str; 3] = ["actor_return", "actor_targets", "targets_reached"];
+
+fn stroke_of(metric: &str) -> Stroke {
+    if metric.starts_with("proposal_") {
+        Stroke::Dashed
+    } else {
+        Stroke::Solid
+    }
+}
+
+/// Targets exist on go-to-target-pose only; elsewhere they are a constant 0, not data.
+fn applies_to(metric: &str, task: TaskKind) -> bool {
+    panel_group(metric).0 != "targets" || task == TaskKind::Gttp
+}
+
+/// The lines of the budget's jobs, in catalogue order of the series then by
+/// β; β is named when the series runs at several or at one other than 0.
+fn lines_of(spec: &LearningSpec, jobs: &[TrainSpec]) -> Vec<Line> {
+    let mut lines: Vec<Line> = vec![];
+    for series in &spec.series {
+        let mut betas: Vec<f64> = jobs.iter().filter(|j| j.series == series.id).map(|j| j.learner.bc_weight).collect();
+        betas.sort_by(f64::total_cmp);
+        betas.dedup();
+        let named = betas.len() > 1 || betas.iter().any(|b| *b != 0.0);
+        for bc_weight in betas {
+            let label = if named { format!("{} (β = {bc_weight})", series.label) } else { series.label.clone() };
+            let color = COLORS[lines.len() % COLORS.len()];
+            lines.push(Line { series: series.id.clone(), bc_weight, label, color });
+        }
+    }
+    lines
+}
+
+fn line_of(lines: &[Line], job: &TrainSpec) -> usize {
+    lines.iter().position(|l| l.series == job.series && l.bc_weight == job.learner.bc_weight).expect("every job has a line")
+}
+
+/// Mean ± s.e. over the complete curves of every (line, column).
+fn aggregates(spec: &LearningSpec, lines: &[Line], runs: &[StoredCurve]) -> Vec<Aggregate> {
+    let mut groups: BTreeMap<(usize, &str), Vec<&StoredCurve>> = BTreeMap::new();
+    for run in runs.iter().filter(|r| curves::complete(&r.job, &r.points)) {
+        groups.entry((line_of(lines, &run.job), run.job.column.as_str())).or_default().push(run);
+    }
+    groups
+        .into_iter()
+        .map(|((line, column), group)| {
+            // Seeds are averaged where every one of them was measured.
+            let mut steps: Vec<u64> = group[0].points.iter().map(|p| p.env_steps).collect();
+            steps.retain(|s| group.iter().all(|r| r.points.iter().any(|p| p.env_steps == *s)));
+            steps.dedup();
+            let stats = spec
+                .metrics
+                .iter()
+                .map(|m| {
+                    let per_step = steps
+                        .iter()
+                        .map(|s| {
+                            let values: Vec<f64> = group
+                                .iter()
+                                .filter_map(|r| r.points.iter().find(|p| p.env_steps == *s))
+                                .filter_map(|p| curves::metric(p, m))
+                                .filter(|v| v.is_finite())
+                                .collect();
+                            (!values.is_empty()).then(|| {
+                                let (mean, se) = mean_se(&values);
+                                Stat { mean, se, seeds: values.len() }
+                            })
+                        })
+                        .collect();
+                    (m.clone(), per_step)
+                })
+                .collect();
+            Aggregate { line, column: column.to_string(), seeds: group.len(), steps, stats }
+        })
+        .collect()
+}
+
+/// One drawn line: (env steps, mean, s.e.) points.
+struct DrawnLine {
+    color: RGBColor,
+    stroke: Stroke,
+    points: Vec<(f64, f64, f64)>,
+}
+
+struct Panel {
+    title: String,
+    y_label: String,
+    lines: Vec<DrawnLine>,
+    /// The paper's reference level, with its label.
+    reference: Option<(String, f64)>,
+}
+
+/// Panels by (metric group, column): rows are metric groups, columns the
+/// entry's columns; a group without data in a column leaves its cell empty,
+/// and a group without data anywhere has no row.
+fn panels(entry: &Entry, spec: &LearningSpec, columns: &[&str], lines: &[Line], aggs: &[Aggregate]) -> Vec<Vec<Option<Panel>>> {
+    let mut groups: Vec<(&str, &str, Vec<&str>)> = vec![];
+    for m in &spec.metrics {
+        let (key, y_label) = panel_group(m);
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => g.2.push(m),
+            None => groups.push((key, y_label, vec![m])),
+        }
+    }
+    let mut rows = vec![];
+    for (key, y_label, metrics) in groups {
+        let row: Vec<Option<Panel>> = columns
+            .iter()
+            .map(|&col| {
+                let column = entry.column(col)?;
+                let mut drawn = vec![];
+                for agg in aggs.iter().filter(|a| a.column == col) {
+                    for m in metrics.iter().filter(|m| applies_to(m, column.task)) {
+                        let points: Vec<(f64, f64, f64)> = agg
+                            .steps
+                            .iter()
+                            .zip(&agg.stats[*m])
+                            .filter_map(|(s, stat)| stat.map(|st| (*s as f64, st.mean, st.se.unwrap_or(0.0))))
+                            .collect();
+                        if !points.is_empty() {
+                            drawn.push(DrawnLine { color: lines[agg.line].color, stroke: stroke_of(m), points });
+                        }
+                    }
+                }
+                (!drawn.is_empty()).then(|| Panel {
+                    title: format!("{}: {}", column.label, y_label),
+                    y_label: y_label.to_string(),
+                    lines: drawn,
+                    reference: (key == "return")
+                        .then(|| spec.reference.get(col).map(|v| (format!("reference (paper) {v}"), *v)))
+                        .flatten(),
+                })
+            })
+            .collect();
+        if row.iter().any(Option::is_some) {
+            rows.push(row);
+        }
+    }
+    rows
+}
+
+/// Env steps as axis text: 0, 5k, 30k, 1.5M.
+fn steps_text(x: f64) -> String {
+    let trim = |v: f64| {
+        let s = format!("{v:.1}");
+        s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+    };
+    match x.abs() {
+        a if a >= 1e6 => format!("{}M", trim(x / 1e6)),
+        a if a >= 1e3 => format!("{}k", trim(x / 1e3)),
+        _ => format!("{x:.0}"),
+    }
+}
+
+const GREY: RGBColor = RGBColor(120, 120, 120);
+
+/// A legend entry: its sample stroke, colour and text.
+struct LegendItem {
+    label: String,
+    color: RGBColor,
+    stroke: LegendStroke,
+}
+
+#[derive(Clone, Copy)]
+enum LegendStroke {
+    Solid,
+    Dashed,
+    Dotted,
+}
+
+/// Height of one legend line, and the width given to each entry.
+const LEGEND_LINE: u32 = 24;
+const LEGEND_ENTRY: u32 = 330;
+
+fn legend_rows(items: usize, width: u32) -> u32 {
+    let per_row = (width / LEGEND_ENTRY).max(1) as usize;
+    items.div_ceil(per_row) as u32
+}
+
+/// The shared legend, in a strip below the panels: colours name the lines,
+/// strokes what was measured, so no legend covers a curve.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, items: &[LegendItem]) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let width = area.dim_in_pixel().0;
+    let per_row = (width / LEGEND_ENTRY).max(1) as usize;
+    let font = ("sans-serif", 13).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+    for (i, item) in items.iter().enumerate() {
+        let x = 20 + (i % per_row) as i32 * LEGEND_ENTRY as i32;
+        let y = (LEGEND_LINE / 2 + (i / per_row) as u32 * LEGEND_LINE) as i32 + 4;
+        let sample = vec![(x, y), (x + 36, y)];
+        let style = item.color.stroke_width(2);
+        match item.stroke {
+            LegendStroke::Solid => area.draw(&PathElement::new(sample, style))?,
+            LegendStroke::Dashed => area.draw(&DashedPathElement::new(sample, 7, 5, style))?,
+            LegendStroke::Dotted => area.draw(&DashedPathElement::new(sample, 2, 4, item.color.stroke_width(2)))?,
+        }
+        area.draw(&Text::new(item.label.clone(), (x + 44, y), font.clone()))?;
+    }
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, rows: &[Vec<Option<Panel>>], legend: &[LegendItem]) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
+    let (width, height) = root.dim_in_pixel();
+    let legend_height = legend_rows(legend.len(), width) * LEGEND_LINE + 12;
+    let (grid, legend_area) = root.split_vertically(height - legend_height);
+    draw_legend(&legend_area, legend).map_err(err)?;
+    let cols = rows.first().map_or(1, Vec::len);
+    let areas = grid.split_evenly((rows.len(), cols));
+    let all = rows.iter().flatten().flatten();
+    let x_hi = all.clone().flat_map(|p| p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0))).fold(1.0, f64::max);
+    let x_lo = all.flat_map(|p| p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0))).fold(0.0, f64::min);
+    for (area, panel) in areas.iter().zip(rows.iter().flatten()) {
+        let Some(panel) = panel else { continue };
+        let mut ys: Vec<f64> = panel.lines.iter().flat_map(|l| l.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])).collect();
+        ys.extend(panel.reference.as_ref().map(|r| r.1));
+        let (mut lo, mut hi) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
+        // A flat panel (e.g. no target ever reached) still gets a readable axis.
+        if hi - lo < 1.0 {
+            (lo, hi) = (lo.min(0.0), hi.max(lo.min(0.0) + 1.0));
+        }
+        let pad = (hi - lo) * 0.08;
+        let y_decimals = if hi - lo < 5.0 { 2 } else { 0 };
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel.title.as_str(), ("sans-serif", 15))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad))
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("environment steps")
+            .y_desc(panel.y_label.as_str())
+            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(RGBColor(240, 240, 240))
+            .max_light_lines(1)
+            .x_label_formatter(&|x| steps_text(*x))
+            .y_label_formatter(&|y| format!("{y:.y_decimals$}"))
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(err)?;
+        for line in &panel.lines {
+            // ±1 s.e. as a light band under the line.
+            let band: Vec<(f64, f64)> =
+                line.points.iter().map(|p| (p.0, p.1 + p.2)).chain(line.points.iter().rev().map(|p| (p.0, p.1 - p.2))).collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, line.color.mix(0.15).filled()))).map_err(err)?;
+            let xy = line.points.iter().map(|p| (p.0, p.1));
+            let style = line.color.stroke_width(2);
+            match line.stroke {
+                Stroke::Solid => chart.draw_series(LineSeries::new(xy, style)).map(|_| ()),
+                Stroke::Dashed => chart.draw_series(DashedLineSeries::new(xy, 9, 6, style)).map(|_| ()),
+            }
+            .map_err(err)?;
+            // A dot per measured point: one evaluation with its seeds.
+            chart.draw_series(line.points.iter().map(|p| Circle::new((p.0, p.1), 3, line.color.filled()))).map_err(err)?;
+        }
+        if let Some((label, y)) = &panel.reference {
+            chart.draw_series(DashedLineSeries::new([(x_lo, *y), (x_hi, *y)], 2, 4, GREY.stroke_width(2))).map_err(err)?;
+            let font = ("sans-serif", 12).into_font().color(&GREY).pos(Pos::new(HPos::Right, VPos::Bottom));
+            chart.draw_series(std::iter::once(Text::new(label.clone(), (x_hi, *y), font))).map_err(err)?;
+        }
+    }
+    root.present().map_err(err)
+}
+
+/// The shared legend: one colour per line, then what each stroke measures.
+fn legend_items(spec: &LearningSpec, lines: &[Line], aggs: &[Aggregate], has_reference: bool) -> Vec<LegendItem> {
+    let mut items: Vec<LegendItem> = lines
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| aggs.iter().any(|a| a.line == *i))
+        .map(|(_, l)| LegendItem { label: l.label.clone(), color: l.color, stroke: LegendStroke::Solid })
+        .collect();
+    if spec.metrics.iter().any(|m| ACTOR_METRICS.contains(&m.as_str())) {
+        items.push(LegendItem { label: "actor (as the series acts)".into(), color: BLACK, stroke: LegendStroke::Solid });
+    }
+    if spec.metrics.iter().any(|m| stroke_of(m) == Stroke::Dashed) {
+        items.push(LegendItem { label: "policy's mean action alone".into(), color: BLACK, stroke: LegendStroke::Dashed });
+    }
+    if has_reference {
+        items.push(LegendItem { label: "the paper's reference".into(), color: GREY, stroke: LegendStroke::Dotted });
+    }
+    items
+}
+
+fn value_text(metric: &str, stat: Option<Stat>, seeds: usize) -> String {
+    let Some(st) = stat else { return "–".into() };
+    let decimals = match panel_group(metric).0 {
+        "return" => 1,
+        "targets" => 2,
+        _ => 4,
+    };
+    let se = st.se.map_or("n/a".to_string(), |se| format!("{se:.decimals$}"));
+    let fewer = if st.seeds < seeds { format!(" ({} seeds)", st.seeds) } else { String::new() };
+    format!("{:.decimals$} ± {se}{fewer}", st.mean)
+}
+
+fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, lines: &[Line], aggs: &[Aggregate], runs: &[StoredCurve]) -> String {
+    let description = entry.learning_budget(budget).map(|b| b.description.trim().to_string()).unwrap_or_default();
+    let mut md = format!("# {} — {}\n\nBudget `{budget}`: {description}\n\n", entry.entry, entry.title);
+    let _ = writeln!(
+        md,
+        "Mean ± s.e. over seeds (the paper: {}) at the env steps every seed's curve has. \
+         In the figure solid lines are the actor, dashed the policy's mean action alone.\n",
+        spec.seeds
+    );
+    let metric_cols: Vec<String> = spec.metrics.iter().map(|m| format!("{m} (mean ± s.e.)")).collect();
+    let _ = writeln!(md, "| series | column | β | env steps | {} | seeds |", metric_cols.join(" | "));
+    let _ = writeln!(md, "|---|---|---|---|{}---|", "---|".repeat(spec.metrics.len()));
+    for agg in aggs {
+        let line = &lines[agg.line];
+        let task = entry.column(&agg.column).map(|c| c.task);
+        for (i, step) in agg.steps.iter().enumerate() {
+            let values: Vec<String> = spec
+                .metrics
+                .iter()
+                .map(|m| match task {
+                    Some(t) if !applies_to(m, t) => "–".to_string(),
+                    _ => value_text(m, agg.stats[m][i], agg.seeds),
+                })
+                .collect();
+            let _ = writeln!(md, "| {} | {} | {} | {step} | {} | {} |", line.label, agg.column, line.bc_weight, values.join(" | "), agg.seeds);
+        }
+    }
+    let unfinished: Vec<String> = runs
+        .iter()
+        .filter(|r| !curves::complete(&r.job, &r.points))
+        .map(|r| {
+            let j = &r.job;
+            let done = r.points.last().map_or(0, |p| p.env_steps);
+            let state = if r.points.is_empty() { "not started".to_string() } else { format!("partial: {done} of {} env steps", j.length.env_steps) };
+            format!("- {} on {}, seed {} (job {}): {state}", lines[line_of(lines, j)].label, j.column, j.seed, j.id())
+        })
+        .collect();
+    if !unfinished.is_empty() {
+        let _ = writeln!(md, "\nNot drawn (incomplete curves):\n\n{}", unfinished.join("\n"));
+    }
+    let not_built: Vec<String> = spec.series.iter().filter_map(|s| s.needs().map(|n| format!("- {}: needs {n}", s.label))).collect();
+    if !not_built.is_empty() {
+        let _ = writeln!(md, "\nNot run (this build lacks what they need):\n\n{}", not_built.join("\n"));
+    }
+    let budget_series = entry.learning_budget(budget).ok().and_then(|b| b.series.clone());
+    let left_out: Vec<&str> = spec
+        .series
+        .iter()
+        .filter(|s| s.needs().is_none() && budget_series.as_ref().is_some_and(|ids| !ids.contains(&s.id)))
+        .map(|s| s.label.as_str())
+        .collect();
+    if !left_out.is_empty() {
+        let _ = writeln!(md, "\nNot in budget `{budget}`: {}.", left_out.join(", "));
+    }
+    for (col, v) in &spec.reference {
+        let _ = writeln!(md, "\n{col}: the paper's reference: {v}.");
+    }
+    md
+}
+
+/// Renders a learning entry's curves at `budget`, from `store`, into
+/// `<dir>/<entry>.png`, `.svg` and `.md` (the numbers); returns the Markdown.
+/// Only complete curves are drawn; an error when the budget has none.
+pub fn render_learning_curves(entry: &Entry, budget: &str, store: &Store, dir: &Path) -> Result<String, Error> {
+    let spec = entry.learning.as_ref().ok_or_else(|| Error::Results(format!("{} is not a learning entry", entry.entry)))?;
+    if let Some(m) = spec.metrics.iter().find(|m| !curves::METRICS.contains(&m.as_str())) {
+        return Err(Error::Catalogue {
+            file: entry.source.display().to_string(),
+            msg: format!("learning.metrics: no metric `{m}` (fix: one of {:?})", curves::METRICS),
+        });
+    }
+    let jobs = entry.expand_training(budget)?;
+    let runs = jobs.iter().map(|job| Ok(StoredCurve { job: job.clone(), points: store.load_curve(job)? })).collect::<Result<Vec<_>, Error>>()?;
+    if !runs.iter().any(|r| curves::complete(&r.job, &r.points)) {
+        return Err(Error::Results(format!(
+            "{}: no complete learning curve at budget `{budget}` in {} (fix: run `mbrl run {} --budget {budget}` first)",
+            entry.entry,
+            store.dir().display(),
+            entry.source.display()
+        )));
+    }
+    register_font()?;
+    let lines = lines_of(spec, &jobs);
+    let aggs = aggregates(spec, &lines, &runs);
+    let columns: Vec<&str> = entry.columns.iter().map(|c| c.id.as_str()).filter(|c| jobs.iter().any(|j| j.column == *c)).collect();
+    let rows = panels(entry, spec, &columns, &lines, &aggs);
+    let has_reference = rows.iter().flatten().flatten().any(|p| p.reference.is_some());
+    let legend = legend_items(spec, &lines, &aggs, has_reference);
+
+    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    let cols = rows.first().map_or(1, Vec::len) as u32;
+    let width = (560 * cols).max(820);
+    let size = (width, 400 * rows.len().max(1) as u32 + 40 + legend_rows(legend.len(), width) * LEGEND_LINE + 12);
+    let title = format!("{}: {} (budget {budget})", entry.entry, entry.title);
+    let png = dir.join(format!("{}.png", entry.entry));
+    let svg = dir.join(format!("{}.svg", entry.entry));
+    draw(BitMapBackend::new(&png, size).into_drawing_area(), &title, &rows, &legend)
+        .map_err(|e| Error::Results(format!("{}: {e}", png.display())))?;
+    draw(SVGBackend::new(&svg, size).into_drawing_area(), &title, &rows, &legend)
+        .map_err(|e| Error::Results(format!("{}: {e}", svg.display())))?;
+    let md = markdown(entry, spec, budget, &lines, &aggs, &runs);
+    let md_path = dir.join(format!("{}.md", entry.entry));
+    std::fs::write(&md_path, &md).map_err(|e| Error::Results(format!("{}: {e}", md_path.display())))?;
+    Ok(md)
+}

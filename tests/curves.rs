@@ -1,0 +1,140 @@
+//! Learning-curve figures: mean ± s.e. over seeds from stored curves,
+//! partial curves reported and not drawn, and a learning entry's claims
+//! reported as not runnable. Fake curves only: no simulation, no training.
+
+mod common;
+
+use std::path::Path;
+
+use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::job::TrainSpec;
+use mbrl_amortize::report::{self, Verdict};
+use mbrl_amortize::results::{CurvePoint, Store};
+
+const ENTRY: &str = r#"
+entry: curvetest
+title: a test learning figure
+kind: learning
+needs: [learning]
+columns:
+  - {id: ant_gttp, label: Ant GTTP, body: ant, task: gttp}
+  - {id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}
+learning:
+  x: env_steps
+  metrics: [actor_return, proposal_return, targets_reached]
+  seeds: 4
+  reference: {ant_gttp: 60}
+  series:
+    - {id: mpo, label: MPO, settings: {beta: 0, p_plan: 0}}
+    - {id: mpc_mpo, label: MPC+MPO, settings: {beta: 0, p_plan: 0.5}}
+    - {id: mpo_bc, label: MPO+BC, settings: {beta: [0.01, 0.1], p_plan: 0}}
+  budgets:
+    small:
+      description: two seeds, 2000 steps, a point every 1000.
+      seeds: 2
+      env_steps: 2000
+      episode_length: 100
+      eval_every: 1000
+      checkpoint_every: 1000
+claims:
+  - {id: mpc, text: MPC+MPO beats MPO, kind: beats, rows: [mpc_mpo], baseline: mpo, columns: [ant_gttp], metric: actor_return, min_gap_per_step: 0.0, min_z: 2.0}
+  - {id: bc, text: MPO+BC beats MPO, kind: beats, rows: [mpo_bc], baseline: mpo, columns: [ant_gttp], metric: proposal_return, min_gap_per_step: 0.0, min_z: 2.0}
+"#;
+
+fn entry() -> Entry {
+    Entry::parse(ENTRY, Path::new("curvetest.yaml")).unwrap()
+}
+
+/// A curve whose numbers say which job and seed it is: at step s of seed k,
+/// actor return base + s/100 + 4k and proposal return base/2 + s/200 + k,
+/// base 10 for MPO and 20 + 100β for MPO+BC.
+fn fake_curve(job: &TrainSpec, seed_index: u64, up_to: u64) -> Vec<CurvePoint> {
+    let base = if job.series == "mpo" { 10.0 } else { 20.0 + 100.0 * job.learner.bc_weight };
+    let k = seed_index as f64;
+    (0..=up_to)
+        .step_by(job.length.eval_every as usize)
+        .map(|s| CurvePoint {
+            env_steps: s,
+            actor_return: (s > 0).then(|| base + s as f64 / 100.0 + 4.0 * k),
+            actor_targets: (s > 0).then(|| if job.task.name() == "gttp" { 1.0 + k } else { 0.0 }),
+            proposal_return: base / 2.0 + s as f64 / 200.0 + k,
+            proposal_targets: 0.0,
+            ..CurvePoint::default()
+        })
+        .collect()
+}
+
+/// Stores every job's curve; the second seed of MPO+BC (β = 0.1) on GTTP stops halfway.
+fn store_curves(entry: &Entry, results: &Path) -> Store {
+    let store = Store::new(results, &entry.entry);
+    for job in entry.expand_training("small").unwrap() {
+        let seed_index = job.seed - entry.seed;
+        let halfway = job.series == "mpo_bc" && job.learner.bc_weight == 0.1 && job.column == "ant_gttp" && seed_index == 1;
+        let up_to = if halfway { job.length.env_steps / 2 } else { job.length.env_steps };
+        store.save_curve(&job, &fake_curve(&job, seed_index, up_to), "test").unwrap();
+    }
+    store
+}
+
+/// Renders the stored fake curves; returns the Markdown and the folder (`figures/` in it).
+fn rendered() -> (String, common::TempDir) {
+    let (entry, dir) = (entry(), common::tempdir().unwrap());
+    let store = store_curves(&entry, &dir.path().join("results"));
+    let md = report::render_learning_curves(&entry, "small", &store, &dir.path().join("figures")).unwrap();
+    (md, dir)
+}
+
+#[test]
+fn the_markdown_has_the_mean_and_standard_error_over_two_seeds() {
+    let (md, dir) = rendered();
+    let figures = dir.path().join("figures");
+    // MPO at 2000 steps: actor 30 and 34 (s.e. 2), proposal 15 and 16 (s.e. 0.5);
+    // walking has no targets.
+    assert!(md.contains("| MPO | ant_walk_forward | 0 | 2000 | 32.0 ± 2.0 | 15.5 ± 0.5 | – | 2 |"), "{md}");
+    // On GTTP targets 1 and 2 per episode; no actor episode before the first step.
+    assert!(md.contains("| MPO | ant_gttp | 0 | 2000 | 32.0 ± 2.0 | 15.5 ± 0.5 | 1.50 ± 0.50 | 2 |"), "{md}");
+    assert!(md.contains("| MPO | ant_gttp | 0 | 0 | – | 5.5 ± 0.5 | – | 2 |"), "{md}");
+    // Each β of a swept series is a line of its own.
+    assert!(md.contains("| MPO+BC (β = 0.01) | ant_gttp | 0.01 | 2000 | 43.0 ± 2.0 |"), "{md}");
+    // The series this build cannot run is named with what it needs.
+    assert!(md.contains("MPC+MPO: needs a learned model"), "{md}");
+    assert!(md.contains("ant_gttp: the paper's reference: 60."), "{md}");
+    assert_eq!(std::fs::read_to_string(figures.join("curvetest.md")).unwrap(), md);
+    for ext in ["png", "svg"] {
+        let len = std::fs::metadata(figures.join(format!("curvetest.{ext}"))).map(|m| m.len()).unwrap_or(0);
+        assert!(len > 1000, "curvetest.{ext}: {len} bytes");
+    }
+    let svg = std::fs::read_to_string(figures.join("curvetest.svg")).unwrap();
+    assert!(svg.contains("policy&apos;s mean action alone") || svg.contains("policy's mean action alone"), "no legend in the SVG");
+}
+
+#[test]
+fn a_partial_curve_is_reported_and_not_counted() {
+    let (md, _dir) = rendered();
+    assert!(md.contains("MPO+BC (β = 0.1) on ant_gttp, seed 1") && md.contains("partial: 1000 of 2000 env steps"), "{md}");
+    // The complete seed alone: base 30, seed 0, so 50 at 2000 steps, with no s.e.
+    assert!(md.contains("| MPO+BC (β = 0.1) | ant_gttp | 0.1 | 2000 | 50.0 ± n/a | 25.0 ± n/a | 1.00 ± n/a | 1 |"), "{md}");
+    // Both seeds on walking.
+    assert!(md.contains("| MPO+BC (β = 0.1) | ant_walk_forward | 0.1 | 2000 | 52.0 ± 2.0 |"), "{md}");
+}
+
+#[test]
+fn without_a_complete_curve_it_says_to_run_first() {
+    let (entry, dir) = (entry(), common::tempdir().unwrap());
+    let store = Store::new(&dir.path().join("results"), &entry.entry);
+    let job = &entry.expand_training("small").unwrap()[0];
+    store.save_curve(job, &fake_curve(job, 0, 1000), "test").unwrap();
+    let err = report::render_learning_curves(&entry, "small", &store, &dir.path().join("figures")).unwrap_err().to_string();
+    assert!(err.contains("no complete learning curve") && err.contains("mbrl run curvetest.yaml --budget small"), "{err}");
+    assert!(!dir.path().join("figures/curvetest.png").exists());
+}
+
+#[test]
+fn learning_claims_are_not_runnable_with_the_reason() {
+    let entry = entry();
+    let verdicts: Vec<Verdict> = report::check_claims(&entry, "small", &[]).into_iter().map(|r| r.verdict).collect();
+    // A claim on an MPC series names what that series needs; one on
+    // model-free series says its check is not built, rather than failing.
+    assert!(matches!(&verdicts[0], Verdict::NotRunnable(why) if why.contains("mpc_mpo: a learned model")), "{verdicts:?}");
+    assert!(matches!(&verdicts[1], Verdict::NotRunnable(why) if why.contains("learning-curve claims are not built")), "{verdicts:?}");
+}
