@@ -113,7 +113,10 @@ pub const TRAINING_VERSION: u32 = 1;
 /// How long a training run is, and how often it is measured and saved.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunLength {
-    /// Environment steps of the whole run.
+    /// Environment steps of the whole run. Not part of the job's hash: the
+    /// run's first n steps do not depend on where it will stop, so a longer
+    /// budget continues a shorter run's checkpoint instead of starting over.
+    #[serde(skip_serializing)]
     pub env_steps: u64,
     pub episode_length: usize,
     /// Environment steps between evaluation points of the curve.
