@@ -72,6 +72,18 @@ fn a_killed_training_run_resumes_onto_the_same_curve() {
 }
 
 #[test]
+fn a_run_resumed_without_its_replay_refills_it_and_finishes() {
+    let mut job = job();
+    job.length.checkpoint_replay = false;
+    let dir = common::tempdir().unwrap();
+    let store = Store::new(dir.path(), &job.entry);
+    assert!(!train(&job, &store, Some(3)).unwrap().complete);
+    let resumed = train(&job, &store, None).unwrap();
+    assert!(resumed.complete);
+    assert!(curves::complete(&job, &store.load_curve(&job).unwrap()));
+}
+
+#[test]
 fn one_and_two_threads_give_the_same_curve() {
     let job = job();
     let dir = common::tempdir().unwrap();

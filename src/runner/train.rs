@@ -159,7 +159,13 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
             replay.load_from(&tensors).map_err(nn)?;
         }
         learner.restore_state(&saved.learner);
+        let replay_kept = saved.replay_kept;
         state = saved;
+        if !replay_kept {
+            // Replay starts empty again: warm it up before the learner resumes
+            // (so such a resume is not bit-identical to an uninterrupted run).
+            state.limiter = RateLimiter::new(1.0 / config.actor_steps_per_learner_step, config.min_replay_steps, config.rate_error_buffer);
+        }
     }
     let (mut actor_rng, mut replay_rng) = (state.actor_rng.restore(), state.replay_rng.restore());
     let mut obs = vec![];
@@ -336,7 +342,10 @@ pub fn run_training(entry: &crate::catalogue::Entry, budget: &str, opts: &super:
                 Ok(false)
             } else {
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| train(job, &store, None)))
-                    .unwrap_or_else(|_| Err(Error::Job("the training run panicked".into())))
+                    .unwrap_or_else(|panic| {
+                        let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()));
+                        Err(Error::Job(format!("the training run panicked: {}", msg.unwrap_or_default())))
+                    })
                     .map(|_| true)
             };
             if opts.progress {
