@@ -78,8 +78,9 @@ learning-test: assets
 # Near-optimal agents and pre-trained proposals for Table 1 (resumes; see
 # experiments/pretrain.yaml). The committed assets/pretrained/ came from it.
 PRETRAIN_BUDGET ?= pretrain
+PRETRAIN_OUT ?= assets/pretrained
 pretrain: build
-	nice $(BIN) pretrain experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET) --out assets/pretrained
+	nice $(BIN) pretrain experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET) --out $(PRETRAIN_OUT)
 
 # Run, tabulate, check. A rerun resumes: finished jobs are kept.
 table1: build

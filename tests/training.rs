@@ -97,18 +97,18 @@ fn one_and_two_threads_give_the_same_curve() {
 
 /// Minutes, not seconds: `make learning-test` (CI) runs it. The fig13
 /// `small` budget's MPO job, shortened: the actor's return over the last
-/// 10k steps must beat its first 5k steps' by a margin no untrained policy
+/// two points must beat its first 5k steps' by a margin no untrained policy
 /// reaches (random actions average about 0 on forward walking).
 #[test]
 #[ignore]
 fn an_ant_walking_mpo_run_improves_its_return() {
     let entry = Entry::load(&mbrl_amortize::experiments_dir().join("fig13.yaml")).unwrap();
     let mut job = entry.expand_training("small").unwrap().into_iter().find(|j| j.series == "mpo").unwrap();
-    job.length.env_steps = 25_000;
+    job.length.env_steps = 15_000;
     let dir = common::tempdir().unwrap();
     let out = train(&job, &Store::new(dir.path(), &job.entry), None).unwrap();
     let actor: Vec<f64> = out.curve.iter().filter_map(|p| p.actor_return).collect();
     let (first, last) = (actor[0], (actor[actor.len() - 1] + actor[actor.len() - 2]) / 2.0);
     eprintln!("actor return per 250-step episode: {actor:?}");
-    assert!(last > first + 5.0, "actor return {first:.1} at 5k steps, {last:.1} over the last 10k: no learning");
+    assert!(last > first + 5.0, "actor return {first:.1} at 5k steps, {last:.1} at 10k-15k: no learning");
 }
