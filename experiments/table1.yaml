@@ -164,7 +164,7 @@ budgets:
       ant_gttp: {episode_length: 500}
   small:
     description: >-
-      About 20 minutes on 2 cores: all six columns, H = 10, S = 100, 6 episodes
+      About 28 minutes on 2 cores: all six columns, H = 10, S = 100, 6 episodes
       of at most 150 steps (3 s of simulated time on the Ant, 4.5 s on the
       OP3; an OP3 episode ends when it falls). SMC: tau = 0.1 on walking,
       0.01 on GTTP (the paper's best values, F.2 and Fig. 7). CEM: E = 0.3,
@@ -189,6 +189,11 @@ budgets:
         sweep: {temperature: [0.01]}
       op3_gttp:
         sweep: {temperature: [0.01]}
+    # CEM with the pre-trained proposal runs, on every column, the setting
+    # that won the Gaussian row's sweep on Ant walking (E = 0.15, I = 4,
+    # sigma_init = 1) instead of sweeping, so the table stays within CI's time.
+    per_row:
+      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
   small_warm:
     description: >-
       The small budget's Ant walking columns with CEM warm-started from the

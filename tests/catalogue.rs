@@ -20,9 +20,12 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     assert_eq!(entry.rows.len(), 10);
     let small = entry.expand("small").unwrap();
     // The three Gaussian-proposal rows and the three pre-trained-proposal rows
-    // on all six columns, one setting each, but CEM on the two Ant walking
-    // columns: 2 E x 2 I x 2 σ_init.
-    assert_eq!(small.len(), 2 * (4 * 3 + 2 * (1 + 1 + 8)));
+    // on all six columns, one setting each, but Gaussian CEM on the two Ant
+    // walking columns: 2 E x 2 I x 2 σ_init.
+    assert_eq!(small.len(), 2 * 3 * 6 + 2 * 7);
+    let pretrained_cem: Vec<_> = small.iter().filter(|j| j.row == "gt_cem_pretrained").collect();
+    assert_eq!(pretrained_cem.len(), 6, "one setting per column for CEM with the pre-trained proposal");
+    assert!(pretrained_cem.iter().all(|j| j.params.iterations == Some(4) && j.params.elite_fraction == Some(0.15)));
     let gttp_smc = small.iter().find(|j| j.column == "ant_gttp" && j.row == "gt_smc_gaussian").unwrap();
     assert_eq!(gttp_smc.params.temperature, Some(0.01), "GTTP uses the paper's τ = 0.01");
     let paper = entry.expand("paper").unwrap();

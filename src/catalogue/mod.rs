@@ -273,6 +273,10 @@ pub struct Budget {
     /// Per column id: a different episode length or sweep (e.g. the GTTP temperature).
     #[serde(default)]
     pub per_column: BTreeMap<String, ColumnBudget>,
+    /// Per row id: sweep keys that replace the column's for that row (e.g. one
+    /// CEM setting where another row sweeps the grid).
+    #[serde(default)]
+    pub per_row: BTreeMap<String, Sweep>,
 }
 
 impl Budget {
@@ -447,6 +451,13 @@ impl Entry {
                 }
             }
             check_sweep(&b.sweep, &format!("budgets.{name}.sweep"))?;
+            for (r, over) in &b.per_row {
+                if !self.rows.iter().any(|row| &row.id == r) {
+                    let ids: Vec<&str> = self.rows.iter().map(|r| r.id.as_str()).collect();
+                    return Err(format!("budgets.{name}.per_row.{r}: no such row (rows: {ids:?})"));
+                }
+                check_sweep(over, &format!("budgets.{name}.per_row.{r}"))?;
+            }
             for (c, cb) in &b.per_column {
                 if !column_ids.contains(&c.as_str()) {
                     return Err(format!("budgets.{name}.per_column.{c}: no such column (columns: {column_ids:?})"));
@@ -616,10 +627,14 @@ impl Entry {
                 if !Self::row_needs(row).is_empty() {
                     continue;
                 }
+                let sweep = match budget.per_row.get(&row.id) {
+                    Some(over) => sweep.overridden_by(over),
+                    None => sweep.clone(),
+                };
                 // A network proposal has no std to sweep.
                 let row_sweep = match row.proposal {
-                    ProposalKind::Pretrained => Sweep { proposal_std: Some(vec![1.0]), ..sweep.clone() },
-                    ProposalKind::Gaussian => sweep.clone(),
+                    ProposalKind::Pretrained => Sweep { proposal_std: Some(vec![1.0]), ..sweep },
+                    ProposalKind::Gaussian => sweep,
                 };
                 for params in row_sweep.settings(row.planner) {
                     jobs.push(JobSpec {
