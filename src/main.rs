@@ -136,8 +136,14 @@ fn real_main() -> Result<ExitCode> {
     if std::env::var_os("CANDLE_NUM_THREADS").is_none() {
         std::env::set_var("CANDLE_NUM_THREADS", "1");
     }
-    if let Some(n) = cli.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("setting up the thread pool")?;
+    let threads = cli.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().context("setting up the thread pool")?;
+    // candle sizes its matrix products' parallelism by RAYON_NUM_THREADS; the
+    // pool above is already built, so this only keeps each training job's
+    // products on its own thread: split across a pool whose other thread is
+    // busy with another job, they ran at under half the speed.
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        std::env::set_var("RAYON_NUM_THREADS", "1");
     }
     match cli.command {
         Command::Run { catalogue, budget, quiet } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
