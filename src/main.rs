@@ -97,6 +97,9 @@ enum Command {
         /// Very short measurements (a smoke test, not numbers to report).
         #[arg(long)]
         quick: bool,
+        /// Only the learner's measurements.
+        #[arg(long)]
+        learner_only: bool,
     },
     /// List the jobs a budget expands to, and what is not runnable yet.
     Jobs {
@@ -275,14 +278,16 @@ fn real_main() -> Result<ExitCode> {
             poses.save(&path, b.as_ref())?;
             eprintln!("wrote {} poses of the {} to {}", poses.len(), body.name(), path.display());
         }
-        Command::Bench { out, quick } => {
-            let rows = mbrl_amortize::bench::run(quick)?;
+        Command::Bench { out, quick, learner_only } => {
             if let Some(dir) = out.parent() {
                 std::fs::create_dir_all(dir)?;
             }
-            std::fs::write(&out, mbrl_amortize::bench::csv(&rows))?;
-            println!("{}", mbrl_amortize::bench::markdown(&rows));
-            eprintln!("wrote {}", out.display());
+            if !learner_only {
+                let rows = mbrl_amortize::bench::run(quick)?;
+                std::fs::write(&out, mbrl_amortize::bench::csv(&rows))?;
+                println!("{}", mbrl_amortize::bench::markdown(&rows));
+                eprintln!("wrote {}", out.display());
+            }
             let learner = mbrl_amortize::bench::learner::run(quick)?;
             let learner_out = out.with_file_name("bench_learner.csv");
             std::fs::write(&learner_out, mbrl_amortize::bench::learner::csv(&learner))?;

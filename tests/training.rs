@@ -84,6 +84,21 @@ fn a_run_resumed_without_its_replay_refills_it_and_finishes() {
 }
 
 #[test]
+fn a_longer_budget_continues_a_finished_run() {
+    let short = job();
+    let mut long = short.clone();
+    long.length.env_steps = 800;
+    assert_eq!(short.id(), long.id(), "the run length is not part of the id");
+    let dir = common::tempdir().unwrap();
+    let store = Store::new(dir.path(), &short.entry);
+    let first = train(&short, &store, None).unwrap();
+    let extended = train(&long, &store, None).unwrap();
+    let steps: Vec<u64> = extended.curve.iter().map(|p| p.env_steps).collect();
+    assert_eq!(steps, vec![0, 200, 400, 600, 800], "no point twice");
+    assert_eq!(without_wall(&extended.curve[..4]), without_wall(&first.curve));
+}
+
+#[test]
 fn one_and_two_threads_give_the_same_curve() {
     let job = job();
     let dir = common::tempdir().unwrap();

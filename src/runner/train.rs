@@ -175,8 +175,11 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
 
     while state.env_steps < length.env_steps {
         if state.env_steps >= state.next_eval {
-            let point = measure(&mut env, &learner, &mut state, length, seeds, started).map_err(nn)?;
-            state.curve.push(point);
+            // A run extended past its old end has this point already.
+            if state.curve.last().map(|p| p.env_steps) != Some(state.env_steps) {
+                let point = measure(&mut env, &learner, &mut state, length, seeds, started).map_err(nn)?;
+                state.curve.push(point);
+            }
             state.next_eval += length.eval_every;
         }
 
