@@ -34,12 +34,12 @@ learning:
       description: >-
         What the committed assets/pretrained/ came from: one seed per column,
         250-step episodes, small networks; the Ant walking columns get the most
-        steps (about 20 minutes each on one core), the others about 10 minutes.
+        steps (about 15 minutes each on one core), the others about 7 minutes.
         A longer budget continues these runs (the run length is not part of a
         job's id).
       seeds: 1
-      env_steps: 140000
-      env_steps_per_column: {ant_walk_forward: 320000, ant_walk_backward: 320000}
+      env_steps: 100000
+      env_steps_per_column: {ant_walk_forward: 260000, ant_walk_backward: 260000}
       episode_length: 250
       eval_every: 20000
       eval_episodes: 2
