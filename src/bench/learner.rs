@@ -82,7 +82,16 @@ pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
         let config = LearnerConfig { batch: if quick { 4 } else { 256 }, ..config.clone() };
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
-            let rate = pool.install(|| learner_rate(&config, seconds))?;
+            // candle splits its matrix products by RAYON_NUM_THREADS (the
+            // binary sets it to 1 for training jobs); measure both settings.
+            let before = std::env::var_os("RAYON_NUM_THREADS");
+            std::env::set_var("RAYON_NUM_THREADS", threads.to_string());
+            let rate = pool.install(|| learner_rate(&config, seconds));
+            match before {
+                Some(v) => std::env::set_var("RAYON_NUM_THREADS", v),
+                None => std::env::remove_var("RAYON_NUM_THREADS"),
+            }
+            let rate = rate?;
             rows.push(LearnerRow { what: "learner step".into(), networks: name.to_string(), threads, batch: config.batch, steps_per_s: rate });
         }
     }
