@@ -27,8 +27,9 @@ learning:
   seeds: 1
   series:
     - {id: mpo, label: MPO, settings: {alpha: 1, beta: 0, p_plan: 0}}
-  # The paper's near-optimal returns per 1000-step episode (Table 1).
-  reference: {ant_walk_forward: 1580, ant_walk_backward: 1580, ant_gttp: 650, op3_walk_forward: 480, op3_walk_backward: 570, op3_gttp: 730}
+  # The paper's near-optimal returns (Table 1, per 1000-step episode) scaled
+  # to this entry's 250-step episodes: a quarter.
+  reference: {ant_walk_forward: 395, ant_walk_backward: 395, ant_gttp: 162.5, op3_walk_forward: 120, op3_walk_backward: 142.5, op3_gttp: 182.5}
   budgets:
     pretrain:
       description: >-
