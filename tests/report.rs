@@ -70,6 +70,24 @@ fn claims_pass_and_fail_on_the_numbers() {
 }
 
 #[test]
+fn a_known_failure_is_reported_as_fail_but_only_at_its_budget() {
+    let text = FIG.replace(
+        "{id: more, text: more samples help, kind: increases,",
+        "{id: more, text: more samples help, known_failure: {small: a short set-up}, kind: increases,",
+    );
+    assert_ne!(text, FIG);
+    let entry = Entry::parse(&text, Path::new("fig.yaml")).unwrap();
+    let flat = records(&entry, |s| s.map_or(0.0, |_| 80.0));
+    let v = verdicts(&entry, &flat);
+    assert_eq!(v[0], Verdict::KnownFail("a short set-up".into()));
+    assert!(v[0].label().starts_with("FAIL"), "{}", v[0].label());
+    assert_eq!(v[1], Verdict::Fail, "other claims are unaffected");
+    // A pass stays a pass.
+    let rising = records(&entry, |s| s.map_or(0.0, |s| (s as f64).log10() * 10.0));
+    assert_eq!(verdicts(&entry, &rising)[0], Verdict::Pass);
+}
+
+#[test]
 fn best_setting_is_the_highest_mean() {
     let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
     let recs = records(&entry, |s| s.map_or(0.0, |s| s as f64));

@@ -320,6 +320,11 @@ pub struct Claim {
     /// machinery working. While it does not pass, the negative claim is
     /// `unsupported`: a broken planner would pass it too.
     pub control: Option<String>,
+    /// Budgets at which the claim is known to fail, each with the reason (a
+    /// part of the set-up that is not the paper's, e.g. the pre-trained
+    /// proposals' strength). A failure there is still reported as FAIL, with
+    /// the reason, but does not make `check` exit non-zero; a pass is a pass.
+    pub known_failure: Option<BTreeMap<String, String>>,
     /// `kind:` and the fields that kind needs; a field of another kind is refused.
     #[serde(flatten)]
     pub kind: ClaimKind,
@@ -522,6 +527,11 @@ impl Entry {
                 _ => {}
             }
             let learning_budgets: Vec<&String> = self.learning.iter().flat_map(|l| l.budgets.keys()).collect();
+            for b in claim.known_failure.iter().flat_map(|k| k.keys()) {
+                if !self.budgets.contains_key(b) && !learning_budgets.contains(&b) {
+                    return Err(format!("claims[{i}].known_failure.{b}: no budget `{b}`"));
+                }
+            }
             for (j, b) in claim.budgets.iter().flatten().enumerate() {
                 if !self.budgets.contains_key(b) && !learning_budgets.contains(&b) {
                     let all: Vec<&String> = self.budgets.keys().chain(learning_budgets.iter().copied()).collect();

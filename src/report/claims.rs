@@ -14,6 +14,9 @@ pub enum Verdict {
     /// did not pass: a broken agent would have passed it too.
     Unsupported(String),
     NotRunnable(String),
+    /// A failure the catalogue declares known at this budget, with its reason:
+    /// reported as FAIL, but `check` does not exit non-zero for it.
+    KnownFail(String),
 }
 
 impl Verdict {
@@ -23,6 +26,7 @@ impl Verdict {
             Verdict::Fail => "FAIL".into(),
             Verdict::Unsupported(why) => format!("unsupported: {why}"),
             Verdict::NotRunnable(why) => format!("not runnable yet: {why}"),
+            Verdict::KnownFail(why) => format!("FAIL (known at this budget: {why})"),
         }
     }
 }
@@ -250,6 +254,9 @@ pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> V
         if let (Some(control), Verdict::Pass) = (&claim.control, &result.verdict) {
             result.evidence.push(format!("positive control {control}: PASS"));
         }
+        if let (Some(why), Verdict::Fail) = (claim.known_failure.as_ref().and_then(|k| k.get(budget)), &result.verdict) {
+            result.verdict = Verdict::KnownFail(why.clone());
+        }
     }
     results
 }
@@ -338,6 +345,7 @@ pub fn claims_summary(budget: &str, checked: &[(&Entry, Vec<ClaimResult>)]) -> S
         for r in results {
             let v = match &r.verdict {
                 Verdict::Fail => "**FAIL**".to_string(),
+                Verdict::KnownFail(why) => format!("**FAIL** (known at this budget: {why})"),
                 other => other.label(),
             };
             let _ = writeln!(md, "| {} | {} | {v} |", r.id, entry.entry);
