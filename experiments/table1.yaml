@@ -276,6 +276,8 @@ claims:
     columns: [ant_walk_forward, ant_walk_backward]
     min_gap_per_step: 0.2
     min_z: 3.0
+    known_failure:
+      small: "the committed pre-trained proposals come from `make pretrain`'s short budget: alone they earn 0.2-0.3 per step on Ant walking (the paper's 0.6-0.7) and about nothing on the OP3 (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents"
   - id: C2-vs-gaussian-planner
     text: >-
       The same planners with the pre-trained proposal beat them with the
@@ -287,6 +289,8 @@ claims:
     columns: [ant_walk_forward, ant_walk_backward, op3_walk_forward, op3_walk_backward]
     min_gap_per_step: 0.1
     min_z: 3.0
+    known_failure:
+      small: "the committed pre-trained proposals come from `make pretrain`'s short budget: alone they earn 0.2-0.3 per step on Ant walking (the paper's 0.6-0.7) and about nothing on the OP3 (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents"
   - id: C3
     text: >-
       A pre-trained learned model plans about as well as the ground truth when
