@@ -8,7 +8,7 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::train::{checkpoint_dir, run_training, Seeds};
+use super::train::{checkpoint_dir, net_episode, run_training, Seeds};
 use super::{RunOptions, GIT_REV};
 use crate::catalogue::Entry;
 use crate::env::Env;
@@ -80,20 +80,8 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
     let mut eval = |net: &GaussianNet, sample: bool| -> Result<[f64; 2], Error> {
         let mut rets = vec![];
         let mut rng = ChaCha8Rng::seed_from_u64(seeds.learner ^ 0xe7a1);
-        let mut action = vec![0.0; action_len];
         for k in 0..eval_episodes {
-            let mut obs = env.reset(seeds.eval_episode(1000 + k as u64)).to_vec();
-            let mut ret = 0.0;
-            for _ in 0..length {
-                net.act(&obs, obs_len, &mut rng, !sample, &mut action, None).map_err(nn)?;
-                let step = env.step(&action);
-                ret += step.reward;
-                obs.clear();
-                obs.extend_from_slice(env.obs());
-                if step.terminated {
-                    break;
-                }
-            }
+            let (ret, _) = net_episode(&mut env, net, seeds.eval_episode(1000 + k as u64), length, &mut rng, sample).map_err(nn)?;
             rets.push(ret);
         }
         Ok(mean_se(&rets))

@@ -297,26 +297,43 @@ fn measure(env: &mut Env, learner: &Learner, state: &mut RunState, length: &RunL
 
 /// Mean return and targets of the policy's mean action over the evaluation episodes.
 fn evaluate(env: &mut Env, learner: &Learner, length: &RunLength, seeds: &Seeds) -> candle_core::Result<(f64, f64)> {
-    let dims = learner.dims;
-    let mut action = vec![0.0; dims.actions];
     let mut unused = ChaCha8Rng::seed_from_u64(0);
     let (mut total, mut targets) = (0.0, 0.0);
     for k in 0..length.eval_episodes {
-        let mut obs = env.reset(seeds.eval_episode(k as u64)).to_vec();
-        for _ in 0..length.episode_length {
-            learner.policy.act(&obs, dims.obs, &mut unused, true, &mut action, None)?;
-            let step = env.step(&action);
-            total += step.reward;
-            obs.clear();
-            obs.extend_from_slice(env.obs());
-            if step.terminated {
-                break;
-            }
-        }
-        targets += env.achieved() as f64;
+        let (ret, reached) = net_episode(env, &learner.policy, seeds.eval_episode(k as u64), length.episode_length, &mut unused, false)?;
+        total += ret;
+        targets += reached as f64;
     }
     let n = length.eval_episodes.max(1) as f64;
     Ok((total / n, targets / n))
+}
+
+/// One episode of `net` acting alone from the reset of `seed`: its mean
+/// action, or (`sample`) draws from its Gaussian. Returns the return and the
+/// targets reached.
+pub(crate) fn net_episode(
+    env: &mut Env,
+    net: &crate::nets::GaussianNet,
+    seed: u64,
+    episode_length: usize,
+    rng: &mut ChaCha8Rng,
+    sample: bool,
+) -> candle_core::Result<(f64, usize)> {
+    let obs_len = env.layout().len();
+    let mut action = vec![0.0; net.actions()];
+    let mut obs = env.reset(seed).to_vec();
+    let mut ret = 0.0;
+    for _ in 0..episode_length {
+        net.act(&obs, obs_len, rng, !sample, &mut action, None)?;
+        let step = env.step(&action);
+        ret += step.reward;
+        obs.clear();
+        obs.extend_from_slice(env.obs());
+        if step.terminated {
+            break;
+        }
+    }
+    Ok((ret, env.achieved()))
 }
 
 
