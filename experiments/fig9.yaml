@@ -69,3 +69,7 @@ claims:
     columns: [op3_gttp]
     min_gap_per_step: 0.05
     min_z: 3.0
+    # Meaningful at `paper` (100 episodes per setting).
+    known_failure:
+      small: "3 episodes per setting leave a standard error of 13.5 at S = 400 (the gap is 0.8 s.e.), and the committed OP3 pre-trained proposal from `make pretrain`'s short budget earns about 6 per episode alone; the claim is about a proposal distilled from a near-optimal agent"
+

@@ -164,12 +164,43 @@ budgets:
       ant_gttp: {episode_length: 500}
   small:
     description: >-
-      About 28 minutes on 2 cores: all six columns, H = 10, S = 100, 6 episodes
-      of at most 150 steps (3 s of simulated time on the Ant, 4.5 s on the
-      OP3; an OP3 episode ends when it falls). SMC: tau = 0.1 on walking,
-      0.01 on GTTP (the paper's best values, F.2 and Fig. 7). CEM: E = 0.3,
-      I = 2, sigma_init = 0.5, except on Ant walking, where a part of the F.1
-      grid is swept (E in {0.15, 0.3}, I in {2, 4}, sigma_init in {0.5, 1}).
+      All six columns, H = 10, S = 100, 6 episodes of at most 150 steps (3 s
+      of simulated time on the Ant, 4.5 s on the OP3; an OP3 episode ends
+      when it falls). SMC: tau = 0.1 on walking, 0.01 on GTTP (the paper's
+      best values, F.2 and Fig. 7). CEM: E = 0.3, I = 2, sigma_init = 0.5,
+      except on Ant walking, where it runs E = 0.15, I = 4, sigma_init = 1,
+      the best of the part of the F.1 grid that the `small_sweep` budget
+      sweeps (chosen there once, not per run).
+    episodes: 6
+    episode_length: 150
+    sweep:
+      horizon: [10]
+      samples: [100]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.3]
+      iterations: [2]
+      init_std: [0.5]
+    per_column:
+      ant_walk_forward:
+        sweep: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
+      ant_walk_backward:
+        sweep: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
+      ant_gttp:
+        sweep: {temperature: [0.01]}
+      op3_gttp:
+        sweep: {temperature: [0.01]}
+    # CEM with the pre-trained proposal runs, on every column, the setting
+    # that won the Gaussian row's sweep on Ant walking (E = 0.15, I = 4,
+    # sigma_init = 1) instead of sweeping, so the table stays within CI's time.
+    per_row:
+      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
+  small_sweep:
+    description: >-
+      The small budget with CEM sweeping a part of the F.1 grid on Ant
+      walking (E in {0.15, 0.3}, I in {2, 4}, sigma_init in {0.5, 1}; 16
+      jobs per column, about 15 minutes on 2 cores), the sweep that chose
+      the small budget's CEM setting. Table cells take the best setting.
     episodes: 6
     episode_length: 150
     sweep:
@@ -189,9 +220,6 @@ budgets:
         sweep: {temperature: [0.01]}
       op3_gttp:
         sweep: {temperature: [0.01]}
-    # CEM with the pre-trained proposal runs, on every column, the setting
-    # that won the Gaussian row's sweep on Ant walking (E = 0.15, I = 4,
-    # sigma_init = 1) instead of sweeping, so the table stays within CI's time.
     per_row:
       gt_cem_pretrained: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
   small_warm:
