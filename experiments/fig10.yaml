@@ -4,7 +4,7 @@ entry: fig10
 title: Ablation - samples S and p_plan, MPC+MPO+BC on OP3 GTTP (H = 10)
 kind: learning
 description: S matters little around S = 250; p_plan = 0.5 slightly beats 1.0.
-needs: [learning, learned_model]
+needs: [learning, learned_model, planning_actor]
 columns:
   - {id: op3_gttp, label: OP3 GTTP, body: op3, task: gttp}
 learning:

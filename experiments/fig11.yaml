@@ -3,7 +3,7 @@ entry: fig11
 title: Ablation - horizon H and p_plan, MPC+MPO+BC on OP3 GTTP (S = 250)
 kind: learning
 description: The horizon matters little around H = 10; p_plan 0.5 slightly beats 1.0.
-needs: [learning, learned_model]
+needs: [learning, learned_model, planning_actor]
 columns:
   - {id: op3_gttp, label: OP3 GTTP, body: op3, task: gttp}
 learning:

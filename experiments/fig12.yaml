@@ -4,7 +4,7 @@ entry: fig12
 title: Ablation - value bootstrapping in the planner
 kind: learning
 description: Bootstrapping helps walking and hurts OP3 GTTP.
-needs: [learning, learned_model, value_bootstrap]
+needs: [learning, learned_model, planning_actor, value_bootstrap]
 columns:
   - {id: op3_gttp, label: OP3 GTTP, body: op3, task: gttp}
   - {id: op3_walk_forward, label: OP3 fwd, body: op3, task: walk_forward}

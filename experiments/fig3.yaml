@@ -9,7 +9,7 @@ description: >-
   and the learned policy, the reloaded weight annealed 1 -> 0 over M learner
   steps). For GTTP -> GTTP both dynamics and FK models transfer, otherwise the
   dynamics model only.
-needs: [learning, learned_model, transfer]
+needs: [learning, learned_model, planning_actor, transfer]
 columns:
   - {id: op3_gttp_to_gttp, label: OP3 GTTP -> GTTP, body: op3, task: gttp}
   - {id: ant_gttp_to_gttp, label: Ant GTTP -> GTTP, body: ant, task: gttp}

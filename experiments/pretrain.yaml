@@ -53,6 +53,18 @@ learning:
         batch: 32
         action_samples: 10
         replay_capacity: 100000
+      # The pre-trained learned model of Table 1's "pre-trained model" rows:
+      # data from the exported policy (its own samples, and with Gaussian
+      # action noise of std 0.5 and 1 so that the model also sees the
+      # actions a Gaussian proposal plans with), then the multi-step loss.
+      model: &model
+        episodes: 48
+        held_out: 6
+        episode_length: 250
+        action_noise: [0.0, 0.5, 1.0]
+        steps: 15000
+        eval_horizon: 20
+        learner: {hidden: [128, 128], kinematics_hidden: [128, 128], learning_rate: 1.0e-4, batch: 32, sequence: 10}
     ci:
       description: "A smoke test of `mbrl pretrain`, minutes: Ant forward walking only, 6k steps."
       seeds: 1
@@ -63,3 +75,11 @@ learning:
       checkpoint_every: 2000
       columns: [ant_walk_forward]
       learner: *small_learner
+      model:
+        episodes: 8
+        held_out: 2
+        episode_length: 100
+        action_noise: [0.0, 0.5, 1.0]
+        steps: 300
+        eval_horizon: 10
+        learner: {hidden: [128, 128], kinematics_hidden: [128, 128], learning_rate: 1.0e-4, batch: 32, sequence: 10}

@@ -164,14 +164,14 @@ budgets:
       ant_gttp: {episode_length: 500}
   small:
     description: >-
-      All six columns, H = 10, S = 100, 6 episodes of at most 150 steps (3 s
+      All six columns, H = 10, S = 100, 4 episodes of at most 150 steps (3 s
       of simulated time on the Ant, 4.5 s on the OP3; an OP3 episode ends
       when it falls). SMC: tau = 0.1 on walking, 0.01 on GTTP (the paper's
       best values, F.2 and Fig. 7). CEM: E = 0.3, I = 2, sigma_init = 0.5,
       except on Ant walking, where it runs E = 0.15, I = 4, sigma_init = 1,
       the best of the part of the F.1 grid that the `small_sweep` budget
       sweeps (chosen there once, not per run).
-    episodes: 6
+    episodes: 4
     episode_length: 150
     sweep:
       horizon: [10]
@@ -191,10 +191,13 @@ budgets:
       op3_gttp:
         sweep: {temperature: [0.01]}
     # CEM with the pre-trained proposal runs, on every column, the setting
-    # that won the Gaussian row's sweep on Ant walking (E = 0.15, I = 4,
-    # sigma_init = 1) instead of sweeping, so the table stays within CI's time.
+    # that won the Gaussian row's sweep on Ant walking (E = 0.15, sigma_init
+    # = 1) but with I = 2, not 4, so that the table stays within CI's time
+    # (at I = 4 this row alone took 40 % of it). The learned-model rows use
+    # the same settings as their ground-truth rows.
     per_row:
-      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
+      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+      pt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
   small_sweep:
     description: >-
       The small budget with CEM sweeping a part of the F.1 grid on Ant
@@ -221,7 +224,8 @@ budgets:
       op3_gttp:
         sweep: {temperature: [0.01]}
     per_row:
-      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
+      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+      pt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
   small_warm:
     description: >-
       The small budget's Ant walking columns with CEM warm-started from the
@@ -330,12 +334,15 @@ claims:
     columns: [ant_walk_forward, ant_walk_backward, ant_gttp]
     min_ratio: 0.7
     max_ratio: 1.4
+    # Two broken agents would be alike too: the ground-truth planners must
+    # beat random actions.
+    control: C1-ant
   - id: C4
     text: >-
       SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant
       walking: 717 vs 780, a ratio of 0.92). Checked at every budget: at
-      the small one CEM's best of a part of the F.1 grid (E, I, sigma_init)
-      is compared. It fails if SMC's return is outside 0.7-1.4 of CEM's;
+      the small one CEM runs the setting the `small_sweep` budget found best
+      on a part of the F.1 grid (E, I, sigma_init). It fails if SMC's return is outside 0.7-1.4 of CEM's;
       two broken planners would be similar too, so its positive control
       C1-ant (both planners beating random actions) must pass.
     kind: ratio

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::job::{JobSpec, ModelKind, PlannerKind, ProposalKind};
 use crate::env::Env;
-use crate::models::{GroundTruth, Model, RootView};
+use crate::models::{GroundTruth, LearnedModel, Model, RootView};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
 use crate::proposals::network::NetworkProposal;
 use crate::proposals::{Gaussian, Proposal};
@@ -48,7 +48,7 @@ impl Agent {
                 GroundTruth::for_current_pool(body.clone(), env.task().clone())
                     .with_fall_termination(p.fall_termination.unwrap_or(false)),
             ),
-            ModelKind::Pretrained => return Err(Error::NotBuilt("the pre-trained learned model".into())),
+            ModelKind::Pretrained => Box::new(LearnedModel::pretrained(&pretrained_dir(&job.column), body.as_ref(), env.layout())?),
             ModelKind::None => return Err(Error::Job(format!("row {}: a planner needs a model", job.row))),
         };
         let need = |v: Option<usize>, key: &str| v.ok_or_else(|| Error::Job(format!("job {}: no `{key}`", job.row)));

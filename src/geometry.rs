@@ -76,3 +76,14 @@ pub fn dist_sq(a: &[f64], b: &[f64]) -> f64 {
 pub fn sub(a: &[f64], b: &[f64]) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+
+/// The unit quaternion of rotation vector `w` (axis times angle in radians).
+pub fn rotvec_quat(w: &[f64]) -> Quat {
+    let angle = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    if angle < 1e-12 {
+        // First order: the rotation is the identity to within 1e-24.
+        return [1.0, 0.5 * w[0], 0.5 * w[1], 0.5 * w[2]];
+    }
+    let s = (angle / 2.0).sin() / angle;
+    [(angle / 2.0).cos(), s * w[0], s * w[1], s * w[2]]
+}

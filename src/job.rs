@@ -98,6 +98,11 @@ fn hex8(bytes: &[u8]) -> String {
     Sha256::digest(bytes)[..8].iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The short hash of any serialisable configuration, as job ids use.
+pub fn hash_of(config: &impl Serialize) -> String {
+    config_hash(config)
+}
+
 fn config_hash(job: &impl Serialize) -> String {
     hex8(serde_json::to_string(job).expect("a job serialises").as_bytes())
 }

@@ -49,6 +49,9 @@ enum Command {
         /// Evaluation episodes recorded in each manifest.
         #[arg(long, default_value_t = 10)]
         eval_episodes: usize,
+        /// Only the learned models, from the policies already exported in `out`.
+        #[arg(long)]
+        models_only: bool,
     },
     /// Render the entry's table (Markdown and LaTeX) from stored results.
     Table {
@@ -61,6 +64,13 @@ enum Command {
         catalogue: PathBuf,
         #[arg(long, default_value = "small")]
         budget: String,
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+    },
+    /// Draw the learned models' open-loop error against horizon (`make pretrain`'s evaluation) into `figures/model_error.*`.
+    ModelError {
+        #[arg(long, default_value = "pretrain")]
+        entry: String,
         #[arg(long, default_value = "figures")]
         out: PathBuf,
     },
@@ -100,6 +110,9 @@ enum Command {
         /// Only the learner's measurements.
         #[arg(long)]
         learner_only: bool,
+        /// Only the learned-model planner's measurements.
+        #[arg(long)]
+        learned_model_only: bool,
     },
     /// List the jobs a budget expands to, and what is not runnable yet.
     Jobs {
@@ -169,10 +182,13 @@ fn real_main() -> Result<ExitCode> {
                 return Ok(ExitCode::from(1));
             }
         }
-        Command::Pretrain { catalogue, budget, out, eval_episodes } => {
+        Command::Pretrain { catalogue, budget, out, eval_episodes, models_only } => {
             let entry = Entry::load(&catalogue)?;
             let opts = RunOptions { results_root: cli.results.clone(), progress: true };
-            runner::pretrain::pretrain(&entry, &budget, &opts, &out, eval_episodes)?;
+            if !models_only {
+                runner::pretrain::pretrain(&entry, &budget, &opts, &out, eval_episodes)?;
+            }
+            runner::pretrain_model::pretrain_models(&entry, &budget, &out, &cli.results)?;
         }
         Command::Run { catalogue, budget, quiet } => {
             let entry = Entry::load(&catalogue)?;
@@ -215,6 +231,11 @@ fn real_main() -> Result<ExitCode> {
             let md = report::render_learning_curves(&entry, &budget, &Store::new(&cli.results, &entry.entry), &out)?;
             println!("{md}");
             eprintln!("wrote {}/{}.png, .svg and .md", out.display(), entry.entry);
+        }
+        Command::ModelError { entry, out } => {
+            let md = report::model_error::render_model_error(&Store::new(&cli.results, &entry), &out)?;
+            println!("{md}");
+            eprintln!("wrote {}/model_error.png, .svg and .md", out.display());
         }
         Command::Figure { catalogue, budget, out } => {
             let entry = Entry::load(&catalogue)?;
@@ -278,21 +299,32 @@ fn real_main() -> Result<ExitCode> {
             poses.save(&path, b.as_ref())?;
             eprintln!("wrote {} poses of the {} to {}", poses.len(), body.name(), path.display());
         }
-        Command::Bench { out, quick, learner_only } => {
+        Command::Bench { out, quick, learner_only, learned_model_only } => {
             if let Some(dir) = out.parent() {
                 std::fs::create_dir_all(dir)?;
             }
-            if !learner_only {
+            if !learner_only && !learned_model_only {
                 let rows = mbrl_amortize::bench::run(quick)?;
                 std::fs::write(&out, mbrl_amortize::bench::csv(&rows))?;
                 println!("{}", mbrl_amortize::bench::markdown(&rows));
                 eprintln!("wrote {}", out.display());
             }
-            let learner = mbrl_amortize::bench::learner::run(quick)?;
-            let learner_out = out.with_file_name("bench_learner.csv");
-            std::fs::write(&learner_out, mbrl_amortize::bench::learner::csv(&learner))?;
-            println!("{}", mbrl_amortize::bench::learner::markdown(&learner));
-            eprintln!("wrote {}", learner_out.display());
+            if !learned_model_only {
+                let learner = mbrl_amortize::bench::learner::run(quick)?;
+                let learner_out = out.with_file_name("bench_learner.csv");
+                std::fs::write(&learner_out, mbrl_amortize::bench::learner::csv(&learner))?;
+                println!("{}", mbrl_amortize::bench::learner::markdown(&learner));
+                eprintln!("wrote {}", learner_out.display());
+            }
+            if !learner_only {
+                // The pre-trained models' widths (experiments/pretrain.yaml), and the paper budget's.
+                let mut rows = mbrl_amortize::bench::learned_model::run(quick, &[128, 128])?;
+                rows.extend(mbrl_amortize::bench::learned_model::run(quick, &[256, 256])?);
+                let model_out = out.with_file_name("bench_learned_model.csv");
+                std::fs::write(&model_out, mbrl_amortize::bench::learned_model::csv(&rows))?;
+                println!("{}", mbrl_amortize::bench::learned_model::markdown(&rows));
+                eprintln!("wrote {}", model_out.display());
+            }
         }
         Command::Jobs { catalogue, budget } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
             let entry = Entry::load(&catalogue)?;

@@ -19,19 +19,24 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     assert_eq!(entry.columns.len(), 6);
     assert_eq!(entry.rows.len(), 10);
     let small = entry.expand("small").unwrap();
-    // The three Gaussian-proposal rows and the three pre-trained-proposal rows
-    // on all six columns, one setting each, but Gaussian CEM on the two Ant
-    // walking columns: 2 E x 2 I x 2 σ_init.
-    assert_eq!(small.len(), 2 * 3 * 6 + 2 * 7);
+    // Every row (the Gaussian and the pre-trained proposal; no model, the
+    // ground truth and the pre-trained model) on all six columns, one setting each.
+    assert_eq!(small.len(), 10 * 6);
+    let ant_cem = small.iter().find(|j| j.column == "ant_walk_forward" && j.row == "gt_cem_gaussian").unwrap();
+    assert_eq!((ant_cem.params.elite_fraction, ant_cem.params.iterations, ant_cem.params.init_std), (Some(0.15), Some(4), Some(1.0)));
+    // `small_sweep`: Gaussian CEM (ground truth and pre-trained model) on the
+    // two Ant walking columns sweeps 2 E x 2 I x 2 σ_init.
+    assert_eq!(entry.expand("small_sweep").unwrap().len(), 10 * 6 + 2 * 2 * 7);
     let pretrained_cem: Vec<_> = small.iter().filter(|j| j.row == "gt_cem_pretrained").collect();
     assert_eq!(pretrained_cem.len(), 6, "one setting per column for CEM with the pre-trained proposal");
-    assert!(pretrained_cem.iter().all(|j| j.params.iterations == Some(4) && j.params.elite_fraction == Some(0.15)));
+    assert!(pretrained_cem.iter().all(|j| j.params.iterations == Some(2) && j.params.elite_fraction == Some(0.15)));
     let gttp_smc = small.iter().find(|j| j.column == "ant_gttp" && j.row == "gt_smc_gaussian").unwrap();
     assert_eq!(gttp_smc.params.temperature, Some(0.01), "GTTP uses the paper's τ = 0.01");
     let paper = entry.expand("paper").unwrap();
     // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72;
-    // the pre-trained proposal has no σ to sweep: 1, 3τ, 2E x 3I x 4σ_init.
-    assert_eq!(paper.len(), 6 * (3 + 9 + 72) + 6 * (1 + 3 + 24));
+    // the pre-trained proposal has no σ to sweep: 1, 3τ, 2E x 3I x 4σ_init;
+    // the planner rows twice (ground truth and pre-trained model).
+    assert_eq!(paper.len(), 6 * (3 + 2 * (9 + 72)) + 6 * (1 + 2 * (3 + 24)));
     assert!(paper.iter().all(|j| j.params.horizon.is_none_or(|h| h == 30)));
 }
 

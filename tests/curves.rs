@@ -97,7 +97,7 @@ fn the_markdown_has_the_mean_and_standard_error_over_two_seeds() {
     // Each β of a swept series is a line of its own.
     assert!(md.contains("| MPO+BC (β = 0.01) | ant_gttp | 0.01 | 2000 | 43.0 ± 2.0 |"), "{md}");
     // The series this build cannot run is named with what it needs.
-    assert!(md.contains("MPC+MPO: needs a learned model"), "{md}");
+    assert!(md.contains("MPC+MPO: needs planning with the learned model"), "{md}");
     assert!(md.contains("ant_gttp: the paper's reference: 60."), "{md}");
     assert_eq!(std::fs::read_to_string(figures.join("curvetest.md")).unwrap(), md);
     for ext in ["png", "svg"] {
@@ -135,6 +135,6 @@ fn learning_claims_are_not_runnable_with_the_reason() {
     let verdicts: Vec<Verdict> = report::check_claims(&entry, "small", &[]).into_iter().map(|r| r.verdict).collect();
     // A claim on an MPC series names what that series needs; one on
     // model-free series says its check is not built, rather than failing.
-    assert!(matches!(&verdicts[0], Verdict::NotRunnable(why) if why.contains("mpc_mpo: a learned model")), "{verdicts:?}");
+    assert!(matches!(&verdicts[0], Verdict::NotRunnable(why) if why.contains("mpc_mpo: planning with the learned model")), "{verdicts:?}");
     assert!(matches!(&verdicts[1], Verdict::NotRunnable(why) if why.contains("learning-curve claims are not built")), "{verdicts:?}");
 }

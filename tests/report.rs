@@ -111,7 +111,9 @@ fn figure_renders_png_svg_and_numbers() {
     }
     let svg = std::fs::read_to_string(dir.path().join("figtest.svg")).unwrap();
     assert!(svg.contains("best agent") && svg.contains("no planning"), "legend entries missing");
-    assert!(md.contains("not yet available") && md.contains("pre-trained model"), "{md}");
+    // Every row kind is built: the pre-trained row is drawn like the others.
+    assert!(!md.contains("not yet available"), "{md}");
+    assert_eq!(md.lines().filter(|l| l.starts_with("| fwd | smc_pt |")).count(), 3, "{md}");
     // One line per (row, x) of the planner row, plus the baseline.
     assert_eq!(md.lines().filter(|l| l.starts_with("| fwd | smc |")).count(), 3, "{md}");
 }

@@ -20,7 +20,6 @@ rows:
   - {id: gaussian, model: none, planner: none, proposal: gaussian}
   - {id: smc, model: ground_truth, planner: smc, proposal: gaussian}
   - {id: cem, model: ground_truth, planner: cem, proposal: gaussian}
-  - {id: learned, model: pretrained, planner: smc, proposal: gaussian}
 sweep:
   horizon: [2]
   samples: [4]
@@ -42,7 +41,7 @@ fn rerun_resumes_without_redoing_finished_jobs() {
     let dir = common::tempdir().unwrap();
     let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
     let jobs = entry.expand("tiny").unwrap();
-    // Only the Ant column and the rows without a learned model are runnable: 3 rows x 2 σ.
+    // Only the Ant column is runnable (the walker is not built): 3 rows x 2 σ.
     assert_eq!(jobs.len(), 6);
 
     let first = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();

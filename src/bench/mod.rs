@@ -2,6 +2,7 @@
 //! ground-truth planners' physics throughput as a ratio of it, and actions
 //! planned per second against the paper's 20 Hz actor budget.
 
+pub mod learned_model;
 pub mod learner;
 
 use std::sync::Arc;

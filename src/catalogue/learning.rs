@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::{Capability, Entry};
 use crate::job::{LearnerConfig, RunLength, TaskKind, TrainSpec, TRAINING_VERSION};
@@ -72,6 +72,31 @@ pub struct LearningBudget {
     /// learner step on walking, 16 on go-to-target-pose.
     #[serde(default)]
     pub learner: serde_yaml::Mapping,
+    /// The pre-trained learned model (`make pretrain` on `pretrain.yaml`):
+    /// trained on data of each column's trained agent.
+    #[serde(default)]
+    pub model: Option<ModelPretraining>,
+}
+
+/// How `make pretrain` trains each column's learned model: data from the
+/// column's trained policy, then the multi-step loss, then an open-loop
+/// evaluation on held-out episodes.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelPretraining {
+    /// Episodes of data per column, of which `held_out` are kept for evaluation.
+    pub episodes: usize,
+    pub held_out: usize,
+    pub episode_length: usize,
+    /// Gaussian noise added to the policy's sampled actions, one std per
+    /// episode in turn (0 = the policy's own samples).
+    pub action_noise: Vec<f64>,
+    /// Learner steps.
+    pub steps: u64,
+    /// Open-loop evaluation: prediction error at 1..=`eval_horizon` steps.
+    pub eval_horizon: usize,
+    #[serde(default)]
+    pub learner: crate::learning::ModelConfig,
 }
 
 fn two() -> usize {
@@ -109,10 +134,10 @@ impl LearningSeries {
         Ok(SeriesSettings { mpo_weight: num("alpha", 1.0)?, bc_weights, p_plan: num("p_plan", 0.0)? })
     }
 
-    /// What this build lacks for the series: planning in the actor loop needs a learned model.
+    /// What this build lacks for the series: p_plan > 0 plans in the actor loop.
     pub fn needs(&self) -> Option<&'static str> {
         let planning = self.resolved().map(|s| s.p_plan > 0.0).unwrap_or(false);
-        (planning && !Capability::LearnedModel.built()).then_some("a learned model (planning in the actor loop)")
+        (planning && !Capability::PlanningActor.built()).then_some(Capability::PlanningActor.describe())
     }
 }
 

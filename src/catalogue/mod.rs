@@ -11,7 +11,7 @@ use crate::Error;
 
 mod learning;
 
-pub use learning::{LearningBudget, LearningSeries, LearningSpec};
+pub use learning::{LearningBudget, LearningSeries, LearningSpec, ModelPretraining};
 
 /// One table or figure of the paper, declared in YAML (see `experiments/`).
 #[derive(Clone, Debug, Deserialize)]
@@ -73,6 +73,8 @@ pub enum Capability {
     Learning,
     /// The structured learned dynamics model (and its pre-training).
     LearnedModel,
+    /// Planning with the learned model inside the actor loop (Alg. 1, p_plan > 0).
+    PlanningActor,
     /// The pre-trained task-agnostic proposal (BC on expert data).
     PretrainedProposal,
     /// Model and proposal transfer between tasks.
@@ -90,7 +92,7 @@ pub enum Capability {
 
 impl Capability {
     /// Capabilities this build has.
-    pub const BUILT: [Capability; 2] = [Capability::Learning, Capability::PretrainedProposal];
+    pub const BUILT: [Capability; 3] = [Capability::Learning, Capability::LearnedModel, Capability::PretrainedProposal];
 
     pub fn built(self) -> bool {
         Self::BUILT.contains(&self)
@@ -100,6 +102,7 @@ impl Capability {
         match self {
             Capability::Learning => "the actor/learner loop (MPO + BC)",
             Capability::LearnedModel => "a pre-trained learned model",
+            Capability::PlanningActor => "planning with the learned model in the actor loop (Alg. 1)",
             Capability::PretrainedProposal => "a pre-trained proposal",
             Capability::Transfer => "model and proposal transfer",
             Capability::ValueBootstrap => "value bootstrapping in the planner",

@@ -6,6 +6,7 @@
 pub mod checkpoint;
 pub mod config;
 pub mod learner;
+pub mod model_learner;
 pub mod mpo;
 pub mod optim;
 pub mod rate_limiter;
@@ -16,5 +17,6 @@ pub mod two_hot;
 
 pub use config::LearnerConfig;
 pub use learner::{Dims, Learner, LearnerMetrics};
+pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics};
 pub use rate_limiter::RateLimiter;
 pub use replay::{Batch, Replay, SequenceShape, SequenceWriter, Transition};

@@ -1,8 +1,10 @@
 //! Dynamics models the planners roll particles through.
 
 pub mod ground_truth;
+pub mod learned;
 
 pub use ground_truth::GroundTruth;
+pub use learned::LearnedModel;
 
 use crate::env::Env;
 use crate::tasks::Goal;

@@ -6,12 +6,14 @@ pub mod critic;
 pub mod activations;
 pub mod fast_math;
 pub mod gaussian;
+pub mod group_mlp;
 pub mod mlp;
 pub mod params;
 pub mod rows;
 
 pub use critic::DistributionalCritic;
 pub use gaussian::{diag_gaussian_log_prob, GaussianNet};
+pub use group_mlp::GroupMlp;
 pub use mlp::Mlp;
 pub use params::ParamSet;
 pub use rows::{rows_to_tensor, tensor_to_rows};

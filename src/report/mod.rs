@@ -4,6 +4,7 @@
 pub mod claims;
 pub mod curves;
 pub mod figure;
+pub mod model_error;
 pub mod table;
 
 pub use claims::{check_claims, claims_markdown, claims_summary, ClaimResult, Verdict};

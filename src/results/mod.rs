@@ -6,9 +6,11 @@
 
 pub mod curves;
 pub mod episodes;
+pub mod model_error;
 
 pub use curves::CurvePoint;
 pub use episodes::EpisodeRecord;
+pub use model_error::ModelErrorRecord;
 
 use std::path::{Path, PathBuf};
 

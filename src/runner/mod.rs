@@ -4,6 +4,7 @@
 
 mod eval;
 pub mod pretrain;
+pub mod pretrain_model;
 pub mod train;
 
 pub use eval::run_episode;

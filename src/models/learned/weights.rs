@@ -1,0 +1,113 @@
+//! A pre-trained learned model on disk: `model.safetensors` (the dynamics
+//! network with its scales, and the forward-kinematics network for
+//! go-to-target-pose) and `model.json`, what made it and how well it predicts.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::{DynamicsLayout, DynamicsNet, KinematicsNet, LearnedModel};
+use crate::bodies::Body;
+use crate::obs::ObsLayout;
+use crate::Error;
+
+pub const MODEL_FILE: &str = "model.safetensors";
+pub const MODEL_MANIFEST_FILE: &str = "model.json";
+
+/// Open-loop prediction error against horizon, in units of each number's
+/// standard deviation over the held-out data (mean squared, averaged over
+/// numbers), for the learned model and for a model that predicts no change.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OpenLoopError {
+    pub horizons: Vec<usize>,
+    /// Over the whole observation.
+    pub learned: Vec<f64>,
+    pub hold_still: Vec<f64>,
+    /// Per observation group, the same.
+    pub groups: Vec<GroupError>,
+    /// Windows (start states) the error is averaged over.
+    pub windows: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GroupError {
+    pub name: String,
+    pub learned: Vec<f64>,
+    pub hold_still: Vec<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelManifest {
+    pub entry: String,
+    pub budget: String,
+    pub column: String,
+    pub config_hash: String,
+    pub git_rev: String,
+    /// The trained agent whose policy generated the data (its manifest's job id).
+    pub data_policy_job: String,
+    pub data_episodes: usize,
+    pub data_steps: usize,
+    pub learner_steps: u64,
+    pub final_loss: f64,
+    pub obs_len: usize,
+    pub proprio_len: usize,
+    pub action_len: usize,
+    pub hidden: Vec<usize>,
+    /// Present for go-to-target-pose.
+    pub kinematics_hidden: Option<Vec<usize>>,
+    pub eval: OpenLoopError,
+}
+
+pub fn load_model_manifest(dir: &Path) -> Result<ModelManifest, Error> {
+    let path = dir.join(MODEL_MANIFEST_FILE);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| Error::Job(format!("{}: {e} (fix: run `make pretrain`, or restore the committed assets/pretrained/)", path.display())))?;
+    serde_json::from_str(&text).map_err(|e| Error::Job(format!("{}: {e} (fix: run `make pretrain` to rewrite it)", path.display())))
+}
+
+/// Writes the networks of a model.
+pub fn save_model(dir: &Path, dynamics: &DynamicsNet, kinematics: Option<&KinematicsNet>) -> Result<(), Error> {
+    let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", dir.display()));
+    let mut map = HashMap::new();
+    dynamics.save_into("dynamics", &mut map).map_err(nn)?;
+    if let Some(k) = kinematics {
+        k.params.save_into("kinematics", &mut map).map_err(nn)?;
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    candle_core::safetensors::save(&map, dir.join(MODEL_FILE)).map_err(nn)
+}
+
+impl LearnedModel {
+    /// The pre-trained model in `dir` (`make pretrain`'s output for one
+    /// column), for `body` and the observation `full`.
+    pub fn pretrained(dir: &Path, body: &dyn Body, full: &ObsLayout) -> Result<Self, Error> {
+        let m = load_model_manifest(dir)?;
+        if m.obs_len != full.len() || m.proprio_len != body.proprio_layout().len() || m.action_len != body.action_len() {
+            return Err(Error::Job(format!(
+                "{}: made for observations of {} numbers ({} proprioceptive) and {} actions, this column has {}, {} and {} (fix: rerun `make pretrain`)",
+                dir.display(),
+                m.obs_len,
+                m.proprio_len,
+                m.action_len,
+                full.len(),
+                body.proprio_layout().len(),
+                body.action_len()
+            )));
+        }
+        let path = dir.join(MODEL_FILE);
+        let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
+        let map = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(nn)?;
+        let dynamics = DynamicsNet::load(DynamicsLayout::of(body), &m.hidden, "dynamics", &map).map_err(nn)?;
+        let kinematics = match &m.kinematics_hidden {
+            Some(hidden) => {
+                let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+                let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), hidden, &mut rng).map_err(nn)?;
+                net.params.load_from("kinematics", &map).map_err(nn)?;
+                Some(net)
+            }
+            None => None,
+        };
+        LearnedModel::new(dynamics, kinematics, body, full).map_err(|e| Error::Job(format!("{}: {e}", dir.display())))
+    }
+}

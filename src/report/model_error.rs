@@ -1,0 +1,156 @@
+//! The learned models' quality: open-loop prediction error against horizon
+//! on held-out episodes, one panel per column, the learned model (solid)
+//! beside a model that predicts no change (dashed), over the whole
+//! observation and per group. Written as PNG and SVG, with the numbers as
+//! Markdown.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::figure::{register_font, COLORS};
+use crate::results::model_error::ALL_GROUPS;
+use crate::results::{ModelErrorRecord, Store};
+use crate::Error;
+
+/// Horizons the Markdown table shows.
+const TABLE_HORIZONS: [u64; 4] = [1, 5, 10, 20];
+
+struct Panel {
+    title: String,
+    /// (group, learned points, hold-still points)
+    lines: Vec<(String, Vec<(f64, f64)>, Vec<(f64, f64)>)>,
+}
+
+fn panels(records: &[ModelErrorRecord]) -> Vec<Panel> {
+    let mut columns: Vec<&str> = records.iter().map(|r| r.column.as_str()).collect();
+    columns.dedup();
+    columns
+        .iter()
+        .map(|col| {
+            let mine: Vec<&ModelErrorRecord> = records.iter().filter(|r| r.column == *col).collect();
+            let mut groups: Vec<&str> = mine.iter().map(|r| r.group.as_str()).collect();
+            groups.dedup();
+            let lines = groups
+                .iter()
+                .map(|g| {
+                    let rs: Vec<&&ModelErrorRecord> = mine.iter().filter(|r| r.group == *g).collect();
+                    let pts = |f: fn(&ModelErrorRecord) -> f64| rs.iter().map(|r| (r.horizon as f64, f(r).max(1e-6))).collect();
+                    (g.to_string(), pts(|r| r.learned), pts(|r| r.hold_still))
+                })
+                .collect();
+            Panel { title: col.to_string(), lines }
+        })
+        .collect()
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel]) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled("Learned models: open-loop error on held-out episodes (solid: learned; dashed: no change)", ("sans-serif", 18)).map_err(err)?;
+    let cols = 3.min(panels.len().max(1));
+    let rows = panels.len().div_ceil(cols);
+    let areas = root.split_evenly((rows, cols));
+    for (area, panel) in areas.iter().zip(panels) {
+        let ys = panel.lines.iter().flat_map(|l| l.1.iter().chain(&l.2).map(|p| p.1));
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        let x_hi = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel.title.as_str(), ("sans-serif", 14))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .build_cartesian_2d(1.0..x_hi, (lo * 0.8..hi * 1.25).log_scale())
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("steps ahead (open loop)")
+            .y_desc("squared error / var")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(RGBColor(240, 240, 240))
+            .label_style(("sans-serif", 11))
+            .draw()
+            .map_err(err)?;
+        for (k, (group, learned, still)) in panel.lines.iter().enumerate() {
+            // The whole observation in the first colour, each group in its own after it.
+            let color = if k < COLORS.len() {
+                COLORS[k]
+            } else {
+                let (r, g, b) = Palette99::pick(3 * k).rgb();
+                RGBColor(r, g, b)
+            };
+            let width = if group == ALL_GROUPS { 3 } else { 1 };
+            chart
+                .draw_series(LineSeries::new(learned.iter().copied(), color.stroke_width(width)))
+                .map_err(err)?
+                .label(group.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+            chart.draw_series(DashedLineSeries::new(still.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font(("sans-serif", 10))
+            .background_style(WHITE.mix(0.8))
+            .border_style(RGBColor(200, 200, 200))
+            .draw()
+            .map_err(err)?;
+    }
+    root.present().map_err(err)
+}
+
+fn markdown(records: &[ModelErrorRecord]) -> String {
+    let mut md = String::from(
+        "# Learned models: open-loop prediction error\n\nMean squared error per number in units of its held-out variance, open loop from a held-out state under the logged actions; in brackets, a model that predicts no change.\n\n",
+    );
+    let mut head = String::from("| column | group |");
+    let mut rule = String::from("|---|---|");
+    for h in TABLE_HORIZONS {
+        let _ = write!(head, " {h} step{} |", if h == 1 { "" } else { "s" });
+        rule += "---|";
+    }
+    md += &format!("{head}\n{rule}\n");
+    for r in records.iter().filter(|r| r.horizon == 1) {
+        let mut line = format!("| {} | {} |", r.column, r.group);
+        for h in TABLE_HORIZONS {
+            match records.iter().find(|x| x.column == r.column && x.group == r.group && x.horizon == h) {
+                Some(x) => {
+                    let _ = write!(line, " {:.3} ({:.3}) |", x.learned, x.hold_still);
+                }
+                None => line += " – |",
+            }
+        }
+        md += &line;
+        md.push('\n');
+    }
+    if let Some(r) = records.first() {
+        let _ = write!(md, "\nHeld-out windows per column: {}; models from revision {}.\n", r.windows, r.git_rev);
+    }
+    md
+}
+
+/// Draws `figures/model_error.{png,svg,md}` from the stored records of `entry`.
+pub fn render_model_error(store: &Store, dir: &Path) -> Result<String, Error> {
+    let records = store.load_model_error()?;
+    if records.is_empty() {
+        return Err(Error::Results(format!("{}: no model-error records (fix: run `make pretrain`, which evaluates the models)", store.dir().display())));
+    }
+    register_font()?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    let panels = panels(&records);
+    let rows = panels.len().div_ceil(3) as u32;
+    let size = (1500, 430 * rows + 40);
+    let png = dir.join("model_error.png");
+    draw(BitMapBackend::new(&png, size).into_drawing_area(), &panels).map_err(|e| Error::Results(format!("{}: {e}", png.display())))?;
+    let svg = dir.join("model_error.svg");
+    draw(SVGBackend::new(&svg, size).into_drawing_area(), &panels).map_err(|e| Error::Results(format!("{}: {e}", svg.display())))?;
+    let md = markdown(&records);
+    std::fs::write(dir.join("model_error.md"), &md).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    Ok(md)
+}

@@ -1,0 +1,305 @@
+//! `make pretrain`, second half: each column's learned model (Table 1's
+//! "pre-trained model" rows), trained on data of the column's trained agent.
+//! Read top to bottom: collect episodes with the exported policy (plus
+//! action noise), fit the scales, train the dynamics (and, for
+//! go-to-target-pose, the kinematics) networks by the multi-step loss,
+//! measure the open-loop error on held-out episodes, save.
+//!
+//! A column whose `model.json` has this configuration's hash is done and is
+//! skipped, so a killed run resumes at the first unfinished column.
+
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::GIT_REV;
+use crate::bodies::{clip_unit, BodyKind};
+use crate::catalogue::ModelPretraining;
+use crate::catalogue::{Column, Entry};
+use crate::env::Env;
+use crate::learning::{ModelBatch, ModelLearner};
+use crate::models::learned::weights::{load_model_manifest, save_model, GroupError, ModelManifest, OpenLoopError, MODEL_MANIFEST_FILE};
+use crate::models::learned::{DynamicsLayout, DynamicsNet, ExactKinematics, KinematicsNet, LearnedModel, Scales};
+use crate::models::Model;
+use crate::nets::GaussianNet;
+use crate::proposals::network::{load_manifest, POLICY_FILE};
+use crate::results::model_error::ALL_GROUPS;
+use crate::results::{ModelErrorRecord, Store};
+use crate::tasks::TaskKind;
+use crate::Error;
+
+/// Bumped whenever a change makes earlier pre-trained models stale.
+pub const MODEL_VERSION: u32 = 1;
+
+/// One episode of data: `steps + 1` observation rows, `steps` actions, and
+/// whether each step achieved a goal (the task observation jumps to a new target then).
+struct Episode {
+    obs: Vec<f64>,
+    proprio: Vec<f64>,
+    actions: Vec<f64>,
+    achieved: Vec<bool>,
+}
+
+impl Episode {
+    fn steps(&self) -> usize {
+        self.achieved.len()
+    }
+}
+
+#[derive(Serialize)]
+struct HashedConfig<'a> {
+    version: u32,
+    body: BodyKind,
+    task: TaskKind,
+    config: &'a ModelPretraining,
+    data_policy_job: &'a str,
+}
+
+/// Trains (or finds done) every column's model of `budget` into
+/// `out/<column>/`, and stores their open-loop errors in the results store
+/// (`<results>/<entry>/model_error.*`, what `mbrl model-error` draws).
+pub fn pretrain_models(entry: &Entry, budget: &str, out: &Path, results_root: &Path) -> Result<Vec<ModelManifest>, Error> {
+    let spec = entry.learning.as_ref().ok_or_else(|| Error::Job(format!("{} is not a learning entry", entry.entry)))?;
+    let b = spec.budgets.get(budget).ok_or_else(|| Error::Job(format!("{}: no learning budget `{budget}`", entry.entry)))?;
+    let Some(cfg) = &b.model else {
+        return Ok(vec![]);
+    };
+    let columns: Vec<&Column> = entry.columns.iter().filter(|c| b.columns.as_ref().is_none_or(|ids| ids.contains(&c.id))).collect();
+    let manifests: Vec<ModelManifest> = columns.par_iter().map(|col| pretrain_column(&entry.entry, budget, cfg, col, &out.join(&col.id))).collect::<Result<_, _>>()?;
+    let mut records = vec![];
+    for (m, col) in manifests.iter().zip(&columns) {
+        let e = &m.eval;
+        let all = std::iter::once((ALL_GROUPS, &e.learned, &e.hold_still)).chain(e.groups.iter().map(|g| (g.name.as_str(), &g.learned, &g.hold_still)));
+        for (group, learned, still) in all {
+            for (k, &h) in e.horizons.iter().enumerate() {
+                records.push(ModelErrorRecord {
+                    column: col.id.clone(),
+                    body: col.body.name().to_string(),
+                    task: col.task.name().to_string(),
+                    group: group.to_string(),
+                    horizon: h as u64,
+                    learned: learned[k],
+                    hold_still: still[k],
+                    windows: e.windows as u64,
+                    git_rev: m.git_rev.clone(),
+                });
+            }
+        }
+    }
+    Store::new(results_root, &entry.entry).save_model_error(&records)?;
+    Ok(manifests)
+}
+
+fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Column, dir: &Path) -> Result<ModelManifest, Error> {
+    let policy_manifest = load_manifest(dir)?;
+    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, config: cfg, data_policy_job: &policy_manifest.job_id };
+    let config_hash = crate::job::hash_of(&hashed);
+    if let Ok(m) = load_model_manifest(dir) {
+        if m.config_hash == config_hash {
+            eprintln!("{}: model already trained ({})", col.id, dir.join(MODEL_MANIFEST_FILE).display());
+            return Ok(m);
+        }
+    }
+    let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", col.id));
+    let body = col.body.load()?;
+    let task = col.task.make(body.as_ref())?;
+    let mut env = Env::new(body.clone(), task);
+    let full = env.layout().clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(u64::from_str_radix(&config_hash[..16.min(config_hash.len())], 16).unwrap_or(0));
+
+    // 1. Data: the trained policy's samples, with extra action noise by episode.
+    let mut init = ChaCha8Rng::seed_from_u64(0);
+    let policy = GaussianNet::new(full.len(), &policy_manifest.policy_hidden, body.action_len(), &mut init).map_err(nn)?;
+    let weights = candle_core::safetensors::load(dir.join(POLICY_FILE), &crate::nets::DEVICE).map_err(nn)?;
+    policy.params.load_from("policy", &weights).map_err(nn)?;
+    let mut episodes = vec![];
+    for k in 0..cfg.episodes {
+        let noise = cfg.action_noise.get(k % cfg.action_noise.len().max(1)).copied().unwrap_or(0.0);
+        episodes.push(collect(&mut env, &policy, rng.random(), cfg.episode_length, noise, &mut rng).map_err(nn)?);
+    }
+    let held_out = cfg.held_out.min(episodes.len().saturating_sub(1));
+    let test = episodes.split_off(episodes.len() - held_out);
+    let train = episodes;
+    let data_steps: usize = train.iter().map(Episode::steps).sum();
+
+    // 2. Networks, with scales fitted on the training data.
+    let layout = DynamicsLayout::of(body.as_ref());
+    let p = layout.proprio_len;
+    let pairs = train.iter().flat_map(|e| (0..e.steps()).map(move |t| (&e.proprio[t * p..(t + 1) * p], &e.proprio[(t + 1) * p..(t + 2) * p])));
+    let scales = Scales::fit(&layout, pairs);
+    let dynamics = DynamicsNet::new(layout.clone(), &cfg.learner.hidden, scales, &mut rng).map_err(nn)?;
+    let kinematics = match col.task {
+        TaskKind::Gttp => Some((
+            KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &cfg.learner.kinematics_hidden, &mut rng).map_err(nn)?,
+            ExactKinematics::new(body.clone()),
+        )),
+        _ => None,
+    };
+    let mut learner = ModelLearner::new(dynamics, kinematics, &cfg.learner).map_err(nn)?;
+
+    // 3. The multi-step loss over windows of T steps drawn uniformly.
+    let t = cfg.learner.sequence;
+    let windows: Vec<(usize, usize)> =
+        train.iter().enumerate().flat_map(|(i, e)| (0..(e.steps() + 1).saturating_sub(t - 1)).map(move |s| (i, s))).collect();
+    if windows.is_empty() {
+        return Err(Error::Job(format!("{}: no training window of {t} steps in the data", col.id)));
+    }
+    let a = layout.action_len;
+    let mut recent = vec![];
+    for step in 0..cfg.steps {
+        let picks: Vec<(usize, usize)> = (0..cfg.learner.batch).map(|_| windows[rng.random_range(0..windows.len())]).collect();
+        let batch = ModelBatch {
+            states: picks.iter().map(|&(i, s)| &train[i].proprio[s * p..(s + t) * p]).collect(),
+            actions: picks.iter().map(|&(i, s)| &train[i].actions[s * a..(s + t - 1) * a]).collect(),
+            steps: t,
+        };
+        let m = learner.step(&batch).map_err(nn)?;
+        recent.push(m.dynamics_loss);
+        if recent.len() > 100 {
+            recent.remove(0);
+        }
+        if (step + 1) % 1000 == 0 || step + 1 == cfg.steps {
+            eprintln!(
+                "{}: model step {}/{}: multi-step loss {:.4}, kinematics {:.4} + {:.4}",
+                col.id,
+                step + 1,
+                cfg.steps,
+                m.dynamics_loss,
+                m.kinematics_position_loss,
+                m.kinematics_orientation_loss
+            );
+        }
+    }
+    let final_loss = recent.iter().sum::<f64>() / recent.len().max(1) as f64;
+
+    // 4. Open-loop error on the held-out episodes, through the planners' model.
+    let steps = learner.steps;
+    let (dynamics, kinematics) = learner.into_nets();
+    let mut model = LearnedModel::new(dynamics, kinematics, body.as_ref(), &full).map_err(|e| Error::Job(format!("{}: {e}", col.id)))?;
+    let eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon);
+
+    save_model(dir, model.dynamics(), model.kinematics())?;
+    let manifest = ModelManifest {
+        entry: entry.to_string(),
+        budget: budget.to_string(),
+        column: col.id.clone(),
+        config_hash,
+        git_rev: GIT_REV.to_string(),
+        data_policy_job: policy_manifest.job_id.clone(),
+        data_episodes: train.len(),
+        data_steps,
+        learner_steps: steps,
+        final_loss,
+        obs_len: full.len(),
+        proprio_len: p,
+        action_len: a,
+        hidden: cfg.learner.hidden.clone(),
+        kinematics_hidden: (col.task == TaskKind::Gttp).then(|| cfg.learner.kinematics_hidden.clone()),
+        eval,
+    };
+    let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises");
+    // Written last: a model.json with this hash means the weights beside it are complete.
+    let tmp = dir.join(format!("{MODEL_MANIFEST_FILE}.tmp"));
+    std::fs::write(&tmp, text + "\n").and_then(|_| std::fs::rename(&tmp, dir.join(MODEL_MANIFEST_FILE))).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    let h = manifest.eval.horizons.iter().position(|&h| h == 10).unwrap_or(manifest.eval.horizons.len() - 1);
+    eprintln!(
+        "{}: open-loop error at {} steps {:.3} (holding still: {:.3}) -> {}",
+        col.id,
+        manifest.eval.horizons[h],
+        manifest.eval.learned[h],
+        manifest.eval.hold_still[h],
+        dir.display()
+    );
+    Ok(manifest)
+}
+
+fn collect(env: &mut Env, policy: &GaussianNet, seed: u64, length: usize, noise: f64, rng: &mut ChaCha8Rng) -> candle_core::Result<Episode> {
+    let (obs_len, p) = (env.layout().len(), env.body().proprio_layout().len());
+    let mut action = vec![0.0; policy.actions()];
+    let first = env.reset(seed).to_vec();
+    let mut e = Episode { proprio: first[..p].to_vec(), obs: first, actions: vec![], achieved: vec![] };
+    let normal = Normal::new(0.0, noise.max(1e-12)).expect("a finite std");
+    for _ in 0..length {
+        let obs = &e.obs[e.obs.len() - obs_len..];
+        policy.act(obs, obs_len, rng, false, &mut action, None)?;
+        if noise > 0.0 {
+            action.iter_mut().for_each(|x| *x += normal.sample(rng));
+        }
+        clip_unit(&mut action);
+        let step = env.step(&action);
+        e.actions.extend_from_slice(&action);
+        e.achieved.push(step.achieved);
+        e.obs.extend_from_slice(env.obs());
+        e.proprio.extend_from_slice(&env.obs()[..p]);
+        if step.terminated {
+            break;
+        }
+    }
+    Ok(e)
+}
+
+/// Below this a held-out number's standard deviation is taken as this.
+const MIN_STD: f64 = 1e-3;
+
+/// Mean squared error against horizon, per number in units of its held-out
+/// standard deviation, from every window of `horizon` steps of the held-out
+/// episodes that achieves no goal on the way (the target jumps then).
+fn open_loop_error(model: &mut LearnedModel, full: &crate::obs::ObsLayout, test: &[Episode], horizon: usize) -> OpenLoopError {
+    let (ol, al) = (full.len(), model.action_len());
+    let mut sum = vec![0.0; ol];
+    let mut sq = vec![0.0; ol];
+    let mut n = 0.0;
+    for e in test {
+        for row in e.obs.chunks(ol) {
+            for i in 0..ol {
+                sum[i] += row[i];
+                sq[i] += row[i] * row[i];
+            }
+            n += 1.0;
+        }
+    }
+    let std: Vec<f64> = (0..ol).map(|i| ((sq[i] / n - (sum[i] / n).powi(2)).max(0.0)).sqrt().max(MIN_STD)).collect();
+    let starts: Vec<(usize, usize)> = test
+        .iter()
+        .enumerate()
+        .flat_map(|(i, e)| (0..(e.steps() + 1).saturating_sub(horizon)).step_by(5).map(move |s| (i, s)))
+        .filter(|&(i, s)| !test[i].achieved[s..s + horizon].iter().any(|&x| x))
+        .collect();
+    let rows = starts.len();
+    let mut states: Vec<f64> = starts.iter().flat_map(|&(i, s)| test[i].obs[s * ol..(s + 1) * ol].iter().copied()).collect();
+    let start = states.clone();
+    let mut next = vec![0.0; states.len()];
+    // Per horizon and number: squared errors summed over windows.
+    let (mut learned, mut still) = (vec![vec![0.0; ol]; horizon], vec![vec![0.0; ol]; horizon]);
+    for h in 0..horizon {
+        let actions: Vec<f64> = starts.iter().flat_map(|&(i, s)| test[i].actions[(s + h) * al..(s + h + 1) * al].iter().copied()).collect();
+        model.step(&mut states, &actions, &mut next);
+        for (w, &(i, s)) in starts.iter().enumerate() {
+            let truth = &test[i].obs[(s + h + 1) * ol..(s + h + 2) * ol];
+            for k in 0..ol {
+                learned[h][k] += ((next[w * ol + k] - truth[k]) / std[k]).powi(2);
+                still[h][k] += ((start[w * ol + k] - truth[k]) / std[k]).powi(2);
+            }
+        }
+    }
+    let mean = |per: &[f64], range: std::ops::Range<usize>| per[range.clone()].iter().sum::<f64>() / (range.len() * rows.max(1)) as f64;
+    OpenLoopError {
+        horizons: (1..=horizon).collect(),
+        learned: learned.iter().map(|per| mean(per, 0..ol)).collect(),
+        hold_still: still.iter().map(|per| mean(per, 0..ol)).collect(),
+        groups: full
+            .groups()
+            .iter()
+            .map(|g| GroupError {
+                name: g.name.to_string(),
+                learned: learned.iter().map(|per| mean(per, g.offset..g.offset + g.len)).collect(),
+                hold_still: still.iter().map(|per| mean(per, g.offset..g.offset + g.len)).collect(),
+            })
+            .collect(),
+        windows: rows,
+    }
+}
