@@ -20,7 +20,7 @@ BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
 CARGO ?= cargo
 
-.PHONY: all setup assets build test learning-test table1 pretrain $(FIGURES) list claims bench poses clean-results help
+.PHONY: all setup assets build test learning-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -28,7 +28,8 @@ help:
 	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
 	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md, check its claims"
 	@echo "make fig2 | fig13 [BUDGET=…]      train the MPO and MPO+BC series, render the learning curves"
-	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents, export assets/pretrained/<column>/"
+	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents and learned models, export assets/pretrained/<column>/"
+	@echo "make model-error                  the learned models' open-loop error, figures/model_error.png|svg|md"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION) and the Ant model"
@@ -81,6 +82,12 @@ PRETRAIN_BUDGET ?= pretrain
 PRETRAIN_OUT ?= assets/pretrained
 pretrain: build
 	nice $(BIN) pretrain experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET) --out $(PRETRAIN_OUT)
+
+# The learned models' open-loop error against horizon (figures/model_error.*):
+# evaluates any model not yet trained for this configuration, skips the rest.
+model-error: build
+	nice $(BIN) pretrain experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET) --out $(PRETRAIN_OUT) --models-only
+	$(BIN) model-error
 
 # Run, tabulate, check. A rerun resumes: finished jobs are kept.
 table1: build

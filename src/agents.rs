@@ -48,7 +48,13 @@ impl Agent {
                 GroundTruth::for_current_pool(body.clone(), env.task().clone())
                     .with_fall_termination(p.fall_termination.unwrap_or(false)),
             ),
-            ModelKind::Pretrained => Box::new(LearnedModel::pretrained(&pretrained_dir(&job.column), body.as_ref(), env.layout())?),
+            ModelKind::Pretrained => {
+                if p.fall_termination == Some(true) {
+                    // The fall test reads the root's height, which no observation holds.
+                    return Err(Error::Job(format!("row {}: fall_termination is not available with the learned model (fix: drop it from this row's sweep)", job.row)));
+                }
+                Box::new(LearnedModel::pretrained(&pretrained_dir(&job.column), body.as_ref(), env.layout())?)
+            }
             ModelKind::None => return Err(Error::Job(format!("row {}: a planner needs a model", job.row))),
         };
         let need = |v: Option<usize>, key: &str| v.ok_or_else(|| Error::Job(format!("job {}: no `{key}`", job.row)));

@@ -27,6 +27,8 @@ pub struct LearnedModelRow {
     pub task: String,
     pub hidden: Vec<usize>,
     pub threads: usize,
+    pub samples: usize,
+    pub horizon: usize,
     pub actions_per_s: f64,
     /// Multiply-adds ×2 per model step of one particle (dynamics, and FK for GTTP).
     pub flops_per_particle_step: f64,
@@ -135,6 +137,8 @@ pub fn run(quick: bool, hidden: &[usize]) -> Result<Vec<LearnedModelRow>, Error>
                     task: task_kind.name().into(),
                     hidden: hidden.to_vec(),
                     threads,
+                    samples,
+                    horizon,
                     actions_per_s,
                     flops_per_particle_step: flops,
                     model_gflops,
@@ -166,8 +170,9 @@ pub fn csv(rows: &[LearnedModelRow]) -> String {
 }
 
 pub fn markdown(rows: &[LearnedModelRow]) -> String {
-    let mut s = String::from(
-        "| body | task | group MLP widths | threads | actions/s (SMC, S = 250, H = 10) | vs 20 Hz | model GFLOP/s | f32 matmul GFLOP/s | model's share |\n|---|---|---|---|---|---|---|---|---|\n",
+    let (s0, h0) = rows.first().map_or((0, 0), |r| (r.samples, r.horizon));
+    let mut s = format!(
+        "| body | task | group MLP widths | threads | actions/s (SMC, S = {s0}, H = {h0}) | vs 20 Hz | model GFLOP/s | f32 matmul GFLOP/s | model's share |\n|---|---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
         let hidden: Vec<String> = r.hidden.iter().map(|h| h.to_string()).collect();

@@ -5,8 +5,9 @@
 //! go-to-target-pose, the kinematics) networks by the multi-step loss,
 //! measure the open-loop error on held-out episodes, save.
 //!
-//! A column whose `model.json` has this configuration's hash is done and is
-//! skipped, so a killed run resumes at the first unfinished column.
+//! A column whose `model.json` has this configuration's hash is done: it is
+//! only evaluated again, so a killed run resumes at the first unfinished
+//! column.
 
 use std::path::Path;
 
@@ -68,6 +69,7 @@ pub fn pretrain_models(entry: &Entry, budget: &str, out: &Path, results_root: &P
     let Some(cfg) = &b.model else {
         return Ok(vec![]);
     };
+    validate(cfg).map_err(|msg| Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg}") })?;
     let columns: Vec<&Column> = entry.columns.iter().filter(|c| b.columns.as_ref().is_none_or(|ids| ids.contains(&c.id))).collect();
     let manifests: Vec<ModelManifest> = columns.par_iter().map(|col| pretrain_column(&entry.entry, budget, cfg, col, &out.join(&col.id))).collect::<Result<_, _>>()?;
     let mut records = vec![];
@@ -94,16 +96,28 @@ pub fn pretrain_models(entry: &Entry, budget: &str, out: &Path, results_root: &P
     Ok(manifests)
 }
 
+/// The settings `pretrain_column` cannot run with, named with the fix.
+fn validate(cfg: &ModelPretraining) -> Result<(), String> {
+    let l = &cfg.learner;
+    let checks = [
+        (l.sequence >= 2, "learner.sequence: a window needs at least 2 states (the paper: 10)"),
+        (l.batch >= 1, "learner.batch: at least 1 sequence per step"),
+        (!l.hidden.is_empty() && !l.kinematics_hidden.is_empty(), "learner.hidden / kinematics_hidden: at least one layer width each"),
+        (cfg.eval_horizon >= 1, "eval_horizon: at least 1 step"),
+        (cfg.held_out >= 1 && cfg.episodes > cfg.held_out, "held_out: at least 1 episode, and fewer than `episodes`"),
+        (cfg.episode_length >= l.sequence, "episode_length: at least `learner.sequence` steps"),
+    ];
+    match checks.iter().find(|(ok, _)| !ok) {
+        Some((_, msg)) => Err(msg.to_string()),
+        None => Ok(()),
+    }
+}
+
 fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Column, dir: &Path) -> Result<ModelManifest, Error> {
     let policy_manifest = load_manifest(dir)?;
     let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, config: cfg, data_policy_job: &policy_manifest.job_id };
     let config_hash = crate::job::hash_of(&hashed);
-    if let Ok(m) = load_model_manifest(dir) {
-        if m.config_hash == config_hash {
-            eprintln!("{}: model already trained ({})", col.id, dir.join(MODEL_MANIFEST_FILE).display());
-            return Ok(m);
-        }
-    }
+    let done = load_model_manifest(dir).ok().filter(|m| m.config_hash == config_hash);
     let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", col.id));
     let body = col.body.load()?;
     let task = col.task.make(body.as_ref())?;
@@ -125,6 +139,16 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     let test = episodes.split_off(episodes.len() - held_out);
     let train = episodes;
     let data_steps: usize = train.iter().map(Episode::steps).sum();
+
+    // A model trained for this configuration: only its evaluation is redone
+    // (on the same held-out episodes: the data above is seeded by the hash),
+    // so the stored errors are always this build's measure.
+    if let Some(mut m) = done {
+        eprintln!("{}: model already trained ({}); evaluating it", col.id, dir.join(MODEL_MANIFEST_FILE).display());
+        let mut model = LearnedModel::pretrained(dir, body.as_ref(), &full)?;
+        m.eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon).map_err(|e| Error::Job(format!("{}: {e}", col.id)))?;
+        return Ok(m);
+    }
 
     // 2. Networks, with scales fitted on the training data.
     let layout = DynamicsLayout::of(body.as_ref());
@@ -180,7 +204,7 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     let steps = learner.steps;
     let (dynamics, kinematics) = learner.into_nets();
     let mut model = LearnedModel::new(dynamics, kinematics, body.as_ref(), &full).map_err(|e| Error::Job(format!("{}: {e}", col.id)))?;
-    let eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon);
+    let eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon).map_err(|e| Error::Job(format!("{}: {e}", col.id)))?;
 
     save_model(dir, model.dynamics(), model.kinematics())?;
     let manifest = ModelManifest {
@@ -231,6 +255,10 @@ fn collect(env: &mut Env, policy: &GaussianNet, seed: u64, length: usize, noise:
         }
         clip_unit(&mut action);
         let step = env.step(&action);
+        if step.warnings > 0 {
+            // MuJoCo reset a diverging state: the jump is not dynamics to learn.
+            break;
+        }
         e.actions.extend_from_slice(&action);
         e.achieved.push(step.achieved);
         e.obs.extend_from_slice(env.obs());
@@ -248,7 +276,7 @@ const MIN_STD: f64 = 1e-3;
 /// Mean squared error against horizon, per number in units of its held-out
 /// standard deviation, from every window of `horizon` steps of the held-out
 /// episodes that achieves no goal on the way (the target jumps then).
-fn open_loop_error(model: &mut LearnedModel, full: &crate::obs::ObsLayout, test: &[Episode], horizon: usize) -> OpenLoopError {
+fn open_loop_error(model: &mut LearnedModel, full: &crate::obs::ObsLayout, test: &[Episode], horizon: usize) -> Result<OpenLoopError, String> {
     let (ol, al) = (full.len(), model.action_len());
     let mut sum = vec![0.0; ol];
     let mut sq = vec![0.0; ol];
@@ -269,7 +297,11 @@ fn open_loop_error(model: &mut LearnedModel, full: &crate::obs::ObsLayout, test:
         .flat_map(|(i, e)| (0..(e.steps() + 1).saturating_sub(horizon)).step_by(5).map(move |s| (i, s)))
         .filter(|&(i, s)| !test[i].achieved[s..s + horizon].iter().any(|&x| x))
         .collect();
+    let quaternions = if full.names().contains(&"relative_body_orientations") { full.range("relative_body_orientations") } else { 0..0 };
     let rows = starts.len();
+    if rows == 0 {
+        return Err(format!("no held-out window of {horizon} steps (the held-out episodes are shorter, or reach a target within every window): raise `held_out` or lower `eval_horizon`"));
+    }
     let mut states: Vec<f64> = starts.iter().flat_map(|&(i, s)| test[i].obs[s * ol..(s + 1) * ol].iter().copied()).collect();
     let start = states.clone();
     let mut next = vec![0.0; states.len()];
@@ -280,14 +312,23 @@ fn open_loop_error(model: &mut LearnedModel, full: &crate::obs::ObsLayout, test:
         model.step(&mut states, &actions, &mut next);
         for (w, &(i, s)) in starts.iter().enumerate() {
             let truth = &test[i].obs[(s + h + 1) * ol..(s + h + 2) * ol];
+            let (mut pred, mut held) = (next[w * ol..(w + 1) * ol].to_vec(), start[w * ol..(w + 1) * ol].to_vec());
+            // A quaternion and its negative are one rotation: score each on the truth's side.
+            for q in quaternions.clone().step_by(4) {
+                for row in [&mut pred, &mut held] {
+                    if (0..4).map(|j| row[q + j] * truth[q + j]).sum::<f64>() < 0.0 {
+                        row[q..q + 4].iter_mut().for_each(|x| *x = -*x);
+                    }
+                }
+            }
             for k in 0..ol {
-                learned[h][k] += ((next[w * ol + k] - truth[k]) / std[k]).powi(2);
-                still[h][k] += ((start[w * ol + k] - truth[k]) / std[k]).powi(2);
+                learned[h][k] += ((pred[k] - truth[k]) / std[k]).powi(2);
+                still[h][k] += ((held[k] - truth[k]) / std[k]).powi(2);
             }
         }
     }
-    let mean = |per: &[f64], range: std::ops::Range<usize>| per[range.clone()].iter().sum::<f64>() / (range.len() * rows.max(1)) as f64;
-    OpenLoopError {
+    let mean = |per: &[f64], range: std::ops::Range<usize>| per[range.clone()].iter().sum::<f64>() / (range.len() * rows) as f64;
+    Ok(OpenLoopError {
         horizons: (1..=horizon).collect(),
         learned: learned.iter().map(|per| mean(per, 0..ol)).collect(),
         hold_still: still.iter().map(|per| mean(per, 0..ol)).collect(),
@@ -301,5 +342,5 @@ fn open_loop_error(model: &mut LearnedModel, full: &crate::obs::ObsLayout, test:
             })
             .collect(),
         windows: rows,
-    }
+    })
 }

@@ -83,6 +83,10 @@ impl LearnedModel {
     /// column), for `body` and the observation `full`.
     pub fn pretrained(dir: &Path, body: &dyn Body, full: &ObsLayout) -> Result<Self, Error> {
         let m = load_model_manifest(dir)?;
+        let column = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        if m.column != column {
+            return Err(Error::Job(format!("{}: the model was trained for column `{}`, not `{column}` (fix: rerun `make pretrain`)", dir.display(), m.column)));
+        }
         if m.obs_len != full.len() || m.proprio_len != body.proprio_layout().len() || m.action_len != body.action_len() {
             return Err(Error::Job(format!(
                 "{}: made for observations of {} numbers ({} proprioceptive) and {} actions, this column has {}, {} and {} (fix: rerun `make pretrain`)",
