@@ -65,6 +65,14 @@ learning:
         steps: 15000
         eval_horizon: 20
         learner: {hidden: [128, 128], kinematics_hidden: [128, 128], learning_rate: 1.0e-4, batch: 32, sequence: 10}
+        # The OP3 falls within about 17 steps of these agents' (noisy)
+        # actions: 48 episodes hold only about 700 steps. More episodes, until
+        # the training part holds 10k steps, a larger held-out part, and a
+        # shorter evaluation horizon (a window must fit in an episode).
+        per_column:
+          op3_walk_forward: &op3_model {min_steps: 10000, held_out: 60, eval_horizon: 10}
+          op3_walk_backward: *op3_model
+          op3_gttp: *op3_model
     ci:
       description: "A smoke test of `mbrl pretrain`, minutes: Ant forward walking only, 6k steps."
       seeds: 1

@@ -337,6 +337,10 @@ claims:
     # Two broken agents would be alike too: the ground-truth planners must
     # beat random actions.
     control: C1-ant
+    # Meaningful with a model trained on near-optimal agents' data (`make
+    # pretrain` at a budget that makes them), at the `paper` budget.
+    known_failure:
+      small: "the committed pre-trained models learned from about 10k steps of `make pretrain`'s weak agents (0.2-0.4 per step on the Ant), where the paper's learned from near-optimal agents; planning leaves that data, and on Ant walking the learned model plans at about half the ground truth's return"
   - id: C4
     text: >-
       SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant
@@ -364,6 +368,9 @@ claims:
     columns: [ant_gttp]
     min_gap_per_step: 0.02
     min_z: 2.0
+    # The paper's own gap is 2.1 s.e. over 100 episodes: meaningful at `paper`.
+    known_failure:
+      small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it; the committed pre-trained model also learned from a weak agent's data"
   - id: C4-gttp-pretrained
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and
@@ -376,3 +383,6 @@ claims:
     columns: [ant_gttp, op3_gttp]
     min_gap_per_step: 0.02
     min_z: 2.0
+    # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
+    known_failure:
+      small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposal and model come from weak agents (the OP3's falls within about 17 steps), where the paper's are near-optimal"

@@ -106,11 +106,4 @@ impl Agent {
     }
 }
 
-/// Where `make pretrain` puts a column's pre-trained proposal:
-/// `$MBRL_PRETRAINED_DIR/<column>`, else `assets/pretrained/<column>`.
-pub fn pretrained_dir(column: &str) -> std::path::PathBuf {
-    std::env::var_os("MBRL_PRETRAINED_DIR")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| crate::asset_dir().join("pretrained"))
-        .join(column)
-}
+pub use crate::pretrained::pretrained_dir;

@@ -79,6 +79,11 @@ pub struct JobSpec {
     pub episodes: usize,
     pub episode_length: usize,
     pub seed: u64,
+    /// The pre-trained assets' identity (`pretrained::identity`) for a job
+    /// that plans or acts with them: part of its id, not of its
+    /// configuration hash, so retrained assets give new jobs with the same seeds.
+    #[serde(skip)]
+    pub assets: Option<String>,
 }
 
 impl JobSpec {
@@ -88,9 +93,13 @@ impl JobSpec {
         config_hash(self)
     }
 
-    /// The job's id and file name: the configuration hash under the results version.
+    /// The job's id and file name: the configuration hash (and the
+    /// pre-trained assets' identity, if any) under the results version.
     pub fn id(&self) -> String {
-        versioned_id(self.version, &self.config_hash())
+        match &self.assets {
+            None => versioned_id(self.version, &self.config_hash()),
+            Some(a) => versioned_id(self.version, &format!("{}+{a}", self.config_hash())),
+        }
     }
 }
 

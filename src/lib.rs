@@ -16,6 +16,7 @@ pub mod models;
 pub mod nets;
 pub mod obs;
 pub mod planners;
+pub mod pretrained;
 pub mod proposals;
 pub mod report;
 pub mod results;

@@ -97,6 +97,36 @@ pub struct ModelPretraining {
     pub eval_horizon: usize,
     #[serde(default)]
     pub learner: crate::learning::ModelConfig,
+    /// More episodes, until the training episodes hold this many steps
+    /// (for a body whose episodes end early when it falls).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_steps: Option<usize>,
+    /// Per column id: other values of `held_out`, `eval_horizon`, `min_steps`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub per_column: BTreeMap<String, ModelColumnSettings>,
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelColumnSettings {
+    pub held_out: Option<usize>,
+    pub eval_horizon: Option<usize>,
+    pub min_steps: Option<usize>,
+}
+
+impl ModelPretraining {
+    /// The settings of column `id`, its overrides applied (and no others
+    /// left, so a column's settings, and their hash, name only what it runs).
+    pub fn for_column(&self, id: &str) -> Self {
+        let mut c = self.clone();
+        c.per_column.clear();
+        if let Some(o) = self.per_column.get(id) {
+            c.held_out = o.held_out.unwrap_or(c.held_out);
+            c.eval_horizon = o.eval_horizon.unwrap_or(c.eval_horizon);
+            c.min_steps = o.min_steps.or(c.min_steps);
+        }
+        c
+    }
 }
 
 fn two() -> usize {

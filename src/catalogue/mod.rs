@@ -649,6 +649,13 @@ impl Entry {
                     ProposalKind::Pretrained => Sweep { proposal_std: Some(vec![1.0]), ..sweep },
                     ProposalKind::Gaussian => sweep,
                 };
+                let assets: Vec<&str> = [
+                    (row.proposal == ProposalKind::Pretrained, crate::pretrained::PROPOSAL_MANIFEST),
+                    (row.model == ModelKind::Pretrained, crate::pretrained::MODEL_MANIFEST),
+                ]
+                .into_iter()
+                .filter_map(|(uses, m)| uses.then_some(m))
+                .collect();
                 for params in row_sweep.settings(row.planner) {
                     jobs.push(JobSpec {
                         version: RESULTS_VERSION,
@@ -664,6 +671,7 @@ impl Entry {
                         episodes: budget.episodes as usize,
                         episode_length: budget.episode_length_for(&col.id),
                         seed: self.seed,
+                        assets: crate::pretrained::identity(&col.id, &assets),
                     });
                 }
             }

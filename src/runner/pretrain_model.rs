@@ -69,9 +69,13 @@ pub fn pretrain_models(entry: &Entry, budget: &str, out: &Path, results_root: &P
     let Some(cfg) = &b.model else {
         return Ok(vec![]);
     };
-    validate(cfg).map_err(|msg| Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg}") })?;
     let columns: Vec<&Column> = entry.columns.iter().filter(|c| b.columns.as_ref().is_none_or(|ids| ids.contains(&c.id))).collect();
-    let manifests: Vec<ModelManifest> = columns.par_iter().map(|col| pretrain_column(&entry.entry, budget, cfg, col, &out.join(&col.id))).collect::<Result<_, _>>()?;
+    let bad = columns.iter().find_map(|c| validate(&cfg.for_column(&c.id)).err().map(|e| (c.id.clone(), e)));
+    if let Some((col, msg)) = bad {
+        return Err(Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg} (column {col})") });
+    }
+    let manifests: Vec<ModelManifest> =
+        columns.par_iter().map(|col| pretrain_column(&entry.entry, budget, &cfg.for_column(&col.id), col, &out.join(&col.id))).collect::<Result<_, _>>()?;
     let mut records = vec![];
     for (m, col) in manifests.iter().zip(&columns) {
         let e = &m.eval;
@@ -104,7 +108,7 @@ fn validate(cfg: &ModelPretraining) -> Result<(), String> {
         (l.batch >= 1, "learner.batch: at least 1 sequence per step"),
         (!l.hidden.is_empty() && !l.kinematics_hidden.is_empty(), "learner.hidden / kinematics_hidden: at least one layer width each"),
         (cfg.eval_horizon >= 1, "eval_horizon: at least 1 step"),
-        (cfg.held_out >= 1 && cfg.episodes > cfg.held_out, "held_out: at least 1 episode, and fewer than `episodes`"),
+        (cfg.held_out >= 1 && (cfg.episodes > cfg.held_out || cfg.min_steps.is_some_and(|m| m > 0)), "held_out: at least 1 episode, and fewer than `episodes` (or set `min_steps`)"),
         (cfg.episode_length >= l.sequence, "episode_length: at least `learner.sequence` steps"),
     ];
     match checks.iter().find(|(ok, _)| !ok) {
@@ -130,8 +134,15 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     let policy = GaussianNet::new(full.len(), &policy_manifest.policy_hidden, body.action_len(), &mut init).map_err(nn)?;
     let weights = candle_core::safetensors::load(dir.join(POLICY_FILE), &crate::nets::DEVICE).map_err(nn)?;
     policy.params.load_from("policy", &weights).map_err(nn)?;
-    let mut episodes = vec![];
-    for k in 0..cfg.episodes {
+    let mut episodes: Vec<Episode> = vec![];
+    // `episodes` of them, and with `min_steps`, more until the ones before
+    // the held-out tail hold that many steps (at most 100 times as many).
+    let enough = |eps: &[Episode]| {
+        let train: usize = eps.iter().rev().skip(cfg.held_out).map(Episode::steps).sum();
+        eps.len() >= cfg.episodes && cfg.min_steps.is_none_or(|m| train >= m)
+    };
+    while !enough(&episodes) && episodes.len() < 100 * cfg.episodes {
+        let k = episodes.len();
         let noise = cfg.action_noise.get(k % cfg.action_noise.len().max(1)).copied().unwrap_or(0.0);
         episodes.push(collect(&mut env, &policy, rng.random(), cfg.episode_length, noise, &mut rng).map_err(nn)?);
     }
