@@ -131,7 +131,7 @@ fn markdown(records: &[ModelErrorRecord]) -> String {
     }
     let windows: Vec<String> =
         records.iter().filter(|r| r.horizon == 1 && r.group == ALL_GROUPS).map(|r| format!("{} {}", r.column, r.windows)).collect();
-    let _ = write!(md, "\nHeld-out windows of {} steps (start states): {}.", records.iter().map(|r| r.horizon).max().unwrap_or(0), windows.join(", "));
+    let _ = write!(md, "\nHeld-out windows (start states) per column: {}.", windows.join(", "));
     if let Some(r) = records.first() {
         let _ = write!(md, " Models from revision {}.\n", r.git_rev);
     }
