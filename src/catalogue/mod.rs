@@ -656,6 +656,8 @@ impl Entry {
                 .into_iter()
                 .filter_map(|(uses, m)| uses.then_some(m))
                 .collect();
+                // Read once per row and column, not once per setting.
+                let assets = crate::pretrained::identity(&col.id, &assets);
                 for params in row_sweep.settings(row.planner) {
                     jobs.push(JobSpec {
                         version: RESULTS_VERSION,
@@ -671,7 +673,7 @@ impl Entry {
                         episodes: budget.episodes as usize,
                         episode_length: budget.episode_length_for(&col.id),
                         seed: self.seed,
-                        assets: crate::pretrained::identity(&col.id, &assets),
+                        assets: assets.clone(),
                     });
                 }
             }

@@ -33,6 +33,15 @@ impl GaussianNet {
         Ok(Self { params, torso, head, inputs, actions })
     }
 
+    /// The network saved under `prefix` in `tensors` (every parameter must
+    /// be there with its shape; the initialisation is overwritten).
+    pub fn saved(inputs: usize, hidden: &[usize], actions: usize, prefix: &str, tensors: &std::collections::HashMap<String, Tensor>) -> Result<Self> {
+        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+        let net = Self::new(inputs, hidden, actions, &mut rng)?;
+        net.params.load_from(prefix, tensors)?;
+        Ok(net)
+    }
+
     pub fn inputs(&self) -> usize {
         self.inputs
     }

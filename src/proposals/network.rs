@@ -78,10 +78,8 @@ impl NetworkProposal {
     /// Loads `weights` (safetensors, names `prefix.*`) into a network of `hidden` widths.
     pub fn load(weights: &Path, prefix: &str, inputs: usize, hidden: &[usize], actions: usize, obs_len: usize) -> Result<Self, Error> {
         let err = |e: candle_core::Error| Error::Job(format!("{}: {e}", weights.display()));
-        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-        let net = GaussianNet::new(inputs, hidden, actions, &mut rng).map_err(err)?;
         let tensors = candle_core::safetensors::load(weights, &crate::nets::DEVICE).map_err(err)?;
-        net.params.load_from(prefix, &tensors).map_err(err)?;
+        let net = GaussianNet::saved(inputs, hidden, actions, prefix, &tensors).map_err(err)?;
         Ok(Self { net, obs_len })
     }
 }

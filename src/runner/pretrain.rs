@@ -69,11 +69,8 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
     let task = job.task.make(body.as_ref())?;
     let mut env = Env::new(body.clone(), task);
     let (obs_len, proprio_len, action_len) = (env.layout().len(), body.proprio_layout().len(), body.action_len());
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let proposal = GaussianNet::new(proprio_len, &job.learner.proposal_hidden, action_len, &mut rng).map_err(nn)?;
-    proposal.params.load_from("proposal", &tensors).map_err(nn)?;
-    let policy = GaussianNet::new(obs_len, &job.learner.policy_hidden, action_len, &mut rng).map_err(nn)?;
-    policy.params.load_from("policy", &tensors).map_err(nn)?;
+    let proposal = GaussianNet::saved(proprio_len, &job.learner.proposal_hidden, action_len, "proposal", &tensors).map_err(nn)?;
+    let policy = GaussianNet::saved(obs_len, &job.learner.policy_hidden, action_len, "policy", &tensors).map_err(nn)?;
 
     let seeds = Seeds::of(job);
     let length = job.length.episode_length;

@@ -130,10 +130,8 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     let mut rng = ChaCha8Rng::seed_from_u64(u64::from_str_radix(&config_hash[..16.min(config_hash.len())], 16).unwrap_or(0));
 
     // 1. Data: the trained policy's samples, with extra action noise by episode.
-    let mut init = ChaCha8Rng::seed_from_u64(0);
-    let policy = GaussianNet::new(full.len(), &policy_manifest.policy_hidden, body.action_len(), &mut init).map_err(nn)?;
     let weights = candle_core::safetensors::load(dir.join(POLICY_FILE), &crate::nets::DEVICE).map_err(nn)?;
-    policy.params.load_from("policy", &weights).map_err(nn)?;
+    let policy = GaussianNet::saved(full.len(), &policy_manifest.policy_hidden, body.action_len(), "policy", &weights).map_err(nn)?;
     let mut episodes: Vec<Episode> = vec![];
     // `episodes` of them, and with `min_steps`, more until the ones before
     // the held-out tail hold that many steps (at most 100 times as many).
