@@ -33,3 +33,11 @@ pub fn identity(column: &str, manifests: &[&str]) -> Option<String> {
         .collect();
     Some(parts.join(","))
 }
+
+/// A manifest `make pretrain` wrote, parsed; a missing or unreadable one is
+/// an error naming the file and the fix.
+pub fn read_manifest<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T, crate::Error> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| crate::Error::Job(format!("{}: {e} (fix: run `make pretrain`, or restore the committed assets/pretrained/)", path.display())))?;
+    serde_json::from_str(&text).map_err(|e| crate::Error::Job(format!("{}: {e} (fix: run `make pretrain` to rewrite it)", path.display())))
+}

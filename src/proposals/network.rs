@@ -44,10 +44,7 @@ pub struct Manifest {
 
 /// Reads a column's manifest.
 pub fn load_manifest(dir: &Path) -> Result<Manifest, Error> {
-    let path = dir.join(MANIFEST_FILE);
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| Error::Job(format!("{}: {e} (fix: run `make pretrain`, or restore the committed assets/pretrained/)", path.display())))?;
-    serde_json::from_str(&text).map_err(|e| Error::Job(format!("{}: {e} (fix: run `make pretrain` to rewrite it)", path.display())))
+    crate::pretrained::read_manifest(&dir.join(MANIFEST_FILE))
 }
 
 pub struct NetworkProposal {

@@ -60,10 +60,7 @@ pub struct ModelManifest {
 }
 
 pub fn load_model_manifest(dir: &Path) -> Result<ModelManifest, Error> {
-    let path = dir.join(MODEL_MANIFEST_FILE);
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| Error::Job(format!("{}: {e} (fix: run `make pretrain`, or restore the committed assets/pretrained/)", path.display())))?;
-    serde_json::from_str(&text).map_err(|e| Error::Job(format!("{}: {e} (fix: run `make pretrain` to rewrite it)", path.display())))
+    crate::pretrained::read_manifest(&dir.join(MODEL_MANIFEST_FILE))
 }
 
 /// Writes the networks of a model.
