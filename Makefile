@@ -27,7 +27,8 @@ all: table1
 help:
 	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
 	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md, check its claims"
-	@echo "make fig2 | fig13 [BUDGET=…]      train the MPO and MPO+BC series, render the learning curves"
+	@echo "make fig2 | fig13 [BUDGET=…]      train the four series (small: CI-sized; small_all: all four), render the learning curves, check C6"
+	@echo "make fig10 | fig11 | fig12 [BUDGET=…] the planning ablations (S, H, p_plan, value bootstrapping), render, check C7"
 	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents and learned models, export assets/pretrained/<column>/"
 	@echo "make model-error                  the learned models' open-loop error, figures/model_error.png|svg|md"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"

@@ -22,7 +22,7 @@ learning:
       description: >-
         CI-sized: Ant forward walking, MPO and MPO+BC (β = 0.1), 2 seeds, 30k env steps of
         250-step episodes, small networks and batch. Early learning only;
-        the MPC series need the learned model.
+        the MPC series run in `small_all`.
       seeds: 2
       env_steps: 30000
       episode_length: 250
@@ -32,6 +32,28 @@ learning:
       columns: [ant_walk_forward]
       series: [mpo, mpo_bc]
       bc_weight: [0.1]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
+    small_all:
+      description: >-
+        All four variants on Ant forward walking at 2 cores' scale: 2 seeds,
+        20k env steps of 250-step episodes, β = 0.1, SMC S = 250, H = 10,
+        τ = 0.1 with value bootstrapping (the paper's walking settings), the
+        model learned from scratch alongside; about an hour.
+      seeds: 2
+      env_steps: 20000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_walk_forward]
+      bc_weight: [0.1]
+      learned_model: {hidden: [128, 128], kinematics_hidden: [128, 128]}
       learner:
         policy_hidden: [128, 128]
         critic_hidden: [128, 128]
@@ -54,6 +76,7 @@ learning:
     - {id: mpo_bc, label: MPO+BC, settings: {p_plan: 0, beta: [0.001, 0.01, 0.1, 1.0]}}
     - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {p_plan: 0.5, beta: [0.001, 0.01, 0.1, 1.0]}}
 claims:
+  # About learning to near-optimal walking: meaningful at `paper`.
   - id: C6-forward-walking
     text: On forward walking the planner adds little over well-tuned MPO. It fails if the ratio leaves 0.8-1.25 (no claim of this entry can serve as its positive control yet).
     kind: ratio
@@ -63,3 +86,4 @@ claims:
     metric: actor_return
     min_ratio: 0.8
     max_ratio: 1.25
+    budgets: [paper]

@@ -41,9 +41,33 @@ learning:
   budgets:
     small:
       description: >-
-        CI-sized: Ant backward walking, MPO and MPO+BC (β = 0.1), 2 seeds, 30k env steps of
-        250-step episodes, small networks and batch. Early learning only;
-        the MPC series need the learned model.
+        CI-sized, for C6's early half: Ant GTTP, MPO against MPC+MPO (SMC with
+        the paper's S = 250, H = 10, τ = 0.01, through a model learned from
+        scratch alongside, batch 256), 3 seeds, 10k env steps of 250-step
+        episodes, 128-wide networks, the MPO learner's batch 32. Early
+        learning only: about 15 minutes on 2 cores (an MPC+MPO job plans
+        about 4,500 actions at some 10 a second beside the learner).
+      seeds: 3
+      env_steps: 10000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_gttp]
+      series: [mpo, mpc_mpo]
+      planner: {samples: 250, horizon: 10}
+      learned_model: {hidden: [128, 128], kinematics_hidden: [128, 128]}
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
+    small_walking:
+      description: >-
+        Part 1's CI budget: Ant backward walking, MPO and MPO+BC (β = 0.1), 2
+        seeds, 30k env steps of 250-step episodes, small networks and batch.
       seeds: 2
       env_steps: 30000
       episode_length: 250
@@ -53,6 +77,28 @@ learning:
       columns: [ant_walk_backward]
       series: [mpo, mpo_bc]
       bc_weight: [0.1]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
+    small_all:
+      description: >-
+        All four variants on Ant GTTP and Ant backward walking at 2 cores'
+        scale: 2 seeds, 20k env steps of 250-step episodes, β = 0.1, SMC
+        S = 250, H = 10 (τ and value bootstrapping at the paper's per-task
+        values), the model learned from scratch alongside; about an hour.
+      seeds: 2
+      env_steps: 20000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_gttp, ant_walk_backward]
+      bc_weight: [0.1]
+      learned_model: {hidden: [128, 128], kinematics_hidden: [128, 128]}
       learner:
         policy_hidden: [128, 128]
         critic_hidden: [128, 128]
@@ -75,16 +121,31 @@ learning:
     - {id: mpo_bc, label: MPO+BC, settings: {alpha: 1, beta: [0.001, 0.01, 0.1, 1.0], p_plan: 0}}
     - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {alpha: 1, beta: [0.001, 0.01, 0.1, 1.0], p_plan: 0.5}}
 claims:
-  - id: C6-early
-    text: From scratch, MPC+MPO beats MPO early in actor performance on GTTP. It fails if MPC+MPO is not 2 standard errors ahead over the first 2e7 steps.
+  # C6's other parts are about the proposal and the end of learning, which
+  # 20k env steps do not reach: meaningful at `paper`.
+  # C6's first half is about early learning: checked at `small` (Ant GTTP,
+  # the column that budget runs); the OP3 column at `paper`.
+  - id: C6-early-ant
+    text: From scratch, MPC+MPO beats MPO early in actor performance on Ant GTTP. It fails if MPC+MPO is not 2 standard errors ahead over the first 2e7 steps (at `small`, its whole run).
     kind: beats
     rows: [mpc_mpo]
     baseline: mpo
-    columns: [ant_gttp, op3_gttp]
+    columns: [ant_gttp]
     metric: actor_return
     env_steps: [0, 2.0e7]
     min_gap_per_step: 0.0
     min_z: 2.0
+  - id: C6-early-op3
+    text: From scratch, MPC+MPO beats MPO early in actor performance on OP3 GTTP. It fails if MPC+MPO is not 2 standard errors ahead over the first 2e7 steps.
+    kind: beats
+    rows: [mpc_mpo]
+    baseline: mpo
+    columns: [op3_gttp]
+    metric: actor_return
+    env_steps: [0, 2.0e7]
+    min_gap_per_step: 0.0
+    min_z: 2.0
+    budgets: [paper]
   - id: C6-proposal
     text: >-
       Without BC the proposal of MPC+MPO is only as good as MPO's; adding BC
@@ -97,6 +158,7 @@ claims:
     metric: proposal_return
     min_gap_per_step: 0.0
     min_z: 2.0
+    budgets: [paper]
   - id: C6-best
     text: MPC+MPO+BC is best in actor and proposal performance on GTTP. It fails if any other variant comes within 2 standard errors.
     kind: beats
@@ -106,6 +168,7 @@ claims:
     metric: actor_return
     min_gap_per_step: 0.0
     min_z: 2.0
+    budgets: [paper]
   - id: C6-walking
     text: On walking, the gains are small; well-tuned MPO is a strong baseline. It fails if the ratio leaves 0.8-1.25; broken agents are similar too, so its control C6-best must pass.
     kind: ratio
@@ -116,3 +179,4 @@ claims:
     min_ratio: 0.8
     max_ratio: 1.25
     control: C6-best
+    budgets: [paper]

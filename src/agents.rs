@@ -97,7 +97,7 @@ impl Agent {
             }
             Agent::Mpc { planner, model, proposal, reward, root, physics } => {
                 model.root_state(&RootView::of_env(env, physics), root);
-                let parts = PlanningParts { model: model.as_mut(), proposal: proposal.as_ref(), reward: reward.as_ref() };
+                let parts = PlanningParts { model: model.as_mut(), proposal: proposal.as_ref(), reward: reward.as_ref(), value: None };
                 let plan = planner.plan(parts, root, env.obs(), rng);
                 action.copy_from_slice(&plan.action);
                 plan.warnings

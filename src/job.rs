@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 pub use crate::bodies::BodyKind;
-pub use crate::learning::LearnerConfig;
+pub use crate::learning::{LearnerConfig, ModelConfig, PlanningConfig};
 pub use crate::tasks::TaskKind;
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -122,7 +122,7 @@ fn versioned_id(version: u32, config_hash: &str) -> String {
 
 /// What a learning curve means: bumped whenever a change to the learner,
 /// replay or acting changes the curve a training job gives (see [`RESULTS_VERSION`]).
-pub const TRAINING_VERSION: u32 = 1;
+pub const TRAINING_VERSION: u32 = 2;
 
 /// How long a training run is, and how often it is measured and saved.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -159,6 +159,12 @@ pub struct TrainSpec {
     pub p_plan: f64,
     pub seed: u64,
     pub learner: LearnerConfig,
+    /// The actor's planner and the learned model it plans through, for
+    /// series that plan (`p_plan > 0`); absent from model-free jobs' hashes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub planning: Option<PlanningConfig>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelConfig>,
     pub length: RunLength,
 }
 

@@ -253,7 +253,17 @@ fn real_main() -> Result<ExitCode> {
             let mut failed = false;
             let mut checked = vec![];
             for entry in &entries {
-                let results = if entry.budgets.contains_key(&budget) && entry.status().runnable() {
+                let learning_budget = entry.learning.as_ref().is_some_and(|l| l.budgets.contains_key(&budget));
+                let results = if entry.learning.is_some() {
+                    let runs = if learning_budget && entry.status().runnable() {
+                        let store = Store::new(&cli.results, &entry.entry);
+                        let jobs = entry.expand_training(&budget)?;
+                        jobs.into_iter().map(|j| Ok((j.clone(), store.load_curve(&j)?))).collect::<Result<Vec<_>>>()?
+                    } else {
+                        vec![]
+                    };
+                    report::check_learning_claims(entry, &budget, &runs)
+                } else if entry.budgets.contains_key(&budget) && entry.status().runnable() {
                     let records = load_episodes(entry, &budget, &cli.results)?;
                     report::check_claims(entry, &budget, &records)
                 } else {

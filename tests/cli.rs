@@ -19,8 +19,9 @@ fn list_shows_every_entry_with_its_status() {
     let line = |id: &str| text.lines().find(|l| l.starts_with(&format!("{id} "))).unwrap_or_else(|| panic!("{id} missing: {text}")).to_string();
     assert!(line("fig8").contains("runnable now"), "{}", line("fig8"));
     assert!(line("table1").ends_with("runnable now"), "every row of Table 1 runs: {}", line("table1"));
-    assert!(line("fig2").contains("runnable now (some parts need mpc_mpo: planning with the learned model"), "{}", line("fig2"));
-    assert!(line("fig10").contains("needs planning with the learned model in the actor loop"), "{}", line("fig10"));
+    assert!(line("fig2").ends_with("runnable now"), "all four series plan or not: {}", line("fig2"));
+    assert!(line("fig10").ends_with("runnable now"), "{}", line("fig10"));
+    assert!(line("fig3").contains("needs model and proposal transfer"), "{}", line("fig3"));
     assert!(line("fig17").contains("needs stochastic"), "{}", line("fig17"));
 }
 
@@ -46,7 +47,8 @@ fn check_on_the_folder_reports_every_claim() {
     for n in 1..=8 {
         assert!(report.contains(&format!("| C{n}")), "C{n} missing from the summary");
     }
-    assert!(report.contains("not runnable yet: needs mpc_mpo_bc: planning with the learned model"), "{report}");
+    assert!(report.contains("| C6-early-ant | fig2 | not runnable yet: mpc_mpo on ant_gttp, seed 0: not run yet |"), "{report}");
+    assert!(report.contains("not runnable yet: needs model and proposal transfer"), "{report}");
     assert!(report.contains("meaningful at budget paper only"), "{report}");
     assert!(!report.contains("FAIL"));
 }

@@ -1,6 +1,7 @@
 //! Learning-curve figures: mean ± s.e. over seeds from stored curves,
 //! partial curves reported and not drawn, and a learning entry's claims
-//! reported as not runnable. Fake curves only: no simulation, no training.
+//! checked over the curves (a partial curve deciding none). Fake curves
+//! only: no simulation, no training.
 
 mod common;
 
@@ -39,6 +40,9 @@ learning:
 claims:
   - {id: mpc, text: MPC+MPO beats MPO, kind: beats, rows: [mpc_mpo], baseline: mpo, columns: [ant_gttp], metric: actor_return, min_gap_per_step: 0.0, min_z: 2.0}
   - {id: bc, text: MPO+BC beats MPO, kind: beats, rows: [mpo_bc], baseline: mpo, columns: [ant_gttp], metric: proposal_return, min_gap_per_step: 0.0, min_z: 2.0}
+  - {id: mpo_wins, text: MPO beats MPC+MPO, kind: beats, rows: [mpo], baseline: mpc_mpo, columns: [ant_gttp], metric: actor_return, min_gap_per_step: 0.0, min_z: 2.0}
+  - {id: late, text: MPC+MPO beats MPO at the end, kind: beats, rows: [mpc_mpo], baseline: mpo, columns: [ant_gttp], metric: actor_return, env_steps: [1500, 2000], min_gap_per_step: 0.15, min_z: 2.0}
+  - {id: walking, text: BC changes walking little, kind: ratio, rows: [mpo_bc], baseline: mpo, columns: [ant_walk_forward], metric: actor_return, min_ratio: 0.8, max_ratio: 1.25, control: mpc}
 "#;
 
 fn entry() -> Entry {
@@ -47,7 +51,7 @@ fn entry() -> Entry {
 
 /// A curve whose numbers say which job and seed it is: at step s of seed k,
 /// actor return base + s/100 + 4k and proposal return base/2 + s/200 + k,
-/// base 10 for MPO and 20 + 100β for MPO+BC.
+/// base 10 for MPO and 20 + 100β otherwise (MPC+MPO: 20).
 fn fake_curve(job: &TrainSpec, seed_index: u64, up_to: u64) -> Vec<CurvePoint> {
     let base = if job.series == "mpo" { 10.0 } else { 20.0 + 100.0 * job.learner.bc_weight };
     let k = seed_index as f64;
@@ -96,8 +100,8 @@ fn the_markdown_has_the_mean_and_standard_error_over_two_seeds() {
     assert!(md.contains("| MPO | ant_gttp | 0 | 0 | – | 5.5 ± 0.5 | – | 2 |"), "{md}");
     // Each β of a swept series is a line of its own.
     assert!(md.contains("| MPO+BC (β = 0.01) | ant_gttp | 0.01 | 2000 | 43.0 ± 2.0 |"), "{md}");
-    // The series this build cannot run is named with what it needs.
-    assert!(md.contains("MPC+MPO: needs planning with the learned model"), "{md}");
+    // MPC+MPO at 2000 steps: seeds 40 and 44.
+    assert!(md.contains("| MPC+MPO | ant_gttp | 0 | 2000 | 42.0 ± 2.0 |"), "{md}");
     assert!(md.contains("ant_gttp: the paper's reference: 60."), "{md}");
     assert_eq!(std::fs::read_to_string(figures.join("curvetest.md")).unwrap(), md);
     for ext in ["png", "svg"] {
@@ -130,11 +134,30 @@ fn without_a_complete_curve_it_says_to_run_first() {
 }
 
 #[test]
-fn learning_claims_are_not_runnable_with_the_reason() {
-    let entry = entry();
-    let verdicts: Vec<Verdict> = report::check_claims(&entry, "small", &[]).into_iter().map(|r| r.verdict).collect();
-    // A claim on an MPC series names what that series needs; one on
-    // model-free series says its check is not built, rather than failing.
-    assert!(matches!(&verdicts[0], Verdict::NotRunnable(why) if why.contains("mpc_mpo: planning with the learned model")), "{verdicts:?}");
-    assert!(matches!(&verdicts[1], Verdict::NotRunnable(why) if why.contains("learning-curve claims are not built")), "{verdicts:?}");
+fn learning_claims_are_checked_over_the_curves() {
+    let (entry, dir) = (entry(), common::tempdir().unwrap());
+    let store = store_curves(&entry, &dir.path().join("results"));
+    let runs: Vec<_> = entry.expand_training("small").unwrap().into_iter().map(|j| (j.clone(), store.load_curve(&j).unwrap())).collect();
+    let results = report::check_learning_claims(&entry, "small", &runs);
+    let verdict = |id: &str| results.iter().find(|r| r.id == id).unwrap();
+    // Per seed the mean over the points with an actor return (1000, 2000):
+    // MPC+MPO 35 and 39, MPO 25 and 29: a gap of 10 on each seed.
+    let mpc = verdict("mpc");
+    assert_eq!(mpc.verdict, Verdict::Pass, "{mpc:?}");
+    assert!(mpc.evidence[0].contains("mpc_mpo 37.0 ± 2.0 vs mpo 27.0 ± 2.0") && mpc.evidence[0].contains("per-seed gaps 10.0, 10.0"), "{mpc:?}");
+    assert_eq!(verdict("mpo_wins").verdict, Verdict::Fail);
+    // Window [1500, 2000]: the point at 2000 alone, 42 vs 32, a gap of 0.1 per
+    // step, short of the 0.15 asked.
+    let late = verdict("late");
+    assert_eq!(late.verdict, Verdict::Fail, "{late:?}");
+    assert!(late.evidence[0].contains("mpc_mpo 42.0 ± 2.0 vs mpo 32.0 ± 2.0") && late.evidence[0].contains("0.100/step"), "{late:?}");
+    // One β of MPO+BC has a partial seed: the claim is undecided, even though the other β is complete.
+    assert!(matches!(&verdict("bc").verdict, Verdict::NotRunnable(why) if why.contains("mpo_bc on ant_gttp, seed 1: 1000 of 2000")), "{:?}", verdict("bc"));
+    // Walking: MPO+BC at its best β (0.1: 50, 54 per seed at the two points' mean) over MPO's 27: outside [0.8, 1.25].
+    assert_eq!(verdict("walking").verdict, Verdict::Fail, "{:?}", verdict("walking"));
+    // Without runs every claim is undecided, none fails.
+    let none = report::check_learning_claims(&entry, "small", &[]);
+    assert!(none.iter().all(|r| matches!(r.verdict, Verdict::NotRunnable(_))), "{none:?}");
+    // Episode records cannot decide a learning claim.
+    assert!(report::check_claims(&entry, "small", &[]).iter().all(|r| matches!(r.verdict, Verdict::NotRunnable(_))));
 }

@@ -59,7 +59,7 @@ fn mean_smc_action(model: &mut dyn Model, config: SmcConfig, seed: u64, n: usize
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut sum = 0.0;
     for _ in 0..n {
-        let parts = PlanningParts { model: &mut *model, proposal: &proposal, reward: &reward };
+        let parts = PlanningParts { model: &mut *model, proposal: &proposal, reward: &reward, value: None };
         sum += smc.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
     }
     sum / n as f64
@@ -74,7 +74,7 @@ fn smc_finds_the_best_action() {
     let mut model = PointMass;
     let mut actions = vec![];
     for _ in 0..20 {
-        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
         actions.push(smc.plan(parts, &[0.0], &[0.0], &mut rng).action[0]);
     }
     let mean = actions.iter().sum::<f64>() / actions.len() as f64;
@@ -144,7 +144,7 @@ fn cem_mean_converges_on_a_quadratic() {
     let mut errors = vec![];
     for iterations in [1, 3, 10] {
         let mut planner = cem(iterations, 1);
-        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+        let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
         let a = planner.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
         errors.push((a - 0.3).abs());
     }
@@ -160,7 +160,7 @@ fn cem_plans_a_sequence_whose_first_action_is_optimal() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut planner = cem(15, 3);
     let mut model = PointMass;
-    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
     let a = planner.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
     assert!((a - 0.3).abs() < 0.03, "first action {a}");
     assert!(planner.mean()[1].abs() < 0.05 && planner.mean()[2].abs() < 0.05, "{:?}", planner.mean());
@@ -239,20 +239,65 @@ fn cem_warm_start_shifts_the_previous_plan() {
     let mut planner = cem(15, 3);
     planner.config.warm_start = true;
     let mut model = PointMass;
-    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
     planner.plan(parts, &[0.0], &[0.0], &mut rng);
     let before = planner.mean().to_vec();
     // One iteration with a negligible std leaves the initial mean in place.
     planner.config.iterations = 1;
     planner.config.init_std = 1e-12;
-    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
     planner.plan(parts, &[0.3], &[0.3], &mut rng);
     let after = planner.mean().to_vec();
     assert!((after[0] - before[1]).abs() < 1e-9 && (after[1] - before[2]).abs() < 1e-9, "{before:?} -> {after:?}");
     assert!(after[2].abs() < 1e-9, "the new last step starts at the middle of the action range: {after:?}");
     // A new episode starts from the proposal again.
     planner.reset();
-    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward };
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
     planner.plan(parts, &[0.0], &[0.0], &mut rng);
     assert_ne!(planner.mean()[2], 0.0, "after reset the plan came from the proposal");
+}
+
+/// No reward anywhere: only a value function can tell particles apart.
+struct Nothing;
+
+impl Reward for Nothing {
+    fn reward(&self, _obs: &[f64], _action: &[f64], _next_obs: &[f64]) -> f64 {
+        0.0
+    }
+}
+
+/// `V(x) = -(x + 0.5)^2 / 0.01`: states near −0.5 are worth most.
+struct ValueAt;
+
+impl mbrl_amortize::planners::Value for ValueAt {
+    fn values(&self, obs: &[f64], _rng: &mut ChaCha8Rng, out: &mut [f64]) {
+        for (o, x) in out.iter_mut().zip(obs) {
+            *o = -(x + 0.5).powi(2) / 0.01;
+        }
+    }
+    fn discount(&self) -> f64 {
+        0.9
+    }
+}
+
+#[test]
+fn value_bootstrapping_steers_smc_where_rewards_are_silent() {
+    let proposal = Gaussian::new(0.3, &RANGE);
+    let mean_action = |value: Option<&dyn mbrl_amortize::planners::Value>| {
+        let mut smc = Smc::new(SmcConfig { horizon: 1, samples: 200, temperature: 1.0 });
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut model = PointMass;
+        let n = 200;
+        (0..n)
+            .map(|_| {
+                let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &Nothing, value };
+                smc.plan(parts, &[0.0], &[0.0], &mut rng).action[0]
+            })
+            .sum::<f64>()
+            / n as f64
+    };
+    let without = mean_action(None);
+    let with = mean_action(Some(&ValueAt));
+    assert!(without.abs() < 0.05, "without a value, SMC follows its zero-mean proposal: {without}");
+    assert!(with < -0.2, "with the value, particles towards −0.5 survive: {with}");
 }

@@ -5,7 +5,7 @@ mod common;
 
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::job::TrainSpec;
-use mbrl_amortize::results::{curves, CurvePoint, Store};
+use mbrl_amortize::results::{curves, Store};
 use mbrl_amortize::runner::train::train;
 
 const ENTRY: &str = r#"
@@ -41,15 +41,10 @@ learning:
 "#;
 
 fn job() -> TrainSpec {
-    let entry = Entry::parse(ENTRY, std::path::Path::new("tiny.yaml")).unwrap();
-    let mut jobs = entry.expand_training("tiny").unwrap();
-    assert_eq!(jobs.len(), 1);
-    jobs.remove(0)
+    common::tiny_training_job(ENTRY, "tiny.yaml")
 }
 
-fn without_wall(curve: &[CurvePoint]) -> Vec<CurvePoint> {
-    curve.iter().cloned().map(|p| CurvePoint { wall_s: 0.0, ..p }).collect()
-}
+use common::without_wall;
 
 #[test]
 fn a_killed_training_run_resumes_onto_the_same_curve() {
@@ -96,6 +91,9 @@ fn a_longer_budget_continues_a_finished_run() {
     let steps: Vec<u64> = extended.curve.iter().map(|p| p.env_steps).collect();
     assert_eq!(steps, vec![0, 200, 400, 600, 800], "no point twice");
     assert_eq!(without_wall(&extended.curve[..4]), without_wall(&first.curve));
+    // The shorter budget reads the shared curve up to its own end only.
+    assert_eq!(without_wall(&store.load_curve(&short).unwrap()), without_wall(&first.curve));
+    assert_eq!(store.load_curve(&long).unwrap().len(), 5);
 }
 
 #[test]

@@ -120,7 +120,7 @@ pub fn run(quick: bool, hidden: &[usize]) -> Result<Vec<LearnedModelRow>, Error>
                 let wall = with_threads(threads, || {
                     let mut plan = |model: &mut LearnedModel, rng: &mut ChaCha8Rng| {
                         model.root_state(&RootView::of_env(&env, &mut physics), &mut root);
-                        let parts = PlanningParts { model, proposal: &proposal, reward: reward.as_ref() };
+                        let parts = PlanningParts { model, proposal: &proposal, reward: reward.as_ref(), value: None };
                         smc.plan(parts, &root, &obs, rng);
                     };
                     plan(&mut model, &mut rng);

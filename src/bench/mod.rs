@@ -102,7 +102,7 @@ fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_
     // One plan to warm up buffers and caches.
     let mut plan = |model: &mut GroundTruth, root: &mut Vec<f64>, rng: &mut ChaCha8Rng| {
         model.root_state(&RootView::of_env(&env, &mut physics), root);
-        let parts = PlanningParts { model, proposal: &proposal, reward: reward.as_ref() };
+        let parts = PlanningParts { model, proposal: &proposal, reward: reward.as_ref(), value: None };
         planner.plan(parts, root, &obs, rng);
     };
     plan(&mut model, &mut root, &mut rng);

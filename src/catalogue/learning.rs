@@ -6,7 +6,8 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::{Capability, Entry};
-use crate::job::{LearnerConfig, RunLength, TaskKind, TrainSpec, TRAINING_VERSION};
+use crate::bodies::BodyKind;
+use crate::job::{LearnerConfig, ModelConfig, PlanningConfig, RunLength, TaskKind, TrainSpec, TRAINING_VERSION};
 use crate::Error;
 
 /// Series, axes and settings of a learning-curve entry, as the paper gives them.
@@ -72,6 +73,14 @@ pub struct LearningBudget {
     /// learner step on walking, 16 on go-to-target-pose.
     #[serde(default)]
     pub learner: serde_yaml::Mapping,
+    /// Planner settings of the series that plan (see `learning::PlanningConfig`):
+    /// the paper's per-column defaults, then these, then the series' own.
+    #[serde(default)]
+    pub planner: serde_yaml::Mapping,
+    /// The learned model trained alongside in the series that plan (layer
+    /// sizes, learning rate; it trains on the learner's own batch).
+    #[serde(default)]
+    pub learned_model: Option<ModelConfig>,
     /// The pre-trained learned model (`make pretrain` on `pretrain.yaml`):
     /// trained on data of each column's trained agent.
     #[serde(default)]
@@ -143,6 +152,8 @@ pub struct SeriesSettings {
     pub mpo_weight: f64,
     pub bc_weights: Vec<f64>,
     pub p_plan: f64,
+    /// The series' planner settings by name (`samples`, `horizon`, ...).
+    pub planner: serde_yaml::Mapping,
 }
 
 impl LearningSeries {
@@ -161,7 +172,17 @@ impl LearningSeries {
                 .collect::<Result<_, _>>()?,
             Some(v) => vec![v.as_f64().ok_or_else(|| format!("series `{}`: settings.beta: expected a number or a list, got {v:?}", self.id))?],
         };
-        Ok(SeriesSettings { mpo_weight: num("alpha", 1.0)?, bc_weights, p_plan: num("p_plan", 0.0)? })
+        let p_plan = num("p_plan", 0.0)?;
+        if !(0.0..=1.0).contains(&p_plan) {
+            return Err(format!("series `{}`: settings.p_plan: {p_plan} is not a probability (fix: a number in [0, 1])", self.id));
+        }
+        let mut planner = serde_yaml::Mapping::new();
+        for key in PlanningConfig::KEYS {
+            if let Some(v) = self.settings.get(key) {
+                planner.insert(key.into(), v.clone());
+            }
+        }
+        Ok(SeriesSettings { mpo_weight: num("alpha", 1.0)?, bc_weights, p_plan, planner })
     }
 
     /// What this build lacks for the series: p_plan > 0 plans in the actor loop.
@@ -207,6 +228,11 @@ impl LearningSpec {
                 }
             }
             learner_config(&b.learner, TaskKind::WalkForward).map_err(|e| format!("{at}.learner: {e}"))?;
+            for series in &self.series {
+                let planner = series.resolved().map(|s| s.planner).unwrap_or_default();
+                planning_config(&b.planner, &planner, BodyKind::Ant, TaskKind::WalkForward)
+                    .map_err(|e| format!("{at}.planner (with series `{}`): {e}", series.id))?;
+            }
         }
         Ok(())
     }
@@ -218,6 +244,24 @@ pub fn learner_config(overrides: &serde_yaml::Mapping, task: TaskKind) -> Result
         .map_err(|e| format!("{e} (fix: a field of the learner's settings, see experiments/README.md)"))?;
     if !overrides.contains_key("actor_steps_per_learner_step") {
         config.actor_steps_per_learner_step = if task == TaskKind::Gttp { 16.0 } else { 8.0 };
+    }
+    Ok(config)
+}
+
+/// A planning series' planner: the paper's settings for the column, then
+/// the budget's, then the series' own.
+pub fn planning_config(budget: &serde_yaml::Mapping, series: &serde_yaml::Mapping, body: BodyKind, task: TaskKind) -> Result<PlanningConfig, String> {
+    let mut merged = match serde_yaml::to_value(PlanningConfig::paper(body, task)) {
+        Ok(serde_yaml::Value::Mapping(m)) => m,
+        _ => unreachable!("a planning config serialises to a mapping"),
+    };
+    for (k, v) in budget.iter().chain(series) {
+        merged.insert(k.clone(), v.clone());
+    }
+    let config: PlanningConfig = serde_yaml::from_value(serde_yaml::Value::Mapping(merged))
+        .map_err(|e| format!("{e} (fix: one of {:?})", PlanningConfig::KEYS))?;
+    if config.samples == 0 || config.horizon == 0 || config.temperature <= 0.0 {
+        return Err(format!("samples and horizon must be at least 1 and temperature positive, got {config:?}"));
     }
     Ok(config)
 }
@@ -255,6 +299,12 @@ impl Entry {
                     continue;
                 }
                 let s = series.resolved().map_err(err)?;
+                let planning = if s.p_plan > 0.0 {
+                    Some(planning_config(&budget.planner, &s.planner, col.body, col.task).map_err(|e| err(format!("learning.budgets.{budget_name}.planner (series `{}`): {e}", series.id)))?)
+                } else {
+                    None
+                };
+                let model = planning.as_ref().map(|_| budget.learned_model.clone().unwrap_or_default());
                 let betas = match &budget.bc_weight {
                     Some(over) if s.bc_weights.iter().any(|b| *b > 0.0) => over.clone(),
                     _ => s.bc_weights.clone(),
@@ -271,6 +321,8 @@ impl Entry {
                             p_plan: s.p_plan,
                             seed: self.seed.wrapping_add(seed),
                             learner: LearnerConfig { mpo_weight: s.mpo_weight, bc_weight, ..base.clone() },
+                            planning: planning.clone(),
+                            model: model.clone(),
                             length: RunLength {
                                 env_steps: budget.env_steps_per_column.get(&col.id).copied().unwrap_or(budget.env_steps),
                                 episode_length: budget.episode_length,

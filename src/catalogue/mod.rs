@@ -92,7 +92,8 @@ pub enum Capability {
 
 impl Capability {
     /// Capabilities this build has.
-    pub const BUILT: [Capability; 3] = [Capability::Learning, Capability::LearnedModel, Capability::PretrainedProposal];
+    pub const BUILT: [Capability; 5] =
+        [Capability::Learning, Capability::LearnedModel, Capability::PretrainedProposal, Capability::PlanningActor, Capability::ValueBootstrap];
 
     pub fn built(self) -> bool {
         Self::BUILT.contains(&self)

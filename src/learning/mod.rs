@@ -1,8 +1,9 @@
 //! Learning: replay and its rate limit, the MPO(+BC) learner with a
 //! distributional Retrace critic, and the task-agnostic proposal's BC
-//! (acme's split: config / learning / replay; acting lives in the runner's
-//! training loop, networks in `nets`).
+//! (acme's split: config / learning / acting / replay; the loop that joins
+//! them is the runner's training run, networks live in `nets`).
 
+pub mod acting;
 pub mod checkpoint;
 pub mod config;
 pub mod learner;
@@ -15,8 +16,9 @@ pub mod retrace;
 pub mod rng_state;
 pub mod two_hot;
 
+pub use acting::{PlanningActor, PlanningConfig, PLANNED_LOG_PROB};
 pub use config::LearnerConfig;
 pub use learner::{Dims, Learner, LearnerMetrics};
-pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics};
+pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics, ProprioSequences};
 pub use rate_limiter::RateLimiter;
 pub use replay::{Batch, Replay, SequenceShape, SequenceWriter, Transition};

@@ -5,10 +5,16 @@
 
 use serde::{Deserialize, Serialize};
 
+use std::collections::HashMap;
+use std::sync::Arc;
+
 use candle_core::{Result, Tensor};
+use rand_chacha::ChaCha8Rng;
 
 use super::optim::Adam;
-use crate::models::learned::{DynamicsNet, ExactKinematics, KinematicsNet};
+use super::replay::Batch;
+use crate::bodies::Body;
+use crate::models::learned::{DynamicsLayout, DynamicsNet, ExactKinematics, KinematicsNet, Scales};
 use crate::nets::rows_to_tensor;
 
 /// What training the model needs to know; the catalogue sets it per budget.
@@ -54,7 +60,86 @@ pub struct ModelLearner {
     pub steps: u64,
 }
 
+/// Replay's sequences as the model reads them: the proprioceptive prefix of
+/// each of the T + 1 observations, and the T actions, in f64.
+pub struct ProprioSequences {
+    states: Vec<Vec<f64>>,
+    actions: Vec<Vec<f64>>,
+    steps: usize,
+}
+
+impl ProprioSequences {
+    /// From a replay batch of sequences with observations of `obs` numbers,
+    /// the first `proprio` of which are proprioception.
+    pub fn of(batch: &Batch, obs: usize, proprio: usize, actions: usize) -> Self {
+        // B·(T + 1) observation rows and B·T rewards.
+        let b = (batch.obs.len() / obs).saturating_sub(batch.rewards.len()).max(1);
+        let t = batch.rewards.len() / b;
+        let steps = t + 1;
+        let states = batch
+            .obs
+            .chunks(steps * obs)
+            .map(|seq| seq.chunks(obs).flat_map(|row| row[..proprio].iter().map(|&x| x as f64)).collect())
+            .collect();
+        let actions = batch.actions.chunks(t * actions).map(|seq| seq.iter().map(|&x| x as f64).collect()).collect();
+        Self { states, actions, steps }
+    }
+
+    pub fn batch(&self) -> ModelBatch<'_> {
+        ModelBatch { states: self.states.iter().map(|s| s.as_slice()).collect(), actions: self.actions.iter().map(|a| a.as_slice()).collect(), steps: self.steps }
+    }
+}
+
 impl ModelLearner {
+    /// The networks for `body` (with the forward-kinematics model when the
+    /// task needs one), freshly initialised from `rng`, inputs scaled by `scales`.
+    pub fn build(body: &Arc<dyn Body>, with_kinematics: bool, scales: Scales, config: &ModelConfig, rng: &mut ChaCha8Rng) -> Result<Self> {
+        let layout = DynamicsLayout::of(body.as_ref());
+        let dynamics = DynamicsNet::new(layout, &config.hidden, scales, rng)?;
+        let kinematics = if with_kinematics {
+            let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &config.kinematics_hidden, rng)?;
+            Some((net, ExactKinematics::new(body.clone())))
+        } else {
+            None
+        };
+        Self::new(dynamics, kinematics, config)
+    }
+
+    /// Every tensor (weights, scales, optimiser moments) under `prefix`, for a checkpoint.
+    pub fn save_into(&self, prefix: &str, map: &mut HashMap<String, Tensor>) -> Result<()> {
+        self.dynamics.save_into(&format!("{prefix}.dynamics"), map)?;
+        self.dynamics_opt.save_into(&format!("{prefix}.opt.dynamics"), map)?;
+        if let Some((net, _, opt)) = &self.kinematics {
+            net.params.save_into(&format!("{prefix}.kinematics"), map)?;
+            opt.save_into(&format!("{prefix}.opt.kinematics"), map)?;
+        }
+        let steps = [(self.steps & 0xffff_ffff) as u32, (self.steps >> 32) as u32];
+        map.insert(format!("{prefix}.steps"), Tensor::from_slice(&steps, 2, &crate::nets::DEVICE)?);
+        Ok(())
+    }
+
+    /// The learner saved under `prefix` by [`save_into`](Self::save_into), for `body`.
+    pub fn load(body: &Arc<dyn Body>, with_kinematics: bool, config: &ModelConfig, prefix: &str, map: &HashMap<String, Tensor>) -> Result<Self> {
+        let dynamics = DynamicsNet::load(DynamicsLayout::of(body.as_ref()), &config.hidden, &format!("{prefix}.dynamics"), map)?;
+        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+        let kinematics = if with_kinematics {
+            let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &config.kinematics_hidden, &mut rng)?;
+            net.params.load_from(&format!("{prefix}.kinematics"), map)?;
+            Some((net, ExactKinematics::new(body.clone())))
+        } else {
+            None
+        };
+        let mut learner = Self::new(dynamics, kinematics, config)?;
+        learner.dynamics_opt.load_from(&format!("{prefix}.opt.dynamics"), map)?;
+        if let Some((_, _, opt)) = &mut learner.kinematics {
+            opt.load_from(&format!("{prefix}.opt.kinematics"), map)?;
+        }
+        let key = format!("{prefix}.steps");
+        let steps = map.get(&key).ok_or_else(|| candle_core::Error::Msg(format!("checkpoint has no `{key}`")))?.to_vec1::<u32>()?;
+        learner.steps = steps[0] as u64 | (steps[1] as u64) << 32;
+        Ok(learner)
+    }
+
     pub fn new(dynamics: DynamicsNet, kinematics: Option<(KinematicsNet, ExactKinematics)>, config: &ModelConfig) -> Result<Self> {
         let dynamics_opt = Adam::for_params(&dynamics.params, config.learning_rate, None)?;
         let kinematics = kinematics
@@ -113,5 +198,23 @@ impl ModelLearner {
         }
         self.steps += 1;
         Ok(metrics)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two sequences of T = 2 steps, observations of 3 numbers of which the
+    /// first 2 are proprioception, one action each step.
+    #[test]
+    fn replay_sequences_become_proprioception_and_actions() {
+        let obs: Vec<f32> = (0..2 * 3 * 3).map(|i| i as f32).collect();
+        let batch = Batch { obs, actions: vec![0.5, 0.25, -0.5, -0.25], rewards: vec![0.0; 4], continues: vec![1.0; 4], behaviour_log_prob: vec![0.0; 4] };
+        let seqs = ProprioSequences::of(&batch, 3, 2, 1);
+        let b = seqs.batch();
+        assert_eq!(b.steps, 3, "T + 1 states");
+        assert_eq!(b.states, vec![&[0.0, 1.0, 3.0, 4.0, 6.0, 7.0][..], &[9.0, 10.0, 12.0, 13.0, 15.0, 16.0][..]]);
+        assert_eq!(b.actions, vec![&[0.5, 0.25][..], &[-0.5, -0.25][..]]);
     }
 }

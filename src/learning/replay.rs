@@ -92,6 +92,18 @@ impl Replay {
         self.len = (self.len + 1).min(self.capacity);
     }
 
+    /// Stores the sequence a writer completed, if it completed one.
+    pub fn extend_from(&mut self, seq: Option<Batch>) {
+        if let Some(seq) = seq {
+            self.insert(&seq);
+        }
+    }
+
+    /// The observations of every stored sequence, `(T + 1) · O` numbers each.
+    pub fn observations(&self) -> impl Iterator<Item = &[f32]> {
+        self.data.obs.chunks(self.shape.field_lens()[0]).take(self.len)
+    }
+
     /// `b` sequences drawn uniformly with replacement.
     pub fn sample(&self, b: usize, rng: &mut ChaCha8Rng) -> Batch {
         let lens = self.shape.field_lens();

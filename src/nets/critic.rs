@@ -10,6 +10,8 @@ use super::{Mlp, ParamSet, DEVICE};
 /// Scale of the initial value distribution above the support's lower edge.
 const INITIAL_VALUE_SCALE: f64 = 10.0;
 
+/// Cloning shares the weights.
+#[derive(Clone)]
 pub struct DistributionalCritic {
     pub params: ParamSet,
     torso: Mlp,

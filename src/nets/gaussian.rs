@@ -12,6 +12,8 @@ use super::{rows_to_tensor, tensor_to_rows, Mlp, ParamSet};
 /// Smallest std, so log-probabilities stay finite.
 pub const MIN_STD: f64 = 1e-4;
 
+/// Cloning shares the weights: the clone acts with the latest parameters.
+#[derive(Clone)]
 pub struct GaussianNet {
     pub params: ParamSet,
     torso: Mlp,

@@ -13,6 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use super::activations::{elu, tanh};
 use super::ParamSet;
 
+#[derive(Clone)]
 pub struct GroupMlp {
     first: Linear,
     /// Per-group layer-norm scale and shift, `[groups, width]`.

@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use super::activations::{elu, tanh};
 use super::ParamSet;
 
+#[derive(Clone)]
 pub struct Mlp {
     first: Linear,
     norm: LayerNorm,

@@ -11,7 +11,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::DEVICE;
 
-#[derive(Default)]
+/// Cloning shares the parameters (a view that sees every update), it does not copy them.
+#[derive(Clone, Default)]
 pub struct ParamSet {
     entries: Vec<(String, Var)>,
 }

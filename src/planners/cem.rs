@@ -73,7 +73,7 @@ impl Cem {
 
 impl Planner for Cem {
     fn plan(&mut self, parts: PlanningParts<'_>, state: &[f64], obs: &[f64], rng: &mut ChaCha8Rng) -> Plan {
-        let PlanningParts { model, proposal, reward } = parts;
+        let PlanningParts { model, proposal, reward, .. } = parts;
         let (h, s) = (self.config.horizon.max(1), self.config.samples);
         let (sl, ol, al) = (model.state_len(), model.obs_len(), model.action_len());
         let plan_len = h * al;

@@ -26,6 +26,18 @@ pub struct PlanningParts<'a> {
     pub model: &'a mut dyn Model,
     pub proposal: &'a dyn Proposal,
     pub reward: &'a dyn Reward,
+    /// A state-value estimate, for planners that bootstrap with one (SMC);
+    /// `None` ranks rollouts by rewards alone.
+    pub value: Option<&'a dyn Value>,
+}
+
+/// A state-value estimate `V(s)` the planner adds to its advantages (value
+/// bootstrapping, App. F): a learned critic's view of the states the model reaches.
+pub trait Value: Send + Sync {
+    /// `V` of each observation row of `obs`, into `out` (one number per row).
+    fn values(&self, obs: &[f64], rng: &mut ChaCha8Rng, out: &mut [f64]);
+    /// The discount between one step's value and the next.
+    fn discount(&self) -> f64;
 }
 
 pub trait Planner: Send {

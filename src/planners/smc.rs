@@ -1,6 +1,8 @@
 //! Sequential Monte Carlo planning (Alg. 2): particles follow the proposal
 //! through the model and are resampled at every step with weights
 //! `exp(A / τ)`; the first action of a uniformly chosen survivor is returned.
+//! The advantage is the step reward, or with a value function (value
+//! bootstrapping) the one-step advantage `r + γ V(s') − V(s)` of Piché et al.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -29,6 +31,9 @@ pub struct Smc {
     scratch: Vec<f64>,
     /// Whether each particle was terminal before the current step.
     terminal: Vec<bool>,
+    /// With a value function: V of each particle's current and next state.
+    values: Vec<f64>,
+    next_values: Vec<f64>,
 }
 
 impl Smc {
@@ -46,6 +51,8 @@ impl Smc {
             uniforms: vec![],
             scratch: vec![],
             terminal: vec![],
+            values: vec![],
+            next_values: vec![],
         }
     }
 }
@@ -89,7 +96,7 @@ pub fn draw_indices(weights: &[f64], rng: &mut ChaCha8Rng, indices: &mut Vec<usi
 
 impl Planner for Smc {
     fn plan(&mut self, parts: PlanningParts<'_>, state: &[f64], obs: &[f64], rng: &mut ChaCha8Rng) -> Plan {
-        let PlanningParts { model, proposal, reward } = parts;
+        let PlanningParts { model, proposal, reward, value } = parts;
         let SmcConfig { horizon, samples: s, temperature } = self.config.clone();
         let (sl, ol, al) = (model.state_len(), model.obs_len(), model.action_len());
         self.states.resize(s * sl, 0.0);
@@ -100,6 +107,14 @@ impl Planner for Smc {
         self.rewards.resize(s, 0.0);
         fill_rows(&mut self.states, state);
         fill_rows(&mut self.obs, obs);
+        if let Some(v) = value {
+            // Every particle starts at s0: one value, the same for all.
+            let mut v0 = [0.0];
+            v.values(obs, rng, &mut v0);
+            self.values.clear();
+            self.values.resize(s, v0[0]);
+            self.next_values.resize(s, 0.0);
+        }
         let mut warnings = 0;
         for t in 0..horizon.max(1) {
             proposal.sample_batch(&self.obs, rng, &mut self.actions);
@@ -118,11 +133,26 @@ impl Planner for Smc {
                 };
             }
             // Without a value function the advantage is the step reward.
+            if let Some(v) = value {
+                v.values(&self.next_obs, rng, &mut self.next_values);
+                let gamma = v.discount();
+                for i in 0..s {
+                    // A fallen particle is worth nothing from then on.
+                    if self.terminal[i] || model.terminal(&self.states[i * sl..(i + 1) * sl]) {
+                        self.next_values[i] = 0.0;
+                    }
+                    self.rewards[i] += gamma * self.next_values[i] - self.values[i];
+                }
+            }
             resampling_weights(&self.rewards, temperature, &mut self.weights);
             draw_indices(&self.weights, rng, &mut self.indices, &mut self.uniforms);
             resample(&mut self.states, &self.indices, sl, &mut self.scratch);
             resample(&mut self.next_obs, &self.indices, ol, &mut self.scratch);
             resample(&mut self.first_actions, &self.indices, al, &mut self.scratch);
+            if value.is_some() {
+                resample(&mut self.next_values, &self.indices, 1, &mut self.scratch);
+                std::mem::swap(&mut self.values, &mut self.next_values);
+            }
             std::mem::swap(&mut self.obs, &mut self.next_obs);
         }
         let pick = rng.random_range(0..s);

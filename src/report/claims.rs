@@ -2,8 +2,12 @@
 
 use std::fmt::Write as _;
 
-use super::{best_cells, best_cells_by, Cell, CellKey};
+use std::collections::BTreeMap;
+
+use super::{best_cells, best_cells_by, mean_se, Cell, CellKey};
 use crate::catalogue::{Claim, ClaimKind, Entry};
+use crate::job::TrainSpec;
+use crate::results::curves::{self, CurvePoint};
 use crate::results::EpisodeRecord;
 
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -77,7 +81,12 @@ fn undecided(row: &str, col: &str, c: &Cell) -> Option<Verdict> {
 }
 
 fn check_one(entry: &Entry, claim: &Claim, records: &[EpisodeRecord]) -> (Verdict, Vec<String>) {
-    let best = best_cells(records);
+    check_cells(entry, claim, &best_cells(records), records)
+}
+
+/// A claim over `best`, the best cell of each (row, column); the kinds that
+/// read single episodes or an x axis read `records`.
+fn check_cells(entry: &Entry, claim: &Claim, best: &BTreeMap<(String, String), Cell>, records: &[EpisodeRecord]) -> (Verdict, Vec<String>) {
     let mut evidence = vec![];
     let mut pass = true;
     let missing = |row: &str, col: &str| Verdict::NotRunnable(format!("no results for {row} on {col}"));
@@ -226,7 +235,145 @@ fn claim_needs(entry: &Entry, claim: &Claim) -> Vec<String> {
 /// Checks every claim of the entry over the best cells of `records`, run at
 /// `budget`; a claim whose positive control does not pass is `Unsupported`.
 pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
-    let mut results = check_each(entry, budget, records);
+    let results = check_each(entry, budget, |claim| {
+        if entry.kind == crate::catalogue::EntryKind::Learning {
+            // Its numbers are learning curves: `check_learning_claims` reads them.
+            return (Verdict::NotRunnable("a learning entry's claims are checked over its curves".into()), vec![]);
+        }
+        let (verdict, evidence) = check_one(entry, claim, records);
+        // A verdict over part of the sweep is no verdict.
+        match (&verdict, unfinished_sweep(entry, budget, claim, records)) {
+            (Verdict::Pass | Verdict::Fail, Some(why)) => (Verdict::NotRunnable(why), evidence),
+            _ => (verdict, evidence),
+        }
+    });
+    apply_controls(entry, budget, results)
+}
+
+/// Checks a learning entry's claims over the curves of `budget`'s training
+/// jobs (`runs`: every job with its stored curve, empty when not run). A
+/// (series, column) cell is, per seed, the mean of the claim's metric over
+/// the curve points inside its `env_steps` window, then the mean ± s.e. over
+/// seeds; of a BC series the best β counts. Any job of a cell with an
+/// unfinished curve leaves the claim undecided. Seed k of every series
+/// shares its initial networks and episodes (common random numbers), so
+/// `beats` compares seed with seed: the gap is the mean of the per-seed
+/// differences, its standard error theirs.
+pub fn check_learning_claims(entry: &Entry, budget: &str, runs: &[(TrainSpec, Vec<CurvePoint>)]) -> Vec<ClaimResult> {
+    let results = check_each(entry, budget, |claim| match (&claim.kind, curve_cells(claim, runs)) {
+        (_, Err(why)) if matches!(claim.kind, ClaimKind::Beats { .. } | ClaimKind::Ratio { .. }) => (Verdict::NotRunnable(why), vec![]),
+        (ClaimKind::Beats { baseline, min_gap_per_step, min_z }, Ok(cells)) => paired_beats(claim, baseline, *min_gap_per_step, *min_z, &cells),
+        (ClaimKind::Ratio { .. }, Ok(cells)) => {
+            let best = cells.into_iter().map(|(k, (cell, _))| (k, cell)).collect();
+            check_cells(entry, claim, &best, &[])
+        }
+        _ => (Verdict::NotRunnable(format!("a `{}` claim is not defined over learning curves", claim.kind.name())), vec![]),
+    });
+    apply_controls(entry, budget, results)
+}
+
+/// Every row beats the baseline seed by seed: the mean per-seed gap is at
+/// least `min_gap_per_step` per episode step and `min_z` standard errors of
+/// the per-seed gaps.
+fn paired_beats(claim: &Claim, baseline: &str, min_gap_per_step: f64, min_z: f64, cells: &CurveCells) -> (Verdict, Vec<String>) {
+    let (mut pass, mut evidence) = (true, vec![]);
+    for col in &claim.columns {
+        let (base, base_seeds) = &cells[&(baseline.to_string(), col.clone())];
+        for row in &claim.rows {
+            let (cell, seeds) = &cells[&(row.clone(), col.clone())];
+            let gaps: Vec<f64> = seeds.iter().filter_map(|(k, v)| base_seeds.get(k).map(|b| v - b)).collect();
+            if gaps.len() < 2 {
+                return (Verdict::NotRunnable(format!("{row} and {baseline} on {col} share {} seeds: no standard error of their gap", gaps.len())), evidence);
+            }
+            let (gap, se) = mean_se(&gaps);
+            let se = se.expect("two or more gaps");
+            let per_step = gap / cell.episode_length as f64;
+            let z = if se > 0.0 { gap / se } else if gap > 0.0 { f64::INFINITY } else { 0.0 };
+            let ok = per_step >= min_gap_per_step && z >= min_z;
+            evidence.push(format!(
+                "{col}: {row} {} vs {baseline} {} ({}): per-seed gaps {} → mean {gap:.1} = {per_step:.3}/step (need ≥ {min_gap_per_step}), \
+                 {z:.1} s.e. (need ≥ {min_z}) → {}",
+                cell.mean_se_text(1),
+                base.mean_se_text(1),
+                cell.setting,
+                gaps.iter().map(|g| format!("{g:.1}")).collect::<Vec<_>>().join(", "),
+                if ok { "ok" } else { "FAIL" }
+            ));
+            pass &= ok;
+        }
+    }
+    (if pass { Verdict::Pass } else { Verdict::Fail }, evidence)
+}
+
+/// Per (series, column): the cell over seeds, and each seed's value.
+type CurveCells = BTreeMap<(String, String), (Cell, BTreeMap<u64, f64>)>;
+
+/// The cells a learning claim compares: per (series, column) of the claim,
+/// the best β's mean over seeds of each seed's windowed mean of the metric.
+fn curve_cells(claim: &Claim, runs: &[(TrainSpec, Vec<CurvePoint>)]) -> Result<CurveCells, String> {
+    let metric = claim.metric.as_deref().unwrap_or("actor_return");
+    let [lo, hi] = claim.env_steps.unwrap_or([0.0, f64::INFINITY]);
+    let mut best = BTreeMap::new();
+    for col in &claim.columns {
+        for row in claim.rows_and_baseline() {
+            let jobs: Vec<&(TrainSpec, Vec<CurvePoint>)> = runs.iter().filter(|(j, _)| j.series == row && &j.column == col).collect();
+            if jobs.is_empty() {
+                return Err(format!("no runs of {row} on {col} at this budget"));
+            }
+            if let Some((j, c)) = jobs.iter().find(|(j, c)| !curves::complete(j, c)) {
+                return Err(match c.last() {
+                    None => format!("{row} on {col}, seed {}: not run yet", j.seed),
+                    Some(p) => format!("{row} on {col}, seed {}: {} of {} env steps", j.seed, p.env_steps, j.length.env_steps),
+                });
+            }
+            let mut betas: Vec<f64> = jobs.iter().map(|(j, _)| j.learner.bc_weight).collect();
+            betas.sort_by(f64::total_cmp);
+            betas.dedup();
+            let mut cell: Option<(Cell, BTreeMap<u64, f64>)> = None;
+            for beta in betas {
+                let mut per_seed = vec![];
+                let mut by_seed = BTreeMap::new();
+                for (j, points) in jobs.iter().filter(|(j, _)| j.learner.bc_weight == beta) {
+                    let inside: Vec<f64> = points
+                        .iter()
+                        .filter(|p| (p.env_steps as f64) >= lo && (p.env_steps as f64) <= hi)
+                        .filter_map(|p| curves::metric(p, metric))
+                        .filter(|v| v.is_finite())
+                        .collect();
+                    if inside.is_empty() {
+                        return Err(format!("{row} on {col}, seed {}: no `{metric}` point within env steps [{lo}, {hi}]", j.seed));
+                    }
+                    per_seed.push(inside.iter().sum::<f64>() / inside.len() as f64);
+                    by_seed.insert(j.seed, per_seed[per_seed.len() - 1]);
+                }
+                let (mean, se) = mean_se(&per_seed);
+                let c = Cell {
+                    job_id: format!("{row}/{col}/β={beta}"),
+                    mean,
+                    se,
+                    episodes: per_seed.len(),
+                    planned_episodes: per_seed.len(),
+                    partial_settings: 0,
+                    episode_length: jobs[0].0.length.episode_length,
+                    warnings: 0,
+                    targets_mean: 0.0,
+                    targets_se: 0.0,
+                    reached_fraction: 0.0,
+                    setting: format!("β={beta}, {} seeds, mean of `{metric}` over env steps [{lo}, {hi}]", per_seed.len()),
+                };
+                if cell.as_ref().is_none_or(|(b, _)| c.mean > b.mean) {
+                    cell = Some((c, by_seed));
+                }
+            }
+            best.insert((row.to_string(), col.clone()), cell.expect("at least one β"));
+        }
+    }
+    Ok(best)
+}
+
+/// Downgrades a pass whose positive control did not pass, and marks the
+/// failures the catalogue declares known at `budget`.
+fn apply_controls(entry: &Entry, budget: &str, mut results: Vec<ClaimResult>) -> Vec<ClaimResult> {
     // A control may have a control of its own: apply them until nothing
     // changes (at most once per claim, since a downgrade is never undone).
     for _ in 0..entry.claims.len() {
@@ -287,7 +434,9 @@ fn unfinished_sweep(entry: &Entry, budget: &str, claim: &Claim, records: &[Episo
     None
 }
 
-fn check_each(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<ClaimResult> {
+/// Every claim's verdict: what the build lacks, or a budget the claim is not
+/// meaningful at, first; else `check`'s verdict over the numbers.
+fn check_each(entry: &Entry, budget: &str, check: impl Fn(&Claim) -> (Verdict, Vec<String>)) -> Vec<ClaimResult> {
     entry
         .claims
         .iter()
@@ -299,21 +448,10 @@ fn check_each(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> Vec<Cla
             };
             let (verdict, evidence) = match &claim.budgets {
                 _ if !needs.is_empty() => (Verdict::NotRunnable(format!("needs {}", needs.join(", "))), vec![]),
-                // Its numbers are learning curves, which the checks (over episode tables) do not read.
-                _ if entry.kind == crate::catalogue::EntryKind::Learning => {
-                    (Verdict::NotRunnable("checks of learning-curve claims are not built (see `mbrl figure` for the curves)".into()), vec![])
-                }
                 Some(at) if !at.iter().any(|b| b == budget) => {
                     (Verdict::NotRunnable(format!("meaningful at budget {} only", at.join(", "))), vec![])
                 }
-                _ => {
-                    let (verdict, evidence) = check_one(entry, claim, records);
-                    // A verdict over part of the sweep is no verdict.
-                    match (&verdict, unfinished_sweep(entry, budget, claim, records)) {
-                        (Verdict::Pass | Verdict::Fail, Some(why)) => (Verdict::NotRunnable(why), evidence),
-                        _ => (verdict, evidence),
-                    }
-                }
+                _ => check(claim),
             };
             ClaimResult { id: claim.id.clone(), text: claim.text.clone(), verdict, evidence }
         })

@@ -7,7 +7,7 @@ pub mod figure;
 pub mod model_error;
 pub mod table;
 
-pub use claims::{check_claims, claims_markdown, claims_summary, ClaimResult, Verdict};
+pub use claims::{check_claims, check_learning_claims, claims_markdown, claims_summary, ClaimResult, Verdict};
 pub use curves::render_learning_curves;
 pub use figure::render_figure;
 pub use table::{latex_table, markdown_table};

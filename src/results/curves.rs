@@ -35,6 +35,10 @@ pub struct CurvePoint {
     pub kl_cov: Option<f64>,
     pub temperature: Option<f64>,
     pub q_mean: Option<f64>,
+    /// The learned model's multi-step loss (series that plan), and the
+    /// fraction of the actor's steps the planner chose, since the previous point.
+    pub model_loss: Option<f64>,
+    pub planned_fraction: Option<f64>,
     /// Seconds since the run started, over all its resumptions.
     pub wall_s: f64,
 }
@@ -50,13 +54,26 @@ pub fn metric(p: &CurvePoint, name: &str) -> Option<f64> {
         "kl_mean" => p.kl_mean,
         "kl_cov" => p.kl_cov,
         "temperature" => p.temperature,
+        "model_loss" => p.model_loss,
+        "planned_fraction" => p.planned_fraction,
         _ => None,
     }
 }
 
 /// Metric names [`metric`] knows.
-pub const METRICS: [&str; 9] =
-    ["actor_return", "proposal_return", "targets_reached", "actor_targets", "proposal_targets", "critic_loss", "kl_mean", "kl_cov", "temperature"];
+pub const METRICS: [&str; 11] = [
+    "actor_return",
+    "proposal_return",
+    "targets_reached",
+    "actor_targets",
+    "proposal_targets",
+    "critic_loss",
+    "kl_mean",
+    "kl_cov",
+    "temperature",
+    "model_loss",
+    "planned_fraction",
+];
 
 impl Store {
     pub fn curve_path(&self, id: &str) -> PathBuf {
@@ -69,13 +86,19 @@ impl Store {
         write_frame(&path, frame_of(job, points, git_rev).map_err(|e| io_err(&path, e))?)
     }
 
-    /// The stored curve of a job; empty when none.
+    /// The stored curve of a job, up to the job's length; empty when none.
+    /// A run a longer budget extended has the same id: its points after the
+    /// first at or past this job's `env_steps` belong to that budget.
     pub fn load_curve(&self, job: &TrainSpec) -> Result<Vec<CurvePoint>, Error> {
         let path = self.curve_path(&job.id());
-        match read_frame(&path)? {
-            None => Ok(vec![]),
-            Some(df) => points_from_frame(&df, &job.id()).map_err(|e| io_err(&path, e)),
+        let mut points = match read_frame(&path)? {
+            None => vec![],
+            Some(df) => points_from_frame(&df, &job.id()).map_err(|e| io_err(&path, e))?,
+        };
+        if let Some(end) = points.iter().position(|p| p.env_steps >= job.length.env_steps) {
+            points.truncate(end + 1);
         }
+        Ok(points)
     }
 }
 
@@ -114,6 +137,8 @@ fn frame_of(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> PolarsResu
         Column::new("kl_cov".into(), opt(|p| p.kl_cov)),
         Column::new("temperature".into(), opt(|p| p.temperature)),
         Column::new("q_mean".into(), opt(|p| p.q_mean)),
+        Column::new("model_loss".into(), opt(|p| p.model_loss)),
+        Column::new("planned_fraction".into(), opt(|p| p.planned_fraction)),
         Column::new("wall_s".into(), points.iter().map(|p| p.wall_s).collect::<Vec<_>>()),
         Column::new("git_rev".into(), same(git_rev.to_string())),
     ];
@@ -148,6 +173,9 @@ fn points_from_frame(df: &DataFrame, id: &str) -> PolarsResult<Vec<CurvePoint>> 
     let (proposal_return, proposal_targets) = (f("proposal_return")?, f("proposal_targets")?);
     let (critic_loss, policy_loss, bc_loss, proposal_bc_loss) = (f("critic_loss")?, f("policy_loss")?, f("bc_loss")?, f("proposal_bc_loss")?);
     let (kl_mean, kl_cov, temperature, q_mean, wall_s) = (f("kl_mean")?, f("kl_cov")?, f("temperature")?, f("q_mean")?, f("wall_s")?);
+    // Columns newer than some stored curves: absent means not measured.
+    let optional = |name: &str| if df.column(name).is_ok() { f(name) } else { Ok(vec![None; df.height()]) };
+    let (model_loss, planned_fraction) = (optional("model_loss")?, optional("planned_fraction")?);
     let mut out = Vec::with_capacity(df.height());
     for i in 0..df.height() {
         if ids.get(i) != Some(id) {
@@ -169,6 +197,8 @@ fn points_from_frame(df: &DataFrame, id: &str) -> PolarsResult<Vec<CurvePoint>> 
             kl_cov: kl_cov[i],
             temperature: temperature[i],
             q_mean: q_mean[i],
+            model_loss: model_loss[i],
+            planned_fraction: planned_fraction[i],
             wall_s: wall_s[i].unwrap_or(0.0),
         });
     }

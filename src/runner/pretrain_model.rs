@@ -24,7 +24,7 @@ use crate::catalogue::{Column, Entry};
 use crate::env::Env;
 use crate::learning::{ModelBatch, ModelLearner};
 use crate::models::learned::weights::{load_model_manifest, save_model, GroupError, ModelManifest, OpenLoopError, MODEL_MANIFEST_FILE};
-use crate::models::learned::{DynamicsLayout, DynamicsNet, ExactKinematics, KinematicsNet, LearnedModel, Scales};
+use crate::models::learned::{DynamicsLayout, LearnedModel, Scales};
 use crate::models::Model;
 use crate::nets::GaussianNet;
 use crate::proposals::network::{load_manifest, POLICY_FILE};
@@ -164,15 +164,7 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     let p = layout.proprio_len;
     let pairs = train.iter().flat_map(|e| (0..e.steps()).map(move |t| (&e.proprio[t * p..(t + 1) * p], &e.proprio[(t + 1) * p..(t + 2) * p])));
     let scales = Scales::fit(&layout, pairs);
-    let dynamics = DynamicsNet::new(layout.clone(), &cfg.learner.hidden, scales, &mut rng).map_err(nn)?;
-    let kinematics = match col.task {
-        TaskKind::Gttp => Some((
-            KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &cfg.learner.kinematics_hidden, &mut rng).map_err(nn)?,
-            ExactKinematics::new(body.clone()),
-        )),
-        _ => None,
-    };
-    let mut learner = ModelLearner::new(dynamics, kinematics, &cfg.learner).map_err(nn)?;
+    let mut learner = ModelLearner::build(&body, col.task == TaskKind::Gttp, scales, &cfg.learner, &mut rng).map_err(nn)?;
 
     // 3. The multi-step loss over windows of T steps drawn uniformly.
     let t = cfg.learner.sequence;

@@ -1,7 +1,9 @@
-//! A training run of the model-free agent, read top to bottom (CleanRL's
-//! shape): the actor steps the environment with policy samples, replay
-//! cuts its episodes into sequences, and the learner steps whenever the
-//! rate limiter says the actor is ahead. Actor and learner interleave by
+//! A training run (Alg. 1), read top to bottom (CleanRL's shape): the actor
+//! steps the environment with a policy sample, or with probability `p_plan`
+//! with the planner's action through the learned model; replay cuts its
+//! episodes into sequences; the learner steps (critic, policy, proposal, and
+//! the model when the run plans) whenever the rate limiter says the actor is
+//! ahead. Actor and learner interleave by
 //! the rate ratio in one process, so a seed gives one curve, bit-identical
 //! on any thread count; a checkpoint at an episode boundary makes a killed
 //! run resume onto the same curve.
@@ -9,7 +11,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -19,7 +21,12 @@ use crate::job::{RunLength, TrainSpec};
 use crate::learning::checkpoint;
 use crate::learning::learner::LearnerState;
 use crate::learning::rng_state::RngState;
-use crate::learning::{Dims, Learner, LearnerMetrics, RateLimiter, Replay, SequenceShape, SequenceWriter, Transition};
+use crate::learning::{
+    Dims, Learner, LearnerMetrics, ModelConfig, ModelLearner, PlanningActor, ProprioSequences, RateLimiter, Replay, SequenceShape, SequenceWriter,
+    Transition, PLANNED_LOG_PROB,
+};
+use crate::models::learned::{DynamicsLayout, Scales};
+use crate::tasks::TaskKind;
 use crate::results::{CurvePoint, Store};
 use crate::Error;
 
@@ -31,6 +38,15 @@ struct Accumulator {
     targets: f64,
     steps: u64,
     metrics: Vec<f64>,
+    /// The model's multi-step loss summed over its steps; actor steps, and those the planner chose.
+    #[serde(default)]
+    model_loss: f64,
+    #[serde(default)]
+    model_steps: u64,
+    #[serde(default)]
+    acted: u64,
+    #[serde(default)]
+    planned: u64,
 }
 
 impl Accumulator {
@@ -100,8 +116,13 @@ pub struct Seeds {
 }
 
 impl Seeds {
+    /// Common random numbers: seed k of a column draws the same initial
+    /// networks (of the same sizes), the same episodes and the same actor
+    /// noise in every series and entry, so series differ by what they do,
+    /// not by their draws, and a learning claim can compare seed with seed.
     pub fn of(job: &TrainSpec) -> Self {
-        Self::from(derive_seed(&[&job.config_hash()]))
+        let (body, task) = (serde_json::to_string(&job.body).unwrap_or_default(), serde_json::to_string(&job.task).unwrap_or_default());
+        Self::from(derive_seed(&["training", &body, &task, &job.seed.to_string()]))
     }
 
     pub fn from(base: u64) -> Self {
@@ -138,6 +159,14 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
     let dims = Dims { obs: env.layout().len(), proprio: body.proprio_layout().len(), actions: body.action_len() };
     let shape = SequenceShape { steps: config.sequence, obs: dims.obs, actions: dims.actions };
     let mut learner = Learner::new(config.clone(), dims, seeds.learner).map_err(nn)?;
+    // The learned model and the planner exist once the learner starts (its
+    // input scales are fitted on the replay of that moment); before, the
+    // actor acts with the policy alone.
+    let planning = job.planning.as_ref().filter(|_| job.p_plan > 0.0);
+    let model_config = job.model.clone().unwrap_or_default();
+    let with_kinematics = job.task == TaskKind::Gttp;
+    let mut model: Option<ModelLearner> = None;
+    let mut planner: Option<PlanningActor> = None;
     let mut replay = Replay::new(shape, config.replay_capacity);
     let mut state = RunState {
         env_steps: 0,
@@ -159,6 +188,11 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
             replay.load_from(&tensors).map_err(nn)?;
         }
         learner.restore_state(&saved.learner);
+        if let (Some(p), true) = (planning, tensors.contains_key("model.steps")) {
+            let m = ModelLearner::load(&body, with_kinematics, &model_config, "model", &tensors).map_err(nn)?;
+            planner = Some(PlanningActor::new(p, &learner, &m, &env)?);
+            model = Some(m);
+        }
         let replay_kept = saved.replay_kept;
         state = saved;
         if !replay_kept {
@@ -193,9 +227,24 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
                 let batch = replay.sample(config.batch, &mut replay_rng);
                 let m = learner.step(&batch).map_err(nn)?;
                 state.acc.add_metrics(&m);
+                if let Some(p) = planning {
+                    if model.is_none() {
+                        let m = new_model(&body, with_kinematics, &model_config, &replay, dims, seeds.learner).map_err(nn)?;
+                        planner = Some(PlanningActor::new(p, &learner, &m, &env)?);
+                        model = Some(m);
+                    }
+                    let m = model.as_mut().expect("made above");
+                    // A batch of its own: the model's size (the paper's 256) need not be the small learner's.
+                    let model_batch = replay.sample(model_config.batch, &mut replay_rng);
+                    let mm = m.step(&ProprioSequences::of(&model_batch, dims.obs, dims.proprio, dims.actions).batch()).map_err(nn)?;
+                    state.acc.model_loss += mm.dynamics_loss;
+                    state.acc.model_steps += 1;
+                }
                 state.limiter.sample();
             }
-            learner.policy.act(&obs, dims.obs, &mut actor_rng, false, &mut action, Some(&mut log_prob)).map_err(nn)?;
+            let planned = act(planner.as_mut(), job.p_plan, &learner, &env, &mut actor_rng, &mut action, &mut log_prob[0]).map_err(nn)?;
+            state.acc.planned += u64::from(planned);
+            state.acc.acted += 1;
             let step = env.step(&action);
             if !step.reward.is_finite() || !env.obs().iter().all(|v| v.is_finite()) {
                 return Err(Error::Job(format!("simulation diverged at env step {}", state.env_steps)));
@@ -227,7 +276,7 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
             while state.next_checkpoint <= state.env_steps {
                 state.next_checkpoint += length.checkpoint_every;
             }
-            save(checkpoint_dir, &state, &learner, &replay, &actor_rng, &replay_rng, started)?;
+            save(checkpoint_dir, &state, &learner, model.as_ref(), &replay, &actor_rng, &replay_rng, started)?;
             store.save_curve(job, &state.curve, GIT_REV)?;
         }
         // A kill: whatever came after the last checkpoint is lost.
@@ -239,7 +288,7 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
     if state.curve.last().map(|p| p.env_steps) != Some(state.env_steps) {
         let point = measure(&mut env, &learner, &mut state, length, seeds, started).map_err(nn)?;
         state.curve.push(point);
-        save(checkpoint_dir, &state, &learner, &replay, &actor_rng, &replay_rng, started)?;
+        save(checkpoint_dir, &state, &learner, model.as_ref(), &replay, &actor_rng, &replay_rng, started)?;
         store.save_curve(job, &state.curve, GIT_REV)?;
     }
     Ok(Outcome { curve: state.curve, learner, complete: true })
@@ -249,6 +298,7 @@ fn save(
     dir: &std::path::Path,
     state: &RunState,
     learner: &Learner,
+    model: Option<&ModelLearner>,
     replay: &Replay,
     actor_rng: &ChaCha8Rng,
     replay_rng: &ChaCha8Rng,
@@ -257,6 +307,9 @@ fn save(
     let nn = |e: candle_core::Error| Error::Job(format!("checkpoint: {e}"));
     let mut tensors = std::collections::HashMap::new();
     learner.save_into(&mut tensors).map_err(nn)?;
+    if let Some(m) = model {
+        m.save_into("model", &mut tensors).map_err(nn)?;
+    }
     if state.replay_kept {
         replay.save_into(&mut tensors).map_err(nn)?;
     }
@@ -266,6 +319,44 @@ fn save(
     saved.replay_rng = RngState::of(replay_rng);
     saved.wall_s = state.wall_s + started.elapsed().as_secs_f64();
     checkpoint::save(dir, &tensors, &saved)
+}
+
+/// One actor step of Alg. 1 for `env`'s current state: with probability
+/// `p_plan` (once there is a planner) the planner's action, whose behaviour
+/// log-probability is [`PLANNED_LOG_PROB`]; otherwise a policy sample and
+/// its log-probability. Returns whether the planner chose.
+pub fn act(
+    planner: Option<&mut PlanningActor>,
+    p_plan: f64,
+    learner: &Learner,
+    env: &Env,
+    rng: &mut ChaCha8Rng,
+    action: &mut [f64],
+    log_prob: &mut f64,
+) -> candle_core::Result<bool> {
+    if let Some(p) = planner {
+        if rng.random::<f64>() < p_plan {
+            p.plan(env, rng, action);
+            *log_prob = PLANNED_LOG_PROB;
+            return Ok(true);
+        }
+    }
+    let mut lp = [0.0];
+    learner.policy.act(env.obs(), env.layout().len(), rng, false, action, Some(&mut lp))?;
+    *log_prob = lp[0];
+    Ok(false)
+}
+
+/// A fresh learned model for a run, its input and rate scales fitted on
+/// every transition replay holds now.
+pub fn new_model(body: &std::sync::Arc<dyn crate::bodies::Body>, with_kinematics: bool, config: &ModelConfig, replay: &Replay, dims: Dims, seed: u64) -> candle_core::Result<ModelLearner> {
+    let (o, p) = (dims.obs, dims.proprio);
+    let sequences: Vec<Vec<f64>> =
+        replay.observations().map(|seq| seq.chunks(o).flat_map(|row| row[..p].iter().map(|&x| x as f64)).collect()).collect();
+    let pairs = sequences.iter().flat_map(|s| (0..s.len() / p - 1).map(move |t| (&s[t * p..(t + 1) * p], &s[(t + 1) * p..(t + 2) * p])));
+    let scales = Scales::fit(&DynamicsLayout::of(body.as_ref()), pairs);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6d6f_6465_6c00);
+    ModelLearner::build(body, with_kinematics, scales, config, &mut rng)
 }
 
 /// The curve point now: the actor's and learner's means since the last
@@ -291,6 +382,8 @@ fn measure(env: &mut Env, learner: &Learner, state: &mut RunState, length: &RunL
         kl_cov: m.map(|m| m.kl_cov),
         temperature: m.map(|m| m.temperature),
         q_mean: m.map(|m| m.q_mean),
+        model_loss: (acc.model_steps > 0).then(|| acc.model_loss / acc.model_steps as f64),
+        planned_fraction: (acc.acted > 0).then(|| acc.planned as f64 / acc.acted as f64),
         wall_s: state.wall_s + started.elapsed().as_secs_f64(),
     })
 }

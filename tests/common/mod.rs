@@ -31,3 +31,18 @@ pub fn tempdir() -> std::io::Result<TempDir> {
     std::fs::create_dir_all(&path)?;
     Ok(TempDir(path))
 }
+
+/// The one training job of budget `tiny` of the learning entry `yaml`.
+#[allow(dead_code)]
+pub fn tiny_training_job(yaml: &str, file: &str) -> mbrl_amortize::job::TrainSpec {
+    let entry = mbrl_amortize::catalogue::Entry::parse(yaml, Path::new(file)).unwrap();
+    let mut jobs = entry.expand_training("tiny").unwrap();
+    assert_eq!(jobs.len(), 1);
+    jobs.remove(0)
+}
+
+/// A curve with its wall-clock times zeroed, for comparing runs.
+#[allow(dead_code)]
+pub fn without_wall(curve: &[mbrl_amortize::results::CurvePoint]) -> Vec<mbrl_amortize::results::CurvePoint> {
+    curve.iter().cloned().map(|p| mbrl_amortize::results::CurvePoint { wall_s: 0.0, ..p }).collect()
+}

@@ -100,6 +100,8 @@ fn row(values: &[f64]) -> Result<Tensor> {
     Tensor::from_vec(values.iter().map(|&x| x as f32).collect::<Vec<f32>>(), (1, values.len()), &DEVICE)
 }
 
+/// Cloning shares the weights (the planner's view of the network the learner trains).
+#[derive(Clone)]
 pub struct DynamicsNet {
     pub params: ParamSet,
     net: GroupMlp,

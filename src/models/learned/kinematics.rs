@@ -48,6 +48,8 @@ impl ExactKinematics {
 }
 
 /// The learned forward-kinematics model.
+/// Cloning shares the weights.
+#[derive(Clone)]
 pub struct KinematicsNet {
     pub params: ParamSet,
     positions: (Mlp, Linear),

@@ -1,0 +1,150 @@
+//! Acting in Alg. 1: with probability `p_plan` the actor executes the SMC
+//! planner's action, planned through the learned model with the policy as
+//! its proposal; otherwise a sample of the policy. The planner's model,
+//! proposal and value function are views of the learner's networks (cloned
+//! networks share their weights), so every plan uses the latest parameters.
+
+use std::sync::Arc;
+
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::learner::Learner;
+use super::model_learner::ModelLearner;
+use crate::bodies::{Body, BodyKind};
+use crate::env::Env;
+use crate::models::{LearnedModel, Model, RootView};
+use crate::nets::{rows_to_tensor, DistributionalCritic, GaussianNet};
+use crate::planners::{Planner, PlanningParts, Smc, SmcConfig, Value};
+use crate::proposals::network::NetworkProposal;
+use crate::tasks::{Reward, TaskKind};
+use crate::Error;
+
+/// The planner inside the actor loop (SMC, App. F.2's settings as defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanningConfig {
+    /// Particles S and horizon H.
+    pub samples: usize,
+    pub horizon: usize,
+    /// SMC's temperature τ.
+    pub temperature: f64,
+    /// Add the critic's `V(s)` to SMC's advantages.
+    pub value_bootstrap: bool,
+    /// Policy actions per state whose mean Q is `V(s)`.
+    pub value_actions: usize,
+}
+
+impl PlanningConfig {
+    /// The setting names a series or budget may give (the serde fields).
+    pub const KEYS: [&'static str; 5] = ["samples", "horizon", "temperature", "value_bootstrap", "value_actions"];
+
+    /// The paper's settings for a column (App. F.2): S = 250, H = 10; τ = 0.1
+    /// on Ant walking and 0.01 elsewhere; value bootstrapping on walking, not
+    /// on go-to-target-pose; V from 10 policy actions.
+    pub fn paper(body: BodyKind, task: TaskKind) -> Self {
+        let walking = task != TaskKind::Gttp;
+        Self {
+            samples: 250,
+            horizon: 10,
+            temperature: if walking && body == BodyKind::Ant { 0.1 } else { 0.01 },
+            value_bootstrap: walking,
+            value_actions: 10,
+        }
+    }
+}
+
+/// `V(s)`: the critic's mean Q over `actions` samples of the policy (App. F.2).
+pub struct PolicyValue {
+    policy: GaussianNet,
+    critic: DistributionalCritic,
+    obs_len: usize,
+    actions: usize,
+    discount: f64,
+}
+
+impl PolicyValue {
+    fn try_values(&self, obs: &[f64], rng: &mut ChaCha8Rng, out: &mut [f64]) -> candle_core::Result<()> {
+        let (rows, k, al) = (out.len(), self.actions, self.policy.actions());
+        // Each row k times, then one forward pass of the policy and of the critic.
+        let mut repeated = Vec::with_capacity(rows * k * self.obs_len);
+        for row in obs.chunks(self.obs_len) {
+            for _ in 0..k {
+                repeated.extend_from_slice(row);
+            }
+        }
+        let mut actions = vec![0.0; rows * k * al];
+        self.policy.act(&repeated, self.obs_len, rng, false, &mut actions, None)?;
+        let q = self.critic.mean(&self.critic.logits(&rows_to_tensor(&repeated, self.obs_len)?, &rows_to_tensor(&actions, al)?)?)?;
+        let q: Vec<f32> = q.to_vec1()?;
+        for (o, qs) in out.iter_mut().zip(q.chunks(k)) {
+            *o = qs.iter().map(|&x| x as f64).sum::<f64>() / k as f64;
+        }
+        Ok(())
+    }
+}
+
+impl Value for PolicyValue {
+    fn values(&self, obs: &[f64], rng: &mut ChaCha8Rng, out: &mut [f64]) {
+        self.try_values(obs, rng, out).unwrap_or_else(|e| panic!("value function: {e}"));
+    }
+
+    fn discount(&self) -> f64 {
+        self.discount
+    }
+}
+
+/// The actor's planner: SMC over the learned model, the policy as proposal.
+pub struct PlanningActor {
+    smc: Smc,
+    model: LearnedModel,
+    proposal: NetworkProposal,
+    value: Option<PolicyValue>,
+    reward: Arc<dyn Reward>,
+    root: Vec<f64>,
+}
+
+impl PlanningActor {
+    /// A planner over views of `learner`'s policy and critic and `model`'s networks, for `env`'s task.
+    pub fn new(config: &PlanningConfig, learner: &Learner, model: &ModelLearner, env: &Env) -> Result<Self, Error> {
+        let body: &dyn Body = env.body().as_ref();
+        let obs_len = env.layout().len();
+        let learned = LearnedModel::new(model.dynamics.clone(), model.kinematics().cloned(), body, env.layout())
+            .map_err(|e| Error::Job(format!("planning actor: {e}")))?;
+        let value = config.value_bootstrap.then(|| PolicyValue {
+            policy: learner.policy.clone(),
+            critic: learner.critic.clone(),
+            obs_len,
+            actions: config.value_actions.max(1),
+            discount: learner.config.discount,
+        });
+        Ok(Self {
+            smc: Smc::new(SmcConfig { horizon: config.horizon, samples: config.samples, temperature: config.temperature }),
+            model: learned,
+            proposal: NetworkProposal::new(learner.policy.clone(), obs_len),
+            value,
+            reward: env.task().planner_reward(),
+            root: vec![],
+        })
+    }
+
+    /// The planned action for `env`'s current state, into `action`; returns
+    /// the model's numerical warnings (particles held still).
+    pub fn plan(&mut self, env: &Env, rng: &mut ChaCha8Rng, action: &mut [f64]) -> u64 {
+        self.model.root_state(&RootView { obs: env.obs(), physics: None, goal: env.goal() }, &mut self.root);
+        let parts = PlanningParts {
+            model: &mut self.model,
+            proposal: &self.proposal,
+            reward: self.reward.as_ref(),
+            value: self.value.as_ref().map(|v| v as &dyn Value),
+        };
+        let plan = self.smc.plan(parts, &self.root, env.obs(), rng);
+        action.copy_from_slice(&plan.action);
+        plan.warnings
+    }
+}
+
+/// The policy's log-probability is not the planner's: Retrace has no
+/// behaviour density for a planned action, so its trace is cut there
+/// (`c = 0`, a one-step target), which is safe for any behaviour.
+pub const PLANNED_LOG_PROB: f64 = f64::INFINITY;
