@@ -172,6 +172,16 @@ impl LearningSeries {
                 .collect::<Result<_, _>>()?,
             Some(v) => vec![v.as_f64().ok_or_else(|| format!("series `{}`: settings.beta: expected a number or a list, got {v:?}", self.id))?],
         };
+        // Transfer series (Fig. 3) name what they reload: documentation until transfer is built.
+        const OTHER_KEYS: [&str; 5] = ["alpha", "beta", "p_plan", "model", "proposal"];
+        if let Some(k) = self.settings.keys().find(|k| !OTHER_KEYS.contains(&k.as_str()) && !PlanningConfig::KEYS.contains(&k.as_str())) {
+            return Err(format!(
+                "series `{}`: settings.{k}: no such setting (fix: one of {:?} or the planner's {:?})",
+                self.id,
+                OTHER_KEYS,
+                PlanningConfig::KEYS
+            ));
+        }
         let p_plan = num("p_plan", 0.0)?;
         if !(0.0..=1.0).contains(&p_plan) {
             return Err(format!("series `{}`: settings.p_plan: {p_plan} is not a probability (fix: a number in [0, 1])", self.id));
