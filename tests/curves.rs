@@ -68,14 +68,21 @@ fn fake_curve(job: &TrainSpec, seed_index: u64, up_to: u64) -> Vec<CurvePoint> {
         .collect()
 }
 
-/// Stores every job's curve; the second seed of MPO+BC (β = 0.1) on GTTP stops halfway.
+/// Stores every job's curve; the second seed of MPO+BC (β = 0.1) on GTTP
+/// stops halfway; on walking the second seed's points lie 3 steps past
+/// their multiples of `eval_every`.
 fn store_curves(entry: &Entry, results: &Path) -> Store {
     let store = Store::new(results, &entry.entry);
     for job in entry.expand_training("small").unwrap() {
         let seed_index = job.seed - entry.seed;
         let halfway = job.series == "mpo_bc" && job.learner.bc_weight == 0.1 && job.column == "ant_gttp" && seed_index == 1;
         let up_to = if halfway { job.length.env_steps / 2 } else { job.length.env_steps };
-        store.save_curve(&job, &fake_curve(&job, seed_index, up_to), "test").unwrap();
+        let mut curve = fake_curve(&job, seed_index, up_to);
+        if job.column == "ant_walk_forward" && seed_index == 1 {
+            // As when episodes end early: each point a few steps past its multiple.
+            curve.iter_mut().filter(|p| p.env_steps > 0).for_each(|p| p.env_steps += 3);
+        }
+        store.save_curve(&job, &curve, "test").unwrap();
     }
     store
 }
@@ -118,7 +125,8 @@ fn a_partial_curve_is_reported_and_not_counted() {
     assert!(md.contains("MPO+BC (β = 0.1) on ant_gttp, seed 1") && md.contains("partial: 1000 of 2000 env steps"), "{md}");
     // The complete seed alone: base 30, seed 0, so 50 at 2000 steps, with no s.e.
     assert!(md.contains("| MPO+BC (β = 0.1) | ant_gttp | 0.1 | 2000 | 50.0 ± n/a | 25.0 ± n/a | 1.00 ± n/a | 1 |"), "{md}");
-    // Both seeds on walking.
+    // Both seeds on walking, each point matched by its nominal step.
+    assert!(md.contains("| MPO+BC (β = 0.1) | ant_walk_forward | 0.1 | 1000 | 42.0 ± 2.0 |"), "{md}");
     assert!(md.contains("| MPO+BC (β = 0.1) | ant_walk_forward | 0.1 | 2000 | 52.0 ± 2.0 |"), "{md}");
 }
 

@@ -123,8 +123,13 @@ fn aggregates(spec: &LearningSpec, lines: &[Line], runs: &[StoredCurve]) -> Vec<
         .into_iter()
         .map(|((line, column), group)| {
             // Seeds are averaged where every one of them was measured.
-            let mut steps: Vec<u64> = group[0].points.iter().map(|p| p.env_steps).collect();
-            steps.retain(|s| group.iter().all(|r| r.points.iter().any(|p| p.env_steps == *s)));
+            // Points by their nominal step: an episode that ends early (a
+            // fall) moves a point a few steps past its multiple of eval_every.
+            fn at(r: &StoredCurve, s: u64) -> Option<&CurvePoint> {
+                r.points.iter().find(|p| curves::nominal_step(&r.job, p) == s)
+            }
+            let mut steps: Vec<u64> = group[0].points.iter().map(|p| curves::nominal_step(&group[0].job, p)).collect();
+            steps.retain(|s| group.iter().all(|r| at(r, *s).is_some()));
             steps.dedup();
             let stats = spec
                 .metrics
@@ -135,7 +140,7 @@ fn aggregates(spec: &LearningSpec, lines: &[Line], runs: &[StoredCurve]) -> Vec<
                         .map(|s| {
                             let values: Vec<f64> = group
                                 .iter()
-                                .filter_map(|r| r.points.iter().find(|p| p.env_steps == *s))
+                                .filter_map(|r| at(r, *s))
                                 .filter_map(|p| curves::metric(p, m))
                                 .filter(|v| v.is_finite())
                                 .collect();

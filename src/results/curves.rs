@@ -102,6 +102,17 @@ impl Store {
     }
 }
 
+/// The step a curve point stands for: points are measured at the first
+/// episode end at or past each multiple of `eval_every`, and the last at
+/// the run's end, so a point is its multiple (or the run's length).
+pub fn nominal_step(job: &TrainSpec, p: &CurvePoint) -> u64 {
+    if p.env_steps >= job.length.env_steps {
+        job.length.env_steps
+    } else {
+        p.env_steps / job.length.eval_every * job.length.eval_every
+    }
+}
+
 /// Whether a stored curve covers the job's whole run.
 pub fn complete(job: &TrainSpec, points: &[CurvePoint]) -> bool {
     points.last().is_some_and(|p| p.env_steps >= job.length.env_steps)
