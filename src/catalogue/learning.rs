@@ -78,7 +78,8 @@ pub struct LearningBudget {
     #[serde(default)]
     pub planner: serde_yaml::Mapping,
     /// The learned model trained alongside in the series that plan (layer
-    /// sizes, learning rate; it trains on the learner's own batch).
+    /// sizes, learning rate, and its batch, drawn from replay apart from the
+    /// learner's; its sequence length is replay's T).
     #[serde(default)]
     pub learned_model: Option<ModelConfig>,
     /// The pre-trained learned model (`make pretrain` on `pretrain.yaml`):
@@ -238,6 +239,13 @@ impl LearningSpec {
                 }
             }
             learner_config(&b.learner, TaskKind::WalkForward).map_err(|e| format!("{at}.learner: {e}"))?;
+            if let Some(m) = &b.learned_model {
+                if m.batch == 0 || m.hidden.is_empty() || m.kinematics_hidden.is_empty() || m.hidden.contains(&0) || !(m.learning_rate > 0.0) {
+                    return Err(format!(
+                        "{at}.learned_model: batch must be at least 1, hidden and kinematics_hidden non-empty lists of positive widths, learning_rate positive (got {m:?})"
+                    ));
+                }
+            }
             for series in &self.series {
                 let planner = series.resolved().map(|s| s.planner).unwrap_or_default();
                 planning_config(&b.planner, &planner, BodyKind::Ant, TaskKind::WalkForward)
@@ -270,7 +278,7 @@ pub fn planning_config(budget: &serde_yaml::Mapping, series: &serde_yaml::Mappin
     }
     let config: PlanningConfig = serde_yaml::from_value(serde_yaml::Value::Mapping(merged))
         .map_err(|e| format!("{e} (fix: one of {:?})", PlanningConfig::KEYS))?;
-    if config.samples == 0 || config.horizon == 0 || config.temperature <= 0.0 {
+    if config.samples == 0 || config.horizon == 0 || !(config.temperature > 0.0) {
         return Err(format!("samples and horizon must be at least 1 and temperature positive, got {config:?}"));
     }
     Ok(config)

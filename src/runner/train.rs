@@ -237,6 +237,10 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
                     // A batch of its own: the model's size (the paper's 256) need not be the small learner's.
                     let model_batch = replay.sample(model_config.batch, &mut replay_rng);
                     let mm = m.step(&ProprioSequences::of(&model_batch, dims.obs, dims.proprio, dims.actions).batch()).map_err(nn)?;
+                    if !mm.dynamics_loss.is_finite() {
+                        // Its weights are no longer numbers: planning with it would be noise.
+                        return Err(Error::Job(format!("the learned model diverged (loss {}) at learner step {}", mm.dynamics_loss, learner.steps())));
+                    }
                     state.acc.model_loss += mm.dynamics_loss;
                     state.acc.model_steps += 1;
                 }
