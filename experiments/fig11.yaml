@@ -50,7 +50,8 @@ learning:
 claims:
   # Ablations of whole learning curves: meaningful at `paper` (see fig10.yaml).
   - id: C7-horizon
-    text: The horizon matters little around H = 10. It fails if the ratio leaves 0.8-1.25 (no claim of this entry can serve as its positive control yet).
+    text: The horizon matters little around H = 10. It fails if the ratio leaves 0.8-1.25; its control C7-p-plan-horizon shows the same runs telling settings apart.
+    control: C7-p-plan-horizon
     kind: ratio
     rows: [h5_p05, h20_p05]
     baseline: h10_p05
@@ -58,4 +59,14 @@ claims:
     metric: actor_return
     min_ratio: 0.8
     max_ratio: 1.25
+    budgets: [paper]
+  - id: C7-p-plan-horizon
+    text: At S = 250, H = 10, p_plan = 0.5 slightly beats p_plan = 1.0 (as in Fig. 10). It fails if p_plan = 0.5 is not 1 standard error ahead.
+    kind: beats
+    rows: [h10_p05]
+    baseline: h10_p1
+    columns: [op3_gttp]
+    metric: actor_return
+    min_gap_per_step: 0.0
+    min_z: 1.0
     budgets: [paper]

@@ -77,8 +77,20 @@ learning:
     - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {p_plan: 0.5, beta: [0.001, 0.01, 0.1, 1.0]}}
 claims:
   # About learning to near-optimal walking: meaningful at `paper`.
+  - id: C6-early-ant-forward
+    text: On Ant forward walking MPC+MPO beats MPO early in actor performance (the paper's "similar trends" to backward walking, where it does). It fails if MPC+MPO is not 2 standard errors ahead over the first 2e7 steps.
+    kind: beats
+    rows: [mpc_mpo]
+    baseline: mpo
+    columns: [ant_walk_forward]
+    metric: actor_return
+    env_steps: [0, 2.0e7]
+    min_gap_per_step: 0.0
+    min_z: 2.0
+    budgets: [paper]
   - id: C6-forward-walking
-    text: On forward walking the planner adds little over well-tuned MPO. It fails if the ratio leaves 0.8-1.25 (no claim of this entry can serve as its positive control yet).
+    text: On forward walking the planner adds little over well-tuned MPO. It fails if the ratio leaves 0.8-1.25; a planner that does nothing is similar too, so its control C6-early-ant-forward (the same runs telling the planner apart early) must pass.
+    control: C6-early-ant-forward
     kind: ratio
     rows: [mpc_mpo_bc]
     baseline: mpo
