@@ -13,6 +13,19 @@ use serde::{de::DeserializeOwned, Serialize};
 use crate::nets::DEVICE;
 use crate::Error;
 
+/// A counter as a checkpoint tensor: two u32 halves (safetensors through
+/// candle has no u64).
+pub fn u64_tensor(v: u64) -> candle_core::Result<Tensor> {
+    Tensor::from_slice(&[(v & 0xffff_ffff) as u32, (v >> 32) as u32], 2, &DEVICE)
+}
+
+/// The counter [`u64_tensor`] wrote under `key`.
+pub fn read_u64(map: &HashMap<String, Tensor>, key: &str) -> candle_core::Result<u64> {
+    let t = map.get(key).ok_or_else(|| candle_core::Error::Msg(format!("checkpoint has no `{key}`")))?;
+    let halves = t.to_vec1::<u32>()?;
+    Ok(halves[0] as u64 | (halves[1] as u64) << 32)
+}
+
 const TENSORS: &str = "tensors.safetensors";
 const STATE: &str = "state.json";
 

@@ -19,6 +19,6 @@ pub mod two_hot;
 pub use acting::{PlanningActor, PlanningConfig, PLANNED_LOG_PROB};
 pub use config::LearnerConfig;
 pub use learner::{Dims, Learner, LearnerMetrics};
-pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics, ProprioSequences};
+pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics, ProprioSequences, proprio_rows};
 pub use rate_limiter::RateLimiter;
 pub use replay::{Batch, Replay, SequenceShape, SequenceWriter, Transition};

@@ -76,11 +76,7 @@ impl ProprioSequences {
         let b = (batch.obs.len() / obs).saturating_sub(batch.rewards.len()).max(1);
         let t = batch.rewards.len() / b;
         let steps = t + 1;
-        let states = batch
-            .obs
-            .chunks(steps * obs)
-            .map(|seq| seq.chunks(obs).flat_map(|row| row[..proprio].iter().map(|&x| x as f64)).collect())
-            .collect();
+        let states = batch.obs.chunks(steps * obs).map(|seq| proprio_rows(seq, obs, proprio)).collect();
         let actions = batch.actions.chunks(t * actions).map(|seq| seq.iter().map(|&x| x as f64).collect()).collect();
         Self { states, actions, steps }
     }
@@ -90,18 +86,24 @@ impl ProprioSequences {
     }
 }
 
+/// The proprioceptive prefix (`proprio` of each `obs` numbers) of every row of `rows`, in f64.
+pub fn proprio_rows(rows: &[f32], obs: usize, proprio: usize) -> Vec<f64> {
+    rows.chunks(obs).flat_map(|row| row[..proprio].iter().map(|&x| x as f64)).collect()
+}
+
+/// A fresh forward-kinematics network for `body`, with MuJoCo's kinematics for its targets.
+fn fresh_kinematics(body: &Arc<dyn Body>, config: &ModelConfig, rng: &mut ChaCha8Rng) -> Result<(KinematicsNet, ExactKinematics)> {
+    let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &config.kinematics_hidden, rng)?;
+    Ok((net, ExactKinematics::new(body.clone())))
+}
+
 impl ModelLearner {
     /// The networks for `body` (with the forward-kinematics model when the
     /// task needs one), freshly initialised from `rng`, inputs scaled by `scales`.
     pub fn build(body: &Arc<dyn Body>, with_kinematics: bool, scales: Scales, config: &ModelConfig, rng: &mut ChaCha8Rng) -> Result<Self> {
         let layout = DynamicsLayout::of(body.as_ref());
         let dynamics = DynamicsNet::new(layout, &config.hidden, scales, rng)?;
-        let kinematics = if with_kinematics {
-            let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &config.kinematics_hidden, rng)?;
-            Some((net, ExactKinematics::new(body.clone())))
-        } else {
-            None
-        };
+        let kinematics = with_kinematics.then(|| fresh_kinematics(body, config, rng)).transpose()?;
         Self::new(dynamics, kinematics, config)
     }
 
@@ -113,8 +115,7 @@ impl ModelLearner {
             net.params.save_into(&format!("{prefix}.kinematics"), map)?;
             opt.save_into(&format!("{prefix}.opt.kinematics"), map)?;
         }
-        let steps = [(self.steps & 0xffff_ffff) as u32, (self.steps >> 32) as u32];
-        map.insert(format!("{prefix}.steps"), Tensor::from_slice(&steps, 2, &crate::nets::DEVICE)?);
+        map.insert(format!("{prefix}.steps"), super::checkpoint::u64_tensor(self.steps)?);
         Ok(())
     }
 
@@ -122,21 +123,16 @@ impl ModelLearner {
     pub fn load(body: &Arc<dyn Body>, with_kinematics: bool, config: &ModelConfig, prefix: &str, map: &HashMap<String, Tensor>) -> Result<Self> {
         let dynamics = DynamicsNet::load(DynamicsLayout::of(body.as_ref()), &config.hidden, &format!("{prefix}.dynamics"), map)?;
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-        let kinematics = if with_kinematics {
-            let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &config.kinematics_hidden, &mut rng)?;
+        let kinematics = with_kinematics.then(|| fresh_kinematics(body, config, &mut rng)).transpose()?;
+        if let Some((net, _)) = &kinematics {
             net.params.load_from(&format!("{prefix}.kinematics"), map)?;
-            Some((net, ExactKinematics::new(body.clone())))
-        } else {
-            None
-        };
+        }
         let mut learner = Self::new(dynamics, kinematics, config)?;
         learner.dynamics_opt.load_from(&format!("{prefix}.opt.dynamics"), map)?;
         if let Some((_, _, opt)) = &mut learner.kinematics {
             opt.load_from(&format!("{prefix}.opt.kinematics"), map)?;
         }
-        let key = format!("{prefix}.steps");
-        let steps = map.get(&key).ok_or_else(|| candle_core::Error::Msg(format!("checkpoint has no `{key}`")))?.to_vec1::<u32>()?;
-        learner.steps = steps[0] as u64 | (steps[1] as u64) << 32;
+        learner.steps = super::checkpoint::read_u64(map, &format!("{prefix}.steps"))?;
         Ok(learner)
     }
 

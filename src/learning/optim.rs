@@ -68,8 +68,7 @@ impl Adam {
             map.insert(format!("{prefix}.m.{i}"), m.as_tensor().copy()?);
             map.insert(format!("{prefix}.v.{i}"), v.as_tensor().copy()?);
         }
-        let step = [(self.step & 0xffff_ffff) as u32, (self.step >> 32) as u32];
-        map.insert(format!("{prefix}.step"), Tensor::from_slice(&step, 2, &crate::nets::DEVICE)?);
+        map.insert(format!("{prefix}.step"), super::checkpoint::u64_tensor(self.step)?);
         Ok(())
     }
 
@@ -79,8 +78,7 @@ impl Adam {
             m.set(&get(format!("{prefix}.m.{i}"))?)?;
             v.set(&get(format!("{prefix}.v.{i}"))?)?;
         }
-        let step = get(format!("{prefix}.step"))?.to_vec1::<u32>()?;
-        self.step = step[0] as u64 | (step[1] as u64) << 32;
+        self.step = super::checkpoint::read_u64(map, &format!("{prefix}.step"))?;
         Ok(())
     }
 }

@@ -22,7 +22,7 @@ use crate::learning::checkpoint;
 use crate::learning::learner::LearnerState;
 use crate::learning::rng_state::RngState;
 use crate::learning::{
-    Dims, Learner, LearnerMetrics, ModelConfig, ModelLearner, PlanningActor, ProprioSequences, RateLimiter, Replay, SequenceShape, SequenceWriter,
+    Dims, Learner, LearnerMetrics, ModelConfig, ModelLearner, PlanningActor, ProprioSequences, proprio_rows, RateLimiter, Replay, SequenceShape, SequenceWriter,
     Transition, PLANNED_LOG_PROB,
 };
 use crate::models::learned::{DynamicsLayout, Scales};
@@ -355,8 +355,7 @@ pub fn act(
 /// every transition replay holds now.
 pub fn new_model(body: &std::sync::Arc<dyn crate::bodies::Body>, with_kinematics: bool, config: &ModelConfig, replay: &Replay, dims: Dims, seed: u64) -> candle_core::Result<ModelLearner> {
     let (o, p) = (dims.obs, dims.proprio);
-    let sequences: Vec<Vec<f64>> =
-        replay.observations().map(|seq| seq.chunks(o).flat_map(|row| row[..p].iter().map(|&x| x as f64)).collect()).collect();
+    let sequences: Vec<Vec<f64>> = replay.observations().map(|seq| proprio_rows(seq, o, p)).collect();
     let pairs = sequences.iter().flat_map(|s| (0..s.len() / p - 1).map(move |t| (&s[t * p..(t + 1) * p], &s[(t + 1) * p..(t + 2) * p])));
     let scales = Scales::fit(&DynamicsLayout::of(body.as_ref()), pairs);
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6d6f_6465_6c00);
