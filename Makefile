@@ -29,8 +29,11 @@ help:
 	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md, check its claims"
 	@echo "make fig2 | fig13 [BUDGET=…]      train the four series (small: CI-sized; small_all: all four), render the learning curves, check C6"
 	@echo "make fig10 | fig11 | fig12 [BUDGET=…] the planning ablations (S, H, p_plan, value bootstrapping), render, check C7"
+	@echo "make fig3 [BUDGET=small|small_op3|small_all|paper]  model and proposal transfer, render, check C8"
 	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents and learned models, export assets/pretrained/<column>/"
 	@echo "make model-error                  the learned models' open-loop error, figures/model_error.png|svg|md"
+	@echo "make fig17 | fig18 | fig19 [BUDGET=…] deterministic vs PETS-style stochastic models, ensembles (our reconstruction)"
+	@echo "make fig14 | fig15 | fig16 [BUDGET=…] Fig. 3's amortised-policy panels (our reading)"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION) and the Ant model"
@@ -97,6 +100,14 @@ table1: build
 	@cat results/table1/table1.md
 	$(BIN) check experiments/table1.yaml --budget $(BUDGET)
 
+# Fig. 3 transfers `make pretrain`'s models and task-agnostic proposals of
+# its source columns (committed in assets/pretrained/); missing ones are
+# trained first (hours at the `pretrain` budget).
+TRANSFER_SOURCES := $(foreach c,ant_gttp ant_walk_forward op3_gttp op3_walk_forward,$(PRETRAIN_OUT)/$(c)/model.json $(PRETRAIN_OUT)/$(c)/manifest.json)
+fig3: $(TRANSFER_SOURCES)
+$(TRANSFER_SOURCES):
+	$(MAKE) pretrain
+
 # Figures: run the entry, render it into figures/, check its claims.
 $(FIGURES): build
 	$(BIN) run experiments/$@.yaml --budget $(BUDGET)
@@ -108,9 +119,11 @@ $(FIGURES): build
 list: build
 	$(BIN) list experiments
 
-# Every claim C1-C8 over the stored results: results/claims.md.
+# Every claim C1-C8 over the stored results: results/claims.md, each claim
+# at the first of these budgets that decides it (the summary names which).
+CLAIMS_BUDGETS ?= $(BUDGET),small_short,small_op3,small_all
 claims: build
-	$(BIN) check experiments --budget $(BUDGET)
+	$(BIN) check experiments --budget $(CLAIMS_BUDGETS)
 
 # Planner speed: results/bench.csv and a table on stdout.
 bench: build

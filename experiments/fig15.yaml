@@ -1,10 +1,14 @@
-# Figure 15: named in the paper's list of figures; the extracted text ends
-# inside App. F.3, before it is described. Kept so that `list` and `make
-# fig15` say what it needs.
+# Figure 15: named in the paper's list of figures as a transfer detail
+# ("For more transfer results and plots showing amortized policy performance
+# see the supplement (Sec. F.3)"); the extracted text ends before describing
+# it. OUR READING: the amortised-policy panels of Fig. 3's forward walking -> GTTP runs (the
+# policy's mean action alone, without planning). Its jobs and results are
+# Fig. 3's (`panels_of`): `make fig15` runs what Fig. 3's budget has not run
+# yet, and draws.
 entry: fig15
-title: "Transfer details: amortised-policy performance (not described in the text)"
-kind: described
+title: "Transfer, forward walking -> GTTP: the amortised policy (our reading of a figure the text only names)"
+kind: learning
 description: >-
-  The paper names this figure but its text, as available, ends before
-  describing it: no settings, series or numbers to reproduce yet.
-needs: [transfer, paper_text]
+  Our reading: Fig. 3's forward walking -> GTTP transfer runs, the amortised policy's mean
+  action without planning, for every series Fig. 3's budget runs.
+panels_of: {entry: fig3, columns: [ant_fwd_to_gttp, op3_fwd_to_gttp], metrics: [proposal_return, proposal_targets]}

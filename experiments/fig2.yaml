@@ -106,6 +106,29 @@ learning:
         batch: 32
         action_samples: 10
         replay_capacity: 100000
+    small_short:
+      description: >-
+        Every column and all four variants at a few minutes a curve: 3 seeds
+        of 5k env steps of 250-step episodes, beta = 0.1, SMC with S = 100,
+        H = 10 (tau and value bootstrapping at the paper's per-task values),
+        the model learned from scratch alongside. Decides C6's parts on the
+        first 5k steps only (indicative: meaningful at `paper`).
+      seeds: 3
+      env_steps: 5000
+      episode_length: 250
+      eval_every: 2500
+      eval_episodes: 2
+      checkpoint_every: 5000
+      bc_weight: [0.1]
+      planner: {samples: 100, horizon: 10}
+      learned_model: {hidden: [128, 128], kinematics_hidden: [128, 128]}
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
     paper:
       description: The paper's settings (4 seeds, 1000-step episodes, acme-sized networks, batch 256); days of CPU per curve.
       seeds: 4

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 pub use crate::bodies::BodyKind;
-pub use crate::learning::{LearnerConfig, ModelConfig, PlanningConfig};
+pub use crate::learning::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TransferSpec};
 pub use crate::tasks::TaskKind;
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -165,10 +165,22 @@ pub struct TrainSpec {
     pub planning: Option<PlanningConfig>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model: Option<ModelConfig>,
+    /// What the run reloads from a source task (Fig. 3); absent from other jobs' hashes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transfer: Option<TransferSpec>,
     pub length: RunLength,
 }
 
 impl TrainSpec {
+    /// The settings a series sweeps, as a claim or a figure names them: β,
+    /// and M for a run that transfers its proposal.
+    pub fn variant(&self) -> String {
+        match self.transfer.as_ref().and_then(|t| t.anneal_steps) {
+            Some(m) => format!("β={}, M={m}", self.learner.bc_weight),
+            None => format!("β={}", self.learner.bc_weight),
+        }
+    }
+
     pub fn config_hash(&self) -> String {
         config_hash(self)
     }

@@ -78,6 +78,8 @@ enum Command {
     /// writing `results/claims.md`); exits non-zero when one fails.
     Check {
         catalogue: PathBuf,
+        /// A budget, or a comma-separated list: each claim is reported at the
+        /// first of them that decides it.
         #[arg(long, default_value = "small")]
         budget: String,
     },
@@ -228,7 +230,7 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Figure { catalogue, budget, out } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
             let entry = Entry::load(&catalogue)?;
-            let md = report::render_learning_curves(&entry, &budget, &Store::new(&cli.results, &entry.entry), &out)?;
+            let md = report::render_learning_curves(&entry, &budget, &Store::new(&cli.results, entry.store_name()), &out)?;
             println!("{md}");
             eprintln!("wrote {}/{}.png, .svg and .md", out.display(), entry.entry);
         }
@@ -248,40 +250,58 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Check { catalogue, budget } => {
             // A folder checks every entry in it and writes the combined report too.
+            // `--budget a,b,c`: each claim at the first of them that decides it.
+            let budgets: Vec<String> = budget.split(',').map(|b| b.trim().to_string()).filter(|b| !b.is_empty()).collect();
             let entries = if catalogue.is_dir() { Entry::load_dir(&catalogue)? } else { vec![Entry::load(&catalogue)?] };
             let mut all = String::new();
             let mut failed = false;
             let mut checked = vec![];
             for entry in &entries {
-                let learning_budget = entry.learning.as_ref().is_some_and(|l| l.budgets.contains_key(&budget));
-                let results = if entry.learning.is_some() {
-                    let runs = if learning_budget && entry.status().runnable() {
-                        let store = Store::new(&cli.results, &entry.entry);
-                        let jobs = entry.expand_training(&budget)?;
-                        jobs.into_iter().map(|j| Ok((j.clone(), store.load_curve(&j)?))).collect::<Result<Vec<_>>>()?
-                    } else {
-                        vec![]
-                    };
-                    report::check_learning_claims(entry, &budget, &runs)
-                } else if entry.budgets.contains_key(&budget) && entry.status().runnable() {
-                    let records = load_episodes(entry, &budget, &cli.results)?;
-                    report::check_claims(entry, &budget, &records)
-                } else {
-                    report::check_claims(entry, &budget, &[])
+                let has = |b: &str| match &entry.learning {
+                    Some(l) => l.budgets.contains_key(b),
+                    None => entry.budgets.contains_key(b),
                 };
-                failed |= results.iter().any(|r| r.verdict == Verdict::Fail);
-                let md = report::claims_markdown(entry, &budget, &results);
+                // The first budget always (its verdicts stand where none decides); the others where the entry has them.
+                let tried: Vec<&String> = budgets.iter().enumerate().filter(|(i, b)| *i == 0 || has(b)).map(|(_, b)| b).collect();
+                let mut per_budget = vec![];
+                for b in &tried {
+                    let results = if entry.learning.is_some() {
+                        let runs = if has(b) && entry.status().runnable() {
+                            let store = Store::new(&cli.results, entry.store_name());
+                            let jobs = entry.expand_training(b)?;
+                            jobs.into_iter().map(|j| Ok((j.clone(), store.load_curve(&j)?))).collect::<Result<Vec<_>>>()?
+                        } else {
+                            vec![]
+                        };
+                        report::check_learning_claims(entry, b, &runs)
+                    } else if has(b) && entry.status().runnable() {
+                        let records = load_episodes(entry, b, &cli.results)?;
+                        report::check_claims(entry, b, &records)
+                    } else {
+                        report::check_claims(entry, b, &[])
+                    };
+                    per_budget.push(((*b).clone(), results));
+                }
+                let chosen: Vec<(String, report::ClaimResult)> = (0..entry.claims.len())
+                    .map(|k| {
+                        let decided = per_budget.iter().find(|(_, rs)| !matches!(rs[k].verdict, Verdict::NotRunnable(_)));
+                        let (b, rs) = decided.unwrap_or(&per_budget[0]);
+                        (b.clone(), rs[k].clone())
+                    })
+                    .collect();
+                failed |= chosen.iter().any(|(_, r)| r.verdict == Verdict::Fail);
+                let md = report::claims_markdown(entry, &chosen);
                 if entry.status().runnable() {
                     let dir = cli.results.join(&entry.entry);
                     std::fs::create_dir_all(&dir)?;
                     std::fs::write(dir.join("claims.md"), &md)?;
                 }
                 all.push_str(&md);
-                checked.push((entry, results));
+                checked.extend(chosen.into_iter().map(|(b, r)| (entry, b, r)));
             }
             if catalogue.is_dir() {
                 std::fs::create_dir_all(&cli.results)?;
-                let summary = report::claims_summary(&budget, &checked);
+                let summary = report::claims_summary(&budgets, &checked);
                 all = format!("{summary}\n{all}");
                 std::fs::write(cli.results.join("claims.md"), &all)?;
                 eprintln!("wrote {}", cli.results.join("claims.md").display());
@@ -339,7 +359,7 @@ fn real_main() -> Result<ExitCode> {
         Command::Jobs { catalogue, budget } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
             let entry = Entry::load(&catalogue)?;
             for job in entry.expand_training(&budget)? {
-                println!("{} {} {} bc_weight={} seed={} env_steps={}", job.id(), job.series, job.column, job.learner.bc_weight, job.seed, job.length.env_steps);
+                println!("{} {} {} {} seed={} env_steps={}", job.id(), job.series, job.column, job.variant(), job.seed, job.length.env_steps);
             }
             for s in entry.learning.iter().flat_map(|l| &l.series) {
                 if let Some(n) = s.needs() {

@@ -88,7 +88,7 @@ fn the_catalogue_declares_every_table_and_figure_and_every_claim() {
     for e in &entries {
         match e.status() {
             Status::Runnable { .. } => {
-                assert!(["table1", "pretrain", "fig2", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "fig13"].contains(&e.entry.as_str()), "{}", e.entry)
+                assert!(e.entry != "fig20", "{}: the DM Control Suite is not built", e.entry)
             }
             Status::Needs(needs) => assert!(!needs.is_empty() && e.expand("paper").is_err(), "{}", e.entry),
         }

@@ -21,18 +21,20 @@ fn list_shows_every_entry_with_its_status() {
     assert!(line("table1").ends_with("runnable now"), "every row of Table 1 runs: {}", line("table1"));
     assert!(line("fig2").ends_with("runnable now"), "all four series plan or not: {}", line("fig2"));
     assert!(line("fig10").ends_with("runnable now"), "{}", line("fig10"));
-    assert!(line("fig3").contains("needs model and proposal transfer"), "{}", line("fig3"));
-    assert!(line("fig17").contains("needs stochastic"), "{}", line("fig17"));
+    assert!(line("fig3").ends_with("runnable now"), "{}", line("fig3"));
+    assert!(line("fig14").ends_with("runnable now"), "Fig. 3's amortised-policy panels: {}", line("fig14"));
+    assert!(line("fig17").ends_with("runnable now"), "{}", line("fig17"));
+    assert!(line("fig20").contains("needs the DM Control Suite"), "{}", line("fig20"));
 }
 
 #[test]
 fn an_entry_not_runnable_yet_says_what_it_needs_and_fails() {
     let dir = common::tempdir().unwrap();
-    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "run", "experiments/fig3.yaml"]);
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "run", "experiments/fig20.yaml"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("fig3 is not runnable yet") && err.contains("model and proposal transfer"), "{err}");
-    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "figure", "experiments/fig3.yaml", "--out", dir.path().to_str().unwrap()]);
+    assert!(err.contains("fig20") && err.contains("DM Control Suite"), "{err}");
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "figure", "experiments/fig20.yaml", "--out", dir.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().path().extension().is_some_and(|x| x == "png")), "a placeholder plot was written");
 }
@@ -47,8 +49,8 @@ fn check_on_the_folder_reports_every_claim() {
     for n in 1..=8 {
         assert!(report.contains(&format!("| C{n}")), "C{n} missing from the summary");
     }
-    assert!(report.contains("| C6-early-ant | fig2 | not runnable yet: mpc_mpo on ant_gttp, seed 0: not run yet |"), "{report}");
-    assert!(report.contains("not runnable yet: needs model and proposal transfer"), "{report}");
-    assert!(report.contains("meaningful at budget paper only"), "{report}");
+    assert!(report.contains("| C6-early-ant | fig2 | small | not runnable yet: mpc_mpo on ant_gttp, seed 0: not run yet |"), "{report}");
+    assert!(report.contains("| C8-model | fig3 | small | not runnable yet: finetune on ant_gttp_to_gttp, seed 0: not run yet |  |"), "{report}");
+    assert!(report.contains("| C8-finetune | fig3 | small | not runnable yet: budget small runs none of its columns"), "{report}");
     assert!(!report.contains("FAIL"));
 }

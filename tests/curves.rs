@@ -101,14 +101,14 @@ fn the_markdown_has_the_mean_and_standard_error_over_two_seeds() {
     let figures = dir.path().join("figures");
     // MPO at 2000 steps: actor 30 and 34 (s.e. 2), proposal 15 and 16 (s.e. 0.5);
     // walking has no targets.
-    assert!(md.contains("| MPO | ant_walk_forward | 0 | 2000 | 32.0 ± 2.0 | 15.5 ± 0.5 | – | 2 |"), "{md}");
+    assert!(md.contains("| MPO | ant_walk_forward | β=0 | 2000 | 32.0 ± 2.0 | 15.5 ± 0.5 | – | 2 |"), "{md}");
     // On GTTP targets 1 and 2 per episode; no actor episode before the first step.
-    assert!(md.contains("| MPO | ant_gttp | 0 | 2000 | 32.0 ± 2.0 | 15.5 ± 0.5 | 1.50 ± 0.50 | 2 |"), "{md}");
-    assert!(md.contains("| MPO | ant_gttp | 0 | 0 | – | 5.5 ± 0.5 | – | 2 |"), "{md}");
+    assert!(md.contains("| MPO | ant_gttp | β=0 | 2000 | 32.0 ± 2.0 | 15.5 ± 0.5 | 1.50 ± 0.50 | 2 |"), "{md}");
+    assert!(md.contains("| MPO | ant_gttp | β=0 | 0 | – | 5.5 ± 0.5 | – | 2 |"), "{md}");
     // Each β of a swept series is a line of its own.
-    assert!(md.contains("| MPO+BC (β = 0.01) | ant_gttp | 0.01 | 2000 | 43.0 ± 2.0 |"), "{md}");
+    assert!(md.contains("| MPO+BC (β = 0.01) | ant_gttp | β=0.01 | 2000 | 43.0 ± 2.0 |"), "{md}");
     // MPC+MPO at 2000 steps: seeds 40 and 44.
-    assert!(md.contains("| MPC+MPO | ant_gttp | 0 | 2000 | 42.0 ± 2.0 |"), "{md}");
+    assert!(md.contains("| MPC+MPO | ant_gttp | β=0 | 2000 | 42.0 ± 2.0 |"), "{md}");
     assert!(md.contains("ant_gttp: the paper's reference: 60."), "{md}");
     assert_eq!(std::fs::read_to_string(figures.join("curvetest.md")).unwrap(), md);
     for ext in ["png", "svg"] {
@@ -124,10 +124,10 @@ fn a_partial_curve_is_reported_and_not_counted() {
     let (md, _dir) = rendered();
     assert!(md.contains("MPO+BC (β = 0.1) on ant_gttp, seed 1") && md.contains("partial: 1000 of 2000 env steps"), "{md}");
     // The complete seed alone: base 30, seed 0, so 50 at 2000 steps, with no s.e.
-    assert!(md.contains("| MPO+BC (β = 0.1) | ant_gttp | 0.1 | 2000 | 50.0 ± n/a | 25.0 ± n/a | 1.00 ± n/a | 1 |"), "{md}");
+    assert!(md.contains("| MPO+BC (β = 0.1) | ant_gttp | β=0.1 | 2000 | 50.0 ± n/a | 25.0 ± n/a | 1.00 ± n/a | 1 |"), "{md}");
     // Both seeds on walking, each point matched by its nominal step.
-    assert!(md.contains("| MPO+BC (β = 0.1) | ant_walk_forward | 0.1 | 1000 | 42.0 ± 2.0 |"), "{md}");
-    assert!(md.contains("| MPO+BC (β = 0.1) | ant_walk_forward | 0.1 | 2000 | 52.0 ± 2.0 |"), "{md}");
+    assert!(md.contains("| MPO+BC (β = 0.1) | ant_walk_forward | β=0.1 | 1000 | 42.0 ± 2.0 |"), "{md}");
+    assert!(md.contains("| MPO+BC (β = 0.1) | ant_walk_forward | β=0.1 | 2000 | 52.0 ± 2.0 |"), "{md}");
 }
 
 #[test]

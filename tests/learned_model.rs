@@ -182,7 +182,7 @@ fn a_briefly_trained_model_beats_holding_still_on_held_out_data() {
     let pairs = train.iter().flat_map(|(s, _)| (0..100).map(move |i| (&s[i * p..(i + 1) * p], &s[(i + 1) * p..(i + 2) * p])));
     let scales = Scales::fit(&layout, pairs);
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let config = ModelConfig { hidden: vec![64, 64], kinematics_hidden: vec![], learning_rate: 1e-3, batch: 16, sequence: t };
+    let config = ModelConfig { hidden: vec![64, 64], kinematics_hidden: vec![], learning_rate: 1e-3, batch: 16, sequence: t, ..ModelConfig::default() };
     let net = DynamicsNet::new(layout.clone(), &config.hidden, scales.clone(), &mut rng).unwrap();
     let mut learner = ModelLearner::new(net, None, &config).unwrap();
     let windows = |eps: &[(Vec<f64>, Vec<f64>)]| -> Vec<(usize, usize)> { (0..eps.len()).flat_map(|e| (0..=100 - (t - 1)).step_by(3).map(move |s| (e, s))).collect() };

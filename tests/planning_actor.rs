@@ -14,6 +14,7 @@ use mbrl_amortize::env::Env;
 use mbrl_amortize::job::TrainSpec;
 use mbrl_amortize::learning::{Dims, Learner, LearnerConfig, ModelConfig, PlanningActor, PlanningConfig, Replay, SequenceShape, SequenceWriter, Transition, PLANNED_LOG_PROB};
 use mbrl_amortize::nets::{diag_gaussian_log_prob, DEVICE};
+use mbrl_amortize::proposals::mixture::Mixture;
 use mbrl_amortize::results::{curves, Store};
 use mbrl_amortize::runner::train::{act, new_model, train};
 use mbrl_amortize::tasks::TaskKind;
@@ -32,6 +33,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
     let learner = Learner::new(config.clone(), dims, 1).unwrap();
     let shape = SequenceShape { steps: config.sequence, obs: dims.obs, actions: dims.actions };
     let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let behaviour = Mixture::policy(learner.policy.clone(), dims.obs);
 
     // Some policy data, for the model's scales.
     let mut replay = Replay::new(shape, 100);
@@ -40,7 +42,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
     env.reset(3);
     for _ in 0..12 {
         let obs = env.obs().to_vec();
-        assert!(!act(None, 1.0, &learner, &env, &mut rng, &mut action, &mut log_prob).unwrap(), "no planner yet: a policy sample");
+        assert!(!act(None, 1.0, &behaviour, &env, &mut rng, &mut action, &mut log_prob).unwrap(), "no planner yet: a policy sample");
         assert!(log_prob.is_finite());
         let step = env.step(&action);
         let tr = Transition { obs: &obs, action: &action, behaviour_log_prob: log_prob, reward: step.reward, terminal: false, next_obs: env.obs() };
@@ -49,7 +51,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
     let model_config = ModelConfig { hidden: vec![16], kinematics_hidden: vec![16], ..ModelConfig::default() };
     let model = new_model(&body, false, &model_config, &replay, dims, 4).unwrap();
     let planning = PlanningConfig { samples: 8, horizon: 3, temperature: 0.1, value_bootstrap: true, value_actions: 2 };
-    let mut planner = PlanningActor::new(&planning, &learner, &model, &env).unwrap();
+    let mut planner = PlanningActor::new(&planning, &learner, &model, &env, &behaviour).unwrap();
 
     // p_plan = 1: every step is the planner's, and replay says so.
     let mut planned = Replay::new(shape, 10);
@@ -57,7 +59,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
     let mut executed = vec![];
     for _ in 0..config.sequence {
         let obs = env.obs().to_vec();
-        assert!(act(Some(&mut planner), 1.0, &learner, &env, &mut rng, &mut action, &mut log_prob).unwrap());
+        assert!(act(Some(&mut planner), 1.0, &behaviour, &env, &mut rng, &mut action, &mut log_prob).unwrap());
         assert_eq!(log_prob, PLANNED_LOG_PROB);
         assert!(action.iter().all(|a| (-1.0..=1.0).contains(a)));
         executed.extend(action.iter().map(|&a| a as f32));

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Capability, Entry};
 use crate::bodies::BodyKind;
-use crate::job::{LearnerConfig, ModelConfig, PlanningConfig, RunLength, TaskKind, TrainSpec, TRAINING_VERSION};
+use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, RunLength, TaskKind, TrainSpec, TransferSpec, TRAINING_VERSION};
 use crate::Error;
 
 /// Series, axes and settings of a learning-curve entry, as the paper gives them.
@@ -39,7 +39,8 @@ pub struct LearningSeries {
     pub id: String,
     pub label: String,
     /// `alpha` (MPO weight), `beta` (BC weight: a number or a list to sweep),
-    /// `p_plan`; other keys document transfer settings.
+    /// `p_plan`, the planner's keys; transfer: `model` (`fine_tuned` or
+    /// `frozen`) and `proposal` (`transferred`), from the column's `source`.
     #[serde(default)]
     pub settings: BTreeMap<String, serde_yaml::Value>,
 }
@@ -68,6 +69,10 @@ pub struct LearningBudget {
     /// for the columns that need it most).
     #[serde(default)]
     pub env_steps_per_column: BTreeMap<String, u64>,
+    /// Proposal transfer: per column id, the values of M (learner steps over
+    /// which the reloaded proposal's weight anneals 1 → 0) to sweep.
+    #[serde(default)]
+    pub anneal_steps: BTreeMap<String, Vec<u64>>,
     /// Learner settings by name (see `learning::LearnerConfig`); the rest keep
     /// the paper's defaults, and the rate limit defaults to 8 actor steps per
     /// learner step on walking, 16 on go-to-target-pose.
@@ -155,6 +160,13 @@ pub struct SeriesSettings {
     pub p_plan: f64,
     /// The series' planner settings by name (`samples`, `horizon`, ...).
     pub planner: serde_yaml::Mapping,
+    /// Transfer from the column's source task: the model, and whether the proposal.
+    pub model_transfer: Option<ModelTransfer>,
+    pub proposal_transfer: bool,
+    /// The learned model's kind, over the budget's `learned_model`: PETS-style
+    /// stochastic heads, and the ensemble's size.
+    pub stochastic_model: Option<bool>,
+    pub ensemble: Option<usize>,
 }
 
 impl LearningSeries {
@@ -173,8 +185,7 @@ impl LearningSeries {
                 .collect::<Result<_, _>>()?,
             Some(v) => vec![v.as_f64().ok_or_else(|| format!("series `{}`: settings.beta: expected a number or a list, got {v:?}", self.id))?],
         };
-        // Transfer series (Fig. 3) name what they reload: documentation until transfer is built.
-        const OTHER_KEYS: [&str; 5] = ["alpha", "beta", "p_plan", "model", "proposal"];
+        const OTHER_KEYS: [&str; 7] = ["alpha", "beta", "p_plan", "model", "proposal", "stochastic_model", "ensemble"];
         if let Some(k) = self.settings.keys().find(|k| !OTHER_KEYS.contains(&k.as_str()) && !PlanningConfig::KEYS.contains(&k.as_str())) {
             return Err(format!(
                 "series `{}`: settings.{k}: no such setting (fix: one of {:?} or the planner's {:?})",
@@ -193,7 +204,41 @@ impl LearningSeries {
                 planner.insert(key.into(), v.clone());
             }
         }
-        Ok(SeriesSettings { mpo_weight: num("alpha", 1.0)?, bc_weights, p_plan, planner })
+        let text = |key: &str| -> Result<Option<&str>, String> {
+            match self.settings.get(key) {
+                None => Ok(None),
+                Some(v) => v.as_str().map(Some).ok_or_else(|| format!("series `{}`: settings.{key}: expected a name, got {v:?}", self.id)),
+            }
+        };
+        let model_transfer = match text("model")? {
+            None => None,
+            Some(name) => Some(ModelTransfer::parse(name).ok_or_else(|| {
+                format!("series `{}`: settings.model: no transfer `{name}` (fix: one of {:?})", self.id, ModelTransfer::NAMES)
+            })?),
+        };
+        if model_transfer.is_some() && p_plan == 0.0 {
+            return Err(format!("series `{}`: settings.model: a transferred model needs a planner (fix: set p_plan above 0)", self.id));
+        }
+        let proposal_transfer = match text("proposal")? {
+            None => false,
+            Some("transferred") => true,
+            Some(other) => return Err(format!("series `{}`: settings.proposal: `{other}` (fix: `transferred`, or leave it out)", self.id)),
+        };
+        let stochastic_model = match self.settings.get("stochastic_model") {
+            None => None,
+            Some(v) => Some(v.as_bool().ok_or_else(|| format!("series `{}`: settings.stochastic_model: expected true or false, got {v:?}", self.id))?),
+        };
+        let ensemble = match self.settings.get("ensemble") {
+            None => None,
+            Some(v) => match v.as_u64() {
+                Some(k) if k >= 1 => Some(k as usize),
+                _ => return Err(format!("series `{}`: settings.ensemble: expected a model count of at least 1, got {v:?}", self.id)),
+            },
+        };
+        if (stochastic_model.is_some() || ensemble.is_some()) && p_plan == 0.0 {
+            return Err(format!("series `{}`: settings.stochastic_model / ensemble: only a series that plans has a model (fix: set p_plan above 0)", self.id));
+        }
+        Ok(SeriesSettings { mpo_weight: num("alpha", 1.0)?, bc_weights, p_plan, planner, model_transfer, proposal_transfer, stochastic_model, ensemble })
     }
 
     /// What this build lacks for the series: p_plan > 0 plans in the actor loop.
@@ -233,6 +278,14 @@ impl LearningSpec {
                     return Err(format!("{at}.env_steps_per_column.{c}: must be at least 1"));
                 }
             }
+            for (c, ms) in &b.anneal_steps {
+                if !column_ids.contains(&c.as_str()) {
+                    return Err(format!("{at}.anneal_steps.{c}: no such column (columns: {column_ids:?})"));
+                }
+                if ms.is_empty() || ms.contains(&0) {
+                    return Err(format!("{at}.anneal_steps.{c}: expected a non-empty list of positive learner-step counts, got {ms:?}"));
+                }
+            }
             for s in b.series.iter().flatten() {
                 if !series_ids.contains(&s.as_str()) {
                     return Err(format!("{at}.series: no series `{s}` (series: {series_ids:?})"));
@@ -240,9 +293,9 @@ impl LearningSpec {
             }
             learner_config(&b.learner, TaskKind::WalkForward).map_err(|e| format!("{at}.learner: {e}"))?;
             if let Some(m) = &b.learned_model {
-                if m.batch == 0 || m.hidden.is_empty() || m.kinematics_hidden.is_empty() || m.hidden.contains(&0) || !(m.learning_rate > 0.0) {
+                if m.batch == 0 || m.ensemble == 0 || m.hidden.is_empty() || m.kinematics_hidden.is_empty() || m.hidden.contains(&0) || !(m.learning_rate > 0.0) {
                     return Err(format!(
-                        "{at}.learned_model: batch must be at least 1, hidden and kinematics_hidden non-empty lists of positive widths, learning_rate positive (got {m:?})"
+                        "{at}.learned_model: batch and ensemble must be at least 1, hidden and kinematics_hidden non-empty lists of positive widths, learning_rate positive (got {m:?})"
                     ));
                 }
             }
@@ -322,16 +375,53 @@ impl Entry {
                 } else {
                     None
                 };
-                let model = planning.as_ref().map(|_| budget.learned_model.clone().unwrap_or_default());
+                let model = planning.as_ref().map(|_| {
+                    let mut m = budget.learned_model.clone().unwrap_or_default();
+                    m.stochastic = s.stochastic_model.unwrap_or(m.stochastic);
+                    m.ensemble = s.ensemble.unwrap_or(m.ensemble);
+                    m
+                });
+                // Transfer: one job per M of the column's sweep (one, None, without proposal transfer).
+                let transfers: Vec<Option<TransferSpec>> = if s.model_transfer.is_none() && !s.proposal_transfer {
+                    vec![None]
+                } else {
+                    let at = format!("columns.{}.source", col.id);
+                    let source_task = col.source.ok_or_else(|| err(format!("{at}: series `{}` transfers, so the column needs its source task (fix: e.g. `source: gttp`)", series.id)))?;
+                    let source = format!("{}_{}", col.body.name(), source_task.name());
+                    let mut manifests = vec![];
+                    if s.model_transfer.is_some() {
+                        manifests.push(crate::pretrained::MODEL_MANIFEST);
+                    }
+                    if s.proposal_transfer {
+                        manifests.push(crate::pretrained::PROPOSAL_MANIFEST);
+                    }
+                    let identity = crate::pretrained::identity(&source, &manifests).unwrap_or_default();
+                    let base = TransferSpec {
+                        source,
+                        identity,
+                        model: s.model_transfer,
+                        kinematics: s.model_transfer.is_some() && source_task == TaskKind::Gttp && col.task == TaskKind::Gttp,
+                        anneal_steps: None,
+                    };
+                    if s.proposal_transfer {
+                        let ms = budget.anneal_steps.get(&col.id).ok_or_else(|| {
+                            err(format!("learning.budgets.{budget_name}.anneal_steps.{}: series `{}` transfers its proposal, so the column needs its values of M (fix: e.g. `anneal_steps: {{{}: [100, 200]}}`)", col.id, series.id, col.id))
+                        })?;
+                        ms.iter().map(|&m| Some(TransferSpec { anneal_steps: Some(m), ..base.clone() })).collect()
+                    } else {
+                        vec![Some(base)]
+                    }
+                };
                 let betas = match &budget.bc_weight {
                     Some(over) if s.bc_weights.iter().any(|b| *b > 0.0) => over.clone(),
                     _ => s.bc_weights.clone(),
                 };
                 for &bc_weight in &betas {
+                  for transfer in &transfers {
                     for seed in 0..budget.seeds {
                         jobs.push(TrainSpec {
                             version: TRAINING_VERSION,
-                            entry: self.entry.clone(),
+                            entry: self.store_name().to_string(),
                             series: series.id.clone(),
                             column: col.id.clone(),
                             body: col.body,
@@ -341,6 +431,7 @@ impl Entry {
                             learner: LearnerConfig { mpo_weight: s.mpo_weight, bc_weight, ..base.clone() },
                             planning: planning.clone(),
                             model: model.clone(),
+                            transfer: transfer.clone(),
                             length: RunLength {
                                 env_steps: budget.env_steps_per_column.get(&col.id).copied().unwrap_or(budget.env_steps),
                                 episode_length: budget.episode_length,
@@ -351,6 +442,7 @@ impl Entry {
                             },
                         });
                     }
+                  }
                 }
             }
         }

@@ -49,8 +49,19 @@ pub struct Entry {
     pub budgets: BTreeMap<String, Budget>,
     #[serde(default)]
     pub claims: Vec<Claim>,
+    /// A figure of another learning entry's runs: its columns and metrics
+    /// chosen here, its series, budgets and jobs (and results) its own.
+    pub panels_of: Option<PanelsOf>,
     #[serde(skip)]
     pub source: PathBuf,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PanelsOf {
+    pub entry: String,
+    pub columns: Vec<String>,
+    pub metrics: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
@@ -92,8 +103,17 @@ pub enum Capability {
 
 impl Capability {
     /// Capabilities this build has.
-    pub const BUILT: [Capability; 5] =
-        [Capability::Learning, Capability::LearnedModel, Capability::PretrainedProposal, Capability::PlanningActor, Capability::ValueBootstrap];
+    pub const BUILT: [Capability; 8] =
+        [
+            Capability::Learning,
+            Capability::LearnedModel,
+            Capability::PretrainedProposal,
+            Capability::PlanningActor,
+            Capability::ValueBootstrap,
+            Capability::Transfer,
+            Capability::StochasticModels,
+            Capability::Ensembles,
+        ];
 
     pub fn built(self) -> bool {
         Self::BUILT.contains(&self)
@@ -199,6 +219,9 @@ pub struct Column {
     pub task: TaskKind,
     /// The paper's "near-optimal agent" return for this column.
     pub near_optimal: Option<f64>,
+    /// Transfer entries: the source task whose model and proposal (`make
+    /// pretrain`'s, same body) the column's transfer series reload.
+    pub source: Option<TaskKind>,
 }
 
 /// A row: which model, planner and proposal make the agent.
@@ -313,7 +336,8 @@ pub struct Claim {
     pub rows: Vec<String>,
     pub columns: Vec<String>,
     /// Budgets at which the claim is meaningful (all when absent); at others
-    /// `check` reports it as not runnable instead of failing it.
+    /// `check` still decides it over the numbers but marks the verdict
+    /// indicative, and a FAIL there does not make `check` fail.
     pub budgets: Option<Vec<String>>,
     /// Learning entries: the metric and the range of environment steps the
     /// claim is about (checked once learning results exist).
@@ -391,7 +415,44 @@ impl Entry {
     pub fn load(path: &Path) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::Catalogue { file: path.display().to_string(), msg: e.to_string() })?;
-        Self::parse(&text, path)
+        let mut entry = Self::parse(&text, path)?;
+        if let Some(panels) = entry.panels_of.clone() {
+            entry.take_runs_of(&panels, &path.with_file_name(format!("{}.yaml", panels.entry)))?;
+        }
+        Ok(entry)
+    }
+
+    /// The results folder, and the entry its jobs belong to: its own, or the
+    /// entry whose runs it shows.
+    pub fn store_name(&self) -> &str {
+        self.panels_of.as_ref().map_or(&self.entry, |p| &p.entry)
+    }
+
+    /// Takes the learning runs of the entry in `path`: its series, budgets,
+    /// settings and seed, `panels.columns` of its columns, `panels.metrics`.
+    fn take_runs_of(&mut self, panels: &PanelsOf, path: &Path) -> Result<(), Error> {
+        let err = |msg: String| Error::Catalogue { file: self.source.display().to_string(), msg };
+        let text = std::fs::read_to_string(path).map_err(|e| err(format!("panels_of.entry: {}: {e} (fix: the id of a learning entry in the same folder)", path.display())))?;
+        let other = Self::parse(&text, path)?;
+        let mut learning = other.learning.clone().ok_or_else(|| err(format!("panels_of.entry: `{}` is not a learning entry", other.entry)))?;
+        learning.metrics = panels.metrics.clone();
+        let mut columns = vec![];
+        for id in &panels.columns {
+            columns.push(other.columns.iter().find(|c| &c.id == id).cloned().ok_or_else(|| {
+                err(format!("panels_of.columns: `{}` has no column `{id}` (columns: {:?})", other.entry, other.columns.iter().map(|c| &c.id).collect::<Vec<_>>()))
+            })?);
+        }
+        for budget in learning.budgets.values_mut() {
+            if let Some(cols) = &mut budget.columns {
+                cols.retain(|c| panels.columns.contains(c));
+            }
+        }
+        self.learning = Some(learning);
+        self.columns = columns;
+        self.seed = other.seed;
+        self.needs = other.needs;
+        self.kind = EntryKind::Learning;
+        Ok(())
     }
 
     /// Every `*.yaml` entry of a folder, in file-name order; entry ids must be unique.
@@ -498,13 +559,16 @@ impl Entry {
                 self.kind
             ));
         }
-        if self.kind == EntryKind::Learning && self.learning.is_none() {
-            return Err("learning: missing (fix: a learning entry needs `learning: {x, metrics, seeds, series}`)".into());
+        if self.kind == EntryKind::Learning && self.learning.is_none() && self.panels_of.is_none() {
+            return Err("learning: missing (fix: a learning entry needs `learning: {x, metrics, seeds, series}`, or `panels_of` another's)".into());
+        }
+        if self.panels_of.is_some() && (self.learning.is_some() || !self.columns.is_empty() || !self.claims.is_empty()) {
+            return Err("panels_of: an entry drawing another's runs takes its learning settings and columns from it, and has no claims (fix: remove `learning`, `columns` and `claims`)".into());
         }
         if let Some(l) = &self.learning {
             l.validate(&column_ids)?;
         }
-        if !runs_jobs && self.needs.is_empty() {
+        if !runs_jobs && self.needs.is_empty() && self.panels_of.is_none() {
             return Err(format!("needs: empty; a `{:?}` entry must say what it needs (fix: e.g. `needs: [learning]`)", self.kind));
         }
         if self.kind == EntryKind::Figure && self.figure.is_none() {

@@ -16,7 +16,7 @@ use crate::env::Env;
 use crate::models::{LearnedModel, Model, RootView};
 use crate::nets::{rows_to_tensor, DistributionalCritic, GaussianNet};
 use crate::planners::{Planner, PlanningParts, Smc, SmcConfig, Value};
-use crate::proposals::network::NetworkProposal;
+use crate::proposals::mixture::Mixture;
 use crate::tasks::{Reward, TaskKind};
 use crate::Error;
 
@@ -94,23 +94,27 @@ impl Value for PolicyValue {
     }
 }
 
-/// The actor's planner: SMC over the learned model, the policy as proposal.
+/// The actor's planner: SMC over the learned model, the policy as proposal
+/// (or, with proposal transfer, the policy mixed with a reloaded proposal).
 pub struct PlanningActor {
     smc: Smc,
     model: LearnedModel,
-    proposal: NetworkProposal,
+    proposal: Mixture,
     value: Option<PolicyValue>,
     reward: Arc<dyn Reward>,
     root: Vec<f64>,
 }
 
 impl PlanningActor {
-    /// A planner over views of `learner`'s policy and critic and `model`'s networks, for `env`'s task.
-    pub fn new(config: &PlanningConfig, learner: &Learner, model: &ModelLearner, env: &Env) -> Result<Self, Error> {
+    /// A planner over views of `learner`'s critic and `model`'s networks, for
+    /// `env`'s task, proposing from `proposal` (a view of the learner's policy,
+    /// perhaps mixed with a reloaded proposal).
+    pub fn new(config: &PlanningConfig, learner: &Learner, model: &ModelLearner, env: &Env, proposal: &Mixture) -> Result<Self, Error> {
         let body: &dyn Body = env.body().as_ref();
         let obs_len = env.layout().len();
         let learned = LearnedModel::new(model.dynamics.clone(), model.kinematics().cloned(), body, env.layout())
-            .map_err(|e| Error::Job(format!("planning actor: {e}")))?;
+            .map_err(|e| Error::Job(format!("planning actor: {e}")))?
+            .with_ensemble(model.members().skip(1).cloned().collect());
         let value = config.value_bootstrap.then(|| PolicyValue {
             policy: learner.policy.clone(),
             critic: learner.critic.clone(),
@@ -121,16 +125,25 @@ impl PlanningActor {
         Ok(Self {
             smc: Smc::new(SmcConfig { horizon: config.horizon, samples: config.samples, temperature: config.temperature }),
             model: learned,
-            proposal: NetworkProposal::new(learner.policy.clone(), obs_len),
+            proposal: proposal.clone(),
             value,
             reward: env.task().planner_reward(),
             root: vec![],
         })
     }
 
+    /// The reloaded proposal's share of the planner's proposals (proposal transfer).
+    pub fn set_mixture_weight(&mut self, weight: f64) {
+        self.proposal.set_weight(weight);
+    }
+
     /// The planned action for `env`'s current state, into `action`; returns
     /// the model's numerical warnings (particles held still).
     pub fn plan(&mut self, env: &Env, rng: &mut ChaCha8Rng, action: &mut [f64]) -> u64 {
+        if self.model.samples() {
+            // A stochastic model's draws: from the actor's generator, so a resumed run draws the same.
+            self.model.reseed(rand::Rng::random(rng));
+        }
         self.model.root_state(&RootView { obs: env.obs(), physics: None, goal: env.goal() }, &mut self.root);
         let parts = PlanningParts {
             model: &mut self.model,

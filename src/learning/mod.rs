@@ -14,6 +14,7 @@ pub mod rate_limiter;
 pub mod replay;
 pub mod retrace;
 pub mod rng_state;
+pub mod transfer;
 pub mod two_hot;
 
 pub use acting::{PlanningActor, PlanningConfig, PLANNED_LOG_PROB};
@@ -21,4 +22,5 @@ pub use config::LearnerConfig;
 pub use learner::{Dims, Learner, LearnerMetrics};
 pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics, ProprioSequences, proprio_rows};
 pub use rate_limiter::RateLimiter;
+pub use transfer::{ModelTransfer, TransferSpec};
 pub use replay::{Batch, Replay, SequenceShape, SequenceWriter, Transition};

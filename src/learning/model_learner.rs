@@ -29,11 +29,23 @@ pub struct ModelConfig {
     /// Sequences per learner step, and steps per sequence (T).
     pub batch: usize,
     pub sequence: usize,
+    /// PETS-style Gaussian heads trained by NLL, sampled when planning
+    /// (absent from the hashes of deterministic models' jobs).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub stochastic: bool,
+    /// Dynamics networks in the ensemble (PETS's K), each on its own
+    /// bootstrapped batch; particle i plans through member i mod K.
+    #[serde(skip_serializing_if = "is_one")]
+    pub ensemble: usize,
+}
+
+fn is_one(k: &usize) -> bool {
+    *k == 1
 }
 
 impl Default for ModelConfig {
     fn default() -> Self {
-        Self { hidden: vec![256, 256], kinematics_hidden: vec![256, 256], learning_rate: 1e-4, batch: 256, sequence: 10 }
+        Self { hidden: vec![256, 256], kinematics_hidden: vec![256, 256], learning_rate: 1e-4, batch: 256, sequence: 10, stochastic: false, ensemble: 1 }
     }
 }
 
@@ -53,11 +65,18 @@ pub struct ModelMetrics {
 }
 
 pub struct ModelLearner {
+    /// The first (or only) dynamics network of the ensemble.
     pub dynamics: DynamicsNet,
     dynamics_opt: Adam,
+    /// The ensemble's other members (none for a single model).
+    others: Vec<(DynamicsNet, Adam)>,
     /// The FK network, MuJoCo's kinematics that give its targets, and its optimiser.
     kinematics: Option<(KinematicsNet, ExactKinematics, Adam)>,
     pub steps: u64,
+    /// Frozen parts (a transferred model kept fixed): their loss is still
+    /// measured, their weights never change.
+    frozen_dynamics: bool,
+    frozen_kinematics: bool,
 }
 
 /// Replay's sequences as the model reads them: the proprioceptive prefix of
@@ -92,7 +111,7 @@ pub fn proprio_rows(rows: &[f32], obs: usize, proprio: usize) -> Vec<f64> {
 }
 
 /// A fresh forward-kinematics network for `body`, with MuJoCo's kinematics for its targets.
-fn fresh_kinematics(body: &Arc<dyn Body>, config: &ModelConfig, rng: &mut ChaCha8Rng) -> Result<(KinematicsNet, ExactKinematics)> {
+pub(crate) fn fresh_kinematics(body: &Arc<dyn Body>, config: &ModelConfig, rng: &mut ChaCha8Rng) -> Result<(KinematicsNet, ExactKinematics)> {
     let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &config.kinematics_hidden, rng)?;
     Ok((net, ExactKinematics::new(body.clone())))
 }
@@ -102,15 +121,42 @@ impl ModelLearner {
     /// task needs one), freshly initialised from `rng`, inputs scaled by `scales`.
     pub fn build(body: &Arc<dyn Body>, with_kinematics: bool, scales: Scales, config: &ModelConfig, rng: &mut ChaCha8Rng) -> Result<Self> {
         let layout = DynamicsLayout::of(body.as_ref());
-        let dynamics = DynamicsNet::new(layout, &config.hidden, scales, rng)?;
+        let make = |rng: &mut ChaCha8Rng| {
+            if config.stochastic {
+                DynamicsNet::stochastic(layout.clone(), &config.hidden, scales.clone(), rng)
+            } else {
+                DynamicsNet::new(layout.clone(), &config.hidden, scales.clone(), rng)
+            }
+        };
+        let dynamics = make(rng)?;
         let kinematics = with_kinematics.then(|| fresh_kinematics(body, config, rng)).transpose()?;
-        Self::new(dynamics, kinematics, config)
+        let mut learner = Self::new(dynamics, kinematics, config)?;
+        // Members after the first draw after it (a single model's draws are unchanged).
+        for _ in 1..config.ensemble.max(1) {
+            let net = make(rng)?;
+            let opt = Adam::for_params(&net.params, config.learning_rate, None)?;
+            learner.others.push((net, opt));
+        }
+        Ok(learner)
+    }
+
+    /// Every dynamics network, the first first.
+    pub fn members(&self) -> impl Iterator<Item = &DynamicsNet> {
+        std::iter::once(&self.dynamics).chain(self.others.iter().map(|(n, _)| n))
+    }
+
+    pub fn ensemble_size(&self) -> usize {
+        1 + self.others.len()
     }
 
     /// Every tensor (weights, scales, optimiser moments) under `prefix`, for a checkpoint.
     pub fn save_into(&self, prefix: &str, map: &mut HashMap<String, Tensor>) -> Result<()> {
         self.dynamics.save_into(&format!("{prefix}.dynamics"), map)?;
         self.dynamics_opt.save_into(&format!("{prefix}.opt.dynamics"), map)?;
+        for (k, (net, opt)) in self.others.iter().enumerate() {
+            net.save_into(&format!("{prefix}.dynamics_{}", k + 1), map)?;
+            opt.save_into(&format!("{prefix}.opt.dynamics_{}", k + 1), map)?;
+        }
         if let Some((net, _, opt)) = &self.kinematics {
             net.params.save_into(&format!("{prefix}.kinematics"), map)?;
             opt.save_into(&format!("{prefix}.opt.kinematics"), map)?;
@@ -129,6 +175,12 @@ impl ModelLearner {
         }
         let mut learner = Self::new(dynamics, kinematics, config)?;
         learner.dynamics_opt.load_from(&format!("{prefix}.opt.dynamics"), map)?;
+        for k in 1..config.ensemble.max(1) {
+            let net = DynamicsNet::load(DynamicsLayout::of(body.as_ref()), &config.hidden, &format!("{prefix}.dynamics_{k}"), map)?;
+            let mut opt = Adam::for_params(&net.params, config.learning_rate, None)?;
+            opt.load_from(&format!("{prefix}.opt.dynamics_{k}"), map)?;
+            learner.others.push((net, opt));
+        }
         if let Some((_, _, opt)) = &mut learner.kinematics {
             opt.load_from(&format!("{prefix}.opt.kinematics"), map)?;
         }
@@ -144,7 +196,13 @@ impl ModelLearner {
                 Ok((net, exact, opt))
             })
             .transpose()?;
-        Ok(Self { dynamics, dynamics_opt, kinematics, steps: 0 })
+        Ok(Self { dynamics, dynamics_opt, others: vec![], kinematics, steps: 0, frozen_dynamics: false, frozen_kinematics: false })
+    }
+
+    /// Keeps the dynamics network and/or the FK network fixed from now on.
+    pub fn freeze(&mut self, dynamics: bool, kinematics: bool) {
+        self.frozen_dynamics = dynamics;
+        self.frozen_kinematics = kinematics;
     }
 
     /// The trained networks.
@@ -162,16 +220,49 @@ impl ModelLearner {
         rows_to_tensor(&flat, len)
     }
 
-    /// One update of each network on `batch`.
-    pub fn step(&mut self, batch: &ModelBatch<'_>) -> Result<ModelMetrics> {
-        let layout = self.dynamics.layout().clone();
+    /// `batch` as the dynamics network reads it: per step, `[B, P]` states and `[B, A]` actions.
+    fn tensors(&self, batch: &ModelBatch<'_>) -> Result<(Vec<Tensor>, Vec<Tensor>)> {
+        let layout = self.dynamics.layout();
         let (p, a) = (layout.proprio_len, layout.action_len);
         let states = (0..batch.steps).map(|t| Self::column(&batch.states, t, p)).collect::<Result<Vec<_>>>()?;
         let actions = (0..batch.steps - 1).map(|t| Self::column(&batch.actions, t, a)).collect::<Result<Vec<_>>>()?;
-        let loss = self.dynamics.multi_step_loss(&states, &actions)?;
-        self.dynamics_opt.step(&loss.backward()?)?;
-        let mut metrics = ModelMetrics { dynamics_loss: loss.to_scalar::<f32>()? as f64, ..Default::default() };
-        if let Some((net, exact, opt)) = &mut self.kinematics {
+        Ok((states, actions))
+    }
+
+    /// One update of each network on `batch` (an ensemble: every member on it).
+    pub fn step(&mut self, batch: &ModelBatch<'_>) -> Result<ModelMetrics> {
+        let all = vec![batch; self.ensemble_size()];
+        self.step_ensemble(&all)
+    }
+
+    /// One update of each network, ensemble member k on `batches[k]` (its
+    /// bootstrapped batch), the FK model on the first; the dynamics loss
+    /// reported is the members' mean.
+    pub fn step_ensemble(&mut self, batches: &[&ModelBatch<'_>]) -> Result<ModelMetrics> {
+        if batches.len() != self.ensemble_size() {
+            return Err(candle_core::Error::Msg(format!("{} batches for an ensemble of {}", batches.len(), self.ensemble_size())));
+        }
+        let batch = batches[0];
+        let layout = self.dynamics.layout().clone();
+        let p = layout.proprio_len;
+        let (states, actions) = self.tensors(batch)?;
+        let loss = self.dynamics.training_loss(&states, &actions)?;
+        if !self.frozen_dynamics {
+            self.dynamics_opt.step(&loss.backward()?)?;
+        }
+        let mut total = loss.to_scalar::<f32>()? as f64;
+        for k in 0..self.others.len() {
+            let (states, actions) = self.tensors(batches[k + 1])?;
+            let (net, opt) = &mut self.others[k];
+            let loss = net.training_loss(&states, &actions)?;
+            if !self.frozen_dynamics {
+                opt.step(&loss.backward()?)?;
+            }
+            total += loss.to_scalar::<f32>()? as f64;
+        }
+        let mut metrics = ModelMetrics { dynamics_loss: total / self.ensemble_size() as f64, ..Default::default() };
+        let train_kinematics = !self.frozen_kinematics;
+        if let Some((net, exact, opt)) = self.kinematics.as_mut().filter(|_| train_kinematics) {
             // Every state of every sequence: true angles in, MuJoCo's poses as targets.
             let angles_range = layout.groups[layout.angles].clone();
             let bodies = exact.bodies();

@@ -74,18 +74,28 @@ impl GaussianNet {
             *a = (m + s * z).clamp(-1.0, 1.0);
         }
         if let Some(lp) = log_probs {
-            let half_ln_2pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
-            let n = self.actions;
-            for (i, out) in lp.iter_mut().enumerate() {
-                *out = (i * n..(i + 1) * n)
-                    .map(|k| {
-                        let z = (actions[k] - mean[k]) / std[k];
-                        -0.5 * z * z - std[k].ln() - half_ln_2pi
-                    })
-                    .sum();
-            }
+            row_log_probs(actions, &mean, &std, self.actions, lp);
         }
         Ok(())
+    }
+
+    /// log N(a; μ, σ) of each row of `actions` given the row of `obs` (rows of `obs_len`).
+    pub fn log_probs(&self, obs: &[f64], obs_len: usize, actions: &[f64], out: &mut [f64]) -> Result<()> {
+        let (mean, std) = self.forward(&rows_to_tensor(obs, obs_len)?)?;
+        row_log_probs(actions, &tensor_to_rows(&mean)?, &tensor_to_rows(&std)?, self.actions, out);
+        Ok(())
+    }
+}
+
+fn row_log_probs(actions: &[f64], mean: &[f64], std: &[f64], n: usize, out: &mut [f64]) {
+    let half_ln_2pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = (i * n..(i + 1) * n)
+            .map(|k| {
+                let z = (actions[k] - mean[k]) / std[k];
+                -0.5 * z * z - std[k].ln() - half_ln_2pi
+            })
+            .sum();
     }
 }
 

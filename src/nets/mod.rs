@@ -12,7 +12,7 @@ pub mod params;
 pub mod rows;
 
 pub use critic::DistributionalCritic;
-pub use gaussian::{diag_gaussian_log_prob, GaussianNet};
+pub use gaussian::{diag_gaussian_log_prob, softplus, GaussianNet};
 pub use group_mlp::GroupMlp;
 pub use mlp::Mlp;
 pub use params::ParamSet;

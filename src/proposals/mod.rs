@@ -1,6 +1,7 @@
 //! Proposal distributions over actions, conditioned on the observation.
 
 pub mod gaussian;
+pub mod mixture;
 pub mod network;
 
 pub use gaussian::Gaussian;

@@ -42,6 +42,54 @@ pub struct ClaimResult {
     pub text: String,
     pub verdict: Verdict,
     pub evidence: Vec<String>,
+    /// Set where the budget is not one the claim is meaningful at: the
+    /// verdict is decided over the numbers all the same, but only indicates
+    /// (a FAIL there does not fail `check`).
+    pub indicative: Option<String>,
+}
+
+impl ClaimResult {
+    /// The evidence in brief: each line's numbers without its thresholds,
+    /// settings and per-seed detail (the details section has them).
+    pub fn key_numbers(&self) -> String {
+        self.evidence.iter().map(|l| compact(l)).collect::<Vec<_>>().join("; ")
+    }
+}
+
+/// One evidence line in brief: without `(need …)`, `(β=…)`-style settings,
+/// per-seed lists and the trailing `→ ok`.
+fn compact(line: &str) -> String {
+    const DROP: [&str; 6] = ["(need", "(β=", "(every setting", "(curve", "(known", "(fix"];
+    let line = line.strip_suffix(" → ok").or_else(|| line.strip_suffix(" → FAIL")).unwrap_or(line);
+    let (mut out, mut rest) = (String::new(), line);
+    while let Some(i) = rest.find(" (") {
+        out.push_str(&rest[..i]);
+        let group = &rest[i + 1..];
+        if DROP.iter().any(|d| group.starts_with(d)) {
+            // Skip to the matching parenthesis.
+            let mut depth = 0;
+            let end = group.char_indices().find_map(|(k, c)| {
+                match c {
+                    '(' => depth += 1,
+                    ')' => depth -= 1,
+                    _ => {}
+                }
+                (depth == 0).then_some(k + 1)
+            });
+            rest = &group[end.unwrap_or(group.len())..];
+        } else {
+            out.push_str(" (");
+            rest = &group[1..];
+        }
+    }
+    out.push_str(rest);
+    // Paired gaps: keep the mean, not the list.
+    if let (Some(a), Some(b)) = (out.find("per-seed gaps "), out.find(" → mean ")) {
+        if a < b {
+            out.replace_range(a..b + " → ".len(), "");
+        }
+    }
+    out
 }
 
 /// `a` beats `b` by `min_gap_per_step` per nominal step and `min_z` combined
@@ -259,15 +307,37 @@ pub fn check_claims(entry: &Entry, budget: &str, records: &[EpisodeRecord]) -> V
 /// shares its initial networks and episodes (common random numbers), so
 /// `beats` compares seed with seed: the gap is the mean of the per-seed
 /// differences, its standard error theirs.
+///
+/// A budget that runs only some columns decides a claim on those of its
+/// columns it runs, and says which it left out; on none, the claim is not
+/// runnable there.
 pub fn check_learning_claims(entry: &Entry, budget: &str, runs: &[(TrainSpec, Vec<CurvePoint>)]) -> Vec<ClaimResult> {
-    let results = check_each(entry, budget, |claim| match (&claim.kind, curve_cells(claim, runs)) {
-        (_, Err(why)) if matches!(claim.kind, ClaimKind::Beats { .. } | ClaimKind::Ratio { .. }) => (Verdict::NotRunnable(why), vec![]),
-        (ClaimKind::Beats { baseline, min_gap_per_step, min_z }, Ok(cells)) => paired_beats(claim, baseline, *min_gap_per_step, *min_z, &cells),
-        (ClaimKind::Ratio { .. }, Ok(cells)) => {
-            let best = cells.into_iter().map(|(k, (cell, _))| (k, cell)).collect();
-            check_cells(entry, claim, &best, &[])
+    let run_columns = entry.learning_budget(budget).ok().and_then(|b| b.columns.clone());
+    let results = check_each(entry, budget, |claim| {
+        let mut claim = claim.clone();
+        let mut left_out = vec![];
+        if let Some(run) = &run_columns {
+            let (kept, out): (Vec<String>, Vec<String>) = claim.columns.iter().cloned().partition(|c| run.contains(c));
+            if kept.is_empty() {
+                return (Verdict::NotRunnable(format!("budget {budget} runs none of its columns {:?}", claim.columns)), vec![]);
+            }
+            claim.columns = kept;
+            left_out = out;
         }
-        _ => (Verdict::NotRunnable(format!("a `{}` claim is not defined over learning curves", claim.kind.name())), vec![]),
+        let claim = &claim;
+        let (verdict, mut evidence) = match (&claim.kind, curve_cells(claim, runs)) {
+            (_, Err(why)) if matches!(claim.kind, ClaimKind::Beats { .. } | ClaimKind::Ratio { .. }) => (Verdict::NotRunnable(why), vec![]),
+            (ClaimKind::Beats { baseline, min_gap_per_step, min_z }, Ok(cells)) => paired_beats(claim, baseline, *min_gap_per_step, *min_z, &cells),
+            (ClaimKind::Ratio { .. }, Ok(cells)) => {
+                let best = cells.into_iter().map(|(k, (cell, _))| (k, cell)).collect();
+                check_cells(entry, claim, &best, &[])
+            }
+            _ => (Verdict::NotRunnable(format!("a `{}` claim is not defined over learning curves", claim.kind.name())), vec![]),
+        };
+        if !left_out.is_empty() && !matches!(verdict, Verdict::NotRunnable(_)) {
+            evidence.push(format!("decided on {} only: budget {budget} does not run {}", claim.columns.join(", "), left_out.join(", ")));
+        }
+        (verdict, evidence)
     });
     apply_controls(entry, budget, results)
 }
@@ -326,14 +396,15 @@ fn curve_cells(claim: &Claim, runs: &[(TrainSpec, Vec<CurvePoint>)]) -> Result<C
                     Some(p) => format!("{row} on {col}, seed {}: {} of {} env steps", j.seed, p.env_steps, j.length.env_steps),
                 });
             }
-            let mut betas: Vec<f64> = jobs.iter().map(|(j, _)| j.learner.bc_weight).collect();
-            betas.sort_by(f64::total_cmp);
-            betas.dedup();
+            // The swept settings (β; M of proposal transfer): the best counts.
+            let mut variants: Vec<String> = jobs.iter().map(|(j, _)| j.variant()).collect();
+            variants.sort();
+            variants.dedup();
             let mut cell: Option<(Cell, BTreeMap<u64, f64>)> = None;
-            for beta in betas {
+            for variant in variants {
                 let mut per_seed = vec![];
                 let mut by_seed = BTreeMap::new();
-                for (j, points) in jobs.iter().filter(|(j, _)| j.learner.bc_weight == beta) {
+                for (j, points) in jobs.iter().filter(|(j, _)| j.variant() == variant) {
                     let inside: Vec<f64> = points
                         .iter()
                         .filter(|p| (p.env_steps as f64) >= lo && (p.env_steps as f64) <= hi)
@@ -348,7 +419,7 @@ fn curve_cells(claim: &Claim, runs: &[(TrainSpec, Vec<CurvePoint>)]) -> Result<C
                 }
                 let (mean, se) = mean_se(&per_seed);
                 let c = Cell {
-                    job_id: format!("{row}/{col}/β={beta}"),
+                    job_id: format!("{row}/{col}/{variant}"),
                     mean,
                     se,
                     episodes: per_seed.len(),
@@ -359,13 +430,13 @@ fn curve_cells(claim: &Claim, runs: &[(TrainSpec, Vec<CurvePoint>)]) -> Result<C
                     targets_mean: 0.0,
                     targets_se: 0.0,
                     reached_fraction: 0.0,
-                    setting: format!("β={beta}, {} seeds, mean of `{metric}` over env steps [{lo}, {hi}]", per_seed.len()),
+                    setting: format!("{variant}, {} seeds, mean of `{metric}` over env steps [{lo}, {hi}]", per_seed.len()),
                 };
                 if cell.as_ref().is_none_or(|(b, _)| c.mean > b.mean) {
                     cell = Some((c, by_seed));
                 }
             }
-            best.insert((row.to_string(), col.clone()), cell.expect("at least one β"));
+            best.insert((row.to_string(), col.clone()), cell.expect("at least one setting"));
         }
     }
     Ok(best)
@@ -402,6 +473,9 @@ fn apply_controls(entry: &Entry, budget: &str, mut results: Vec<ClaimResult>) ->
             result.evidence.push(format!("positive control {control}: PASS"));
         }
         if let (Some(why), Verdict::Fail) = (claim.known_failure.as_ref().and_then(|k| k.get(budget)), &result.verdict) {
+            result.verdict = Verdict::KnownFail(why.clone());
+        }
+        if let (Some(why), Verdict::Fail) = (&result.indicative, &result.verdict) {
             result.verdict = Verdict::KnownFail(why.clone());
         }
     }
@@ -446,27 +520,29 @@ fn check_each(entry: &Entry, budget: &str, check: impl Fn(&Claim) -> (Verdict, V
                 crate::catalogue::Status::Needs(needs) => needs,
                 crate::catalogue::Status::Runnable { .. } => claim_needs(entry, claim),
             };
-            let (verdict, evidence) = match &claim.budgets {
-                _ if !needs.is_empty() => (Verdict::NotRunnable(format!("needs {}", needs.join(", "))), vec![]),
-                Some(at) if !at.iter().any(|b| b == budget) => {
-                    (Verdict::NotRunnable(format!("meaningful at budget {} only", at.join(", "))), vec![])
-                }
-                _ => check(claim),
-            };
-            ClaimResult { id: claim.id.clone(), text: claim.text.clone(), verdict, evidence }
+            let indicative = claim
+                .budgets
+                .as_ref()
+                .filter(|at| !at.iter().any(|b| b == budget))
+                .map(|at| format!("meaningful at budget {}; at {budget} it only indicates", at.join(", ")));
+            let (verdict, evidence) = if needs.is_empty() { check(claim) } else { (Verdict::NotRunnable(format!("needs {}", needs.join(", "))), vec![]) };
+            ClaimResult { id: claim.id.clone(), text: claim.text.clone(), verdict, evidence, indicative }
         })
         .collect()
 }
 
-/// Markdown report of claim results.
-pub fn claims_markdown(entry: &Entry, budget: &str, results: &[ClaimResult]) -> String {
-    let mut md = format!("# Claims of {} (budget `{budget}`)\n\n", entry.entry);
-    for r in results {
+/// Markdown report of claim results, each at the budget it was decided at.
+pub fn claims_markdown(entry: &Entry, results: &[(String, ClaimResult)]) -> String {
+    let mut md = format!("# Claims of {}\n\n", entry.entry);
+    for (budget, r) in results {
         let v = match &r.verdict {
             Verdict::NotRunnable(why) => format!("NOT RUNNABLE ({why})"),
             other => other.label(),
         };
-        let _ = writeln!(md, "## {} — {v}\n\n{}\n", r.id, r.text);
+        let _ = writeln!(md, "## {} — {v} (budget `{budget}`)\n\n{}\n", r.id, r.text);
+        if let Some(why) = &r.indicative {
+            let _ = writeln!(md, "- indicative only: {why}");
+        }
         for e in &r.evidence {
             let _ = writeln!(md, "- {e}");
         }
@@ -475,19 +551,25 @@ pub fn claims_markdown(entry: &Entry, budget: &str, results: &[ClaimResult]) -> 
     md
 }
 
-/// One line per claim of every entry: id, entry, verdict, from results
-/// already checked by [`check_claims`].
-pub fn claims_summary(budget: &str, checked: &[(&Entry, Vec<ClaimResult>)]) -> String {
-    let mut md = format!("# Claims of the paper (budget `{budget}`)\n\n| claim | entry | verdict |\n|---|---|---|\n");
-    for (entry, results) in checked {
-        for r in results {
-            let v = match &r.verdict {
-                Verdict::Fail => "**FAIL**".to_string(),
-                Verdict::KnownFail(why) => format!("**FAIL** (known at this budget: {why})"),
-                other => other.label(),
-            };
-            let _ = writeln!(md, "| {} | {} | {v} |", r.id, entry.entry);
+/// One line per claim of every entry, each at the budget it was decided
+/// at: id, entry, budget, verdict and the key numbers.
+pub fn claims_summary(budgets: &[String], checked: &[(&Entry, String, ClaimResult)]) -> String {
+    let mut md = format!(
+        "# Claims of the paper\n\nEach claim at the first of the budgets {} that decides it (details below).\n\n\
+         | claim | entry | budget | verdict | key numbers |\n|---|---|---|---|---|\n",
+        budgets.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(", ")
+    );
+    for (entry, budget, r) in checked {
+        let mut v = match &r.verdict {
+            Verdict::Fail => "**FAIL**".to_string(),
+            Verdict::KnownFail(_) => "**FAIL** (known or indicative at this budget)".to_string(),
+            other => other.label(),
+        };
+        if r.indicative.is_some() && r.verdict == Verdict::Pass {
+            v.push_str(" (indicative: not the budget it is meaningful at)");
         }
+        let key = r.key_numbers().replace('|', "/");
+        let _ = writeln!(md, "| {} | {} | {budget} | {v} | {key} |", r.id, entry.entry);
     }
     md
 }

@@ -27,11 +27,13 @@ struct StoredCurve {
     points: Vec<CurvePoint>,
 }
 
-/// One line of the figure: a series at one BC weight, the same colour in every panel.
+/// One line of the figure: a series at one swept setting (β; M of proposal
+/// transfer), the same colour in every panel.
 #[derive(Clone)]
 struct Line {
     series: String,
-    bc_weight: f64,
+    /// [`TrainSpec::variant`].
+    variant: String,
     label: String,
     color: RGBColor,
 }
@@ -96,21 +98,26 @@ fn applies_to(metric: &str, task: TaskKind) -> bool {
 fn lines_of(spec: &LearningSpec, jobs: &[TrainSpec]) -> Vec<Line> {
     let mut lines: Vec<Line> = vec![];
     for series in &spec.series {
-        let mut betas: Vec<f64> = jobs.iter().filter(|j| j.series == series.id).map(|j| j.learner.bc_weight).collect();
-        betas.sort_by(f64::total_cmp);
-        betas.dedup();
-        let named = betas.len() > 1 || betas.iter().any(|b| *b != 0.0);
-        for bc_weight in betas {
-            let label = if named { format!("{} (β = {bc_weight})", series.label) } else { series.label.clone() };
+        let mut variants: Vec<(f64, Option<u64>, String)> =
+            jobs.iter().filter(|j| j.series == series.id).map(|j| (j.learner.bc_weight, j.transfer.as_ref().and_then(|t| t.anneal_steps), j.variant())).collect();
+        variants.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        variants.dedup_by(|a, b| a.2 == b.2);
+        let named = variants.len() > 1 || variants.iter().any(|v| v.0 != 0.0 || v.1.is_some());
+        for (bc_weight, anneal, variant) in variants {
+            let label = match (named, anneal) {
+                (false, _) => series.label.clone(),
+                (true, None) => format!("{} (β = {bc_weight})", series.label),
+                (true, Some(m)) => format!("{} (β = {bc_weight}, M = {m})", series.label),
+            };
             let color = COLORS[lines.len() % COLORS.len()];
-            lines.push(Line { series: series.id.clone(), bc_weight, label, color });
+            lines.push(Line { series: series.id.clone(), variant, label, color });
         }
     }
     lines
 }
 
 fn line_of(lines: &[Line], job: &TrainSpec) -> usize {
-    lines.iter().position(|l| l.series == job.series && l.bc_weight == job.learner.bc_weight).expect("every job has a line")
+    lines.iter().position(|l| l.series == job.series && l.variant == job.variant()).expect("every job has a line")
 }
 
 /// Mean ± s.e. over the complete curves of every (line, column).
@@ -393,7 +400,7 @@ fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, lines: &[Line], ag
         spec.seeds
     );
     let metric_cols: Vec<String> = spec.metrics.iter().map(|m| format!("{m} (mean ± s.e.)")).collect();
-    let _ = writeln!(md, "| series | column | β | env steps | {} | seeds |", metric_cols.join(" | "));
+    let _ = writeln!(md, "| series | column | setting | env steps | {} | seeds |", metric_cols.join(" | "));
     let _ = writeln!(md, "|---|---|---|---|{}---|", "---|".repeat(spec.metrics.len()));
     for agg in aggs {
         let line = &lines[agg.line];
@@ -407,7 +414,7 @@ fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, lines: &[Line], ag
                     _ => value_text(m, agg.stats[m][i], agg.seeds),
                 })
                 .collect();
-            let _ = writeln!(md, "| {} | {} | {} | {step} | {} | {} |", line.label, agg.column, line.bc_weight, values.join(" | "), agg.seeds);
+            let _ = writeln!(md, "| {} | {} | {} | {step} | {} | {} |", line.label, agg.column, line.variant, values.join(" | "), agg.seeds);
         }
     }
     let unfinished: Vec<String> = runs

@@ -26,6 +26,7 @@ use crate::learning::{
     Transition, PLANNED_LOG_PROB,
 };
 use crate::models::learned::{DynamicsLayout, Scales};
+use crate::proposals::mixture::Mixture;
 use crate::tasks::TaskKind;
 use crate::results::{CurvePoint, Store};
 use crate::Error;
@@ -167,6 +168,14 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
     let with_kinematics = job.task == TaskKind::Gttp;
     let mut model: Option<ModelLearner> = None;
     let mut planner: Option<PlanningActor> = None;
+    // What the actor samples when it does not plan, and the planner's
+    // proposal: the policy, or (proposal transfer) the policy mixed with the
+    // source's task-agnostic proposal, whose weight anneals 1 → 0.
+    let transfer = job.transfer.as_ref();
+    let mut behaviour = match transfer.filter(|t| t.anneal_steps.is_some()) {
+        Some(t) => Mixture::with_reloaded(learner.policy.clone(), t.proposal(dims.proprio, dims.actions)?, dims.obs),
+        None => Mixture::policy(learner.policy.clone(), dims.obs),
+    };
     let mut replay = Replay::new(shape, config.replay_capacity);
     let mut state = RunState {
         env_steps: 0,
@@ -189,8 +198,11 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
         }
         learner.restore_state(&saved.learner);
         if let (Some(p), true) = (planning, tensors.contains_key("model.steps")) {
-            let m = ModelLearner::load(&body, with_kinematics, &model_config, "model", &tensors).map_err(nn)?;
-            planner = Some(PlanningActor::new(p, &learner, &m, &env)?);
+            let mut m = ModelLearner::load(&body, with_kinematics, &model_config, "model", &tensors).map_err(nn)?;
+            if let Some(t) = transfer {
+                t.freeze(&mut m);
+            }
+            planner = Some(PlanningActor::new(p, &learner, &m, &env, &behaviour)?);
             model = Some(m);
         }
         let replay_kept = saved.replay_kept;
@@ -229,14 +241,21 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
                 state.acc.add_metrics(&m);
                 if let Some(p) = planning {
                     if model.is_none() {
-                        let m = new_model(&body, with_kinematics, &model_config, &replay, dims, seeds.learner).map_err(nn)?;
-                        planner = Some(PlanningActor::new(p, &learner, &m, &env)?);
+                        let m = match transfer.filter(|t| t.model.is_some()) {
+                            Some(t) => t.model_learner(&body, with_kinematics, &model_config, seeds.learner)?,
+                            None => new_model(&body, with_kinematics, &model_config, &replay, dims, seeds.learner).map_err(nn)?,
+                        };
+                        planner = Some(PlanningActor::new(p, &learner, &m, &env, &behaviour)?);
                         model = Some(m);
                     }
                     let m = model.as_mut().expect("made above");
-                    // A batch of its own: the model's size (the paper's 256) need not be the small learner's.
-                    let model_batch = replay.sample(model_config.batch, &mut replay_rng);
-                    let mm = m.step(&ProprioSequences::of(&model_batch, dims.obs, dims.proprio, dims.actions).batch()).map_err(nn)?;
+                    // A batch of its own: the model's size (the paper's 256) need not be the small learner's;
+                    // an ensemble's members each their own (bootstrapped: drawn with replacement).
+                    let sequences: Vec<ProprioSequences> = (0..m.ensemble_size())
+                        .map(|_| ProprioSequences::of(&replay.sample(model_config.batch, &mut replay_rng), dims.obs, dims.proprio, dims.actions))
+                        .collect();
+                    let batches: Vec<_> = sequences.iter().map(|s| s.batch()).collect();
+                    let mm = m.step_ensemble(&batches.iter().collect::<Vec<_>>()).map_err(nn)?;
                     if !mm.dynamics_loss.is_finite() {
                         // Its weights are no longer numbers: planning with it would be noise.
                         return Err(Error::Job(format!("the learned model diverged (loss {}) at learner step {}", mm.dynamics_loss, learner.steps())));
@@ -246,7 +265,14 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
                 }
                 state.limiter.sample();
             }
-            let planned = act(planner.as_mut(), job.p_plan, &learner, &env, &mut actor_rng, &mut action, &mut log_prob[0]).map_err(nn)?;
+            if let Some(t) = transfer {
+                let w = t.mixture_weight(learner.steps());
+                behaviour.set_weight(w);
+                if let Some(p) = planner.as_mut() {
+                    p.set_mixture_weight(w);
+                }
+            }
+            let planned = act(planner.as_mut(), job.p_plan, &behaviour, &env, &mut actor_rng, &mut action, &mut log_prob[0]).map_err(nn)?;
             state.acc.planned += u64::from(planned);
             state.acc.acted += 1;
             let step = env.step(&action);
@@ -327,12 +353,13 @@ fn save(
 
 /// One actor step of Alg. 1 for `env`'s current state: with probability
 /// `p_plan` (once there is a planner) the planner's action, whose behaviour
-/// log-probability is [`PLANNED_LOG_PROB`]; otherwise a policy sample and
-/// its log-probability. Returns whether the planner chose.
+/// log-probability is [`PLANNED_LOG_PROB`]; otherwise a sample of
+/// `behaviour` (the policy, or the transfer mixture) and its
+/// log-probability. Returns whether the planner chose.
 pub fn act(
     planner: Option<&mut PlanningActor>,
     p_plan: f64,
-    learner: &Learner,
+    behaviour: &Mixture,
     env: &Env,
     rng: &mut ChaCha8Rng,
     action: &mut [f64],
@@ -346,7 +373,7 @@ pub fn act(
         }
     }
     let mut lp = [0.0];
-    learner.policy.act(env.obs(), env.layout().len(), rng, false, action, Some(&mut lp))?;
+    behaviour.sample_rows(env.obs(), rng, action, Some(&mut lp))?;
     *log_prob = lp[0];
     Ok(false)
 }
@@ -447,11 +474,11 @@ pub struct TrainSummary {
 pub fn run_training(entry: &crate::catalogue::Entry, budget: &str, opts: &super::RunOptions) -> Result<TrainSummary, Error> {
     use rayon::prelude::*;
     let jobs = entry.expand_training(budget)?;
-    let store = Store::new(&opts.results_root, &entry.entry);
+    let store = Store::new(&opts.results_root, entry.store_name());
     let outcomes: Vec<Result<bool, (String, String)>> = jobs
         .par_iter()
         .map(|job| {
-            let label = format!("{} / {} / β {} / seed {} [{}]", job.series, job.column, job.learner.bc_weight, job.seed, job.id());
+            let label = format!("{} / {} / {} / seed {} [{}]", job.series, job.column, job.variant(), job.seed, job.id());
             let started = Instant::now();
             let done = store.load_curve(job).map(|c| crate::results::curves::complete(job, &c)).unwrap_or(false);
             let outcome = if done {

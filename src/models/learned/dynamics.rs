@@ -8,6 +8,11 @@
 //! Inputs are standardised and each rate is the network's output times a
 //! fixed per-number scale, both fitted once on the training data and saved
 //! with the weights (the paper does not say how it scales them).
+//!
+//! A stochastic network (PETS, Chua et al. 2018) also predicts each rate's
+//! log-variance, bounded softly between learned limits, and is trained by
+//! the one-step Gaussian negative log-likelihood; planning then samples
+//! each particle's next state.
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -111,17 +116,50 @@ pub struct DynamicsNet {
     std: Tensor,
     /// Per group, its slice of the rate scales, `[1, len]`.
     rates: Vec<Tensor>,
+    /// All rate scales `[1, P]`.
+    rate_row: Tensor,
+    /// Stochastic networks: the learned upper and lower log-variance bounds `[1, P]`.
+    logvar_bounds: Option<(Tensor, Tensor)>,
 }
+
+/// PETS's initial log-variance bounds (in units of the scaled rates) and the
+/// weight of the term that pulls them together.
+const MAX_LOGVAR_INIT: f32 = 0.5;
+const MIN_LOGVAR_INIT: f32 = -10.0;
+const LOGVAR_BOUND_WEIGHT: f64 = 0.01;
 
 impl DynamicsNet {
     pub fn new(layout: DynamicsLayout, hidden: &[usize], scales: Scales, rng: &mut ChaCha8Rng) -> Result<Self> {
+        Self::build(layout, hidden, scales, false, rng)
+    }
+
+    /// A PETS-style network: each group's head also gives its log-variances.
+    pub fn stochastic(layout: DynamicsLayout, hidden: &[usize], scales: Scales, rng: &mut ChaCha8Rng) -> Result<Self> {
+        Self::build(layout, hidden, scales, true, rng)
+    }
+
+    fn build(layout: DynamicsLayout, hidden: &[usize], scales: Scales, stochastic: bool, rng: &mut ChaCha8Rng) -> Result<Self> {
         let mut params = ParamSet::new();
-        let outputs: Vec<usize> = layout.groups.iter().map(|g| g.len()).collect();
+        let k = if stochastic { 2 } else { 1 };
+        let outputs: Vec<usize> = layout.groups.iter().map(|g| k * g.len()).collect();
         // Small heads: the model starts near "nothing changes but the Euler step".
         let net = GroupMlp::new(&mut params, "groups", layout.proprio_len + layout.action_len, hidden, &outputs, 0.1, rng)?;
         let (mean, std) = (row(&scales.mean)?, row(&scales.std)?);
         let rates = layout.groups.iter().map(|g| row(&scales.rate[g.clone()])).collect::<Result<Vec<_>>>()?;
-        Ok(Self { params, net, layout, scales, mean, std, rates })
+        let rate_row = row(&scales.rate)?;
+        let p = layout.proprio_len;
+        let logvar_bounds = if stochastic {
+            let max = params.add("logvar.max", vec![MAX_LOGVAR_INIT; p], &[1, p])?;
+            let min = params.add("logvar.min", vec![MIN_LOGVAR_INIT; p], &[1, p])?;
+            Some((max, min))
+        } else {
+            None
+        };
+        Ok(Self { params, net, layout, scales, mean, std, rates, rate_row, logvar_bounds })
+    }
+
+    pub fn is_stochastic(&self) -> bool {
+        self.logvar_bounds.is_some()
     }
 
     pub fn layout(&self) -> &DynamicsLayout {
@@ -132,10 +170,77 @@ impl DynamicsNet {
         &self.scales
     }
 
-    /// The next proprioception `[rows, P]` from proprioception `[rows, P]` and actions `[rows, A]`.
+    /// The next proprioception `[rows, P]` from proprioception `[rows, P]`
+    /// and actions `[rows, A]` (a stochastic network's mean).
     pub fn step(&self, s: &Tensor, a: &Tensor) -> Result<Tensor> {
+        Ok(self.step_with_logvar(s, a)?.0)
+    }
+
+    /// The mean next proprioception and, for a stochastic network, each
+    /// number's log-variance `[rows, P]` in units of its scaled rate.
+    pub fn step_with_logvar(&self, s: &Tensor, a: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
         let x = Tensor::cat(&[&s.broadcast_sub(&self.mean)?.broadcast_div(&self.std)?, a], 1)?;
         let outs = self.net.forward_groups(&x)?;
+        let Some((max, min)) = &self.logvar_bounds else { return Ok((self.mean_next(s, &outs)?, None)) };
+        let (mut means, mut raw) = (Vec::with_capacity(outs.len()), Vec::with_capacity(outs.len()));
+        for (g, out) in outs.iter().enumerate() {
+            let n = self.layout.groups[g].len();
+            means.push(out.narrow(1, 0, n)?);
+            raw.push(out.narrow(1, n, n)?);
+        }
+        // PETS's soft bounds: below max, above min, both learned.
+        let raw = Tensor::cat(&raw, 1)?;
+        let below = max.broadcast_sub(&crate::nets::softplus(&max.broadcast_sub(&raw)?)?)?;
+        let logvar = min.broadcast_add(&crate::nets::softplus(&below.broadcast_sub(min)?)?)?;
+        Ok((self.mean_next(s, &means)?, Some(logvar)))
+    }
+
+    /// A sample of the next proprioception: the mean plus `eps` (standard
+    /// normal, `[rows, P]`) times each number's predicted std, in state units.
+    pub fn sample_step(&self, s: &Tensor, a: &Tensor, eps: &Tensor) -> Result<Tensor> {
+        match self.step_with_logvar(s, a)? {
+            (mean, None) => Ok(mean),
+            (mean, Some(logvar)) => {
+                let std = (logvar * 0.5)?.exp()?.broadcast_mul(&self.rate_row)?;
+                mean + ((std * eps)? * self.layout.dt)?
+            }
+        }
+    }
+
+    /// The PETS loss over sequences `states` s_1..s_T and `actions`
+    /// a_1..a_{T−1}: each step's Gaussian negative log-likelihood from the
+    /// true state (teacher-forced), its error in units of the scaled rate,
+    /// averaged over numbers, rows and steps, plus 0.01 (Σ max − Σ min) of
+    /// the log-variance bounds.
+    pub fn nll_loss(&self, states: &[Tensor], actions: &[Tensor]) -> Result<Tensor> {
+        let (max, min) = self.logvar_bounds.as_ref().ok_or_else(|| candle_core::Error::Msg("the NLL loss needs a stochastic network".into()))?;
+        let mut total: Option<Tensor> = None;
+        for (t, a) in actions.iter().enumerate() {
+            let (mean, logvar) = self.step_with_logvar(&states[t], a)?;
+            let logvar = logvar.expect("stochastic");
+            let e = (&states[t + 1] - mean)?.broadcast_div(&(&self.rate_row * self.layout.dt)?)?;
+            let nll = ((e.sqr()? * logvar.neg()?.exp()?)? + &logvar)?.mean_all()?;
+            total = Some(match total {
+                Some(x) => (x + nll)?,
+                None => nll,
+            });
+        }
+        let total = (total.ok_or_else(|| candle_core::Error::Msg("NLL loss: no steps".into()))? / actions.len() as f64)?;
+        let bounds = ((max.sum_all()? - min.sum_all()?)? * LOGVAR_BOUND_WEIGHT)?;
+        total + bounds
+    }
+
+    /// What the network trains on: eq. 20, or for a stochastic network the NLL.
+    pub fn training_loss(&self, states: &[Tensor], actions: &[Tensor]) -> Result<Tensor> {
+        if self.is_stochastic() {
+            self.nll_loss(states, actions)
+        } else {
+            self.multi_step_loss(states, actions)
+        }
+    }
+
+    /// Eq. 18 from the groups' rate outputs.
+    fn mean_next(&self, s: &Tensor, outs: &[Tensor]) -> Result<Tensor> {
         let dt = self.layout.dt;
         let part = |g: usize| s.narrow(1, self.layout.groups[g].start, self.layout.groups[g].len());
         let mut next: Vec<Tensor> = Vec::with_capacity(outs.len());
@@ -204,7 +309,8 @@ impl DynamicsNet {
         };
         let scales = Scales { mean: get("mean")?, std: get("std")?, rate: get("rate")? };
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-        let net = Self::new(layout, hidden, scales, &mut rng)?;
+        let stochastic = map.contains_key(&format!("{prefix}.logvar.max"));
+        let net = Self::build(layout, hidden, scales, stochastic, &mut rng)?;
         net.params.load_from(prefix, map)?;
         Ok(net)
     }

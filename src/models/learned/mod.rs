@@ -22,6 +22,10 @@ use crate::nets::{rows_to_tensor, tensor_to_rows};
 
 pub struct LearnedModel {
     dynamics: DynamicsNet,
+    /// An ensemble's other members: particle i steps through member i mod K.
+    others: Vec<DynamicsNet>,
+    /// Draws of a stochastic model's next states (reseeded per plan).
+    noise: rand_chacha::ChaCha8Rng,
     kinematics: Option<KinematicsNet>,
     integrator: TaskIntegrator,
     proprio: ProprioIndex,
@@ -51,6 +55,8 @@ impl LearnedModel {
         }
         Ok(Self {
             dynamics,
+            others: vec![],
+            noise: <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0),
             kinematics,
             integrator,
             proprio: ProprioIndex::of(body.proprio_layout()),
@@ -65,6 +71,53 @@ impl LearnedModel {
         &self.dynamics
     }
 
+    /// The model with an ensemble's other members (PETS's per-particle assignment).
+    pub fn with_ensemble(mut self, others: Vec<DynamicsNet>) -> Self {
+        self.others = others;
+        self
+    }
+
+    /// Whether a step draws: a stochastic member, or an ensemble.
+    pub fn samples(&self) -> bool {
+        self.dynamics.is_stochastic() || self.others.iter().any(DynamicsNet::is_stochastic)
+    }
+
+    /// Restarts the stochastic draws from `seed`.
+    pub fn reseed(&mut self, seed: u64) {
+        self.noise = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+    }
+
+    /// The next proprioception of every row: member i mod K for row i, a
+    /// stochastic member's draw (trajectory sampling).
+    fn members_step(&mut self, s_rows: &[f64], actions: &[f64]) -> candle_core::Result<Vec<f64>> {
+        use rand_distr::{Distribution, StandardNormal};
+        let (pl, al) = (self.proprio.len, self.dynamics.layout().action_len);
+        let rows = s_rows.len() / pl;
+        let k = 1 + self.others.len();
+        let mut next = vec![0.0; rows * pl];
+        for m in 0..k {
+            let idx: Vec<usize> = (m..rows).step_by(k).collect();
+            if idx.is_empty() {
+                continue;
+            }
+            let net = if m == 0 { &self.dynamics } else { &self.others[m - 1] };
+            let s: Vec<f64> = idx.iter().flat_map(|&i| s_rows[i * pl..(i + 1) * pl].iter().copied()).collect();
+            let a: Vec<f64> = idx.iter().flat_map(|&i| actions[i * al..(i + 1) * al].iter().copied()).collect();
+            let (s, a) = (rows_to_tensor(&s, pl)?, rows_to_tensor(&a, al)?);
+            let out = if net.is_stochastic() {
+                let eps: Vec<f64> = (0..idx.len() * pl).map(|_| StandardNormal.sample(&mut self.noise)).collect();
+                net.sample_step(&s, &a, &rows_to_tensor(&eps, pl)?)?
+            } else {
+                net.step(&s, &a)?
+            };
+            let out = tensor_to_rows(&out)?;
+            for (j, &i) in idx.iter().enumerate() {
+                next[i * pl..(i + 1) * pl].copy_from_slice(&out[j * pl..(j + 1) * pl]);
+            }
+        }
+        Ok(next)
+    }
+
     pub fn kinematics(&self) -> Option<&KinematicsNet> {
         self.kinematics.as_ref()
     }
@@ -77,8 +130,16 @@ impl LearnedModel {
             self.proprio_rows.extend_from_slice(&s[..pl]);
         }
         let s = rows_to_tensor(&self.proprio_rows, pl)?;
-        let next = self.dynamics.step(&s, &rows_to_tensor(actions, al)?)?;
-        self.next_rows = tensor_to_rows(&next)?;
+        let next = if self.others.is_empty() && !self.dynamics.is_stochastic() {
+            let next = self.dynamics.step(&s, &rows_to_tensor(actions, al)?)?;
+            self.next_rows = tensor_to_rows(&next)?;
+            next
+        } else {
+            let rows_now = std::mem::take(&mut self.proprio_rows);
+            self.next_rows = self.members_step(&rows_now, actions)?;
+            self.proprio_rows = rows_now;
+            rows_to_tensor(&self.next_rows, pl)?
+        };
         // Body poses before and after, one forward pass over both.
         let poses = match &self.kinematics {
             Some(k) if self.integrator.needs_kinematics() => {

@@ -1,0 +1,185 @@
+//! Transfer from a source task (Sec. 5.3-5.4, App. F.3): the source's
+//! learned dynamics model (and, GTTP → GTTP, its forward-kinematics model),
+//! frozen or fine-tuned on the target task; and the source's task-agnostic
+//! proposal, mixed with the target's learned policy, its weight annealed
+//! linearly from 1 to 0 over M learner steps.
+//!
+//! The source of both is `make pretrain`'s output for the source column
+//! (`assets/pretrained/<body>_<task>/`): the model trained on the data of the
+//! source task's agent, and the proposal trained by BC alongside it.
+
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::model_learner::{fresh_kinematics, ModelConfig, ModelLearner};
+use crate::bodies::Body;
+use crate::models::learned::weights::{load_model_manifest, MODEL_FILE};
+use crate::models::learned::{DynamicsLayout, DynamicsNet, ExactKinematics, KinematicsNet};
+use crate::nets::GaussianNet;
+use crate::proposals::network::{load_manifest, PROPOSAL_FILE};
+use crate::Error;
+
+/// What a training run reloads from its source task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferSpec {
+    /// The source column of `make pretrain` (`<body>_<task>`).
+    pub source: String,
+    /// The reloaded assets' identity (their manifests' hashes and revisions):
+    /// retrained assets make new jobs.
+    pub identity: String,
+    /// The reloaded dynamics model and what the target does with it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelTransfer>,
+    /// Also the source's forward-kinematics model (GTTP → GTTP only).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub kinematics: bool,
+    /// The reloaded proposal's mixture weight reaches 0 after this many learner steps (M).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub anneal_steps: Option<u64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelTransfer {
+    /// Trained on, with the model's own learning rate (the paper's Adam 1e-4).
+    FineTuned,
+    /// Never updated on the target task.
+    Frozen,
+}
+
+impl ModelTransfer {
+    pub const NAMES: [&'static str; 2] = ["fine_tuned", "frozen"];
+
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "fine_tuned" => Some(Self::FineTuned),
+            "frozen" => Some(Self::Frozen),
+            _ => None,
+        }
+    }
+}
+
+impl TransferSpec {
+    fn dir(&self) -> std::path::PathBuf {
+        crate::pretrained::pretrained_dir(&self.source)
+    }
+
+    /// The reloaded proposal's weight after `learner_steps` learner steps:
+    /// 1 at the start, linearly down to 0 at M, 0 after (and 0 throughout
+    /// when the run does not transfer its proposal).
+    pub fn mixture_weight(&self, learner_steps: u64) -> f64 {
+        match self.anneal_steps {
+            None => 0.0,
+            Some(0) => 0.0,
+            Some(m) => (1.0 - learner_steps as f64 / m as f64).max(0.0),
+        }
+    }
+
+    /// The source's task-agnostic proposal (proprioception in), for a target
+    /// whose proprioception has `proprio_len` numbers and actions `action_len`.
+    pub fn proposal(&self, proprio_len: usize, action_len: usize) -> Result<GaussianNet, Error> {
+        let dir = self.dir();
+        let m = load_manifest(&dir)?;
+        if m.proprio_len != proprio_len || m.action_len != action_len {
+            return Err(Error::Job(format!(
+                "{}: the proposal reads {} proprioceptive numbers and writes {} actions, the target has {proprio_len} and {action_len} (fix: transfer within one body)",
+                dir.display(),
+                m.proprio_len,
+                m.action_len
+            )));
+        }
+        let path = dir.join(PROPOSAL_FILE);
+        let err = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
+        let tensors = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(err)?;
+        GaussianNet::saved(m.proprio_len, &m.proposal_hidden, m.action_len, "proposal", &tensors).map_err(err)
+    }
+
+    /// The model learner of a run that transfers its model: the source's
+    /// dynamics network (its scales included), the source's FK network when
+    /// `kinematics`, else (a GTTP target) a fresh one from `seed`; frozen
+    /// parts are not updated. `config.hidden` must be the source's widths.
+    pub fn model_learner(&self, body: &Arc<dyn Body>, with_kinematics: bool, config: &ModelConfig, seed: u64) -> Result<ModelLearner, Error> {
+        if self.model.is_none() {
+            return Err(Error::Job("this run does not transfer a model".into()));
+        }
+        if config.ensemble > 1 || config.stochastic {
+            return Err(Error::Job("a transferred model is one deterministic network (fix: leave learned_model.ensemble and .stochastic unset)".into()));
+        }
+        let dir = self.dir();
+        let m = load_model_manifest(&dir)?;
+        let fix = |what: &str, ours: &[usize], theirs: &[usize]| {
+            Error::Job(format!(
+                "{}: the source's {what} has hidden widths {theirs:?}, this budget's learned_model has {ours:?} (fix: set the budget's learned_model.{what} to {theirs:?})",
+                dir.display()
+            ))
+        };
+        if m.hidden != config.hidden {
+            return Err(fix("hidden", &config.hidden, &m.hidden));
+        }
+        if m.proprio_len != body.proprio_layout().len() || m.action_len != body.action_len() {
+            return Err(Error::Job(format!("{}: the model is not of this body (fix: transfer within one body)", dir.display())));
+        }
+        let path = dir.join(MODEL_FILE);
+        let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
+        let map = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(nn)?;
+        let dynamics = DynamicsNet::load(DynamicsLayout::of(body.as_ref()), &m.hidden, "dynamics", &map).map_err(nn)?;
+        let kinematics = if !with_kinematics {
+            None
+        } else if self.kinematics {
+            let hidden = m.kinematics_hidden.clone().ok_or_else(|| Error::Job(format!("{}: the source has no forward-kinematics model (fix: transfer it from a GTTP source only)", dir.display())))?;
+            if hidden != config.kinematics_hidden {
+                return Err(fix("kinematics_hidden", &config.kinematics_hidden, &hidden));
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(0);
+            let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &hidden, &mut rng).map_err(nn)?;
+            net.params.load_from("kinematics", &map).map_err(nn)?;
+            Some((net, ExactKinematics::new(body.clone())))
+        } else {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6d6f_6465_6c00);
+            Some(fresh_kinematics(body, config, &mut rng).map_err(nn)?)
+        };
+        let mut learner = ModelLearner::new(dynamics, kinematics, config).map_err(nn)?;
+        self.freeze(&mut learner);
+        Ok(learner)
+    }
+
+    /// Marks what a frozen transfer keeps fixed: the dynamics, and the FK
+    /// model when it was transferred too (a fresh FK model still learns).
+    pub fn freeze(&self, learner: &mut ModelLearner) {
+        if self.model == Some(ModelTransfer::Frozen) {
+            learner.freeze(true, self.kinematics);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(anneal_steps: Option<u64>) -> TransferSpec {
+        TransferSpec { source: "ant_gttp".into(), identity: String::new(), model: None, kinematics: false, anneal_steps }
+    }
+
+    #[test]
+    fn the_reloaded_weight_falls_linearly_from_one_to_zero_over_m_steps() {
+        let s = spec(Some(100));
+        assert_eq!(s.mixture_weight(0), 1.0);
+        assert!((s.mixture_weight(25) - 0.75).abs() < 1e-12);
+        assert_eq!(s.mixture_weight(100), 0.0);
+        assert_eq!(s.mixture_weight(1000), 0.0);
+        assert_eq!(spec(None).mixture_weight(0), 0.0, "no proposal transfer: the policy alone");
+    }
+
+    #[test]
+    fn names_parse() {
+        for n in ModelTransfer::NAMES {
+            let t = ModelTransfer::parse(n).unwrap();
+            assert_eq!(serde_json::to_string(&t).unwrap(), format!("\"{n}\""));
+        }
+        assert_eq!(ModelTransfer::parse("thawed"), None);
+    }
+}
