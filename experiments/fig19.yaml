@@ -33,11 +33,11 @@ learning:
   budgets:
     small:
       description: >-
-        Two cores' scale: the columns above, 3 seeds of 5k env steps of
+        Two cores' scale: the columns above, 2 seeds of 5k env steps of
         250-step episodes, SMC with S = 100, H = 10 (tau and value
         bootstrapping at the paper's per-task values), 128-wide networks,
         learner batch 32, the model's 256. Early learning only.
-      seeds: 3
+      seeds: 2
       env_steps: 5000
       episode_length: 250
       eval_every: 2500

@@ -108,12 +108,12 @@ learning:
         replay_capacity: 100000
     small_short:
       description: >-
-        Every column and all four variants at a few minutes a curve: 3 seeds
+        Every column and all four variants at a few minutes a curve: 2 seeds
         of 5k env steps of 250-step episodes, beta = 0.1, SMC with S = 100,
         H = 10 (tau and value bootstrapping at the paper's per-task values),
         the model learned from scratch alongside. Decides C6's parts on the
         first 5k steps only (indicative: meaningful at `paper`).
-      seeds: 3
+      seeds: 2
       env_steps: 5000
       episode_length: 250
       eval_every: 2500

@@ -67,20 +67,21 @@ learning:
         replay_capacity: 100000
     small_op3:
       description: >-
-        The OP3 columns at the `small` settings (not run by CI; about 40
-        minutes on 2 cores): GTTP -> GTTP, forward walking -> GTTP and GTTP ->
-        backward walking, MPC+MPO+BC from scratch, +Finetune, +Frozen, and
-        with proposal transfer (M = 50, 200), 3 seeds of 5k env steps.
-      seeds: 3
+        The OP3 pairs C8's OP3 parts need, at the `small` settings (not run
+        by CI; about 25 minutes on 2 cores, an OP3 job taking about 3): GTTP
+        -> GTTP and forward walking -> GTTP, MPC+MPO+BC from scratch,
+        +Finetune, +Frozen, and with proposal transfer (M = 200), 2 seeds of
+        5k env steps. GTTP -> backward walking is in `small_all`.
+      seeds: 2
       env_steps: 5000
       episode_length: 250
       eval_every: 2500
       eval_episodes: 2
       checkpoint_every: 5000
-      columns: [op3_gttp_to_gttp, op3_fwd_to_gttp, op3_gttp_to_bwd]
+      columns: [op3_gttp_to_gttp, op3_fwd_to_gttp]
       series: [mpc_mpo_bc, finetune, frozen, mpc_mpo_bc_pt]
       bc_weight: [0.1]
-      anneal_steps: {op3_gttp_to_gttp: [50, 200], op3_fwd_to_gttp: [50, 200], op3_gttp_to_bwd: [50, 200]}
+      anneal_steps: {op3_gttp_to_gttp: [200], op3_fwd_to_gttp: [200]}
       planner: {samples: 100, horizon: 10}
       learned_model: {hidden: [128, 128], kinematics_hidden: [128, 128]}
       learner: *small_learner

@@ -37,12 +37,22 @@ learning:
       episode_length: 100
       eval_every: 1000
       checkpoint_every: 1000
+    gttp_only:
+      description: the same runs, the GTTP column alone.
+      seeds: 2
+      env_steps: 2000
+      episode_length: 100
+      eval_every: 1000
+      checkpoint_every: 1000
+      columns: [ant_gttp]
 claims:
   - {id: mpc, text: MPC+MPO beats MPO, kind: beats, rows: [mpc_mpo], baseline: mpo, columns: [ant_gttp], metric: actor_return, min_gap_per_step: 0.0, min_z: 2.0}
   - {id: bc, text: MPO+BC beats MPO, kind: beats, rows: [mpo_bc], baseline: mpo, columns: [ant_gttp], metric: proposal_return, min_gap_per_step: 0.0, min_z: 2.0}
   - {id: mpo_wins, text: MPO beats MPC+MPO, kind: beats, rows: [mpo], baseline: mpc_mpo, columns: [ant_gttp], metric: actor_return, min_gap_per_step: 0.0, min_z: 2.0}
   - {id: late, text: MPC+MPO beats MPO at the end, kind: beats, rows: [mpc_mpo], baseline: mpo, columns: [ant_gttp], metric: actor_return, env_steps: [1500, 2000], min_gap_per_step: 0.15, min_z: 2.0}
   - {id: walking, text: BC changes walking little, kind: ratio, rows: [mpo_bc], baseline: mpo, columns: [ant_walk_forward], metric: actor_return, min_ratio: 0.8, max_ratio: 1.25, control: mpc}
+  - {id: both_columns, text: MPC+MPO beats MPO on both tasks, kind: beats, rows: [mpc_mpo], baseline: mpo, columns: [ant_gttp, ant_walk_forward], metric: actor_return, min_gap_per_step: 0.0, min_z: 2.0}
+  - {id: elsewhere_only, text: MPO beats MPC+MPO on the GTTP-only budget, kind: beats, rows: [mpo], baseline: mpc_mpo, columns: [ant_gttp], metric: actor_return, min_gap_per_step: 0.0, min_z: 2.0, budgets: [gttp_only]}
 "#;
 
 fn entry() -> Entry {
@@ -168,4 +178,27 @@ fn learning_claims_are_checked_over_the_curves() {
     assert!(none.iter().all(|r| matches!(r.verdict, Verdict::NotRunnable(_))), "{none:?}");
     // Episode records cannot decide a learning claim.
     assert!(report::check_claims(&entry, "small", &[]).iter().all(|r| matches!(r.verdict, Verdict::NotRunnable(_))));
+}
+
+#[test]
+fn a_budget_decides_a_claim_on_its_columns_and_a_claim_meaningful_elsewhere_only_indicates() {
+    let (entry, dir) = (entry(), common::tempdir().unwrap());
+    let store = store_curves(&entry, &dir.path().join("results"));
+    let runs = |budget: &str| -> Vec<_> { entry.expand_training(budget).unwrap().into_iter().map(|j| (j.clone(), store.load_curve(&j).unwrap())).collect() };
+    let find = |results: &[report::ClaimResult], id: &str| results.iter().find(|r| r.id == id).unwrap().clone();
+    // The GTTP-only budget decides the two-column claim on GTTP, and says so.
+    let gttp = report::check_learning_claims(&entry, "gttp_only", &runs("gttp_only"));
+    let both = find(&gttp, "both_columns");
+    assert_eq!(both.verdict, Verdict::Pass, "{both:?}");
+    assert!(both.evidence.iter().any(|e| e.contains("decided on ant_gttp only: budget gttp_only does not run ant_walk_forward")), "{both:?}");
+    // A walking-only claim is not runnable there.
+    assert!(matches!(&find(&gttp, "walking").verdict, Verdict::NotRunnable(why) if why.contains("runs none of its columns")));
+    // A claim meaningful at `gttp_only` only: decided at `small`, its FAIL only indicative.
+    let small = report::check_learning_claims(&entry, "small", &runs("small"));
+    let elsewhere_only = find(&small, "elsewhere_only");
+    assert!(elsewhere_only.indicative.as_deref().is_some_and(|w| w.contains("meaningful at budget gttp_only")), "{elsewhere_only:?}");
+    assert!(matches!(elsewhere_only.verdict, Verdict::KnownFail(_)), "a FAIL that does not fail `check`: {elsewhere_only:?}");
+    // The summary's key numbers keep the numbers and drop thresholds and per-seed lists.
+    let key = find(&small, "mpc").key_numbers();
+    assert!(key.contains("mean 10.0") && !key.contains("need") && !key.contains("per-seed"), "{key}");
 }
