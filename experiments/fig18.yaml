@@ -68,6 +68,9 @@ learning:
     - {id: mpc_mpo_bc, label: MPC+MPO+BC (deterministic model), settings: {alpha: 1, beta: 0.1, p_plan: 0.5}}
     - {id: mpc_mpo_bc_pets, label: MPC+MPO+BC (PETS-style stochastic model), settings: {alpha: 1, beta: 0.1, p_plan: 0.5, stochastic_model: true}}
 claims:
+  # Both claims are about whole learning curves: meaningful at `paper`. At
+  # `small` (2 seeds of 5k env steps) they are decided and reported, as
+  # indicative verdicts.
   - id: F18-planning-helps
     text: >-
       Positive control: planning through the learned model helps the actor
@@ -81,6 +84,7 @@ claims:
     metric: actor_return
     min_gap_per_step: 0.0
     min_z: 2.0
+    budgets: [paper]
   - id: F18-stochastic
     text: >-
       PETS-style stochastic models do not change the picture in this setting (the paper's
@@ -95,4 +99,5 @@ claims:
     metric: actor_return
     min_ratio: 0.8
     max_ratio: 1.25
+    budgets: [paper]
     control: F18-planning-helps

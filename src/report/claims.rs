@@ -562,7 +562,8 @@ pub fn claims_summary(budgets: &[String], checked: &[(&Entry, String, ClaimResul
     for (entry, budget, r) in checked {
         let mut v = match &r.verdict {
             Verdict::Fail => "**FAIL**".to_string(),
-            Verdict::KnownFail(_) => "**FAIL** (known or indicative at this budget)".to_string(),
+            Verdict::KnownFail(_) if r.indicative.is_some() => "**FAIL** (indicative: not the budget it is meaningful at)".to_string(),
+            Verdict::KnownFail(_) => "**FAIL** (known at this budget, reason below)".to_string(),
             other => other.label(),
         };
         if r.indicative.is_some() && r.verdict == Verdict::Pass {
