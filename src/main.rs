@@ -175,7 +175,7 @@ fn real_main() -> Result<ExitCode> {
                 summary.jobs,
                 summary.skipped,
                 start.elapsed().as_secs_f64(),
-                cli.results.join(&entry.entry).join("curves").display()
+                cli.results.join(entry.store_name()).join("curves").display()
             );
             if !summary.failures.is_empty() {
                 for (job, err) in &summary.failures {
