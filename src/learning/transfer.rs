@@ -16,10 +16,10 @@ use serde::{Deserialize, Serialize};
 
 use super::model_learner::{fresh_kinematics, ModelConfig, ModelLearner};
 use crate::bodies::Body;
-use crate::models::learned::weights::{load_model_manifest, MODEL_FILE};
-use crate::models::learned::{DynamicsLayout, DynamicsNet, ExactKinematics, KinematicsNet};
+use crate::models::learned::weights::{load_model_manifest, read_nets};
+use crate::models::learned::ExactKinematics;
 use crate::nets::GaussianNet;
-use crate::proposals::network::{load_manifest, PROPOSAL_FILE};
+use crate::proposals::network::{load_manifest, NetworkProposal, PROPOSAL_FILE};
 use crate::Error;
 
 /// What a training run reloads from its source task.
@@ -92,10 +92,8 @@ impl TransferSpec {
                 m.action_len
             )));
         }
-        let path = dir.join(PROPOSAL_FILE);
-        let err = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
-        let tensors = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(err)?;
-        GaussianNet::saved(m.proprio_len, &m.proposal_hidden, m.action_len, "proposal", &tensors).map_err(err)
+        // Its own input width: it reads the proprioceptive prefix only.
+        Ok(NetworkProposal::load(&dir.join(PROPOSAL_FILE), "proposal", m.proprio_len, &m.proposal_hidden, m.action_len, m.proprio_len)?.into_net())
     }
 
     /// The model learner of a run that transfers its model: the source's
@@ -123,26 +121,21 @@ impl TransferSpec {
         if m.proprio_len != body.proprio_layout().len() || m.action_len != body.action_len() {
             return Err(Error::Job(format!("{}: the model is not of this body (fix: transfer within one body)", dir.display())));
         }
-        let path = dir.join(MODEL_FILE);
-        let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
-        let map = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(nn)?;
-        let dynamics = DynamicsNet::load(DynamicsLayout::of(body.as_ref()), &m.hidden, "dynamics", &map).map_err(nn)?;
+        let (dynamics, source_kinematics) = read_nets(&dir, &m, body.as_ref())?;
         let kinematics = if !with_kinematics {
             None
         } else if self.kinematics {
-            let hidden = m.kinematics_hidden.clone().ok_or_else(|| Error::Job(format!("{}: the source has no forward-kinematics model (fix: transfer it from a GTTP source only)", dir.display())))?;
+            let net = source_kinematics.ok_or_else(|| Error::Job(format!("{}: the source has no forward-kinematics model (fix: transfer it from a GTTP source only)", dir.display())))?;
+            let hidden = m.kinematics_hidden.clone().unwrap_or_default();
             if hidden != config.kinematics_hidden {
                 return Err(fix("kinematics_hidden", &config.kinematics_hidden, &hidden));
             }
-            let mut rng = ChaCha8Rng::seed_from_u64(0);
-            let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), &hidden, &mut rng).map_err(nn)?;
-            net.params.load_from("kinematics", &map).map_err(nn)?;
             Some((net, ExactKinematics::new(body.clone())))
         } else {
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6d6f_6465_6c00);
-            Some(fresh_kinematics(body, config, &mut rng).map_err(nn)?)
+            Some(fresh_kinematics(body, config, &mut rng).map_err(|e| Error::Job(format!("{}: {e}", dir.display())))?)
         };
-        let mut learner = ModelLearner::new(dynamics, kinematics, config).map_err(nn)?;
+        let mut learner = ModelLearner::new(dynamics, kinematics, config).map_err(|e| Error::Job(format!("{}: {e}", dir.display())))?;
         self.freeze(&mut learner);
         Ok(learner)
     }

@@ -81,6 +81,13 @@ impl NetworkProposal {
     }
 }
 
+impl NetworkProposal {
+    /// The network itself (e.g. to mix it with another, `proposals::mixture`).
+    pub fn into_net(self) -> GaussianNet {
+        self.net
+    }
+}
+
 impl Proposal for NetworkProposal {
     fn action_len(&self) -> usize {
         self.net.actions()

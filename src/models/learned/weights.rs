@@ -75,6 +75,26 @@ pub fn save_model(dir: &Path, dynamics: &DynamicsNet, kinematics: Option<&Kinema
     candle_core::safetensors::save(&map, dir.join(MODEL_FILE)).map_err(nn)
 }
 
+/// The networks of the model in `dir` whose manifest is `m`, for `body`:
+/// the dynamics network with its scales, and the FK network where the
+/// manifest has one.
+pub fn read_nets(dir: &Path, m: &ModelManifest, body: &dyn Body) -> Result<(DynamicsNet, Option<KinematicsNet>), Error> {
+    let path = dir.join(MODEL_FILE);
+    let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
+    let map = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(nn)?;
+    let dynamics = DynamicsNet::load(DynamicsLayout::of(body), &m.hidden, "dynamics", &map).map_err(nn)?;
+    let kinematics = match &m.kinematics_hidden {
+        Some(hidden) => {
+            let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+            let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), hidden, &mut rng).map_err(nn)?;
+            net.params.load_from("kinematics", &map).map_err(nn)?;
+            Some(net)
+        }
+        None => None,
+    };
+    Ok((dynamics, kinematics))
+}
+
 impl LearnedModel {
     /// The pre-trained model in `dir` (`make pretrain`'s output for one
     /// column), for `body` and the observation `full`.
@@ -96,19 +116,7 @@ impl LearnedModel {
                 body.action_len()
             )));
         }
-        let path = dir.join(MODEL_FILE);
-        let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
-        let map = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(nn)?;
-        let dynamics = DynamicsNet::load(DynamicsLayout::of(body), &m.hidden, "dynamics", &map).map_err(nn)?;
-        let kinematics = match &m.kinematics_hidden {
-            Some(hidden) => {
-                let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-                let net = KinematicsNet::new(body.joint_qpos().len(), body.observed_bodies().len(), hidden, &mut rng).map_err(nn)?;
-                net.params.load_from("kinematics", &map).map_err(nn)?;
-                Some(net)
-            }
-            None => None,
-        };
+        let (dynamics, kinematics) = read_nets(dir, &m, body)?;
         LearnedModel::new(dynamics, kinematics, body, full).map_err(|e| Error::Job(format!("{}: {e}", dir.display())))
     }
 }
