@@ -10,6 +10,8 @@ MATPLOTLIB_VERSION := 3.9.2
 MUJOCO_LIB := $(CACHE)/mujoco-$(MUJOCO_VERSION)/lib
 ANT_XML := $(CURDIR)/assets/third_party/ant.xml
 FONT := $(CURDIR)/assets/third_party/DejaVuSans.ttf
+# The DM Control Suite's walker and humanoid (Fig. 20), from the same wheel.
+SUITE_XMLS := $(CURDIR)/assets/third_party/suite/walker.xml $(CURDIR)/assets/third_party/suite/humanoid.xml
 # Every figure of the catalogue; those not runnable yet say what they need and fail.
 FIGURES := fig2 fig3 fig7 fig8 fig9 fig10 fig11 fig12 fig13 fig14 fig15 fig16 fig17 fig18 fig19 fig20
 # Honour a CARGO_TARGET_DIR from the environment; default to ./target.
@@ -33,10 +35,11 @@ help:
 	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents and learned models, export assets/pretrained/<column>/"
 	@echo "make model-error                  the learned models' open-loop error, figures/model_error.png|svg|md"
 	@echo "make fig17 | fig18 | fig19 [BUDGET=…] deterministic vs PETS-style stochastic models, ensembles (our reconstruction)"
+	@echo "make fig20 [BUDGET=…]             the DM Control Suite walker and humanoid: MPO vs MPC+MPO+BC (our reconstruction)"
 	@echo "make fig14 | fig15 | fig16 [BUDGET=…] Fig. 3's amortised-policy panels (our reading)"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
-	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION) and the Ant model"
+	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION), the Ant and the Suite's walker and humanoid"
 
 define need_pip
 	@command -v python3 >/dev/null 2>&1 || { echo "error: python3 is needed to fetch MuJoCo; install it (Debian: apt-get install python3 python3-pip)" >&2; exit 1; }
@@ -61,6 +64,13 @@ $(ANT_XML):
 	$(UNZIP_MEMBER) $(CACHE)/wheels/dm_control-$(DM_CONTROL_VERSION)-py3-none-any.whl dm_control/third_party/ant/ant.xml $@.part
 	mv $@.part $@
 
+$(CURDIR)/assets/third_party/suite/%.xml:
+	$(need_pip)
+	mkdir -p $(CACHE)/wheels $(dir $@)
+	python3 -m pip download --quiet --no-deps --only-binary=:all: -d $(CACHE)/wheels dm-control==$(DM_CONTROL_VERSION)
+	$(UNZIP_MEMBER) $(CACHE)/wheels/dm_control-$(DM_CONTROL_VERSION)-py3-none-any.whl dm_control/suite/$*.xml $@.part
+	mv $@.part $@
+
 $(FONT):
 	$(need_pip)
 	mkdir -p $(CACHE)/wheels $(dir $@)
@@ -68,7 +78,7 @@ $(FONT):
 	$(UNZIP_MEMBER) $$(ls $(CACHE)/wheels/matplotlib-$(MATPLOTLIB_VERSION)-*.whl | head -1) matplotlib/mpl-data/fonts/ttf/DejaVuSans.ttf $@.part
 	mv $@.part $@
 
-assets setup: $(MUJOCO_LIB)/libmujoco.so $(ANT_XML) $(FONT)
+assets setup: $(MUJOCO_LIB)/libmujoco.so $(ANT_XML) $(SUITE_XMLS) $(FONT)
 
 build: assets
 	$(CARGO) build --release

@@ -78,6 +78,7 @@ impl Env {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         self.body.reset(&mut self.data, &mut self.rng);
         self.data.com_pos();
+        self.body.compute_observed(&mut self.data);
         self.achieved = 0;
         self.streak = 0;
         self.goal = self.task.new_goal(self.body.as_ref(), &self.data, 0, &mut self.rng);
@@ -111,6 +112,7 @@ impl Env {
         let warnings = sim::control_step(&mut self.data, &self.ctrl, self.body.substeps());
         self.data.kinematics();
         self.data.com_pos();
+        self.body.compute_observed(&mut self.data);
         let (body, task) = (self.body.as_ref(), self.task.as_ref());
         observe(body, task, &self.goal, &self.data, &mut self.next_obs);
         let view = StepView {
@@ -145,6 +147,7 @@ impl Env {
         sim::restore_state(&mut self.data, state);
         self.data.kinematics();
         self.data.com_pos();
+        self.body.compute_observed(&mut self.data);
         observe(self.body.as_ref(), self.task.as_ref(), &self.goal, &self.data, &mut self.obs);
     }
 }

@@ -87,12 +87,12 @@ fn the_catalogue_declares_every_table_and_figure_and_every_claim() {
     assert_eq!(ids, want.iter().map(String::as_str).collect::<Vec<_>>(), "entries, in order");
     for e in &entries {
         match e.status() {
-            Status::Runnable { .. } => {
-                assert!(e.entry != "fig20", "{}: the DM Control Suite is not built", e.entry)
-            }
+            Status::Runnable { .. } => {}
             Status::Needs(needs) => assert!(!needs.is_empty() && e.expand("paper").is_err(), "{}", e.entry),
         }
     }
+    let fig20 = entries.iter().find(|e| e.entry == "fig20").unwrap();
+    assert!(matches!(fig20.status(), Status::Runnable { ref partial } if partial.is_empty()), "the DM Control Suite is built");
     let claims: Vec<&str> = entries.iter().flat_map(|e| e.claims.iter().map(|c| c.id.as_str())).collect();
     for n in 1..=8 {
         assert!(claims.iter().any(|c| c.starts_with(&format!("C{n}"))), "no claim C{n} in {claims:?}");

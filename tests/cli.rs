@@ -24,17 +24,19 @@ fn list_shows_every_entry_with_its_status() {
     assert!(line("fig3").ends_with("runnable now"), "{}", line("fig3"));
     assert!(line("fig14").ends_with("runnable now"), "Fig. 3's amortised-policy panels: {}", line("fig14"));
     assert!(line("fig17").ends_with("runnable now"), "{}", line("fig17"));
-    assert!(line("fig20").contains("needs the DM Control Suite"), "{}", line("fig20"));
+    assert!(line("fig20").ends_with("runnable now"), "the DM Control Suite: {}", line("fig20"));
 }
 
 #[test]
 fn an_entry_not_runnable_yet_says_what_it_needs_and_fails() {
     let dir = common::tempdir().unwrap();
-    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "run", "experiments/fig20.yaml"]);
+    let yaml = dir.path().join("fig99.yaml");
+    std::fs::write(&yaml, "entry: fig99\ntitle: named only\nkind: described\ndescription: the text ends before it\nneeds: [paper_text]\n").unwrap();
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "run", yaml.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("fig20") && err.contains("DM Control Suite"), "{err}");
-    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "figure", "experiments/fig20.yaml", "--out", dir.path().to_str().unwrap()]);
+    assert!(err.contains("fig99") && err.contains("description"), "{err}");
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "figure", yaml.to_str().unwrap(), "--out", dir.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().path().extension().is_some_and(|x| x == "png")), "a placeholder plot was written");
 }

@@ -221,3 +221,9 @@ fn a_briefly_trained_model_beats_holding_still_on_held_out_data() {
         / (t - 1) as f32;
     assert!(learned < 0.8 * still, "held-out 10-step error: learned {learned} vs holding still {still}");
 }
+
+#[test]
+fn suite_root_height_follows_the_integrated_motion() {
+    assert_integrates(BodyKind::Walker, TaskKind::Walk);
+    assert_integrates(BodyKind::Humanoid, TaskKind::Walk);
+}

@@ -41,7 +41,8 @@ fn rerun_resumes_without_redoing_finished_jobs() {
     let dir = common::tempdir().unwrap();
     let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
     let jobs = entry.expand("tiny").unwrap();
-    // Only the Ant column is runnable (the walker is not built): 3 rows x 2 σ.
+    // Only the Ant column is runnable (the walker has the suite's tasks, not
+    // walk_forward): 3 rows x 2 σ.
     assert_eq!(jobs.len(), 6);
 
     let first = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();

@@ -1,7 +1,10 @@
 //! Embodiments: each builds its MuJoCo scene and reads its proprioception.
 
 pub mod ant;
+pub mod humanoid;
 pub mod op3;
+pub mod suite;
+pub mod walker;
 
 use std::str::FromStr;
 use std::sync::Arc;
@@ -17,8 +20,7 @@ use crate::Error;
 
 /// The bodies a catalogue column may name (`body:`), under their serde names
 /// (`ant`, `op3`, ...), which also go into job hashes and results files.
-/// `walker` and `humanoid` (the DM Control Suite, Fig. 20) are declared so
-/// that columns naming them parse and report what they need.
+/// `walker` and `humanoid` are the DM Control Suite's (Fig. 20).
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum BodyKind {
@@ -43,7 +45,7 @@ impl BodyKind {
 
     /// Whether this build can load the body.
     pub fn built(self) -> bool {
-        matches!(self, BodyKind::Ant | BodyKind::Op3)
+        true
     }
 
     /// Compiles the body's scene.
@@ -51,7 +53,8 @@ impl BodyKind {
         match self {
             BodyKind::Ant => Ok(Arc::new(ant::Ant::load()?)),
             BodyKind::Op3 => Ok(Arc::new(op3::Op3::load()?)),
-            BodyKind::Walker | BodyKind::Humanoid => Err(Error::NotBuilt(format!("the {} body", self.name()))),
+            BodyKind::Walker => Ok(Arc::new(walker::Walker::load()?)),
+            BodyKind::Humanoid => Ok(Arc::new(humanoid::Humanoid::load()?)),
         }
     }
 }
@@ -180,8 +183,13 @@ pub trait Body: Send + Sync {
     fn proprio_layout(&self) -> &ObsLayout {
         &self.rig().layout
     }
-    /// Writes proprioception; `data`'s kinematics must be current.
+    /// Writes proprioception; `data`'s kinematics, and whatever
+    /// [`Body::compute_observed`] computes, must be current.
     fn observe_proprio(&self, data: &Data, out: &mut [f64]);
+    /// Computes, after kinematics and before observing, the physics
+    /// quantities beyond kinematics that proprioception or rewards read
+    /// (the Suite's bodies: the centre of mass velocity). Default: none.
+    fn compute_observed(&self, _data: &mut Data) {}
     /// Sets an initial state drawn from `rng`, with kinematics computed.
     fn reset(&self, data: &mut Data, rng: &mut ChaCha8Rng);
     /// qpos addresses of the actuated hinge joints, in actuator order.
@@ -229,14 +237,44 @@ pub trait Body: Send + Sync {
     }
 }
 
-/// The egocentric proprioception both bodies share, in the paper's groups:
+/// The root's frame and motion, as proprioception reads them.
+pub struct RootFrame {
+    /// Row-major rotation of the root frame in the world.
+    pub rotation: [f64; 9],
+    pub position: Vec3,
+    /// Linear velocity of the root's origin, in the world frame.
+    pub linear_world: Vec3,
+    /// Angular velocity, in the root frame.
+    pub angular_body: Vec3,
+}
+
+impl RootFrame {
+    /// The frame of a free root joint: qpos `[pos, quat]`, qvel `[linear (world), angular (body)]`.
+    pub fn free_joint(data: &Data) -> Self {
+        let (qpos, qvel) = (data.qpos(), data.qvel());
+        Self {
+            rotation: quat_to_mat(&qpos[3..7]),
+            position: [qpos[0], qpos[1], qpos[2]],
+            linear_world: [qvel[0], qvel[1], qvel[2]],
+            angular_body: [qvel[3], qvel[4], qvel[5]],
+        }
+    }
+}
+
+/// The egocentric proprioception of a free-joint body (the Ant, the OP3,
+/// the humanoid): see [`egocentric_groups`].
+pub fn egocentric_proprio(data: &Data, rig: &Rig, end_effectors: impl Iterator<Item = Vec3>, out: &mut [f64]) {
+    egocentric_groups(data, rig, &RootFrame::free_joint(data), end_effectors, out)
+}
+
+/// The egocentric proprioception every body shares, in the paper's groups:
 /// joint angles, joint velocities, root linear and angular velocity, end
 /// effectors relative to the root, and the world z axis, all in the root frame.
-pub fn egocentric_proprio(data: &Data, rig: &Rig, end_effectors: impl Iterator<Item = Vec3>, out: &mut [f64]) {
+pub fn egocentric_groups(data: &Data, rig: &Rig, root: &RootFrame, end_effectors: impl Iterator<Item = Vec3>, out: &mut [f64]) {
     let (joint_qpos, joint_qvel) = (&rig.joint_qpos, &rig.joint_qvel);
     let qpos = data.qpos();
     let qvel = data.qvel();
-    let r = quat_to_mat(&qpos[3..7]);
+    let r = root.rotation;
     let mut k = 0;
     let mut put = |vals: &[f64]| {
         out[k..k + vals.len()].copy_from_slice(vals);
@@ -248,11 +286,10 @@ pub fn egocentric_proprio(data: &Data, rig: &Rig, end_effectors: impl Iterator<I
     for &a in joint_qvel.iter() {
         put(&[qvel[a]]);
     }
-    // Free joint: linear velocity is in the world frame, angular in the body frame.
-    put(&to_body_frame(&r, &qvel[0..3]));
-    put(&qvel[3..6]);
+    put(&to_body_frame(&r, &root.linear_world));
+    put(&root.angular_body);
     for p in end_effectors {
-        put(&to_body_frame(&r, &sub(&p, &qpos[0..3])));
+        put(&to_body_frame(&r, &sub(&p, &root.position)));
     }
     put(&to_body_frame(&r, &[0.0, 0.0, 1.0]));
     debug_assert_eq!(k, out.len());

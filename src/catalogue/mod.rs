@@ -103,7 +103,7 @@ pub enum Capability {
 
 impl Capability {
     /// Capabilities this build has.
-    pub const BUILT: [Capability; 8] =
+    pub const BUILT: [Capability; 9] =
         [
             Capability::Learning,
             Capability::LearnedModel,
@@ -113,6 +113,7 @@ impl Capability {
             Capability::Transfer,
             Capability::StochasticModels,
             Capability::Ensembles,
+            Capability::DmControlSuite,
         ];
 
     pub fn built(self) -> bool {
@@ -677,7 +678,8 @@ impl Entry {
     /// What the column needs that this build lacks.
     pub fn column_needs(col: &Column) -> Vec<String> {
         let body = (!col.body.built()).then(|| format!("{} body", col.body.name().to_uppercase()));
-        let task = (!col.task.built()).then(|| format!("{} task", col.task.name().to_uppercase()));
+        let task = (!col.task.built_for(col.body))
+            .then(|| format!("{} task on the {} body", col.task.name().to_uppercase(), col.body.name().to_uppercase()));
         body.into_iter().chain(task).collect()
     }
 

@@ -104,6 +104,7 @@ impl Model for GroundTruth {
                 for (s, o) in states.chunks(sl).zip(obs.chunks_mut(ol)) {
                     sim::restore_state(data, &s[..sim_len]);
                     data.kinematics();
+                    body.compute_observed(data);
                     observe(body, task, goal, data, o);
                 }
             });
@@ -132,6 +133,7 @@ impl Model for GroundTruth {
                     warnings += sim::control_step(data, a, substeps);
                     sim::save_state(data, s);
                     data.kinematics();
+                    body.compute_observed(data);
                     observe(body, task, goal, data, o);
                     if terminate_on_fall && body.has_fallen(data) {
                         fallen[0] = 1.0;

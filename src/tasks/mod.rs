@@ -2,6 +2,7 @@
 
 pub mod gttp;
 pub mod poses;
+pub mod suite;
 pub mod walk;
 
 use std::sync::Arc;
@@ -9,7 +10,7 @@ use std::sync::Arc;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::bodies::Body;
+use crate::bodies::{Body, BodyKind};
 use crate::obs::ObsLayout;
 use crate::sim::Data;
 
@@ -27,6 +28,8 @@ pub enum Goal {
     Direction([f64; 3]),
     /// Go-to-target-pose: a full target configuration and its kinematics.
     Pose(Arc<gttp::TargetPose>),
+    /// The DM Control Suite's tasks: nothing to reach.
+    None,
 }
 
 /// The environment's reward for one step, and whether the goal was achieved.
@@ -65,8 +68,7 @@ pub trait Task: Send + Sync {
 
 /// The tasks a catalogue column may name (`task:`), under their serde names
 /// (`walk_forward`, `gttp`, ...), which also go into job hashes and results
-/// files. `stand`, `walk` and `run` (the DM Control Suite's, Fig. 20) are
-/// declared so that columns naming them parse and report what they need.
+/// files. `stand`, `walk` and `run` are the DM Control Suite's (Fig. 20).
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum TaskKind {
@@ -95,18 +97,37 @@ impl TaskKind {
         }
     }
 
-    /// Whether this build has the task (for the bodies it is built for).
-    pub fn built(self) -> bool {
-        matches!(self, TaskKind::WalkForward | TaskKind::WalkBackward | TaskKind::Gttp)
+    /// Whether the task is the DM Control Suite's.
+    pub fn is_suite(self) -> bool {
+        matches!(self, TaskKind::Stand | TaskKind::Walk | TaskKind::Run)
+    }
+
+    /// Whether this build has the task for `body`: the paper's three on the
+    /// Ant and the OP3, the suite's on its walker (all three) and humanoid
+    /// (walk and run; see [`suite`] for why not stand).
+    pub fn built_for(self, body: BodyKind) -> bool {
+        match body {
+            BodyKind::Ant | BodyKind::Op3 => !self.is_suite(),
+            BodyKind::Walker => self.is_suite(),
+            BodyKind::Humanoid => matches!(self, TaskKind::Walk | TaskKind::Run),
+        }
     }
 
     /// Builds the task for `body`.
     pub fn make(self, body: &dyn Body) -> Result<Arc<dyn Task>, crate::Error> {
+        if !self.built_for(body.kind()) && !self.is_suite() {
+            return Err(crate::Error::NotBuilt(format!(
+                "task `{}` for the {} body (the {} body has the suite's stand, walk and run)",
+                self.name(),
+                body.name(),
+                body.name()
+            )));
+        }
         match self {
             TaskKind::WalkForward => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Forward))),
             TaskKind::WalkBackward => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Backward))),
             TaskKind::Gttp => Ok(Arc::new(gttp::Gttp::new(body)?)),
-            TaskKind::Stand | TaskKind::Walk | TaskKind::Run => Err(crate::Error::NotBuilt(format!("task `{}`", self.name()))),
+            TaskKind::Stand | TaskKind::Walk | TaskKind::Run => Ok(Arc::new(suite::SuiteTask::new(body, self)?)),
         }
     }
 }

@@ -8,7 +8,9 @@
 //! so, with the velocity varying linearly over a control step of n
 //! substeps, the displacement is `dt · (w v' + (1 − w) v)` with
 //! `w = (n + 1) / 2n`.
-//! Walking rotates the target direction by ΔRᵀ; go-to-target-pose moves the
+//! Walking rotates the target direction by ΔRᵀ; the DM Control Suite's
+//! tasks move the root's height by the world z component of Δp,
+//! `h' = h + ẑ · Δp` with `ẑ` the world z axis in the old root frame; go-to-target-pose moves the
 //! relative joint angles by the joint change, the relative root by the frame
 //! motion, and the relative body poses by the frame motion and the body
 //! poses in the root frame (forward kinematics) before and after the step:
@@ -28,6 +30,8 @@ pub struct ProprioIndex {
     pub angles: Range<usize>,
     pub linear: usize,
     pub angular: usize,
+    /// The world z axis in the root frame.
+    pub z_axis: usize,
     pub len: usize,
 }
 
@@ -37,6 +41,7 @@ impl ProprioIndex {
             angles: proprio.range("joint_angles"),
             linear: proprio.range("linear_velocity").start,
             angular: proprio.range("angular_velocity").start,
+            z_axis: proprio.range("world_z_axis").start,
             len: proprio.len(),
         }
     }
@@ -75,6 +80,8 @@ pub struct BodyPoses<'a> {
 pub enum TaskIntegrator {
     /// Walking: the target direction (offset in the full observation).
     Walk { target: usize },
+    /// The DM Control Suite's tasks: the root's height (offset in the full observation).
+    Height { height: usize },
     /// Go-to-target-pose: offsets in the full observation, and the number of observed bodies.
     Gttp { joints: Range<usize>, root: usize, positions: usize, orientations: usize, bodies: usize },
 }
@@ -107,6 +114,9 @@ impl TaskIntegrator {
         if names.contains(&"target_direction") {
             return Some(TaskIntegrator::Walk { target: full.range("target_direction").start });
         }
+        if names.contains(&"root_height") {
+            return Some(TaskIntegrator::Height { height: full.range("root_height").start });
+        }
         if names.contains(&"relative_joint_angles") {
             return Some(TaskIntegrator::Gttp {
                 joints: full.range("relative_joint_angles"),
@@ -134,6 +144,10 @@ impl TaskIntegrator {
             TaskIntegrator::Walk { target } => {
                 let e = to_body_frame(&m.dr, &obs[*target..*target + 3]);
                 next[*target..*target + 3].copy_from_slice(&e);
+            }
+            TaskIntegrator::Height { height } => {
+                let z = &obs[p.z_axis..p.z_axis + 3];
+                next[*height] = obs[*height] + z[0] * m.dp[0] + z[1] * m.dp[1] + z[2] * m.dp[2];
             }
             TaskIntegrator::Gttp { joints, root, positions, orientations, bodies } => {
                 let (now, after) = poses.expect("go-to-target-pose integration needs body poses");
