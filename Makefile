@@ -22,7 +22,7 @@ BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
 CARGO ?= cargo
 
-.PHONY: all setup assets build test learning-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
+.PHONY: all setup assets build test learning-test slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -37,6 +37,7 @@ help:
 	@echo "make fig17 | fig18 | fig19 [BUDGET=…] deterministic vs PETS-style stochastic models, ensembles (our reconstruction)"
 	@echo "make fig20 [BUDGET=…]             the DM Control Suite walker and humanoid: MPO vs MPC+MPO+BC (our reconstruction)"
 	@echo "make fig14 | fig15 | fig16 [BUDGET=…] Fig. 3's amortised-policy panels (our reading)"
+	@echo "make slurm-test                   a single-node SLURM cluster here: job arrays, cancel and requeue"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION), the Ant and the Suite's walker and humanoid"
@@ -124,6 +125,12 @@ $(FIGURES): build
 	$(BIN) figure experiments/$@.yaml --budget $(BUDGET) > /dev/null
 	@cat figures/$@.md
 	$(BIN) check experiments/$@.yaml --budget $(BUDGET)
+
+# A single-node SLURM cluster on this machine (Debian's slurmctld, slurmd and
+# munge, installed when missing): a job array's table must equal a single
+# process's, also after one task is cancelled mid-run and requeued.
+slurm-test: build
+	BIN=$(BIN) scripts/slurm-test.sh
 
 # Every catalogue entry with its status.
 list: build

@@ -36,6 +36,40 @@ enum Command {
         /// Hide progress bars.
         #[arg(long)]
         quiet: bool,
+        /// Run only shard I of N (0-based) of the budget's jobs: those whose
+        /// position in the expansion is I modulo N.
+        #[arg(long)]
+        shard: Option<runner::Shard>,
+    },
+    /// How far a budget's jobs are: done, started, failed, left per row and column.
+    Status {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+    },
+    /// Write a SLURM job array for a budget (one task per shard, then a
+    /// dependent job that renders and checks); `--submit` submits it.
+    Slurm {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+        /// Array tasks (shards).
+        #[arg(long)]
+        shards: usize,
+        #[arg(long)]
+        partition: Option<String>,
+        /// Wall time per task (`HH:MM:SS`).
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per task (each task runs that many threads).
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Memory per task (`4G`).
+        #[arg(long)]
+        mem: Option<String>,
+        /// Submit with sbatch and print the job ids.
+        #[arg(long)]
+        submit: bool,
     },
     /// Train a learning entry's agents (resuming), then export each column's
     /// pre-trained proposal and policy with a manifest.
@@ -164,9 +198,9 @@ fn real_main() -> Result<ExitCode> {
         std::env::set_var("RAYON_NUM_THREADS", "1");
     }
     match cli.command {
-        Command::Run { catalogue, budget, quiet } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
+        Command::Run { catalogue, budget, quiet, shard } if Entry::load(&catalogue)?.kind == EntryKind::Learning => {
             let entry = Entry::load(&catalogue)?;
-            let opts = RunOptions { results_root: cli.results.clone(), progress: !quiet };
+            let opts = RunOptions { results_root: cli.results.clone(), progress: !quiet, shard };
             let start = std::time::Instant::now();
             let summary = runner::train::run_training(&entry, &budget, &opts)?;
             eprintln!(
@@ -186,15 +220,41 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Pretrain { catalogue, budget, out, eval_episodes, models_only } => {
             let entry = Entry::load(&catalogue)?;
-            let opts = RunOptions { results_root: cli.results.clone(), progress: true };
+            let opts = RunOptions { results_root: cli.results.clone(), progress: true, shard: None };
             if !models_only {
                 runner::pretrain::pretrain(&entry, &budget, &opts, &out, eval_episodes)?;
             }
             runner::pretrain_model::pretrain_models(&entry, &budget, &out, &cli.results)?;
         }
-        Command::Run { catalogue, budget, quiet } => {
+        Command::Status { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;
-            let opts = RunOptions { results_root: cli.results.clone(), progress: !quiet };
+            ensure_runnable(&entry)?;
+            let cells = report::status::progress(&entry, &budget, &cli.results)?;
+            println!("{}", report::status::markdown(&entry, &budget, &cells));
+        }
+        Command::Slurm { catalogue, budget, shards, partition, time, cpus_per_task, mem, submit } => {
+            let entry = Entry::load(&catalogue)?;
+            ensure_runnable(&entry)?;
+            // Refuse an unknown budget now, not in every array task.
+            if entry.kind == EntryKind::Learning {
+                entry.expand_training(&budget)?;
+            } else {
+                entry.expand(&budget)?;
+            }
+            let opts = runner::slurm::SlurmOptions { shards, partition, time, cpus_per_task, mem };
+            let cwd = std::env::current_dir()?;
+            let abs = |p: &std::path::Path| if p.is_absolute() { p.to_path_buf() } else { cwd.join(p) };
+            let binary = std::env::current_exe().context("locating the mbrl binary")?;
+            let scripts = runner::slurm::write_scripts(&abs(&catalogue), &entry, &budget, &opts, &abs(&cli.results), &binary, &cwd)?;
+            println!("wrote {} and {} (logs in {})", scripts.array.display(), scripts.finish.display(), scripts.logs.display());
+            if submit {
+                let (array, finish) = runner::slurm::submit(&scripts)?;
+                println!("submitted array job {array} ({shards} tasks) and job {finish} after it");
+            }
+        }
+        Command::Run { catalogue, budget, quiet, shard } => {
+            let entry = Entry::load(&catalogue)?;
+            let opts = RunOptions { results_root: cli.results.clone(), progress: !quiet, shard };
             let start = std::time::Instant::now();
             let summary = runner::run(&entry, &budget, &opts)?;
             eprintln!(

@@ -56,3 +56,21 @@ fn check_on_the_folder_reports_every_claim() {
     assert!(report.contains("| C8-finetune | fig3 | small | not runnable yet: budget small runs none of its columns"), "{report}");
     assert!(!report.contains("FAIL"));
 }
+
+#[test]
+fn slurm_writes_an_array_of_shards_and_a_dependent_check() {
+    let dir = common::tempdir().unwrap();
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "slurm", "tests/fixtures/slurm.yaml", "--shards", "3", "--cpus-per-task", "2", "--time", "01:00:00", "--mem", "2G"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let folder = dir.path().join("slurm_test/slurm/small");
+    let array = std::fs::read_to_string(folder.join("array.sbatch")).unwrap();
+    for want in ["#SBATCH --array=0-2", "#SBATCH --requeue", "#SBATCH --cpus-per-task=2", "#SBATCH --time=01:00:00", "#SBATCH --mem=2G", "--shard \"${SLURM_ARRAY_TASK_ID}/3\"", "--threads \"${SLURM_CPUS_PER_TASK:-1}\"", "logs/%A_%a.out"] {
+        assert!(array.contains(want), "no `{want}` in\n{array}");
+    }
+    let finish = std::fs::read_to_string(folder.join("finish.sbatch")).unwrap();
+    assert!(finish.contains(" table ") && finish.contains(" check "), "{finish}");
+    let bad = mbrl(&["--results", dir.path().to_str().unwrap(), "slurm", "tests/fixtures/slurm.yaml", "--shards", "3", "--budget", "nope"]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("nope"));
+    let bad = mbrl(&["run", "tests/fixtures/slurm.yaml", "--shard", "3/3"]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("I/N"));
+}

@@ -33,7 +33,7 @@ budgets:
 "#;
 
 fn opts(root: &Path) -> RunOptions {
-    RunOptions { results_root: root.to_path_buf(), progress: false }
+    RunOptions { results_root: root.to_path_buf(), progress: false, shard: None }
 }
 
 #[test]
@@ -99,4 +99,33 @@ fn one_and_two_worker_threads_give_identical_returns() {
     let (one, two) = (run_with(1), run_with(2));
     assert_eq!(one.len(), 12);
     assert_eq!(one, two, "returns depend on the thread count");
+}
+
+/// The shards of a budget partition its jobs: run one after another into
+/// one folder they give exactly the records of one unsharded run, and the
+/// status counts each shard's progress.
+#[test]
+fn shards_together_give_the_unsharded_run() {
+    use mbrl_amortize::report::status;
+    let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
+    let (whole, sharded) = (common::tempdir().unwrap(), common::tempdir().unwrap());
+    let all = runner::run(&entry, "tiny", &opts(whole.path())).unwrap();
+    let mut ran = 0;
+    for i in 0..4 {
+        let shard = Some(runner::Shard { index: i, count: 4 });
+        let summary = runner::run(&entry, "tiny", &RunOptions { shard, ..opts(sharded.path()) }).unwrap();
+        assert_eq!(summary.jobs, if i < 2 { 2 } else { 1 }, "shard {i} of 6 jobs");
+        ran += summary.jobs;
+        let done: usize = status::progress(&entry, "tiny", sharded.path()).unwrap().iter().map(|(_, p)| p.done).sum();
+        assert_eq!(done, ran, "status after shard {i}");
+    }
+    let cells = status::progress(&entry, "tiny", sharded.path()).unwrap();
+    assert!(cells.iter().all(|(_, p)| p.left == 0 && p.started == 0 && p.failed == 0));
+    let key = |r: &mbrl_amortize::results::episodes::EpisodeRecord| (r.job_id.clone(), r.episode, r.ret.to_bits());
+    let mut a: Vec<_> = all.records.iter().map(key).collect();
+    let store = Store::new(sharded.path(), "tiny");
+    let mut b: Vec<_> = store.load_episodes(&entry.expand("tiny").unwrap()).unwrap().iter().map(key).collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b, "the shards' episodes are the unsharded run's, none lost or repeated");
 }

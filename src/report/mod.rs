@@ -5,6 +5,7 @@ pub mod claims;
 pub mod curves;
 pub mod figure;
 pub mod model_error;
+pub mod status;
 pub mod table;
 
 pub use claims::{check_claims, check_learning_claims, claims_markdown, claims_summary, ClaimResult, Verdict};

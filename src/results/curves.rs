@@ -86,6 +86,25 @@ impl Store {
         write_frame(&path, frame_of(job, points, git_rev).map_err(|e| io_err(&path, e))?)
     }
 
+    /// Records why a training job failed (`status` counts it; a rerun retries it).
+    pub fn save_training_failure(&self, job: &TrainSpec, error: &str) -> Result<(), Error> {
+        let path = self.failure_path(&job.id());
+        let dir = path.parent().expect("has a folder");
+        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+        let text = format!("series: {}\ncolumn: {}\nseed: {}\nerror: {error}\n", job.series, job.column, job.seed);
+        std::fs::write(&path, text).map_err(|e| io_err(&path, e))
+    }
+
+    /// The recorded error of a failed training job, if any.
+    pub fn training_failure(&self, job: &TrainSpec) -> Option<String> {
+        let text = std::fs::read_to_string(self.failure_path(&job.id())).ok()?;
+        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
+    }
+
+    pub fn clear_training_failure(&self, job: &TrainSpec) {
+        let _ = std::fs::remove_file(self.failure_path(&job.id()));
+    }
+
     /// The stored curve of a job, up to the job's length; empty when none.
     /// A run a longer budget extended has the same id: its points after the
     /// first at or past this job's `env_steps` belong to that budget.

@@ -5,7 +5,11 @@
 mod eval;
 pub mod pretrain;
 pub mod pretrain_model;
+pub mod shard;
+pub mod slurm;
 pub mod train;
+
+pub use shard::Shard;
 
 pub use eval::run_episode;
 
@@ -51,6 +55,18 @@ pub struct RunOptions {
     pub results_root: PathBuf,
     /// Show progress: bars on a terminal, else a line per finished job (off in tests).
     pub progress: bool,
+    /// Run only this shard of the budget's jobs (`--shard I/N`).
+    pub shard: Option<Shard>,
+}
+
+impl RunOptions {
+    /// The jobs of `all` this run does: its shard's, or all.
+    pub fn select<T: Clone>(&self, all: Vec<T>) -> Vec<T> {
+        match &self.shard {
+            Some(s) => s.select(&all),
+            None => all,
+        }
+    }
 }
 
 /// What a run did.
@@ -66,7 +82,7 @@ pub struct RunSummary {
 
 /// Runs every job of `budget` that is not finished yet.
 pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary, Error> {
-    let jobs = entry.expand(budget)?;
+    let jobs = opts.select(entry.expand(budget)?);
     let store = Store::new(&opts.results_root, &entry.entry);
     let total_episodes: usize = jobs.iter().map(|j| j.episodes).sum();
     // Bars on a terminal; without one (CI logs, `| tee`) one line per finished job.

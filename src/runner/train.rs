@@ -473,7 +473,7 @@ pub struct TrainSummary {
 /// cores (each job is one thread: actor and learner interleaved).
 pub fn run_training(entry: &crate::catalogue::Entry, budget: &str, opts: &super::RunOptions) -> Result<TrainSummary, Error> {
     use rayon::prelude::*;
-    let jobs = entry.expand_training(budget)?;
+    let jobs = opts.select(entry.expand_training(budget)?);
     let store = Store::new(&opts.results_root, entry.store_name());
     let outcomes: Vec<Result<bool, (String, String)>> = jobs
         .par_iter()
@@ -491,6 +491,12 @@ pub fn run_training(entry: &crate::catalogue::Entry, budget: &str, opts: &super:
                     })
                     .map(|_| true)
             };
+            match &outcome {
+                Err(e) => {
+                    let _ = store.save_training_failure(job, &e.to_string());
+                }
+                Ok(_) => store.clear_training_failure(job),
+            }
             if opts.progress {
                 let what = match &outcome {
                     Ok(false) => "already complete".to_string(),
