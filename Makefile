@@ -143,8 +143,15 @@ claims: build
 	$(BIN) check experiments --budget $(CLAIMS_BUDGETS)
 
 # Planner speed: results/bench.csv and a table on stdout.
-bench: build
-	$(BIN) bench --out results/bench.csv
+# MuJoCo's own Python `rollout`, from the same wheel, measured beside the planners.
+BENCH_VENV := $(CACHE)/bench-venv
+$(BENCH_VENV)/bin/python:
+	$(need_pip)
+	python3 -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/pip install --quiet mujoco==$(MUJOCO_VERSION)
+
+bench: build $(BENCH_VENV)/bin/python
+	$(BIN) bench --out results/bench.csv --rollout-python $(BENCH_VENV)/bin/python
 
 # Regenerate the go-to-target-pose reference sets shipped in assets/poses/.
 poses: build

@@ -149,6 +149,16 @@ enum Command {
         /// Only the learned-model planner's measurements.
         #[arg(long)]
         learned_model_only: bool,
+        /// A Python with `mujoco` installed: measure `mujoco.rollout` beside
+        /// the planners (`make bench` makes one in .cache/bench-venv).
+        #[arg(long)]
+        rollout_python: Option<PathBuf>,
+        /// Only the planners' measurements (raw stepping, SMC, CEM, mujoco.rollout).
+        #[arg(long)]
+        planners_only: bool,
+        /// Only this body's planner measurements.
+        #[arg(long)]
+        body: Option<mbrl_amortize::bodies::BodyKind>,
     },
     /// List the jobs a budget expands to, and what is not runnable yet.
     Jobs {
@@ -389,24 +399,29 @@ fn real_main() -> Result<ExitCode> {
             poses.save(&path, b.as_ref())?;
             eprintln!("wrote {} poses of the {} to {}", poses.len(), body.name(), path.display());
         }
-        Command::Bench { out, quick, learner_only, learned_model_only } => {
+        Command::Bench { out, quick, learner_only, learned_model_only, rollout_python, planners_only, body } => {
             if let Some(dir) = out.parent() {
                 std::fs::create_dir_all(dir)?;
             }
             if !learner_only && !learned_model_only {
-                let rows = mbrl_amortize::bench::run(quick)?;
+                let rollout = rollout_python.map(|python| mbrl_amortize::bench::rollout::RolloutBench {
+                    python,
+                    script: std::path::PathBuf::from("scripts/bench_rollout.py"),
+                    dir: out.with_file_name("bench_rollout"),
+                });
+                let rows = mbrl_amortize::bench::run(quick, rollout.as_ref(), body)?;
                 std::fs::write(&out, mbrl_amortize::bench::csv(&rows))?;
                 println!("{}", mbrl_amortize::bench::markdown(&rows));
                 eprintln!("wrote {}", out.display());
             }
-            if !learned_model_only {
+            if !learned_model_only && !planners_only {
                 let learner = mbrl_amortize::bench::learner::run(quick)?;
                 let learner_out = out.with_file_name("bench_learner.csv");
                 std::fs::write(&learner_out, mbrl_amortize::bench::learner::csv(&learner))?;
                 println!("{}", mbrl_amortize::bench::learner::markdown(&learner));
                 eprintln!("wrote {}", learner_out.display());
             }
-            if !learner_only {
+            if !learner_only && !planners_only {
                 // The pre-trained models' widths (experiments/pretrain.yaml), and the paper budget's.
                 let mut rows = mbrl_amortize::bench::learned_model::run(quick, &[128, 128])?;
                 rows.extend(mbrl_amortize::bench::learned_model::run(quick, &[256, 256])?);

@@ -116,3 +116,73 @@ fn ground_truth_model_steps_like_the_environment() {
     assert_eq!(states, states1);
     assert_eq!(next_obs, next_obs1);
 }
+
+/// Delegates every method but `rollout` to the ground truth, so that the
+/// trait's default rollout (one batched step per time step) runs.
+struct Stepwise(GroundTruth);
+
+impl Model for Stepwise {
+    fn root_state(&mut self, root: &RootView<'_>, out: &mut Vec<f64>) {
+        self.0.root_state(root, out)
+    }
+    fn state_len(&self) -> usize {
+        self.0.state_len()
+    }
+    fn obs_len(&self) -> usize {
+        self.0.obs_len()
+    }
+    fn action_len(&self) -> usize {
+        self.0.action_len()
+    }
+    fn terminal(&self, state: &[f64]) -> bool {
+        self.0.terminal(state)
+    }
+    fn observe(&mut self, states: &[f64], obs: &mut [f64]) {
+        self.0.observe(states, obs)
+    }
+    fn step(&mut self, states: &mut [f64], actions: &[f64], next_obs: &mut [f64]) -> u64 {
+        self.0.step(states, actions, next_obs)
+    }
+}
+
+/// The ground truth's whole-horizon rollout (each particle stepped through
+/// the horizon on one thread) gives bit for bit the returns, states and
+/// observations of stepping every particle one step at a time, with fall
+/// termination on (the OP3 falls) and off.
+#[test]
+fn whole_horizon_rollout_equals_stepping_one_step_at_a_time() {
+    use mbrl_amortize::bodies::BodyKind;
+    for (kind, fall) in [(BodyKind::Ant, false), (BodyKind::Op3, true)] {
+        let body = kind.load().unwrap();
+        let task = TaskKind::WalkForward.make(body.as_ref()).unwrap();
+        let mut e = Env::new(body.clone(), task.clone());
+        e.reset(2);
+        let (s, h, al) = (37, 12, body.action_len());
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let plans: Vec<f64> = (0..s * h * al).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let reward = task.planner_reward();
+        let mut physics = vec![];
+        let run = |model: &mut dyn Model| {
+            let mut root = vec![];
+            model.root_state(&RootView::of_env(&e, &mut physics.clone()), &mut root);
+            let mut states: Vec<f64> = root.iter().copied().cycle().take(s * root.len()).collect();
+            let mut obs: Vec<f64> = e.obs().iter().copied().cycle().take(s * e.obs().len()).collect();
+            let mut returns = vec![0.0; s];
+            let warnings = model.rollout(&mut states, &mut obs, &plans, h, reward.as_ref(), &mut returns);
+            (returns, states, obs, warnings)
+        };
+        let mut whole = GroundTruth::new(body.clone(), task.clone(), 5).with_fall_termination(fall);
+        let mut stepwise = Stepwise(GroundTruth::new(body.clone(), task.clone(), 3).with_fall_termination(fall));
+        let (a, b) = (run(&mut whole), run(&mut stepwise));
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a.0), bits(&b.0), "{kind:?}: returns");
+        assert_eq!(bits(&a.1), bits(&b.1), "{kind:?}: states");
+        assert_eq!(bits(&a.2), bits(&b.2), "{kind:?}: observations");
+        assert_eq!(a.3, b.3);
+        assert!(a.0.iter().any(|r| *r != 0.0));
+        if fall {
+            assert!(a.1.chunks(whole.state_len()).any(|st| whole.terminal(st)), "some OP3 particle fell: the terminal path ran");
+        }
+        physics.clear();
+    }
+}

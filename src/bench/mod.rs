@@ -4,6 +4,7 @@
 
 pub mod learned_model;
 pub mod learner;
+pub mod rollout;
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -37,6 +38,9 @@ pub struct BenchRow {
     pub ratio_to_raw: f64,
     /// Planned actions per second (planners only).
     pub actions_per_s: f64,
+    /// Planners: `physics_steps_per_s` over `mujoco.rollout`'s rate at the
+    /// same S, H and thread count, when that was measured (else NaN).
+    pub ratio_to_rollout: f64,
 }
 
 /// Raw stepping on `threads` threads, each with its own `MjData`, over the
@@ -116,12 +120,13 @@ fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_
     })
 }
 
-/// Runs the whole benchmark; `quick` shortens every measurement (for a smoke test).
-pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
+/// Runs the whole benchmark; `quick` shortens every measurement (for a
+/// smoke test); with `rollout`, `mujoco.rollout` is measured beside the planners.
+pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<BodyKind>) -> Result<Vec<BenchRow>, Error> {
     let mut rows = vec![];
     let raw_seconds = if quick { 0.05 } else { 0.6 };
     let sizes: &[(usize, usize)] = if quick { &[(16, 4)] } else { &[(250, 10), (2000, 30)] };
-    for kind in [BodyKind::Ant, BodyKind::Op3] {
+    for kind in [BodyKind::Ant, BodyKind::Op3].into_iter().filter(|k| only.is_none_or(|o| o == *k)) {
         let (name, body) = (kind.name(), kind.load()?);
         for threads in [1, 2] {
             let free = best_of(|| (raw_rate(body.as_ref(), threads, 0, raw_seconds), 0.0)).0;
@@ -134,6 +139,7 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
                 physics_steps_per_s: free,
                 ratio_to_raw: 1.0,
                 actions_per_s: 0.0,
+                ratio_to_rollout: f64::NAN,
             });
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             for &(samples, horizon) in sizes {
@@ -148,7 +154,25 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
                     physics_steps_per_s: raw,
                     ratio_to_raw: 1.0,
                     actions_per_s: 0.0,
+                    ratio_to_rollout: f64::NAN,
                 });
+                let reference = match rollout {
+                    Some(r) => Some(r.rate(body.as_ref(), samples, horizon, threads, raw_seconds)?),
+                    None => None,
+                };
+                if let Some(rate) = reference {
+                    rows.push(BenchRow {
+                        body: name.into(),
+                        what: "mujoco.rollout".into(),
+                        threads,
+                        samples,
+                        horizon,
+                        physics_steps_per_s: rate,
+                        ratio_to_raw: rate / raw,
+                        actions_per_s: 0.0,
+                        ratio_to_rollout: 1.0,
+                    });
+                }
                 let plans = if quick { 1 } else if samples * horizon > 10_000 { 1 } else { 10 };
                 let iterations = 2;
                 let mut smc = Smc::new(SmcConfig { horizon, samples, temperature: 0.1 });
@@ -176,6 +200,7 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
                         physics_steps_per_s: physics,
                         ratio_to_raw: physics / raw,
                         actions_per_s: actions,
+                        ratio_to_rollout: reference.map_or(f64::NAN, |r| physics / r),
                     });
                 }
             }
@@ -185,11 +210,11 @@ pub fn run(quick: bool) -> Result<Vec<BenchRow>, Error> {
 }
 
 pub fn csv(rows: &[BenchRow]) -> String {
-    let mut out = String::from("body,what,threads,samples,horizon,physics_steps_per_s,ratio_to_raw,actions_per_s\n");
+    let mut out = String::from("body,what,threads,samples,horizon,physics_steps_per_s,ratio_to_raw,actions_per_s,ratio_to_rollout\n");
     for r in rows {
         out.push_str(&format!(
-            "{},{},{},{},{},{:.0},{:.3},{:.3}\n",
-            r.body, r.what, r.threads, r.samples, r.horizon, r.physics_steps_per_s, r.ratio_to_raw, r.actions_per_s
+            "{},{},{},{},{},{:.0},{:.3},{:.3},{:.3}\n",
+            r.body, r.what, r.threads, r.samples, r.horizon, r.physics_steps_per_s, r.ratio_to_raw, r.actions_per_s, r.ratio_to_rollout
         ));
     }
     out
@@ -197,18 +222,31 @@ pub fn csv(rows: &[BenchRow]) -> String {
 
 pub fn markdown(rows: &[BenchRow]) -> String {
     let mut md = String::from(
-        "| body | what | threads | S | H | physics steps/s | ratio to raw mj_step | actions/s (vs 20 Hz) |\n|---|---|---|---|---|---|---|---|\n",
+        "| body | what | threads | S | H | physics steps/s | ratio to raw mj_step | to mujoco.rollout | actions/s (vs 20 Hz) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        let (s, h, a) = if r.what.starts_with("mj_step") {
-            ("–".into(), if r.horizon > 0 { r.horizon.to_string() } else { "–".into() }, "–".into())
-        } else {
-            (r.samples.to_string(), r.horizon.to_string(), format!("{:.2} ({:.1} %)", r.actions_per_s, 100.0 * r.actions_per_s / ACTOR_HZ))
-        };
+        let to_rollout = if r.ratio_to_rollout.is_nan() { "–".to_string() } else { format!("{:.2}", r.ratio_to_rollout) };
+        let s = if r.samples > 0 { r.samples.to_string() } else { "–".into() };
+        let h = if r.horizon > 0 { r.horizon.to_string() } else { "–".into() };
+        let a = if r.actions_per_s > 0.0 { format!("{:.2} ({:.1} %)", r.actions_per_s, 100.0 * r.actions_per_s / ACTOR_HZ) } else { "–".into() };
         md.push_str(&format!(
-            "| {} | {} | {} | {s} | {h} | {:.0} | {:.2} | {a} |\n",
+            "| {} | {} | {} | {s} | {h} | {:.0} | {:.2} | {to_rollout} | {a} |\n",
             r.body, r.what, r.threads, r.physics_steps_per_s, r.ratio_to_raw
         ));
+    }
+    // Where the limit is: raw stepping's own scaling from 1 to 2 threads.
+    let raw = |body: &str, what: &str, threads: usize, horizon: usize| {
+        rows.iter().find(|r| r.body == body && r.what == what && r.threads == threads && r.horizon == horizon).map(|r| r.physics_steps_per_s)
+    };
+    let mut scaling = vec![];
+    for r in rows.iter().filter(|r| r.what.starts_with("mj_step") && r.threads == 1) {
+        if let (Some(one), Some(two)) = (raw(&r.body, &r.what, 1, r.horizon), raw(&r.body, &r.what, 2, r.horizon)) {
+            let h = if r.horizon > 0 { format!(", H = {}", r.horizon) } else { String::new() };
+            scaling.push(format!("{} {}{h}: {:.2}", r.body, r.what, two / one));
+        }
+    }
+    if !scaling.is_empty() {
+        md.push_str(&format!("\nRaw stepping on 2 threads over 1 thread: {}.\n", scaling.join("; ")));
     }
     md
 }

@@ -11,7 +11,7 @@ use super::{Model, RootView};
 use crate::bodies::Body;
 use crate::env::observe;
 use crate::sim::{self, Data};
-use crate::tasks::{Goal, Task};
+use crate::tasks::{Goal, Reward, Task};
 
 /// Chunks of particles per worker thread (see [`GroundTruth::for_current_pool`]).
 pub const CHUNKS_PER_THREAD: usize = 16;
@@ -138,6 +138,55 @@ impl Model for GroundTruth {
                     if terminate_on_fall && body.has_fallen(data) {
                         fallen[0] = 1.0;
                     }
+                }
+                warnings
+            })
+            .sum()
+    }
+
+    /// Each chunk of particles rolls through the whole horizon on one
+    /// thread, each particle restored once and stepped `horizon` times
+    /// (bit for bit as restoring it before every step: the integration
+    /// state determines the step), with no barrier between steps.
+    fn rollout(&mut self, states: &mut [f64], obs: &mut [f64], plans: &[f64], horizon: usize, reward: &dyn Reward, returns: &mut [f64]) -> u64 {
+        let (sl, ol, al) = (self.state_len, self.obs_len, self.body.action_len());
+        let (s, plan_len) = (returns.len(), horizon * al);
+        let rows = self.chunk_rows(s);
+        self.ctrl.resize(plans.len(), 0.0);
+        for (a, c) in plans.chunks(al).zip(self.ctrl.chunks_mut(al)) {
+            self.body.action_to_ctrl(a, c);
+        }
+        let (body, task, goal, sim_len) = (self.body.as_ref(), self.task.as_ref(), &self.goal, self.sim_len);
+        let (substeps, terminate_on_fall) = (body.substeps(), self.terminate_on_fall);
+        states
+            .par_chunks_mut(rows * sl)
+            .zip(obs.par_chunks_mut(rows * ol))
+            .zip(plans.par_chunks(rows * plan_len).zip(self.ctrl.par_chunks(rows * plan_len)))
+            .zip(returns.par_chunks_mut(rows))
+            .zip(self.workers.par_iter_mut())
+            .map(|((((states, obs), (plans, ctrls)), returns), data)| {
+                let (mut warnings, mut next) = (0, vec![0.0; ol]);
+                for (k, ret) in returns.iter_mut().enumerate() {
+                    let (s, fallen) = states[k * sl..(k + 1) * sl].split_at_mut(sim_len);
+                    let o = &mut obs[k * ol..(k + 1) * ol];
+                    sim::restore_state(data, s);
+                    for t in 0..horizon {
+                        let terminal = fallen[0] != 0.0;
+                        let at = k * plan_len + t * al;
+                        warnings += sim::control_step(data, &ctrls[at..at + al], substeps);
+                        data.kinematics();
+                        body.compute_observed(data);
+                        observe(body, task, goal, data, &mut next);
+                        if terminate_on_fall && body.has_fallen(data) {
+                            fallen[0] = 1.0;
+                        }
+                        if !terminal {
+                            let r = reward.reward(o, &plans[at..at + al], &next);
+                            *ret += if r.is_finite() { r } else { f64::NEG_INFINITY };
+                        }
+                        o.copy_from_slice(&next);
+                    }
+                    sim::save_state(data, s);
                 }
                 warnings
             })

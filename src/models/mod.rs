@@ -7,7 +7,7 @@ pub use ground_truth::GroundTruth;
 pub use learned::LearnedModel;
 
 use crate::env::Env;
-use crate::tasks::Goal;
+use crate::tasks::{Goal, Reward};
 
 /// What a model may start planning from: the state the agent is in, as
 /// much of it as is known. A learned model reads the observation only, so it
@@ -54,4 +54,38 @@ pub trait Model: Send {
     /// writes the resulting observations. Returns the number of numerical
     /// warnings (diverging simulation) raised.
     fn step(&mut self, states: &mut [f64], actions: &[f64], next_obs: &mut [f64]) -> u64;
+
+    /// Rolls every row of `states` open loop through its own action
+    /// sequence (`plans`: one row of `horizon × action_len` per state),
+    /// adding each step's reward to `returns`: a row terminal before a step
+    /// earns nothing from it, a non-finite reward makes its return −∞.
+    /// `obs` holds the rows' observations on entry and their last on exit.
+    /// Returns the numerical warnings raised.
+    ///
+    /// The default steps all rows together, one [`Model::step`] per time
+    /// step; a model may instead roll each row through the whole horizon
+    /// at once (the ground truth does: no barrier per step), with the same
+    /// numbers.
+    fn rollout(&mut self, states: &mut [f64], obs: &mut [f64], plans: &[f64], horizon: usize, reward: &dyn Reward, returns: &mut [f64]) -> u64 {
+        let (sl, ol, al) = (self.state_len(), self.obs_len(), self.action_len());
+        let (s, plan_len) = (returns.len(), horizon * al);
+        let (mut actions, mut next) = (vec![0.0; s * al], vec![0.0; s * ol]);
+        let mut warnings = 0;
+        for t in 0..horizon {
+            for (k, a) in actions.chunks_mut(al).enumerate() {
+                a.copy_from_slice(&plans[k * plan_len + t * al..k * plan_len + (t + 1) * al]);
+            }
+            let terminal: Vec<bool> = states.chunks(sl).map(|st| self.terminal(st)).collect();
+            warnings += self.step(states, &actions, &mut next);
+            for k in 0..s {
+                if terminal[k] {
+                    continue;
+                }
+                let r = reward.reward(&obs[k * ol..(k + 1) * ol], &actions[k * al..(k + 1) * al], &next[k * ol..(k + 1) * ol]);
+                returns[k] += if r.is_finite() { r } else { f64::NEG_INFINITY };
+            }
+            obs.copy_from_slice(&next);
+        }
+        warnings
+    }
 }

@@ -36,9 +36,6 @@ pub struct Cem {
     states: Vec<f64>,
     obs: Vec<f64>,
     next_obs: Vec<f64>,
-    step_actions: Vec<f64>,
-    /// Whether each candidate was terminal before the current step.
-    terminal: Vec<bool>,
     /// The previous plan's mean is valid for a warm start.
     warm: bool,
 }
@@ -55,8 +52,6 @@ impl Cem {
             states: vec![],
             obs: vec![],
             next_obs: vec![],
-            step_actions: vec![],
-            terminal: vec![],
             warm: false,
         }
     }
@@ -111,8 +106,6 @@ impl Planner for Cem {
         self.returns.resize(s, 0.0);
         self.states.resize(s * sl, 0.0);
         self.obs.resize(s * ol, 0.0);
-        self.next_obs.resize(s * ol, 0.0);
-        self.step_actions.resize(s * al, 0.0);
         let elites = self.elite_count();
         for _ in 0..self.config.iterations.max(1) {
             for c in self.candidates.chunks_mut(plan_len) {
@@ -122,30 +115,12 @@ impl Planner for Cem {
                     *x = (self.mean[j] + self.std[j] * z).clamp(lo, hi);
                 }
             }
-            // Open-loop evaluation of every candidate, all stepped as one batch.
+            // Open-loop evaluation of every candidate (the model rolls each
+            // through the whole horizon where it can).
             fill_rows(&mut self.states, state);
             fill_rows(&mut self.obs, obs);
             self.returns.iter_mut().for_each(|r| *r = 0.0);
-            for t in 0..h {
-                for (k, a) in self.step_actions.chunks_mut(al).enumerate() {
-                    a.copy_from_slice(&self.candidates[k * plan_len + t * al..k * plan_len + (t + 1) * al]);
-                }
-                self.terminal.clear();
-                self.terminal.extend(self.states.chunks(sl).map(|st| model.terminal(st)));
-                warnings += model.step(&mut self.states, &self.step_actions, &mut self.next_obs);
-                for k in 0..s {
-                    if self.terminal[k] {
-                        continue; // a fallen candidate earns nothing more
-                    }
-                    let r = reward.reward(
-                        &self.obs[k * ol..(k + 1) * ol],
-                        &self.step_actions[k * al..(k + 1) * al],
-                        &self.next_obs[k * ol..(k + 1) * ol],
-                    );
-                    self.returns[k] += if r.is_finite() { r } else { f64::NEG_INFINITY };
-                }
-                std::mem::swap(&mut self.obs, &mut self.next_obs);
-            }
+            warnings += model.rollout(&mut self.states, &mut self.obs, &self.candidates, h, reward, &mut self.returns);
             // Rank by return, best first; NaN-free because non-finite became -inf.
             self.order.clear();
             self.order.extend(0..s);

@@ -124,13 +124,13 @@ impl Planner for Smc {
             self.terminal.clear();
             self.terminal.extend(self.states.chunks(sl).map(|st| model.terminal(st)));
             warnings += model.step(&mut self.states, &self.actions, &mut self.next_obs);
-            for i in 0..s {
-                let (o, a, n) = (i * ol, i * al, i * ol);
-                self.rewards[i] = if self.terminal[i] {
-                    0.0
-                } else {
-                    reward.reward(&self.obs[o..o + ol], &self.actions[a..a + al], &self.next_obs[n..n + ol])
-                };
+            {
+                // Rewards are independent per particle: over the pool.
+                use rayon::prelude::*;
+                let (obs, actions, next, terminal) = (&self.obs, &self.actions, &self.next_obs, &self.terminal);
+                self.rewards.par_iter_mut().enumerate().with_min_len(32).for_each(|(i, r)| {
+                    *r = if terminal[i] { 0.0 } else { reward.reward(&obs[i * ol..(i + 1) * ol], &actions[i * al..(i + 1) * al], &next[i * ol..(i + 1) * ol]) };
+                });
             }
             // Without a value function the advantage is the step reward.
             if let Some(v) = value {
@@ -160,11 +160,21 @@ impl Planner for Smc {
     }
 }
 
-/// Replaces rows by `rows[indices[k]]`, through a reused scratch buffer.
-fn resample(rows: &mut [f64], indices: &[usize], len: usize, scratch: &mut Vec<f64>) {
+/// Replaces rows by `rows[indices[k]]`: gathered into `scratch` (in
+/// parallel for the particle states, the largest rows), then swapped in.
+fn resample(rows: &mut Vec<f64>, indices: &[usize], len: usize, scratch: &mut Vec<f64>) {
+    use rayon::prelude::*;
     scratch.resize(rows.len(), 0.0);
-    for (k, &i) in indices.iter().enumerate() {
-        copy_row(rows, i, scratch, k, len);
+    if rows.len() >= PARALLEL_GATHER {
+        let src: &[f64] = rows;
+        scratch.par_chunks_mut(len).zip(indices.par_iter()).with_min_len(16).for_each(|(dst, &i)| dst.copy_from_slice(&src[i * len..(i + 1) * len]));
+    } else {
+        for (k, &i) in indices.iter().enumerate() {
+            copy_row(rows, i, scratch, k, len);
+        }
     }
-    rows.copy_from_slice(scratch);
+    std::mem::swap(rows, scratch);
 }
+
+/// Numbers to gather, above which the gather is split over the pool.
+const PARALLEL_GATHER: usize = 1 << 14;

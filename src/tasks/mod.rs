@@ -117,10 +117,10 @@ impl TaskKind {
     pub fn make(self, body: &dyn Body) -> Result<Arc<dyn Task>, crate::Error> {
         if !self.built_for(body.kind()) && !self.is_suite() {
             return Err(crate::Error::NotBuilt(format!(
-                "task `{}` for the {} body (the {} body has the suite's stand, walk and run)",
+                "task `{}` for the {} body (it has: {})",
                 self.name(),
                 body.name(),
-                body.name()
+                TaskKind::ALL.iter().filter(|t| t.built_for(body.kind())).map(|t| t.name()).collect::<Vec<_>>().join(", ")
             )));
         }
         match self {

@@ -121,7 +121,9 @@ impl SuiteReward {
                 let h = HUMANOID_STAND_HEIGHT;
                 let standing = tolerance(s.height, (h, f64::INFINITY), h / 4.0, Sigmoid::Gaussian, DEFAULT_VALUE_AT_MARGIN);
                 let upright = tolerance(s.upright, (0.9, f64::INFINITY), 1.9, Sigmoid::Linear, 0.0);
-                let small: f64 = s.control.iter().map(|&c| tolerance(c, (0.0, 0.0), 1.0, Sigmoid::Quadratic, 0.0)).sum::<f64>()
+                // The control as the actuators see it: clamped, NaN as 0 (as the env maps actions).
+                let ctrl = |c: f64| if c.is_nan() { 0.0 } else { c.clamp(-1.0, 1.0) };
+                let small: f64 = s.control.iter().map(|&c| tolerance(ctrl(c), (0.0, 0.0), 1.0, Sigmoid::Quadratic, 0.0)).sum::<f64>()
                     / s.control.len().max(1) as f64;
                 let small_control = (4.0 + small) / 5.0;
                 let moving = tolerance(s.speed, (speed, f64::INFINITY), speed, Sigmoid::Linear, 0.0);
