@@ -7,8 +7,8 @@ use std::path::Path;
 use mujoco_rs::prelude::*;
 use rand_chacha::ChaCha8Rng;
 
-use super::{egocentric_proprio, suite, Body, BodyKind, Rig};
-use crate::geometry::{quat_to_mat, Vec3};
+use super::{suite, Body, BodyKind, RootFrame, Rig};
+use crate::geometry::Vec3;
 use crate::sim::Data;
 use crate::Error;
 
@@ -28,7 +28,6 @@ const EXTREMITIES: [&str; 4] = ["left_hand", "left_foot", "right_hand", "right_f
 pub struct Humanoid {
     rig: Rig,
     extremities: Vec<usize>,
-    head: usize,
 }
 
 impl Humanoid {
@@ -42,13 +41,7 @@ impl Humanoid {
         let mut rig = Rig::new(scene, &JOINTS, EXTREMITIES.len(), &origin)?;
         rig.layout = rig.layout.clone().with("com_velocity", 3);
         let extremities = EXTREMITIES.iter().map(|n| rig.id(MjtObjBase::mjOBJ_BODY, n, &origin)).collect::<Result<_, _>>()?;
-        let head = rig.id(MjtObjBase::mjOBJ_BODY, "head", &origin)?;
-        Ok(Self { rig, extremities, head })
-    }
-
-    /// The head's body id (the stand reward's height).
-    pub fn head(&self) -> usize {
-        self.head
+        Ok(Self { rig, extremities })
     }
 }
 
@@ -66,10 +59,8 @@ impl Body for Humanoid {
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {
-        let n = out.len() - 3;
         let ends = self.extremities.iter().map(|&b| data.xpos()[b]);
-        egocentric_proprio(data, &self.rig, ends, &mut out[..n]);
-        suite::observe_com_velocity(data, self.root_body(), &quat_to_mat(&data.qpos()[3..7]), &mut out[n..]);
+        suite::observe_proprio(data, &self.rig, self.root_body(), &RootFrame::free_joint(data), ends, out);
     }
 
     fn compute_observed(&self, data: &mut Data) {

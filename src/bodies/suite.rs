@@ -8,7 +8,7 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::Rig;
+use super::{egocentric_groups, RootFrame, Rig};
 use crate::geometry::Vec3;
 use crate::sim::{self, Data, Scene};
 use crate::Error;
@@ -85,10 +85,13 @@ pub fn com_velocity(data: &Data, root: usize) -> Vec3 {
 pub const POSE_KP: f64 = 4.0;
 pub const POSE_KD: f64 = 0.3;
 
-/// Writes the last proprioception group: the centre of mass velocity in
-/// the root frame of rotation `r`.
-pub fn observe_com_velocity(data: &Data, root: usize, r: &[f64; 9], out: &mut [f64]) {
-    out.copy_from_slice(&crate::geometry::to_body_frame(r, &com_velocity(data, root)));
+/// The suite's bodies' proprioception: the shared egocentric groups of
+/// the root frame `frame` (see [`egocentric_groups`]), then the centre of
+/// mass velocity in that frame.
+pub fn observe_proprio(data: &Data, rig: &Rig, root: usize, frame: &RootFrame, end_effectors: impl Iterator<Item = Vec3>, out: &mut [f64]) {
+    let n = out.len() - 3;
+    egocentric_groups(data, rig, frame, end_effectors, &mut out[..n]);
+    out[n..].copy_from_slice(&crate::geometry::to_body_frame(&frame.rotation, &com_velocity(data, root)));
 }
 
 /// Joint angles uniform over each joint's range (reference poses only).

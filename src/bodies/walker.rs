@@ -7,7 +7,7 @@ use std::path::Path;
 use mujoco_rs::prelude::*;
 use rand_chacha::ChaCha8Rng;
 
-use super::{egocentric_groups, suite, Body, BodyKind, RootFrame, Rig};
+use super::{suite, Body, BodyKind, RootFrame, Rig};
 use crate::geometry::Vec3;
 use crate::sim::Data;
 use crate::Error;
@@ -72,10 +72,8 @@ impl Body for Walker {
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {
-        let n = out.len() - 3;
         let feet = self.feet.iter().map(|&b| data.xpos()[b]);
-        egocentric_groups(data, &self.rig, &self.root_frame(data), feet, &mut out[..n]);
-        suite::observe_com_velocity(data, self.root_body(), &data.xmat()[self.root_body()], &mut out[n..]);
+        suite::observe_proprio(data, &self.rig, self.root_body(), &self.root_frame(data), feet, out);
     }
 
     fn compute_observed(&self, data: &mut Data) {

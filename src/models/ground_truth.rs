@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::{Model, RootView};
+use super::{add_reward, Model, RootView};
 use crate::bodies::Body;
 use crate::env::observe;
 use crate::sim::{self, Data};
@@ -67,6 +67,54 @@ impl GroundTruth {
     }
 }
 
+/// What stepping one particle reads, shared by the parallel workers.
+#[derive(Clone, Copy)]
+struct Particles<'a> {
+    body: &'a dyn Body,
+    task: &'a dyn Task,
+    goal: &'a Goal,
+    terminate_on_fall: bool,
+}
+
+impl Particles<'_> {
+    /// The observation of the state in `data` (kinematics computed first).
+    fn observe(&self, data: &mut Data, o: &mut [f64]) {
+        data.kinematics();
+        self.body.compute_observed(data);
+        observe(self.body, self.task, self.goal, data, o);
+    }
+
+    /// One control step of the particle in `data` under `ctrl`, its new
+    /// observation into `o`, and its fallen flag set if it fell. Returns
+    /// the numerical warnings raised.
+    fn control_step(&self, data: &mut Data, ctrl: &[f64], o: &mut [f64], fallen: &mut f64) -> u64 {
+        let warnings = sim::control_step(data, ctrl, self.body.substeps());
+        self.observe(data, o);
+        if self.terminate_on_fall && self.body.has_fallen(data) {
+            *fallen = 1.0;
+        }
+        warnings
+    }
+}
+
+impl GroundTruth {
+    /// Normalised actions mapped onto actuator controls into `self.ctrl`, as the env maps them.
+    fn map_controls(&mut self, actions: &[f64]) {
+        let al = self.body.action_len();
+        self.ctrl.resize(actions.len(), 0.0);
+        for (a, c) in actions.chunks(al).zip(self.ctrl.chunks_mut(al)) {
+            self.body.action_to_ctrl(a, c);
+        }
+    }
+
+    /// What the workers share, the workers' own `MjData`s, and the
+    /// controls [`GroundTruth::map_controls`] wrote.
+    fn particles(&mut self) -> (Particles<'_>, &mut [Data], &[f64]) {
+        let shared = Particles { body: self.body.as_ref(), task: self.task.as_ref(), goal: &self.goal, terminate_on_fall: self.terminate_on_fall };
+        (shared, &mut self.workers, &self.ctrl)
+    }
+}
+
 impl Model for GroundTruth {
     fn root_state(&mut self, root: &RootView<'_>, out: &mut Vec<f64>) {
         let physics = root.physics.expect("the ground-truth model starts from the simulator's state");
@@ -95,17 +143,16 @@ impl Model for GroundTruth {
     fn observe(&mut self, states: &[f64], obs: &mut [f64]) {
         let (sl, ol) = (self.state_len, self.obs_len);
         let rows = self.chunk_rows(states.len() / sl);
-        let (body, task, goal, sim_len) = (self.body.as_ref(), self.task.as_ref(), &self.goal, self.sim_len);
+        let sim_len = self.sim_len;
+        let (particles, workers, _) = self.particles();
         states
             .par_chunks(rows * sl)
             .zip(obs.par_chunks_mut(rows * ol))
-            .zip(self.workers.par_iter_mut())
+            .zip(workers.par_iter_mut())
             .for_each(|((states, obs), data)| {
                 for (s, o) in states.chunks(sl).zip(obs.chunks_mut(ol)) {
                     sim::restore_state(data, &s[..sim_len]);
-                    data.kinematics();
-                    body.compute_observed(data);
-                    observe(body, task, goal, data, o);
+                    particles.observe(data, o);
                 }
             });
     }
@@ -113,31 +160,21 @@ impl Model for GroundTruth {
     fn step(&mut self, states: &mut [f64], actions: &[f64], next_obs: &mut [f64]) -> u64 {
         let (sl, ol, al) = (self.state_len, self.obs_len, self.body.action_len());
         let rows = self.chunk_rows(states.len() / sl);
-        // Normalised actions become actuator controls, as the env maps them.
-        self.ctrl.resize(actions.len(), 0.0);
-        for (a, c) in actions.chunks(al).zip(self.ctrl.chunks_mut(al)) {
-            self.body.action_to_ctrl(a, c);
-        }
-        let (body, task, goal, sim_len) = (self.body.as_ref(), self.task.as_ref(), &self.goal, self.sim_len);
-        let (substeps, terminate_on_fall) = (body.substeps(), self.terminate_on_fall);
+        self.map_controls(actions);
+        let sim_len = self.sim_len;
+        let (particles, workers, ctrl) = self.particles();
         states
             .par_chunks_mut(rows * sl)
-            .zip(self.ctrl.par_chunks(rows * al))
+            .zip(ctrl.par_chunks(rows * al))
             .zip(next_obs.par_chunks_mut(rows * ol))
-            .zip(self.workers.par_iter_mut())
+            .zip(workers.par_iter_mut())
             .map(|(((states, actions), obs), data)| {
                 let mut warnings = 0;
                 for ((s, a), o) in states.chunks_mut(sl).zip(actions.chunks(al)).zip(obs.chunks_mut(ol)) {
                     let (s, fallen) = s.split_at_mut(sim_len);
                     sim::restore_state(data, s);
-                    warnings += sim::control_step(data, a, substeps);
+                    warnings += particles.control_step(data, a, o, &mut fallen[0]);
                     sim::save_state(data, s);
-                    data.kinematics();
-                    body.compute_observed(data);
-                    observe(body, task, goal, data, o);
-                    if terminate_on_fall && body.has_fallen(data) {
-                        fallen[0] = 1.0;
-                    }
                 }
                 warnings
             })
@@ -152,18 +189,15 @@ impl Model for GroundTruth {
         let (sl, ol, al) = (self.state_len, self.obs_len, self.body.action_len());
         let (s, plan_len) = (returns.len(), horizon * al);
         let rows = self.chunk_rows(s);
-        self.ctrl.resize(plans.len(), 0.0);
-        for (a, c) in plans.chunks(al).zip(self.ctrl.chunks_mut(al)) {
-            self.body.action_to_ctrl(a, c);
-        }
-        let (body, task, goal, sim_len) = (self.body.as_ref(), self.task.as_ref(), &self.goal, self.sim_len);
-        let (substeps, terminate_on_fall) = (body.substeps(), self.terminate_on_fall);
+        self.map_controls(plans);
+        let sim_len = self.sim_len;
+        let (particles, workers, ctrl) = self.particles();
         states
             .par_chunks_mut(rows * sl)
             .zip(obs.par_chunks_mut(rows * ol))
-            .zip(plans.par_chunks(rows * plan_len).zip(self.ctrl.par_chunks(rows * plan_len)))
+            .zip(plans.par_chunks(rows * plan_len).zip(ctrl.par_chunks(rows * plan_len)))
             .zip(returns.par_chunks_mut(rows))
-            .zip(self.workers.par_iter_mut())
+            .zip(workers.par_iter_mut())
             .map(|((((states, obs), (plans, ctrls)), returns), data)| {
                 let (mut warnings, mut next) = (0, vec![0.0; ol]);
                 for (k, ret) in returns.iter_mut().enumerate() {
@@ -173,16 +207,9 @@ impl Model for GroundTruth {
                     for t in 0..horizon {
                         let terminal = fallen[0] != 0.0;
                         let at = k * plan_len + t * al;
-                        warnings += sim::control_step(data, &ctrls[at..at + al], substeps);
-                        data.kinematics();
-                        body.compute_observed(data);
-                        observe(body, task, goal, data, &mut next);
-                        if terminate_on_fall && body.has_fallen(data) {
-                            fallen[0] = 1.0;
-                        }
+                        warnings += particles.control_step(data, &ctrls[at..at + al], &mut next, &mut fallen[0]);
                         if !terminal {
-                            let r = reward.reward(o, &plans[at..at + al], &next);
-                            *ret += if r.is_finite() { r } else { f64::NEG_INFINITY };
+                            add_reward(ret, reward.reward(o, &plans[at..at + al], &next));
                         }
                         o.copy_from_slice(&next);
                     }

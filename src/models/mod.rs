@@ -81,11 +81,15 @@ pub trait Model: Send {
                 if terminal[k] {
                     continue;
                 }
-                let r = reward.reward(&obs[k * ol..(k + 1) * ol], &actions[k * al..(k + 1) * al], &next[k * ol..(k + 1) * ol]);
-                returns[k] += if r.is_finite() { r } else { f64::NEG_INFINITY };
+                add_reward(&mut returns[k], reward.reward(&obs[k * ol..(k + 1) * ol], &actions[k * al..(k + 1) * al], &next[k * ol..(k + 1) * ol]));
             }
             obs.copy_from_slice(&next);
         }
         warnings
     }
+}
+
+/// Adds a step's reward to a rollout's return; a non-finite reward makes it −∞.
+fn add_reward(ret: &mut f64, r: f64) {
+    *ret += if r.is_finite() { r } else { f64::NEG_INFINITY };
 }

@@ -3,8 +3,6 @@
 //! (some episodes or curve points stored: running now, or interrupted),
 //! failed (a failure note and not complete), left (nothing stored).
 
-use std::collections::BTreeMap;
-
 use crate::catalogue::{Entry, EntryKind};
 use crate::results::curves::complete;
 use crate::results::Store;
@@ -27,14 +25,14 @@ impl Progress {
 
 /// Where each job of `budget` stands, per (row or series, column), in the catalogue's order.
 pub fn progress(entry: &Entry, budget: &str, root: &std::path::Path) -> Result<Vec<((String, String), Progress)>, Error> {
-    let mut cells: BTreeMap<usize, ((String, String), Progress)> = BTreeMap::new();
-    let mut order: Vec<(String, String)> = vec![];
+    // Cells in the order the expansion first meets them.
+    let mut cells: Vec<((String, String), Progress)> = vec![];
     let mut add = |key: (String, String), state: fn(&mut Progress)| {
-        let pos = order.iter().position(|k| *k == key).unwrap_or_else(|| {
-            order.push(key.clone());
-            order.len() - 1
+        let at = cells.iter().position(|(k, _)| *k == key).unwrap_or_else(|| {
+            cells.push((key, Progress::default()));
+            cells.len() - 1
         });
-        state(&mut cells.entry(pos).or_insert_with(|| (key, Progress::default())).1);
+        state(&mut cells[at].1);
     };
     if entry.kind == EntryKind::Learning {
         let store = Store::new(root, entry.store_name());
@@ -67,7 +65,7 @@ pub fn progress(entry: &Entry, budget: &str, root: &std::path::Path) -> Result<V
             }
         }
     }
-    Ok(cells.into_values().collect())
+    Ok(cells)
 }
 
 /// The progress as a Markdown table, with a total line.
