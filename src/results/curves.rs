@@ -88,21 +88,16 @@ impl Store {
 
     /// Records why a training job failed (`status` counts it; a rerun retries it).
     pub fn save_training_failure(&self, job: &TrainSpec, error: &str) -> Result<(), Error> {
-        let path = self.failure_path(&job.id());
-        let dir = path.parent().expect("has a folder");
-        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-        let text = format!("series: {}\ncolumn: {}\nseed: {}\nerror: {error}\n", job.series, job.column, job.seed);
-        std::fs::write(&path, text).map_err(|e| io_err(&path, e))
+        self.save_failure_note(&job.id(), &format!("series: {}\ncolumn: {}\nseed: {}\n", job.series, job.column, job.seed), error)
     }
 
     /// The recorded error of a failed training job, if any.
     pub fn training_failure(&self, job: &TrainSpec) -> Option<String> {
-        let text = std::fs::read_to_string(self.failure_path(&job.id())).ok()?;
-        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
+        self.failure_note(&job.id())
     }
 
     pub fn clear_training_failure(&self, job: &TrainSpec) {
-        let _ = std::fs::remove_file(self.failure_path(&job.id()));
+        self.clear_failure_note(&job.id())
     }
 
     /// The stored curve of a job, up to the job's length; empty when none.

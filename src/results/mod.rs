@@ -45,23 +45,37 @@ impl Store {
         self.dir.join("failures").join(format!("{id}.txt"))
     }
 
-    /// Records why a job failed; the table marks its cell and a rerun retries it.
-    pub fn save_failure(&self, job: &JobSpec, error: &str) -> Result<(), Error> {
-        let path = self.failure_path(&job.id());
+    /// Writes job `id`'s failure note: `header` lines, then the error.
+    fn save_failure_note(&self, id: &str, header: &str, error: &str) -> Result<(), Error> {
+        let path = self.failure_path(id);
         let dir = path.parent().expect("has a folder");
         std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-        let text = format!("row: {}\ncolumn: {}\nparams: {}\nerror: {error}\n", job.row, job.column, serde_json::to_string(&job.params).unwrap());
-        std::fs::write(&path, text).map_err(|e| io_err(&path, e))
+        std::fs::write(&path, format!("{header}error: {error}\n")).map_err(|e| io_err(&path, e))
+    }
+
+    /// The error in job `id`'s failure note, if it has one.
+    fn failure_note(&self, id: &str) -> Option<String> {
+        let text = std::fs::read_to_string(self.failure_path(id)).ok()?;
+        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
+    }
+
+    fn clear_failure_note(&self, id: &str) {
+        let _ = std::fs::remove_file(self.failure_path(id));
+    }
+
+    /// Records why a job failed; the table marks its cell and a rerun retries it.
+    pub fn save_failure(&self, job: &JobSpec, error: &str) -> Result<(), Error> {
+        let header = format!("row: {}\ncolumn: {}\nparams: {}\n", job.row, job.column, serde_json::to_string(&job.params).unwrap());
+        self.save_failure_note(&job.id(), &header, error)
     }
 
     pub fn clear_failure(&self, job: &JobSpec) {
-        let _ = std::fs::remove_file(self.failure_path(&job.id()));
+        self.clear_failure_note(&job.id())
     }
 
     /// The recorded error of a failed job, if any.
     pub fn failure(&self, job: &JobSpec) -> Option<String> {
-        let text = std::fs::read_to_string(self.failure_path(&job.id())).ok()?;
-        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
+        self.failure_note(&job.id())
     }
 
     /// The recorded failures of `jobs`.
