@@ -153,7 +153,12 @@ done
 scancel "$victim"
 for _ in $(seq 60); do squeue -h -j "$victim" -o %T 2>/dev/null | grep -q . || break; sleep 0.5; done
 say "cancelled $victim mid-run; requeueing it"
-if ! scontrol requeue "$victim" 2>/dev/null; then
+if scontrol requeue "$victim" 2>/dev/null; then
+  # slurmctld holds a requeued job back for a while (Reason=BeginTime, about
+  # two minutes) before it may start again; as the cluster's administrator
+  # the test lets it start now, which changes nothing of what it checks.
+  scontrol update JobId="$victim" StartTime=now 2>/dev/null || say "could not move the requeued task's start time; waiting for slurmctld's delay"
+else
   say "scontrol requeue refused a cancelled task; resubmitting shard 2 (the README's way to resubmit a failure)"
   sbatch --parsable --array=2 "$WORK/requeue/$ENTRY/slurm/small/array.sbatch" > "$WORK/resubmitted"
 fi

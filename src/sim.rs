@@ -46,7 +46,8 @@ pub fn compile(xml: &str, origin: &str) -> Result<Scene, crate::Error> {
         .map_err(|e| crate::Error::Scene(format!("{origin}: {e}")))
 }
 
-/// Total count of numerical warnings (bad qacc, qpos, qvel) raised so far on `data`.
+/// Count of numerical warnings (bad qacc, qpos, qvel) on `data` since
+/// they were last cleared (each control step clears them).
 pub fn numerical_warnings(data: &Data) -> u64 {
     let warnings = &data.ffi().warning;
     NUMERICAL_WARNINGS
@@ -71,13 +72,64 @@ pub fn restore_state(data: &mut Data, state: &[f64]) {
         .expect("a state saved from the same scene has the right length");
 }
 
+/// Zeroes the counts [`numerical_warnings`] reads. A count is not a
+/// running total to take differences of: when MuJoCo resets diverged data
+/// it clears every count and sets its own warning's to 1, so a difference
+/// would depend on what the same `MjData` stepped before (and underflow).
+fn clear_numerical_warnings(data: &mut Data) {
+    // SAFETY: plain counters in the data this function borrows mutably.
+    let warnings = unsafe { &mut data.ffi_mut().warning };
+    for w in NUMERICAL_WARNINGS {
+        warnings[w as usize].number = 0;
+    }
+}
+
 /// Applies `ctrl` and advances `substeps` physics steps (one control step).
 /// Returns the number of numerical warnings MuJoCo raised meanwhile.
 pub fn control_step(data: &mut Data, ctrl: &[f64], substeps: usize) -> u64 {
-    let before = numerical_warnings(data);
+    clear_numerical_warnings(data);
     data.ctrl_mut().copy_from_slice(ctrl);
     for _ in 0..substeps {
         data.step();
     }
-    numerical_warnings(data) - before
+    numerical_warnings(data)
+}
+
+/// Whether `scene`'s integrator lets [`control_step_staged`] split its
+/// first step (Euler and the implicit ones do; RK4 does not, its `mj_step`
+/// is no `mj_step1` + `mj_step2`).
+pub fn can_stage(scene: &Scene) -> bool {
+    scene.opt().integrator != mujoco_rs::mujoco_c::mjtIntegrator::mjINT_RK4 as i32
+}
+
+/// Whether `mj_step1`'s checks would find the position or velocity bad
+/// (`mju_isBad`: NaN or beyond `mjMAXVAL`) and reset the data: a state to
+/// observe as it is, not stage.
+pub fn state_is_bad(data: &Data) -> bool {
+    let bad = |x: &f64| x.is_nan() || x.abs() > mujoco_rs::mujoco_c::mjMAXVAL;
+    data.qpos().iter().any(bad) || data.qvel().iter().any(bad)
+}
+
+/// The first half of `mj_step` (`mj_step1`: its position and velocity
+/// stages, kinematics among them) at `data`'s current state. What observing
+/// the state needs, and what [`control_step_staged`] then does not redo.
+pub fn stage_step(data: &mut Data) {
+    data.step1();
+}
+
+/// [`control_step`] from a state whose first half step [`stage_step`] has
+/// already computed: the first physics step finishes it (`mj_step2`), the
+/// rest are whole `mj_step`s. `mj_step` is `mj_step1` then `mj_step2` (for
+/// the Euler and implicit integrators every scene here uses), and nothing in
+/// `mj_step1` reads the controls, so this steps bit for bit as
+/// [`control_step`] does.
+pub fn control_step_staged(data: &mut Data, ctrl: &[f64], substeps: usize) -> u64 {
+    // `mj_step1` raised nothing: it ran only on a state that is not bad.
+    clear_numerical_warnings(data);
+    data.ctrl_mut().copy_from_slice(ctrl);
+    data.step2();
+    for _ in 1..substeps {
+        data.step();
+    }
+    numerical_warnings(data)
 }

@@ -146,17 +146,38 @@ impl Model for Stepwise {
 }
 
 /// The ground truth's whole-horizon rollout (each particle stepped through
-/// the horizon on one thread) gives bit for bit the returns, states and
-/// observations of stepping every particle one step at a time, with fall
-/// termination on (the OP3 falls) and off.
+/// the horizon on one thread, each step's first half computed with the
+/// previous observation) gives bit for bit the returns, states,
+/// observations and warnings of stepping every particle one step at a
+/// time: with fall termination on (the OP3 falls) and off, on a suite body
+/// (its observation computes more physics), and from a state so fast that
+/// it diverges within the horizon (MuJoCo resets it mid-rollout).
 #[test]
 fn whole_horizon_rollout_equals_stepping_one_step_at_a_time() {
     use mbrl_amortize::bodies::BodyKind;
-    for (kind, fall) in [(BodyKind::Ant, false), (BodyKind::Op3, true)] {
+    for (kind, task, fall, diverge) in [
+        (BodyKind::Ant, TaskKind::WalkForward, false, false),
+        (BodyKind::Op3, TaskKind::WalkForward, true, false),
+        (BodyKind::Walker, TaskKind::Walk, false, false),
+        (BodyKind::Ant, TaskKind::WalkForward, false, true),
+    ] {
         let body = kind.load().unwrap();
-        let task = TaskKind::WalkForward.make(body.as_ref()).unwrap();
+        let task = task.make(body.as_ref()).unwrap();
         let mut e = Env::new(body.clone(), task.clone());
         e.reset(2);
+        if diverge {
+            // High above the floor, flying along x at 9e9 m/s from just
+            // short of MuJoCo's bad-value bound (1e10), which its position
+            // crosses at the end of the second control step (8 substeps of
+            // 4.5e7 m): MuJoCo resets it when the third begins.
+            let mut state = vec![0.0; e.state_len()];
+            e.save_state(&mut state);
+            let (nq, dx) = (body.scene().ffi().nq as usize, 9e9 * body.scene().opt().timestep);
+            state[1] = 1e10 - 8.0 * dx + 1e6;
+            state[3] = 100.0;
+            state[1 + nq] = 9e9;
+            e.restore_state(&state);
+        }
         let (s, h, al) = (37, 12, body.action_len());
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let plans: Vec<f64> = (0..s * h * al).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -178,8 +199,10 @@ fn whole_horizon_rollout_equals_stepping_one_step_at_a_time() {
         assert_eq!(bits(&a.0), bits(&b.0), "{kind:?}: returns");
         assert_eq!(bits(&a.1), bits(&b.1), "{kind:?}: states");
         assert_eq!(bits(&a.2), bits(&b.2), "{kind:?}: observations");
-        assert_eq!(a.3, b.3);
+        assert_eq!(a.3, b.3, "{kind:?}: warnings");
         assert!(a.0.iter().any(|r| *r != 0.0));
+        let want = if diverge { s as u64 } else { 0 };
+        assert_eq!(a.3, want, "{kind:?}: every particle of the diverging start is reset once, and no other warns");
         if fall {
             assert!(a.1.chunks(whole.state_len()).any(|st| whole.terminal(st)), "some OP3 particle fell: the terminal path ran");
         }

@@ -3,6 +3,8 @@
 //! agreeing with the suite's reward read off the physics, and the ground
 //! truth model agreeing with the environment.
 
+mod common;
+
 use mbrl_amortize::bodies::BodyKind;
 use mbrl_amortize::env::Env;
 use mbrl_amortize::models::{GroundTruth, Model, RootView};
@@ -136,5 +138,36 @@ fn ground_truth_model_matches_the_environment() {
     e.step(&action);
     for (a, b) in next.iter().zip(e.obs()) {
         assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+}
+
+/// Fig. 20's `small` planning jobs (walker and humanoid walking,
+/// MPC+MPO+BC with value bootstrapping through a model learned alongside),
+/// cut to their first two episodes with the learner starting after one: each
+/// trains its model and plans through it on the suite's bodies. CI runs
+/// this in place of the whole figure (README, "CI").
+#[test]
+fn fig20s_planning_jobs_learn_a_model_and_plan_through_it() {
+    let path = std::path::Path::new("experiments/fig20.yaml");
+    let entry = mbrl_amortize::catalogue::Entry::load(path).unwrap();
+    let jobs: Vec<_> = entry.expand_training("small").unwrap().into_iter().filter(|j| j.p_plan > 0.0 && j.seed == 0).collect();
+    let columns: Vec<_> = jobs.iter().map(|j| j.body).collect();
+    assert_eq!(columns, [BodyKind::Walker, BodyKind::Humanoid], "one planning job per column at seed 0");
+    let dir = common::tempdir().unwrap();
+    for mut job in jobs {
+        assert!(job.planning.as_ref().is_some_and(|p| p.value_bootstrap), "Fig. 20 bootstraps with the critic");
+        job.length.env_steps = 500;
+        job.length.eval_every = 250;
+        job.length.checkpoint_every = 500;
+        job.learner.min_replay_steps = 250;
+        let store = mbrl_amortize::results::Store::new(dir.path(), &job.entry);
+        let run = mbrl_amortize::runner::train::train(&job, &store, None).unwrap();
+        assert!(run.complete, "{:?}", job.body);
+        let last = run.curve.last().unwrap();
+        assert_eq!(last.env_steps, 500);
+        let planned = last.planned_fraction.unwrap_or(0.0);
+        assert!(planned > 0.1, "{:?}: the actor plans once the model exists: {planned}", job.body);
+        assert!(last.model_loss.is_some_and(f64::is_finite), "{:?}: the model trains", job.body);
+        assert!(last.critic_loss.is_some_and(f64::is_finite) && last.proposal_return.is_finite(), "{:?}", job.body);
     }
 }

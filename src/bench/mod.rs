@@ -84,96 +84,100 @@ fn raw_rate(body: &dyn Body, threads: usize, horizon: usize, seconds: f64) -> f6
     results.iter().map(|r| r.0).sum::<u64>() as f64 / wall
 }
 
-/// Repetitions of every measurement; the best is kept, since on a shared
-/// machine interference only ever slows a run down.
-pub const REPEATS: usize = 3;
+/// Rounds of every measurement. A round measures raw stepping,
+/// `mujoco.rollout` and both planners back to back, so a slow spell of a
+/// shared machine slows one round's numbers together; each ratio is taken
+/// within a round, and the median round's is reported (rates too are the
+/// median round's).
+pub const ROUNDS: usize = 5;
 
-fn best_of(mut measure: impl FnMut() -> (f64, f64)) -> (f64, f64) {
-    (0..REPEATS).map(|_| measure()).fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) }
 }
 
-/// Plans `plans` actions from a reset state; returns (physics steps/s, actions/s).
-fn planner_rate(body: Arc<dyn Body>, planner: &mut dyn Planner, model_steps_per_plan: usize, plans: usize) -> (f64, f64) {
-    let task = TaskKind::WalkForward.make(body.as_ref()).expect("walking exists for every body");
-    let mut env = Env::new(body.clone(), task.clone());
-    env.reset(0);
-    let mut model = GroundTruth::for_current_pool(body.clone(), task.clone());
-    let proposal = Gaussian::new(1.0, &body.action_range());
-    let reward = task.planner_reward();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let (mut root, mut physics) = (vec![], vec![]);
-    let obs = env.obs().to_vec();
-    // One plan to warm up buffers and caches.
-    let mut plan = |model: &mut GroundTruth, root: &mut Vec<f64>, rng: &mut ChaCha8Rng| {
-        model.root_state(&RootView::of_env(&env, &mut physics), root);
-        let parts = PlanningParts { model, proposal: &proposal, reward: reward.as_ref(), value: None };
-        planner.plan(parts, root, &obs, rng);
-    };
-    plan(&mut model, &mut root, &mut rng);
-    best_of(|| {
+/// A planner measured round after round: its own model and env (made
+/// once, the model's `MjData` for the pool it runs in), warmed up by one
+/// plan before the first round.
+struct PlannerCase<'a> {
+    what: &'static str,
+    planner: &'a mut dyn Planner,
+    /// Model steps per plan.
+    steps: usize,
+    env: Env,
+    model: GroundTruth,
+    warm: bool,
+}
+
+impl<'a> PlannerCase<'a> {
+    /// The case on walking from a reset state; call inside the pool it will run in.
+    fn new(body: &Arc<dyn Body>, what: &'static str, planner: &'a mut dyn Planner, steps: usize) -> Self {
+        let task = TaskKind::WalkForward.make(body.as_ref()).expect("walking exists for every body");
+        let mut env = Env::new(body.clone(), task.clone());
+        env.reset(0);
+        let model = GroundTruth::for_current_pool(body.clone(), task);
+        Self { what, planner, steps, env, model, warm: false }
+    }
+
+    /// Plans `plans` actions from the reset state; returns (physics steps/s, actions/s).
+    fn rate(&mut self, plans: usize) -> (f64, f64) {
+        let body = self.env.body().clone();
+        let proposal = Gaussian::new(1.0, &body.action_range());
+        let reward = self.env.task().planner_reward();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let (mut root, mut physics) = (vec![], vec![]);
+        let obs = self.env.obs().to_vec();
+        let (env, model, planner) = (&self.env, &mut self.model, &mut *self.planner);
+        let mut plan = |rng: &mut ChaCha8Rng| {
+            model.root_state(&RootView::of_env(env, &mut physics), &mut root);
+            let parts = PlanningParts { model: &mut *model, proposal: &proposal, reward: reward.as_ref(), value: None };
+            planner.plan(parts, &root, &obs, rng);
+        };
+        if !self.warm {
+            plan(&mut rng);
+            self.warm = true;
+        }
         let start = Instant::now();
         for _ in 0..plans {
-            plan(&mut model, &mut root, &mut rng);
+            plan(&mut rng);
         }
         let wall = start.elapsed().as_secs_f64();
-        ((plans * model_steps_per_plan * body.substeps()) as f64 / wall, plans as f64 / wall)
-    })
+        ((plans * self.steps * body.substeps()) as f64 / wall, plans as f64 / wall)
+    }
+}
+
+/// One row per measurement, from its rounds: the median rate, and the
+/// median within-round ratios to raw stepping and to `mujoco.rollout`.
+fn row(body: &str, what: &str, threads: usize, samples: usize, horizon: usize, rates: &[f64], actions: &[f64], raw: &[f64], reference: Option<&[f64]>) -> BenchRow {
+    let ratios = |to: &[f64]| median(rates.iter().zip(to).map(|(r, t)| r / t).collect());
+    BenchRow {
+        body: body.into(),
+        what: what.into(),
+        threads,
+        samples,
+        horizon,
+        physics_steps_per_s: median(rates.to_vec()),
+        ratio_to_raw: ratios(raw),
+        actions_per_s: if actions.is_empty() { 0.0 } else { median(actions.to_vec()) },
+        ratio_to_rollout: reference.map_or(f64::NAN, ratios),
+    }
 }
 
 /// Runs the whole benchmark; `quick` shortens every measurement (for a
 /// smoke test); with `rollout`, `mujoco.rollout` is measured beside the planners.
 pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<BodyKind>) -> Result<Vec<BenchRow>, Error> {
     let mut rows = vec![];
-    let raw_seconds = if quick { 0.05 } else { 0.6 };
+    let (raw_seconds, rounds) = if quick { (0.05, 1) } else { (0.6, ROUNDS) };
     let sizes: &[(usize, usize)] = if quick { &[(16, 4)] } else { &[(250, 10), (2000, 30)] };
     for kind in [BodyKind::Ant, BodyKind::Op3].into_iter().filter(|k| only.is_none_or(|o| o == *k)) {
         let (name, body) = (kind.name(), kind.load()?);
         for threads in [1, 2] {
-            let free = best_of(|| (raw_rate(body.as_ref(), threads, 0, raw_seconds), 0.0)).0;
-            rows.push(BenchRow {
-                body: name.into(),
-                what: "mj_step (free run)".into(),
-                threads,
-                samples: 0,
-                horizon: 0,
-                physics_steps_per_s: free,
-                ratio_to_raw: 1.0,
-                actions_per_s: 0.0,
-                ratio_to_rollout: f64::NAN,
-            });
+            let free: Vec<f64> = (0..rounds).map(|_| raw_rate(body.as_ref(), threads, 0, raw_seconds)).collect();
+            rows.push(row(name, "mj_step (free run)", threads, 0, 0, &free, &[], &free, None));
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             for &(samples, horizon) in sizes {
-                // The baseline: the same physics without the planner around it.
-                let raw = best_of(|| (raw_rate(body.as_ref(), threads, horizon, raw_seconds), 0.0)).0;
-                rows.push(BenchRow {
-                    body: name.into(),
-                    what: "mj_step (planner states)".into(),
-                    threads,
-                    samples: 0,
-                    horizon,
-                    physics_steps_per_s: raw,
-                    ratio_to_raw: 1.0,
-                    actions_per_s: 0.0,
-                    ratio_to_rollout: f64::NAN,
-                });
-                let reference = match rollout {
-                    Some(r) => Some(r.rate(body.as_ref(), samples, horizon, threads, raw_seconds)?),
-                    None => None,
-                };
-                if let Some(rate) = reference {
-                    rows.push(BenchRow {
-                        body: name.into(),
-                        what: "mujoco.rollout".into(),
-                        threads,
-                        samples,
-                        horizon,
-                        physics_steps_per_s: rate,
-                        ratio_to_raw: rate / raw,
-                        actions_per_s: 0.0,
-                        ratio_to_rollout: 1.0,
-                    });
-                }
-                let plans = if quick { 1 } else if samples * horizon > 10_000 { 1 } else { 10 };
+                let plans = if quick { 1 } else if samples * horizon > 10_000 { 1 } else { 3 };
                 let iterations = 2;
                 let mut smc = Smc::new(SmcConfig { horizon, samples, temperature: 0.1 });
                 let mut cem = Cem::new(CemConfig {
@@ -185,23 +189,35 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
                     action_range: body.action_range(),
                     warm_start: false,
                 });
-                let cases: [(&str, &mut dyn Planner, usize); 2] = [
-                    ("smc", &mut smc, samples * horizon),
-                    ("cem", &mut cem, samples * horizon * iterations + horizon - 1),
-                ];
-                for (what, planner, steps) in cases {
-                    let (physics, actions) = pool.install(|| planner_rate(body.clone(), planner, steps, plans));
-                    rows.push(BenchRow {
-                        body: name.into(),
-                        what: what.into(),
-                        threads,
-                        samples,
-                        horizon,
-                        physics_steps_per_s: physics,
-                        ratio_to_raw: physics / raw,
-                        actions_per_s: actions,
-                        ratio_to_rollout: reference.map_or(f64::NAN, |r| physics / r),
-                    });
+                let mut cases = pool.install(|| {
+                    [
+                        PlannerCase::new(&body, "smc", &mut smc, samples * horizon),
+                        PlannerCase::new(&body, "cem", &mut cem, samples * horizon * iterations + horizon - 1),
+                    ]
+                });
+                let (mut raw, mut reference) = (vec![], vec![]);
+                let mut measured: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); cases.len()];
+                for _ in 0..rounds {
+                    // The baseline: the same physics without the planner around it.
+                    raw.push(raw_rate(body.as_ref(), threads, horizon, raw_seconds));
+                    if let Some(r) = rollout {
+                        reference.push(r.rate(body.as_ref(), samples, horizon, threads, raw_seconds)?);
+                    }
+                    for (case, (physics, actions)) in cases.iter_mut().zip(measured.iter_mut()) {
+                        let (p, a) = pool.install(|| case.rate(plans));
+                        physics.push(p);
+                        actions.push(a);
+                    }
+                }
+                let reference = rollout.map(|_| reference.as_slice());
+                rows.push(row(name, "mj_step (planner states)", threads, 0, horizon, &raw, &[], &raw, None));
+                if let Some(reference) = reference {
+                    let mut r = row(name, "mujoco.rollout", threads, samples, horizon, reference, &[], &raw, None);
+                    r.ratio_to_rollout = 1.0;
+                    rows.push(r);
+                }
+                for (case, (physics, actions)) in cases.iter().zip(&measured) {
+                    rows.push(row(name, case.what, threads, samples, horizon, physics, actions, &raw, reference));
                 }
             }
         }

@@ -33,7 +33,8 @@ fn write_f64(path: &Path, values: &[f64]) -> Result<(), Error> {
 
 impl RolloutBench {
     /// `mujoco.rollout`'s physics steps per second for `body`, S sequences
-    /// of H control steps, on `threads` threads.
+    /// of H control steps, on `threads` threads: one measurement of
+    /// `seconds` after a warm-up (the bench's rounds repeat it).
     pub fn rate(&self, body: &dyn Body, samples: usize, horizon: usize, threads: usize, seconds: f64) -> Result<f64, Error> {
         std::fs::create_dir_all(&self.dir).map_err(|e| Error::Results(format!("{}: {e}", self.dir.display())))?;
         let (mjb, state, control) = (self.dir.join(format!("{}.mjb", body.name())), self.dir.join("state.f64"), self.dir.join("control.f64"));
@@ -60,7 +61,7 @@ impl RolloutBench {
         let out = Command::new(&self.python)
             .arg(&self.script)
             .args([&mjb, &state, &control].map(|p| p.as_os_str().to_owned()))
-            .args([samples.to_string(), nstep.to_string(), threads.to_string(), seconds.to_string()])
+            .args([samples.to_string(), nstep.to_string(), threads.to_string(), seconds.to_string(), "1".into()])
             .output()
             .map_err(|e| Error::Job(format!("{}: {e} (make bench creates it)", self.python.display())))?;
         if !out.status.success() {

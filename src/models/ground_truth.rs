@@ -87,9 +87,24 @@ impl Particles<'_> {
     /// One control step of the particle in `data` under `ctrl`, its new
     /// observation into `o`, and its fallen flag set if it fell. Returns
     /// the numerical warnings raised.
-    fn control_step(&self, data: &mut Data, ctrl: &[f64], o: &mut [f64], fallen: &mut f64) -> u64 {
-        let warnings = sim::control_step(data, ctrl, self.body.substeps());
-        self.observe(data, o);
+    ///
+    /// In a rollout, a step followed by another (`stage_next`) computes
+    /// the new state's first half step (`mj_step1`, kinematics included)
+    /// for the observation and keeps it for the next step, which then does
+    /// not redo it; `staged` says whether the state in `data` has its half
+    /// step computed. Bit for bit as unstaged steps. A state `mj_step1`
+    /// would reset as diverged is observed as it is and left unstaged.
+    fn control_step(&self, data: &mut Data, ctrl: &[f64], o: &mut [f64], fallen: &mut f64, staged: &mut bool, stage_next: bool) -> u64 {
+        let substeps = self.body.substeps();
+        let warnings = if *staged { sim::control_step_staged(data, ctrl, substeps) } else { sim::control_step(data, ctrl, substeps) };
+        *staged = stage_next && !sim::state_is_bad(data);
+        if *staged {
+            sim::stage_step(data);
+        } else {
+            data.kinematics();
+        }
+        self.body.compute_observed(data);
+        observe(self.body, self.task, self.goal, data, o);
         if self.terminate_on_fall && self.body.has_fallen(data) {
             *fallen = 1.0;
         }
@@ -173,7 +188,7 @@ impl Model for GroundTruth {
                 for ((s, a), o) in states.chunks_mut(sl).zip(actions.chunks(al)).zip(obs.chunks_mut(ol)) {
                     let (s, fallen) = s.split_at_mut(sim_len);
                     sim::restore_state(data, s);
-                    warnings += particles.control_step(data, a, o, &mut fallen[0]);
+                    warnings += particles.control_step(data, a, o, &mut fallen[0], &mut false, false);
                     sim::save_state(data, s);
                 }
                 warnings
@@ -184,13 +199,16 @@ impl Model for GroundTruth {
     /// Each chunk of particles rolls through the whole horizon on one
     /// thread, each particle restored once and stepped `horizon` times
     /// (bit for bit as restoring it before every step: the integration
-    /// state determines the step), with no barrier between steps.
+    /// state determines the step), with no barrier between steps. Between
+    /// steps, the half step the observation needs is the next step's first
+    /// (`mj_step1`), not kinematics computed again: the same physics as
+    /// raw stepping, plus kinematics once per rollout.
     fn rollout(&mut self, states: &mut [f64], obs: &mut [f64], plans: &[f64], horizon: usize, reward: &dyn Reward, returns: &mut [f64]) -> u64 {
         let (sl, ol, al) = (self.state_len, self.obs_len, self.body.action_len());
         let (s, plan_len) = (returns.len(), horizon * al);
         let rows = self.chunk_rows(s);
         self.map_controls(plans);
-        let sim_len = self.sim_len;
+        let (sim_len, can_stage) = (self.sim_len, sim::can_stage(self.body.scene()));
         let (particles, workers, ctrl) = self.particles();
         states
             .par_chunks_mut(rows * sl)
@@ -204,10 +222,12 @@ impl Model for GroundTruth {
                     let (s, fallen) = states[k * sl..(k + 1) * sl].split_at_mut(sim_len);
                     let o = &mut obs[k * ol..(k + 1) * ol];
                     sim::restore_state(data, s);
+                    let mut staged = false;
                     for t in 0..horizon {
                         let terminal = fallen[0] != 0.0;
                         let at = k * plan_len + t * al;
-                        warnings += particles.control_step(data, &ctrls[at..at + al], &mut next, &mut fallen[0]);
+                        let stage_next = can_stage && t + 1 < horizon;
+                        warnings += particles.control_step(data, &ctrls[at..at + al], &mut next, &mut fallen[0], &mut staged, stage_next);
                         if !terminal {
                             add_reward(ret, reward.reward(o, &plans[at..at + al], &next));
                         }
