@@ -87,9 +87,20 @@ fn clear_numerical_warnings(data: &mut Data) {
 /// Applies `ctrl` and advances `substeps` physics steps (one control step).
 /// Returns the number of numerical warnings MuJoCo raised meanwhile.
 pub fn control_step(data: &mut Data, ctrl: &[f64], substeps: usize) -> u64 {
+    advance(data, ctrl, substeps, false)
+}
+
+/// `substeps` physics steps under `ctrl`, the first finishing a half step
+/// [`stage_step`] computed when `first_half_done`; returns the warnings raised.
+fn advance(data: &mut Data, ctrl: &[f64], substeps: usize, first_half_done: bool) -> u64 {
     clear_numerical_warnings(data);
     data.ctrl_mut().copy_from_slice(ctrl);
-    for _ in 0..substeps {
+    if first_half_done {
+        data.step2();
+    } else {
+        data.step();
+    }
+    for _ in 1..substeps {
         data.step();
     }
     numerical_warnings(data)
@@ -125,11 +136,5 @@ pub fn stage_step(data: &mut Data) {
 /// [`control_step`] does.
 pub fn control_step_staged(data: &mut Data, ctrl: &[f64], substeps: usize) -> u64 {
     // `mj_step1` raised nothing: it ran only on a state that is not bad.
-    clear_numerical_warnings(data);
-    data.ctrl_mut().copy_from_slice(ctrl);
-    data.step2();
-    for _ in 1..substeps {
-        data.step();
-    }
-    numerical_warnings(data)
+    advance(data, ctrl, substeps, true)
 }

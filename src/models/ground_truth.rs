@@ -80,6 +80,11 @@ impl Particles<'_> {
     /// The observation of the state in `data` (kinematics computed first).
     fn observe(&self, data: &mut Data, o: &mut [f64]) {
         data.kinematics();
+        self.observe_computed(data, o);
+    }
+
+    /// The observation of the state in `data`, its kinematics already computed.
+    fn observe_computed(&self, data: &mut Data, o: &mut [f64]) {
         self.body.compute_observed(data);
         observe(self.body, self.task, self.goal, data, o);
     }
@@ -100,11 +105,10 @@ impl Particles<'_> {
         *staged = stage_next && !sim::state_is_bad(data);
         if *staged {
             sim::stage_step(data);
+            self.observe_computed(data, o);
         } else {
-            data.kinematics();
+            self.observe(data, o);
         }
-        self.body.compute_observed(data);
-        observe(self.body, self.task, self.goal, data, o);
         if self.terminate_on_fall && self.body.has_fallen(data) {
             *fallen = 1.0;
         }
