@@ -44,6 +44,9 @@ fn tasks_are_refused_on_bodies_that_lack_them() {
         let err = task.make(body.as_ref()).err().unwrap_or_else(|| panic!("{task:?} on {} should be refused", body.name()));
         assert!(err.to_string().contains(task.name()), "{err}");
     }
+    // A task left out on purpose says why, beside what the body has.
+    let err = TaskKind::Stand.make(humanoid.as_ref()).err().unwrap().to_string();
+    assert!(err.contains("it has: walk, run") && err.contains("egocentric"), "{err}");
     assert!(TaskKind::Stand.make(walker.as_ref()).is_ok());
     assert!(TaskKind::Run.make(humanoid.as_ref()).is_ok());
 }

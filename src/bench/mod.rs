@@ -13,7 +13,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::bodies::{Body, BodyKind};
-use crate::env::Env;
+use crate::env::{observe, Env};
 use crate::models::{GroundTruth, Model, RootView};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
 use crate::proposals::{Gaussian, Proposal};
@@ -41,36 +41,69 @@ pub struct BenchRow {
     /// Planners: `physics_steps_per_s` over `mujoco.rollout`'s rate at the
     /// same S, H and thread count, when that was measured (else NaN).
     pub ratio_to_rollout: f64,
+    /// Planners: `physics_steps_per_s` over raw stepping that also
+    /// restores, observes and saves the state every control step
+    /// (`Stepping::Observed`, SMC's bound), when measured (else NaN).
+    pub ratio_to_observed: f64,
 }
 
-/// Raw stepping on `threads` threads, each with its own `MjData`, over the
-/// states a planner visits: from the reset state, `horizon` control steps of
-/// Gaussian (σ = 1, clipped) controls, then back to the reset state. With
-/// `horizon` = 0 the body runs freely instead (reset every 200 steps).
-fn raw_rate(body: &dyn Body, threads: usize, horizon: usize, seconds: f64) -> f64 {
+/// What a raw-stepping baseline does between planner-visited states.
+#[derive(Clone, Copy, PartialEq)]
+enum Stepping {
+    /// The body runs freely (reset every 200 control steps).
+    FreeRun,
+    /// `horizon` control steps of Gaussian (σ = 1, clipped) controls from
+    /// the reset state, then back to it.
+    PlannerStates { horizon: usize },
+    /// The same states, and every control step does what SMC does for each
+    /// particle on each step besides the physics: the state restored, the
+    /// new state observed (kinematics first) and saved. SMC's own bound:
+    /// this without its barrier per step and its resampling.
+    Observed { horizon: usize },
+}
+
+/// Raw stepping on `threads` threads, each with its own `MjData`; physics steps per second.
+fn raw_rate(body: &dyn Body, threads: usize, stepping: Stepping, seconds: f64) -> f64 {
+    let task = TaskKind::WalkForward.make(body).expect("walking exists for every body");
     let results: Vec<(u64, f64)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
+                let task = task.clone();
                 scope.spawn(move || {
                     let mut data = Data::new(body.scene().clone());
                     let mut rng = ChaCha8Rng::seed_from_u64(t as u64);
                     body.reset(&mut data, &mut ChaCha8Rng::seed_from_u64(0));
-                    let mut root = vec![0.0; sim::state_len(body.scene())];
+                    let goal = task.new_goal(body, &data, 0, &mut ChaCha8Rng::seed_from_u64(0));
+                    let (mut root, mut state) = (vec![0.0; sim::state_len(body.scene())], vec![0.0; sim::state_len(body.scene())]);
                     sim::save_state(&data, &mut root);
                     let proposal = Gaussian::new(1.0, &body.action_range());
                     let (mut action, mut ctrl) = (vec![0.0; body.action_len()], vec![0.0; body.action_len()]);
+                    let mut obs = vec![0.0; body.proprio_layout().len() + task.layout().len()];
                     let (start, mut n) = (Instant::now(), 0u64);
-                    let rollout = if horizon == 0 { 200 } else { horizon };
+                    let rollout = match stepping {
+                        Stepping::FreeRun => 200,
+                        Stepping::PlannerStates { horizon } | Stepping::Observed { horizon } => horizon,
+                    };
                     while start.elapsed().as_secs_f64() < seconds {
-                        if horizon == 0 {
+                        if stepping == Stepping::FreeRun {
                             body.reset(&mut data, &mut rng);
                         } else {
                             sim::restore_state(&mut data, &root);
+                            state.copy_from_slice(&root);
                         }
                         for _ in 0..rollout {
                             proposal.sample(&[], &mut rng, &mut action);
                             body.action_to_ctrl(&action, &mut ctrl);
-                            sim::control_step(&mut data, &ctrl, body.substeps());
+                            if let Stepping::Observed { .. } = stepping {
+                                sim::restore_state(&mut data, &state);
+                                sim::control_step(&mut data, &ctrl, body.substeps());
+                                data.kinematics();
+                                body.compute_observed(&mut data);
+                                observe(body, task.as_ref(), &goal, &data, &mut obs);
+                                sim::save_state(&data, &mut state);
+                            } else {
+                                sim::control_step(&mut data, &ctrl, body.substeps());
+                            }
                             n += body.substeps() as u64;
                         }
                     }
@@ -149,7 +182,15 @@ impl<'a> PlannerCase<'a> {
 
 /// One row per measurement, from its rounds: the median rate, and the
 /// median within-round ratios to raw stepping and to `mujoco.rollout`.
-fn row(body: &str, what: &str, threads: usize, samples: usize, horizon: usize, rates: &[f64], actions: &[f64], raw: &[f64], reference: Option<&[f64]>) -> BenchRow {
+/// The median within-round ratios to raw stepping, to `mujoco.rollout`
+/// and to observed stepping.
+struct Baselines<'a> {
+    raw: &'a [f64],
+    rollout: Option<&'a [f64]>,
+    observed: Option<&'a [f64]>,
+}
+
+fn row(body: &str, what: &str, threads: usize, samples: usize, horizon: usize, rates: &[f64], actions: &[f64], to: &Baselines<'_>) -> BenchRow {
     let ratios = |to: &[f64]| median(rates.iter().zip(to).map(|(r, t)| r / t).collect());
     BenchRow {
         body: body.into(),
@@ -158,9 +199,10 @@ fn row(body: &str, what: &str, threads: usize, samples: usize, horizon: usize, r
         samples,
         horizon,
         physics_steps_per_s: median(rates.to_vec()),
-        ratio_to_raw: ratios(raw),
+        ratio_to_raw: ratios(to.raw),
         actions_per_s: if actions.is_empty() { 0.0 } else { median(actions.to_vec()) },
-        ratio_to_rollout: reference.map_or(f64::NAN, ratios),
+        ratio_to_rollout: to.rollout.map_or(f64::NAN, ratios),
+        ratio_to_observed: to.observed.map_or(f64::NAN, ratios),
     }
 }
 
@@ -173,8 +215,8 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
     for kind in [BodyKind::Ant, BodyKind::Op3].into_iter().filter(|k| only.is_none_or(|o| o == *k)) {
         let (name, body) = (kind.name(), kind.load()?);
         for threads in [1, 2] {
-            let free: Vec<f64> = (0..rounds).map(|_| raw_rate(body.as_ref(), threads, 0, raw_seconds)).collect();
-            rows.push(row(name, "mj_step (free run)", threads, 0, 0, &free, &[], &free, None));
+            let free: Vec<f64> = (0..rounds).map(|_| raw_rate(body.as_ref(), threads, Stepping::FreeRun, raw_seconds)).collect();
+            rows.push(row(name, "mj_step (free run)", threads, 0, 0, &free, &[], &Baselines { raw: &free, rollout: None, observed: None }));
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             for &(samples, horizon) in sizes {
                 let plans = if quick { 1 } else if samples * horizon > 10_000 { 1 } else { 3 };
@@ -195,11 +237,12 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
                         PlannerCase::new(&body, "cem", &mut cem, samples * horizon * iterations + horizon - 1),
                     ]
                 });
-                let (mut raw, mut reference) = (vec![], vec![]);
+                let (mut raw, mut observed, mut reference) = (vec![], vec![], vec![]);
                 let mut measured: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); cases.len()];
                 for _ in 0..rounds {
                     // The baseline: the same physics without the planner around it.
-                    raw.push(raw_rate(body.as_ref(), threads, horizon, raw_seconds));
+                    raw.push(raw_rate(body.as_ref(), threads, Stepping::PlannerStates { horizon }, raw_seconds));
+                    observed.push(raw_rate(body.as_ref(), threads, Stepping::Observed { horizon }, raw_seconds));
                     if let Some(r) = rollout {
                         reference.push(r.rate(body.as_ref(), samples, horizon, threads, raw_seconds)?);
                     }
@@ -210,14 +253,15 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
                     }
                 }
                 let reference = rollout.map(|_| reference.as_slice());
-                rows.push(row(name, "mj_step (planner states)", threads, 0, horizon, &raw, &[], &raw, None));
+                let raw_only = Baselines { raw: &raw, rollout: None, observed: None };
+                rows.push(row(name, "mj_step (planner states)", threads, 0, horizon, &raw, &[], &raw_only));
+                rows.push(row(name, "mj_step + observe per step", threads, 0, horizon, &observed, &[], &raw_only));
                 if let Some(reference) = reference {
-                    let mut r = row(name, "mujoco.rollout", threads, samples, horizon, reference, &[], &raw, None);
-                    r.ratio_to_rollout = 1.0;
-                    rows.push(r);
+                    rows.push(row(name, "mujoco.rollout", threads, samples, horizon, reference, &[], &Baselines { rollout: Some(reference), ..raw_only }));
                 }
+                let all = Baselines { raw: &raw, rollout: reference, observed: Some(&observed) };
                 for (case, (physics, actions)) in cases.iter().zip(&measured) {
-                    rows.push(row(name, case.what, threads, samples, horizon, physics, actions, &raw, reference));
+                    rows.push(row(name, case.what, threads, samples, horizon, physics, actions, &all));
                 }
             }
         }
@@ -226,11 +270,11 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
 }
 
 pub fn csv(rows: &[BenchRow]) -> String {
-    let mut out = String::from("body,what,threads,samples,horizon,physics_steps_per_s,ratio_to_raw,actions_per_s,ratio_to_rollout\n");
+    let mut out = String::from("body,what,threads,samples,horizon,physics_steps_per_s,ratio_to_raw,actions_per_s,ratio_to_rollout,ratio_to_observed\n");
     for r in rows {
         out.push_str(&format!(
-            "{},{},{},{},{},{:.0},{:.3},{:.3},{:.3}\n",
-            r.body, r.what, r.threads, r.samples, r.horizon, r.physics_steps_per_s, r.ratio_to_raw, r.actions_per_s, r.ratio_to_rollout
+            "{},{},{},{},{},{:.0},{:.3},{:.3},{:.3},{:.3}\n",
+            r.body, r.what, r.threads, r.samples, r.horizon, r.physics_steps_per_s, r.ratio_to_raw, r.actions_per_s, r.ratio_to_rollout, r.ratio_to_observed
         ));
     }
     out
@@ -238,15 +282,16 @@ pub fn csv(rows: &[BenchRow]) -> String {
 
 pub fn markdown(rows: &[BenchRow]) -> String {
     let mut md = String::from(
-        "| body | what | threads | S | H | physics steps/s | ratio to raw mj_step | to mujoco.rollout | actions/s (vs 20 Hz) |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| body | what | threads | S | H | physics steps/s | ratio to raw mj_step | to mujoco.rollout | to mj_step + observe | actions/s (vs 20 Hz) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
+    let ratio = |x: f64| if x.is_nan() { "–".to_string() } else { format!("{x:.2}") };
     for r in rows {
-        let to_rollout = if r.ratio_to_rollout.is_nan() { "–".to_string() } else { format!("{:.2}", r.ratio_to_rollout) };
+        let (to_rollout, to_observed) = (ratio(r.ratio_to_rollout), ratio(r.ratio_to_observed));
         let s = if r.samples > 0 { r.samples.to_string() } else { "–".into() };
         let h = if r.horizon > 0 { r.horizon.to_string() } else { "–".into() };
         let a = if r.actions_per_s > 0.0 { format!("{:.2} ({:.1} %)", r.actions_per_s, 100.0 * r.actions_per_s / ACTOR_HZ) } else { "–".into() };
         md.push_str(&format!(
-            "| {} | {} | {} | {s} | {h} | {:.0} | {:.2} | {to_rollout} | {a} |\n",
+            "| {} | {} | {} | {s} | {h} | {:.0} | {:.2} | {to_rollout} | {to_observed} | {a} |\n",
             r.body, r.what, r.threads, r.physics_steps_per_s, r.ratio_to_raw
         ));
     }

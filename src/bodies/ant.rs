@@ -79,7 +79,7 @@ impl Ant {
         let scene = sim::compile(&xml, &origin)?;
         let joints: Vec<String> = LEGS.iter().flat_map(|leg| ["hip", "ankle"].map(|p| format!("{leg}_{p}"))).collect();
         let joints: Vec<&str> = joints.iter().map(String::as_str).collect();
-        let rig = Rig::new(scene, &joints, LEGS.len(), &origin)?;
+        let rig = Rig::new(BodyKind::Ant, scene, SUBSTEPS, &joints, LEGS.len(), &origin)?;
         let foot_bodies = LEGS
             .iter()
             .map(|leg| rig.id(MjtObjBase::mjOBJ_BODY, &format!("{leg}_foot"), &origin))
@@ -89,16 +89,8 @@ impl Ant {
 }
 
 impl Body for Ant {
-    fn kind(&self) -> BodyKind {
-        BodyKind::Ant
-    }
-
     fn rig(&self) -> &Rig {
         &self.rig
-    }
-
-    fn substeps(&self) -> usize {
-        SUBSTEPS
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {

@@ -38,7 +38,7 @@ impl Humanoid {
     pub fn from_file(path: &Path) -> Result<Self, Error> {
         let origin = path.display().to_string();
         let scene = suite::load_scene(path, "humanoid")?;
-        let mut rig = Rig::new(scene, &JOINTS, EXTREMITIES.len(), &origin)?;
+        let mut rig = Rig::new(BodyKind::Humanoid, scene, SUBSTEPS, &JOINTS, EXTREMITIES.len(), &origin)?;
         rig.layout = rig.layout.clone().with("com_velocity", 3);
         let extremities = EXTREMITIES.iter().map(|n| rig.id(MjtObjBase::mjOBJ_BODY, n, &origin)).collect::<Result<_, _>>()?;
         Ok(Self { rig, extremities })
@@ -46,16 +46,8 @@ impl Humanoid {
 }
 
 impl Body for Humanoid {
-    fn kind(&self) -> BodyKind {
-        BodyKind::Humanoid
-    }
-
     fn rig(&self) -> &Rig {
         &self.rig
-    }
-
-    fn substeps(&self) -> usize {
-        SUBSTEPS
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {

@@ -92,7 +92,10 @@ pub fn clip_unit(action: &mut [f64]) {
 /// What every body reads off its compiled scene: actuated joints, control
 /// ranges, pose bodies and the proprioception layout.
 pub struct Rig {
+    pub kind: BodyKind,
     pub scene: Scene,
+    /// Physics steps per control step.
+    pub substeps: usize,
     pub layout: ObsLayout,
     pub ctrl_range: Vec<[f64; 2]>,
     /// qpos and qvel addresses of the actuated hinge joints, in actuator order.
@@ -108,9 +111,12 @@ pub struct Rig {
 }
 
 impl Rig {
-    /// The rig of `scene` with `joints` in actuator order and `end_effectors` end effectors.
-    pub fn new(scene: Scene, joints: &[&str], end_effectors: usize, origin: &str) -> Result<Self, Error> {
+    /// The rig of `kind`'s `scene`, stepped `substeps` times per control
+    /// step, with `joints` in actuator order and `end_effectors` end effectors.
+    pub fn new(kind: BodyKind, scene: Scene, substeps: usize, joints: &[&str], end_effectors: usize, origin: &str) -> Result<Self, Error> {
         let mut rig = Rig {
+            kind,
+            substeps,
             ctrl_range: scene.actuator_ctrlrange().to_vec(),
             pose_bodies: (1..scene.ffi().nbody as usize).collect(),
             observed_bodies: (2..scene.ffi().nbody as usize).collect(),
@@ -144,17 +150,22 @@ impl Rig {
 
 /// A simulated robot: its scene, control timing and egocentric proprioception.
 pub trait Body: Send + Sync {
-    fn kind(&self) -> BodyKind;
+    /// What every body reads off its scene (kind, substeps, joints, ranges, layout).
+    fn rig(&self) -> &Rig;
+    fn kind(&self) -> BodyKind {
+        self.rig().kind
+    }
     /// The catalogue name (`ant`, `op3`).
     fn name(&self) -> &'static str {
         self.kind().name()
     }
-    fn rig(&self) -> &Rig;
     fn scene(&self) -> &Scene {
         &self.rig().scene
     }
     /// Physics steps per control step.
-    fn substeps(&self) -> usize;
+    fn substeps(&self) -> usize {
+        self.rig().substeps
+    }
     /// Seconds per control step.
     fn control_dt(&self) -> f64 {
         self.scene().opt().timestep * self.substeps() as f64

@@ -58,7 +58,7 @@ impl Op3 {
         let xml = std::fs::read_to_string(path).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
         let scene = sim::compile(&xml, &origin)?;
         // The model's joints are unlimited: the position targets bound them.
-        let rig = Rig::new(scene, &JOINTS, END_EFFECTORS.len(), &origin)?;
+        let rig = Rig::new(BodyKind::Op3, scene, SUBSTEPS, &JOINTS, END_EFFECTORS.len(), &origin)?;
         let sites = END_EFFECTORS.iter().map(|s| rig.id(MjtObjBase::mjOBJ_SITE, s, &origin)).collect::<Result<Vec<_>, _>>()?;
         let stand_key = rig.id(MjtObjBase::mjOBJ_KEY, "stand", &origin)?;
         let nq = rig.scene.ffi().nq as usize;
@@ -74,16 +74,8 @@ impl Op3 {
 }
 
 impl Body for Op3 {
-    fn kind(&self) -> BodyKind {
-        BodyKind::Op3
-    }
-
     fn rig(&self) -> &Rig {
         &self.rig
-    }
-
-    fn substeps(&self) -> usize {
-        SUBSTEPS
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {

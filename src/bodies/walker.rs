@@ -36,7 +36,7 @@ impl Walker {
     pub fn from_file(path: &Path) -> Result<Self, Error> {
         let origin = path.display().to_string();
         let scene = suite::load_scene(path, "walker")?;
-        let mut rig = Rig::new(scene, &JOINTS, 2, &origin)?;
+        let mut rig = Rig::new(BodyKind::Walker, scene, SUBSTEPS, &JOINTS, 2, &origin)?;
         rig.layout = rig.layout.clone().with("com_velocity", 3);
         let foot = |name: &str| rig.id(MjtObjBase::mjOBJ_BODY, name, &origin);
         let feet = [foot("right_foot")?, foot("left_foot")?];
@@ -59,16 +59,8 @@ impl Walker {
 }
 
 impl Body for Walker {
-    fn kind(&self) -> BodyKind {
-        BodyKind::Walker
-    }
-
     fn rig(&self) -> &Rig {
         &self.rig
-    }
-
-    fn substeps(&self) -> usize {
-        SUBSTEPS
     }
 
     fn observe_proprio(&self, data: &Data, out: &mut [f64]) {

@@ -55,7 +55,10 @@ impl GroundTruth {
 
     /// One `MjData` per chunk, `CHUNKS_PER_THREAD` chunks per thread of the
     /// current rayon pool: particles differ in cost (contacts), and smaller
-    /// chunks let work stealing even the threads out.
+    /// chunks let work stealing even the threads out. Each pass over the
+    /// chunks splits down to single chunks (`with_max_len(1)`): rayon would
+    /// otherwise run runs of several chunks as one piece no idle thread can
+    /// steal from, and the other thread waits for it at the end of the pass.
     pub fn for_current_pool(body: Arc<dyn Body>, task: Arc<dyn Task>) -> Self {
         Self::new(body, task, CHUNKS_PER_THREAD * rayon::current_num_threads())
     }
@@ -168,6 +171,7 @@ impl Model for GroundTruth {
             .par_chunks(rows * sl)
             .zip(obs.par_chunks_mut(rows * ol))
             .zip(workers.par_iter_mut())
+            .with_max_len(1)
             .for_each(|((states, obs), data)| {
                 for (s, o) in states.chunks(sl).zip(obs.chunks_mut(ol)) {
                     sim::restore_state(data, &s[..sim_len]);
@@ -187,6 +191,7 @@ impl Model for GroundTruth {
             .zip(ctrl.par_chunks(rows * al))
             .zip(next_obs.par_chunks_mut(rows * ol))
             .zip(workers.par_iter_mut())
+            .with_max_len(1)
             .map(|(((states, actions), obs), data)| {
                 let mut warnings = 0;
                 for ((s, a), o) in states.chunks_mut(sl).zip(actions.chunks(al)).zip(obs.chunks_mut(ol)) {
@@ -220,6 +225,7 @@ impl Model for GroundTruth {
             .zip(plans.par_chunks(rows * plan_len).zip(ctrl.par_chunks(rows * plan_len)))
             .zip(returns.par_chunks_mut(rows))
             .zip(workers.par_iter_mut())
+            .with_max_len(1)
             .map(|((((states, obs), (plans, ctrls)), returns), data)| {
                 let (mut warnings, mut next) = (0, vec![0.0; ol]);
                 for (k, ret) in returns.iter_mut().enumerate() {

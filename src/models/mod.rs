@@ -69,13 +69,15 @@ pub trait Model: Send {
     fn rollout(&mut self, states: &mut [f64], obs: &mut [f64], plans: &[f64], horizon: usize, reward: &dyn Reward, returns: &mut [f64]) -> u64 {
         let (sl, ol, al) = (self.state_len(), self.obs_len(), self.action_len());
         let (s, plan_len) = (returns.len(), horizon * al);
-        let (mut actions, mut next) = (vec![0.0; s * al], vec![0.0; s * ol]);
+        // Buffers for the whole rollout, not per step.
+        let (mut actions, mut next, mut terminal) = (vec![0.0; s * al], vec![0.0; s * ol], Vec::with_capacity(s));
         let mut warnings = 0;
         for t in 0..horizon {
             for (k, a) in actions.chunks_mut(al).enumerate() {
                 a.copy_from_slice(&plans[k * plan_len + t * al..k * plan_len + (t + 1) * al]);
             }
-            let terminal: Vec<bool> = states.chunks(sl).map(|st| self.terminal(st)).collect();
+            terminal.clear();
+            terminal.extend(states.chunks(sl).map(|st| self.terminal(st)));
             warnings += self.step(states, &actions, &mut next);
             for k in 0..s {
                 if terminal[k] {

@@ -113,15 +113,23 @@ impl TaskKind {
         }
     }
 
+    /// Why this build leaves the task out for `body` on purpose, where it
+    /// does (shown with the error `make` returns).
+    pub fn left_out_because(self, body: BodyKind) -> Option<&'static str> {
+        match (body, self) {
+            (BodyKind::Humanoid, TaskKind::Stand) => {
+                Some("the humanoid's stand reward scores the world-frame x and y velocities apart, which the egocentric observation cannot tell")
+            }
+            _ => None,
+        }
+    }
+
     /// Builds the task for `body`.
     pub fn make(self, body: &dyn Body) -> Result<Arc<dyn Task>, crate::Error> {
-        if !self.built_for(body.kind()) && !self.is_suite() {
-            return Err(crate::Error::NotBuilt(format!(
-                "task `{}` for the {} body (it has: {})",
-                self.name(),
-                body.name(),
-                TaskKind::ALL.iter().filter(|t| t.built_for(body.kind())).map(|t| t.name()).collect::<Vec<_>>().join(", ")
-            )));
+        if !self.built_for(body.kind()) {
+            let has = TaskKind::ALL.iter().filter(|t| t.built_for(body.kind())).map(|t| t.name()).collect::<Vec<_>>().join(", ");
+            let why = self.left_out_because(body.kind()).map_or(String::new(), |w| format!("; {w}"));
+            return Err(crate::Error::NotBuilt(format!("task `{}` for the {} body (it has: {has}){why}", self.name(), body.name())));
         }
         match self {
             TaskKind::WalkForward => Ok(Arc::new(walk::Walk::new(body, walk::Direction::Forward))),

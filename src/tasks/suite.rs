@@ -70,9 +70,6 @@ fn move_speed(body: BodyKind, task: TaskKind) -> Result<f64, Error> {
         (BodyKind::Walker, TaskKind::Run) => Ok(8.0),
         (BodyKind::Humanoid, TaskKind::Walk) => Ok(1.0),
         (BodyKind::Humanoid, TaskKind::Run) => Ok(10.0),
-        (BodyKind::Humanoid, TaskKind::Stand) => Err(Error::NotBuilt(
-            "the humanoid's stand task: its reward scores the world-frame x and y velocities apart, which the egocentric observation cannot tell".into(),
-        )),
         (b, t) => Err(Error::NotBuilt(format!("task `{}` for the {} body", t.name(), b.name()))),
     }
 }
