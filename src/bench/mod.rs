@@ -13,12 +13,13 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::bodies::{Body, BodyKind};
-use crate::env::{observe, Env};
+use crate::env::Env;
+use crate::models::ground_truth::Particles;
 use crate::models::{GroundTruth, Model, RootView};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
 use crate::proposals::{Gaussian, Proposal};
 use crate::sim::{self, Data};
-use crate::tasks::TaskKind;
+use crate::tasks::{Task, TaskKind};
 use crate::Error;
 
 /// The paper's actor budget: actions per second each actor must produce.
@@ -27,7 +28,8 @@ pub const ACTOR_HZ: f64 = 20.0;
 #[derive(Clone, Debug)]
 pub struct BenchRow {
     pub body: String,
-    /// `mj_step`, `smc` or `cem`.
+    /// `mj_step (free run)`, `mj_step (planner states)`, `mj_step + observe
+    /// per step`, `mujoco.rollout`, `smc` or `cem`.
     pub what: String,
     pub threads: usize,
     pub samples: usize,
@@ -57,25 +59,30 @@ enum Stepping {
     PlannerStates { horizon: usize },
     /// The same states, and every control step does what SMC does for each
     /// particle on each step besides the physics: the state restored, the
-    /// new state observed (kinematics first) and saved. SMC's own bound:
-    /// this without its barrier per step and its resampling.
+    /// new state observed (kinematics first) and saved, by the ground
+    /// truth's own per-particle step. SMC's own bound: SMC is this plus,
+    /// per step, its serial sampling and weights and three parallel passes
+    /// (step, rewards, resampling gather), each ending in a join.
     Observed { horizon: usize },
 }
 
-/// Raw stepping on `threads` threads, each with its own `MjData`; physics steps per second.
-fn raw_rate(body: &dyn Body, threads: usize, stepping: Stepping, seconds: f64) -> f64 {
-    let task = TaskKind::WalkForward.make(body).expect("walking exists for every body");
+/// Raw stepping of `body` on `threads` threads, each with its own
+/// `MjData`; physics steps per second. `task` gives the observation
+/// observed stepping computes.
+fn raw_rate(body: &dyn Body, task: &dyn Task, threads: usize, stepping: Stepping, seconds: f64) -> f64 {
     let results: Vec<(u64, f64)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
-                let task = task.clone();
                 scope.spawn(move || {
                     let mut data = Data::new(body.scene().clone());
                     let mut rng = ChaCha8Rng::seed_from_u64(t as u64);
                     body.reset(&mut data, &mut ChaCha8Rng::seed_from_u64(0));
                     let goal = task.new_goal(body, &data, 0, &mut ChaCha8Rng::seed_from_u64(0));
-                    let (mut root, mut state) = (vec![0.0; sim::state_len(body.scene())], vec![0.0; sim::state_len(body.scene())]);
+                    let particles = Particles::new(body, task, &goal, false);
+                    let mut root = vec![0.0; sim::state_len(body.scene())];
                     sim::save_state(&data, &mut root);
+                    // A particle's row, as the ground truth keeps it: its state, then its fallen flag.
+                    let mut row = vec![0.0; root.len() + 1];
                     let proposal = Gaussian::new(1.0, &body.action_range());
                     let (mut action, mut ctrl) = (vec![0.0; body.action_len()], vec![0.0; body.action_len()]);
                     let mut obs = vec![0.0; body.proprio_layout().len() + task.layout().len()];
@@ -85,22 +92,16 @@ fn raw_rate(body: &dyn Body, threads: usize, stepping: Stepping, seconds: f64) -
                         Stepping::PlannerStates { horizon } | Stepping::Observed { horizon } => horizon,
                     };
                     while start.elapsed().as_secs_f64() < seconds {
-                        if stepping == Stepping::FreeRun {
-                            body.reset(&mut data, &mut rng);
-                        } else {
-                            sim::restore_state(&mut data, &root);
-                            state.copy_from_slice(&root);
+                        match stepping {
+                            Stepping::FreeRun => body.reset(&mut data, &mut rng),
+                            Stepping::PlannerStates { .. } => sim::restore_state(&mut data, &root),
+                            Stepping::Observed { .. } => row[..root.len()].copy_from_slice(&root),
                         }
                         for _ in 0..rollout {
                             proposal.sample(&[], &mut rng, &mut action);
                             body.action_to_ctrl(&action, &mut ctrl);
                             if let Stepping::Observed { .. } = stepping {
-                                sim::restore_state(&mut data, &state);
-                                sim::control_step(&mut data, &ctrl, body.substeps());
-                                data.kinematics();
-                                body.compute_observed(&mut data);
-                                observe(body, task.as_ref(), &goal, &data, &mut obs);
-                                sim::save_state(&data, &mut state);
+                                particles.step_row(&mut data, &mut row, &ctrl, &mut obs);
                             } else {
                                 sim::control_step(&mut data, &ctrl, body.substeps());
                             }
@@ -117,8 +118,8 @@ fn raw_rate(body: &dyn Body, threads: usize, stepping: Stepping, seconds: f64) -
     results.iter().map(|r| r.0).sum::<u64>() as f64 / wall
 }
 
-/// Rounds of every measurement. A round measures raw stepping,
-/// `mujoco.rollout` and both planners back to back, so a slow spell of a
+/// Rounds of every measurement. A round measures raw stepping, observed
+/// stepping, `mujoco.rollout` and both planners back to back, so a slow spell of a
 /// shared machine slows one round's numbers together; each ratio is taken
 /// within a round, and the median round's is reported (rates too are the
 /// median round's).
@@ -144,9 +145,9 @@ struct PlannerCase<'a> {
 }
 
 impl<'a> PlannerCase<'a> {
-    /// The case on walking from a reset state; call inside the pool it will run in.
-    fn new(body: &Arc<dyn Body>, what: &'static str, planner: &'a mut dyn Planner, steps: usize) -> Self {
-        let task = TaskKind::WalkForward.make(body.as_ref()).expect("walking exists for every body");
+    /// The case on `task` from a reset state; call inside the pool it will run in.
+    fn new(body: &Arc<dyn Body>, task: &Arc<dyn Task>, what: &'static str, planner: &'a mut dyn Planner, steps: usize) -> Self {
+        let task = task.clone();
         let mut env = Env::new(body.clone(), task.clone());
         env.reset(0);
         let model = GroundTruth::for_current_pool(body.clone(), task);
@@ -180,18 +181,19 @@ impl<'a> PlannerCase<'a> {
     }
 }
 
-/// One row per measurement, from its rounds: the median rate, and the
-/// median within-round ratios to raw stepping and to `mujoco.rollout`.
-/// The median within-round ratios to raw stepping, to `mujoco.rollout`
-/// and to observed stepping.
+/// The rates, round by round, a row's ratios are taken against.
 struct Baselines<'a> {
     raw: &'a [f64],
     rollout: Option<&'a [f64]>,
     observed: Option<&'a [f64]>,
 }
 
+/// One row per measurement, from its rounds: the median rate, and the
+/// median within-round ratios to each baseline measured (so a row's ratio
+/// and its median rate over the baseline's median rate may differ: the
+/// medians may come from different rounds).
 fn row(body: &str, what: &str, threads: usize, samples: usize, horizon: usize, rates: &[f64], actions: &[f64], to: &Baselines<'_>) -> BenchRow {
-    let ratios = |to: &[f64]| median(rates.iter().zip(to).map(|(r, t)| r / t).collect());
+    let ratios = |base: &[f64]| median(rates.iter().zip(base).map(|(r, b)| r / b).collect());
     BenchRow {
         body: body.into(),
         what: what.into(),
@@ -214,8 +216,10 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
     let sizes: &[(usize, usize)] = if quick { &[(16, 4)] } else { &[(250, 10), (2000, 30)] };
     for kind in [BodyKind::Ant, BodyKind::Op3].into_iter().filter(|k| only.is_none_or(|o| o == *k)) {
         let (name, body) = (kind.name(), kind.load()?);
+        // The planners' task, and what observed stepping observes.
+        let task = TaskKind::WalkForward.make(body.as_ref())?;
         for threads in [1, 2] {
-            let free: Vec<f64> = (0..rounds).map(|_| raw_rate(body.as_ref(), threads, Stepping::FreeRun, raw_seconds)).collect();
+            let free: Vec<f64> = (0..rounds).map(|_| raw_rate(body.as_ref(), task.as_ref(), threads, Stepping::FreeRun, raw_seconds)).collect();
             rows.push(row(name, "mj_step (free run)", threads, 0, 0, &free, &[], &Baselines { raw: &free, rollout: None, observed: None }));
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             for &(samples, horizon) in sizes {
@@ -233,16 +237,16 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
                 });
                 let mut cases = pool.install(|| {
                     [
-                        PlannerCase::new(&body, "smc", &mut smc, samples * horizon),
-                        PlannerCase::new(&body, "cem", &mut cem, samples * horizon * iterations + horizon - 1),
+                        PlannerCase::new(&body, &task, "smc", &mut smc, samples * horizon),
+                        PlannerCase::new(&body, &task, "cem", &mut cem, samples * horizon * iterations + horizon - 1),
                     ]
                 });
                 let (mut raw, mut observed, mut reference) = (vec![], vec![], vec![]);
                 let mut measured: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); cases.len()];
                 for _ in 0..rounds {
                     // The baseline: the same physics without the planner around it.
-                    raw.push(raw_rate(body.as_ref(), threads, Stepping::PlannerStates { horizon }, raw_seconds));
-                    observed.push(raw_rate(body.as_ref(), threads, Stepping::Observed { horizon }, raw_seconds));
+                    raw.push(raw_rate(body.as_ref(), task.as_ref(), threads, Stepping::PlannerStates { horizon }, raw_seconds));
+                    observed.push(raw_rate(body.as_ref(), task.as_ref(), threads, Stepping::Observed { horizon }, raw_seconds));
                     if let Some(r) = rollout {
                         reference.push(r.rate(body.as_ref(), samples, horizon, threads, raw_seconds)?);
                     }

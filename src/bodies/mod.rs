@@ -89,8 +89,9 @@ pub fn clip_unit(action: &mut [f64]) {
     action.iter_mut().for_each(|a| *a = unit(*a));
 }
 
-/// What every body reads off its compiled scene: actuated joints, control
-/// ranges, pose bodies and the proprioception layout.
+/// What every body shares: its kind, its compiled scene and substeps, and
+/// what it reads off the scene (actuated joints, control ranges, pose
+/// bodies, the proprioception layout).
 pub struct Rig {
     pub kind: BodyKind,
     pub scene: Scene,
@@ -150,7 +151,7 @@ impl Rig {
 
 /// A simulated robot: its scene, control timing and egocentric proprioception.
 pub trait Body: Send + Sync {
-    /// What every body reads off its scene (kind, substeps, joints, ranges, layout).
+    /// What every body shares (kind, scene, substeps, joints, ranges, layout).
     fn rig(&self) -> &Rig;
     fn kind(&self) -> BodyKind {
         self.rig().kind

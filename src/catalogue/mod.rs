@@ -678,8 +678,10 @@ impl Entry {
     /// What the column needs that this build lacks.
     pub fn column_needs(col: &Column) -> Vec<String> {
         let body = (!col.body.built()).then(|| format!("{} body", col.body.name().to_uppercase()));
-        let task = (!col.task.built_for(col.body))
-            .then(|| format!("{} task on the {} body", col.task.name().to_uppercase(), col.body.name().to_uppercase()));
+        let task = (!col.task.built_for(col.body)).then(|| {
+            let why = col.task.left_out_because(col.body).map_or(String::new(), |w| format!(" ({w})"));
+            format!("{} task on the {} body{why}", col.task.name().to_uppercase(), col.body.name().to_uppercase())
+        });
         body.into_iter().chain(task).collect()
     }
 

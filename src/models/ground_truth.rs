@@ -14,6 +14,10 @@ use crate::sim::{self, Data};
 use crate::tasks::{Goal, Reward, Task};
 
 /// Chunks of particles per worker thread (see [`GroundTruth::for_current_pool`]).
+/// Every parallel pass over the chunks splits down to single chunks
+/// (`with_max_len(1)`): rayon would otherwise run a run of several chunks
+/// as one piece no idle thread can steal from, and the other thread would
+/// wait for it at the end of the pass.
 pub const CHUNKS_PER_THREAD: usize = 16;
 /// The fewest particles a chunk steps (see `GroundTruth::chunk_rows`).
 pub const MIN_CHUNK_ROWS: usize = 8;
@@ -55,10 +59,7 @@ impl GroundTruth {
 
     /// One `MjData` per chunk, `CHUNKS_PER_THREAD` chunks per thread of the
     /// current rayon pool: particles differ in cost (contacts), and smaller
-    /// chunks let work stealing even the threads out. Each pass over the
-    /// chunks splits down to single chunks (`with_max_len(1)`): rayon would
-    /// otherwise run runs of several chunks as one piece no idle thread can
-    /// steal from, and the other thread waits for it at the end of the pass.
+    /// chunks let work stealing even the threads out.
     pub fn for_current_pool(body: Arc<dyn Body>, task: Arc<dyn Task>) -> Self {
         Self::new(body, task, CHUNKS_PER_THREAD * rayon::current_num_threads())
     }
@@ -72,14 +73,30 @@ impl GroundTruth {
 
 /// What stepping one particle reads, shared by the parallel workers.
 #[derive(Clone, Copy)]
-struct Particles<'a> {
+pub(crate) struct Particles<'a> {
     body: &'a dyn Body,
     task: &'a dyn Task,
     goal: &'a Goal,
     terminate_on_fall: bool,
 }
 
-impl Particles<'_> {
+impl<'a> Particles<'a> {
+    pub(crate) fn new(body: &'a dyn Body, task: &'a dyn Task, goal: &'a Goal, terminate_on_fall: bool) -> Self {
+        Self { body, task, goal, terminate_on_fall }
+    }
+
+    /// One control step of the particle whose row is `row` (its MuJoCo
+    /// state, then its fallen flag): restored into `data`, stepped under
+    /// `ctrl`, observed into `o` and saved back. What SMC's every step
+    /// does for every particle; returns the numerical warnings raised.
+    pub(crate) fn step_row(&self, data: &mut Data, row: &mut [f64], ctrl: &[f64], o: &mut [f64]) -> u64 {
+        let (s, fallen) = row.split_at_mut(row.len() - 1);
+        sim::restore_state(data, s);
+        let warnings = self.control_step(data, ctrl, o, &mut fallen[0], &mut false, false);
+        sim::save_state(data, s);
+        warnings
+    }
+
     /// The observation of the state in `data` (kinematics computed first).
     fn observe(&self, data: &mut Data, o: &mut [f64]) {
         data.kinematics();
@@ -132,7 +149,7 @@ impl GroundTruth {
     /// What the workers share, the workers' own `MjData`s, and the
     /// controls [`GroundTruth::map_controls`] wrote.
     fn particles(&mut self) -> (Particles<'_>, &mut [Data], &[f64]) {
-        let shared = Particles { body: self.body.as_ref(), task: self.task.as_ref(), goal: &self.goal, terminate_on_fall: self.terminate_on_fall };
+        let shared = Particles::new(self.body.as_ref(), self.task.as_ref(), &self.goal, self.terminate_on_fall);
         (shared, &mut self.workers, &self.ctrl)
     }
 }
@@ -184,7 +201,6 @@ impl Model for GroundTruth {
         let (sl, ol, al) = (self.state_len, self.obs_len, self.body.action_len());
         let rows = self.chunk_rows(states.len() / sl);
         self.map_controls(actions);
-        let sim_len = self.sim_len;
         let (particles, workers, ctrl) = self.particles();
         states
             .par_chunks_mut(rows * sl)
@@ -193,14 +209,8 @@ impl Model for GroundTruth {
             .zip(workers.par_iter_mut())
             .with_max_len(1)
             .map(|(((states, actions), obs), data)| {
-                let mut warnings = 0;
-                for ((s, a), o) in states.chunks_mut(sl).zip(actions.chunks(al)).zip(obs.chunks_mut(ol)) {
-                    let (s, fallen) = s.split_at_mut(sim_len);
-                    sim::restore_state(data, s);
-                    warnings += particles.control_step(data, a, o, &mut fallen[0], &mut false, false);
-                    sim::save_state(data, s);
-                }
-                warnings
+                let rows = states.chunks_mut(sl).zip(actions.chunks(al)).zip(obs.chunks_mut(ol));
+                rows.map(|((s, a), o)| particles.step_row(data, s, a, o)).sum::<u64>()
             })
             .sum()
     }

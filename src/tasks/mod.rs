@@ -104,7 +104,7 @@ impl TaskKind {
 
     /// Whether this build has the task for `body`: the paper's three on the
     /// Ant and the OP3, the suite's on its walker (all three) and humanoid
-    /// (walk and run; see [`suite`] for why not stand).
+    /// (walk and run; [`TaskKind::left_out_because`] says why not stand).
     pub fn built_for(self, body: BodyKind) -> bool {
         match body {
             BodyKind::Ant | BodyKind::Op3 => !self.is_suite(),
