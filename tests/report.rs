@@ -178,3 +178,26 @@ fn a_negative_claim_is_unsupported_while_its_control_fails() {
     let working = records(&entry, |s| s.map_or(0.0, |s| (s as f64).log10() * 10.0));
     assert_eq!(verdicts(&entry, &working)[1], Verdict::Pass);
 }
+
+/// Shards of one sweep write the same combined episode file at the same
+/// moment (a cluster's array tasks finishing together): every write must
+/// succeed and leave a whole file, never one writer renaming away
+/// another's half-written temporary file.
+#[test]
+fn concurrent_writers_of_the_combined_file_all_succeed() {
+    let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
+    let recs = records(&entry, |_| 1.0);
+    let dir = common::tempdir().unwrap();
+    let store = mbrl_amortize::results::Store::new(dir.path(), "figtest");
+    std::thread::scope(|scope| {
+        for _ in 0..4 {
+            scope.spawn(|| {
+                for _ in 0..25 {
+                    store.save_combined("episodes-small", &recs).expect("a concurrent write of the combined file");
+                }
+            });
+        }
+    });
+    let rows = std::fs::read_to_string(dir.path().join("figtest/episodes-small.csv")).unwrap().lines().count();
+    assert_eq!(rows, recs.len() + 1, "a whole file: the header and every record");
+}

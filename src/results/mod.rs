@@ -90,13 +90,18 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 /// Atomic write of `df` to `path` (Parquet) and its `.csv` sibling: each to a
 /// temporary file first, then renamed, so a killed run leaves the old file or
-/// the new one, never half of one.
+/// the new one, never half of one. The temporary file's name is the
+/// writer's own (process id and a counter): shards of one sweep on a
+/// cluster write the same combined file at the same moment, and a shared
+/// temporary name let one shard rename away the other's half-written file.
 fn write_frame(path: &Path, mut df: DataFrame) -> Result<(), Error> {
+    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let dir = path.parent().expect("results paths have a folder");
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
     for (ext, parquet) in [("parquet", true), ("csv", false)] {
         let target = path.with_extension(ext);
-        let tmp = path.with_extension(format!("{ext}.tmp"));
+        let write = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = path.with_extension(format!("{ext}.{}-{write}.tmp", std::process::id()));
         let file = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
         if parquet {
             // Serially: a write from inside a job would otherwise wait on
