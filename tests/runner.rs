@@ -128,4 +128,8 @@ fn shards_together_give_the_unsharded_run() {
     a.sort();
     b.sort();
     assert_eq!(a, b, "the shards' episodes are the unsharded run's, none lost or repeated");
+    // The last shard's combined file holds every shard's episodes, as the unsharded run's does.
+    let rows = |dir: &Path| std::fs::read_to_string(dir.join("tiny/episodes-tiny.csv")).unwrap().lines().count();
+    assert_eq!(rows(sharded.path()), rows(whole.path()));
+    assert_eq!(rows(whole.path()), a.len() + 1);
 }

@@ -154,6 +154,12 @@ pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary,
             Err(failure) => summary.failures.push(failure),
         }
     }
-    store.save_combined(&format!("episodes-{budget}"), &summary.records)?;
+    // The combined file holds every stored episode of the budget: a shard
+    // has run only its own jobs, so it reads the others' from their files.
+    let combined = match opts.shard {
+        None => summary.records.clone(),
+        Some(_) => store.load_episodes(&entry.expand(budget)?)?,
+    };
+    store.save_combined(&format!("episodes-{budget}"), &combined)?;
     Ok(summary)
 }
