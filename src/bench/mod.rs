@@ -50,7 +50,7 @@ pub struct BenchRow {
 }
 
 /// What a raw-stepping baseline does between planner-visited states.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy)]
 enum Stepping {
     /// The body runs freely (reset every 200 control steps).
     FreeRun,

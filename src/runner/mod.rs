@@ -156,10 +156,14 @@ pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary,
     }
     // The combined file holds every stored episode of the budget: a shard
     // has run only its own jobs, so it reads the others' from their files.
+    let stored;
     let combined = match opts.shard {
-        None => summary.records.clone(),
-        Some(_) => store.load_episodes(&entry.expand(budget)?)?,
+        None => &summary.records,
+        Some(_) => {
+            stored = store.load_episodes(&entry.expand(budget)?)?;
+            &stored
+        }
     };
-    store.save_combined(&format!("episodes-{budget}"), &combined)?;
+    store.save_combined(&format!("episodes-{budget}"), combined)?;
     Ok(summary)
 }
