@@ -12,7 +12,7 @@ ANT_XML := $(CURDIR)/assets/third_party/ant.xml
 FONT := $(CURDIR)/assets/third_party/DejaVuSans.ttf
 # The DM Control Suite's walker and humanoid (Fig. 20), from the same wheel.
 SUITE_XMLS := $(CURDIR)/assets/third_party/suite/walker.xml $(CURDIR)/assets/third_party/suite/humanoid.xml
-# Every figure of the catalogue; those not runnable yet say what they need and fail.
+# Every figure of the catalogue.
 FIGURES := fig2 fig3 fig7 fig8 fig9 fig10 fig11 fig12 fig13 fig14 fig15 fig16 fig17 fig18 fig19 fig20
 # Honour a CARGO_TARGET_DIR from the environment; default to ./target.
 CARGO_TARGET_DIR ?= $(CURDIR)/target

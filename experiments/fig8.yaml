@@ -1,6 +1,6 @@
 # Figure 8: SMC planning with the ground-truth model on the Ant walking tasks
 # (temperature 0.1): return against the number of samples, with and without
-# planning. Schema: see table1.yaml and `src/catalogue.rs`.
+# planning. Schema: see table1.yaml and experiments/README.md.
 entry: fig8
 title: SMC with the ground-truth model vs number of samples, Ant walking (tau = 0.1)
 kind: figure

@@ -1,10 +1,9 @@
 # Table 1 of the paper: model-predictive control with fixed proposals
-# (Sec. 5.1, App. F.1). Schema: see `src/catalogue.rs` (`Entry`).
+# (Sec. 5.1, App. F.1). Schema: experiments/README.md, `src/catalogue/schema.rs` (`EntryFile`).
 #
 # Each row is an agent (model x planner x proposal); each column a body and a
 # task. `paper` holds the reported mean and standard error over 100 episodes
-# at H = 30, S = 2000, the best setting of the sweep. Rows and columns that need
-# parts not built yet stay here; the table shows what they need.
+# at H = 30, S = 2000, the best setting of the sweep.
 entry: table1
 title: MPC with fixed proposals
 seed: 0

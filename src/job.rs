@@ -32,9 +32,76 @@ pub enum ProposalKind {
     Pretrained,
 }
 
-/// The resolved hyper-parameters of one job; fields a planner does not use are `None`.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+/// The resolved hyper-parameters of one job: the proposal's std and the
+/// planner's own settings.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Params {
+    pub proposal_std: f64,
+    pub planner: PlannerParams,
+}
+
+/// A planner's settings, each planner with exactly the keys it uses.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlannerParams {
+    None,
+    Smc(SmcParams),
+    Cem(CemParams),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmcParams {
+    pub horizon: usize,
+    pub samples: usize,
+    pub temperature: f64,
+    /// Unset when the budget leaves the option at its default (off).
+    pub fall_termination: Option<bool>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CemParams {
+    pub horizon: usize,
+    pub samples: usize,
+    pub elite_fraction: f64,
+    pub iterations: usize,
+    pub init_std: f64,
+    /// Unset when the budget leaves these options at their default (off).
+    pub warm_start: Option<bool>,
+    pub fall_termination: Option<bool>,
+}
+
+impl Params {
+    pub fn planner_kind(&self) -> PlannerKind {
+        match self.planner {
+            PlannerParams::None => PlannerKind::None,
+            PlannerParams::Smc(_) => PlannerKind::Smc,
+            PlannerParams::Cem(_) => PlannerKind::Cem,
+        }
+    }
+
+    /// Every key by its catalogue name, `None` where the planner has no such key.
+    pub fn flat(&self) -> FlatParams {
+        let mut f = FlatParams { proposal_std: self.proposal_std, ..FlatParams::default() };
+        match &self.planner {
+            PlannerParams::None => {}
+            PlannerParams::Smc(p) => {
+                (f.horizon, f.samples, f.temperature) = (Some(p.horizon), Some(p.samples), Some(p.temperature));
+                f.fall_termination = p.fall_termination;
+            }
+            PlannerParams::Cem(p) => {
+                (f.horizon, f.samples) = (Some(p.horizon), Some(p.samples));
+                (f.elite_fraction, f.iterations, f.init_std) = (Some(p.elite_fraction), Some(p.iterations), Some(p.init_std));
+                (f.warm_start, f.fall_termination) = (p.warm_start, p.fall_termination);
+            }
+        }
+        f
+    }
+}
+
+/// [`Params`] as one record of optional keys: the form results files and
+/// job hashes store. Its field order and names are part of every job's
+/// configuration hash.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct FlatParams {
     pub proposal_std: f64,
     pub horizon: Option<usize>,
     pub samples: Option<usize>,
@@ -42,30 +109,29 @@ pub struct Params {
     pub elite_fraction: Option<f64>,
     pub iterations: Option<usize>,
     pub init_std: Option<f64>,
-    /// Unset when the budget leaves the option at its default (off), so job ids stay stable.
+    /// Left out of the hash when unset, so jobs from before the option keep their ids.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<bool>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fall_termination: Option<bool>,
 }
 
+impl Serialize for Params {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.flat().serialize(s)
+    }
+}
+
 /// What an episode means: bumped whenever a change to bodies, tasks, agents
 /// or planners changes the numbers a job gives, so that stored results of an
 /// older meaning get new job ids and are never resumed as if they were current.
-/// 2: normalised actions, dm_control's Ant feet, new Ant poses, the GTTP
-/// observation without the root body and the first target at phase 1.
 pub const RESULTS_VERSION: u32 = 2;
 
 /// One unit of work: a (row, column, setting) cell run for `episodes` episodes.
-///
-/// The field order and the serialised names are part of every job's
-/// [`JobSpec::config_hash`], which seeds its random streams: reordering or
-/// renaming a field changes every number.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct JobSpec {
     /// [`RESULTS_VERSION`] of the build that expanded the job: part of its
     /// id, not of its configuration hash (which seeds its random streams).
-    #[serde(skip)]
     pub version: u32,
     pub entry: String,
     pub row: String,
@@ -73,7 +139,6 @@ pub struct JobSpec {
     pub body: BodyKind,
     pub task: TaskKind,
     pub model: ModelKind,
-    pub planner: PlannerKind,
     pub proposal: ProposalKind,
     pub params: Params,
     pub episodes: usize,
@@ -82,11 +147,53 @@ pub struct JobSpec {
     /// The pre-trained assets' identity (`pretrained::identity`) for a job
     /// that plans or acts with them: part of its id, not of its
     /// configuration hash, so retrained assets give new jobs with the same seeds.
-    #[serde(skip)]
     pub assets: Option<String>,
 }
 
+/// A [`JobSpec`] as its configuration hash reads it. The field order and
+/// the serialised names seed every job's random streams: reordering or
+/// renaming a field changes every number.
+#[derive(Serialize)]
+struct JobHashed<'a> {
+    entry: &'a str,
+    row: &'a str,
+    column: &'a str,
+    body: BodyKind,
+    task: TaskKind,
+    model: ModelKind,
+    planner: PlannerKind,
+    proposal: ProposalKind,
+    params: &'a Params,
+    episodes: usize,
+    episode_length: usize,
+    seed: u64,
+}
+
+impl Serialize for JobSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        JobHashed {
+            entry: &self.entry,
+            row: &self.row,
+            column: &self.column,
+            body: self.body,
+            task: self.task,
+            model: self.model,
+            planner: self.planner(),
+            proposal: self.proposal,
+            params: &self.params,
+            episodes: self.episodes,
+            episode_length: self.episode_length,
+            seed: self.seed,
+        }
+        .serialize(s)
+    }
+}
+
 impl JobSpec {
+    pub fn planner(&self) -> PlannerKind {
+        self.params.planner_kind()
+    }
+
     /// Hash of the resolved configuration: seeds the agent's random stream,
     /// so bumping [`RESULTS_VERSION`] alone changes no number.
     pub fn config_hash(&self) -> String {
@@ -100,6 +207,83 @@ impl JobSpec {
             None => versioned_id(self.version, &self.config_hash()),
             Some(a) => versioned_id(self.version, &format!("{}+{a}", self.config_hash())),
         }
+    }
+}
+
+/// The two kinds of job a plan holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JobKind {
+    /// Episodes of a fixed agent ([`JobSpec`]).
+    Evaluation,
+    /// A training run that writes a learning curve ([`TrainSpec`]).
+    Training,
+}
+
+/// What every job is, whatever it runs: an id (its file names and seeds), a
+/// label for progress lines, the (row or series, column) cell it belongs to,
+/// and what its failure note says of it. Storing a job is the results
+/// store's part (`results::StoredJob`), running it the runner's
+/// (`runner::RunJob`): each layer adds its own trait.
+pub trait Job: Clone + Send + Sync {
+    const KIND: JobKind;
+    fn id(&self) -> String;
+    /// The (row or series, column) cell of the entry's table or figure.
+    fn cell(&self) -> (&str, &str);
+    /// `row / column [id]`, and the series' settings for a training job.
+    fn label(&self) -> String;
+    /// The lines a failure note starts with: what the job was.
+    fn note_header(&self) -> String;
+    /// One line of `mbrl jobs`: the id, then what the job runs.
+    fn describe(&self) -> String;
+}
+
+impl Job for JobSpec {
+    const KIND: JobKind = JobKind::Evaluation;
+
+    fn id(&self) -> String {
+        JobSpec::id(self)
+    }
+
+    fn cell(&self) -> (&str, &str) {
+        (&self.row, &self.column)
+    }
+
+    fn label(&self) -> String {
+        format!("{} / {} [{}]", self.row, self.column, self.id())
+    }
+
+    fn note_header(&self) -> String {
+        let params = serde_json::to_string(&self.params).expect("parameters serialise");
+        format!("row: {}\ncolumn: {}\nparams: {params}\n", self.row, self.column)
+    }
+
+    fn describe(&self) -> String {
+        let params = serde_json::to_string(&self.params).expect("parameters serialise");
+        format!("{} {} {} {params}", self.id(), self.row, self.column)
+    }
+}
+
+impl Job for TrainSpec {
+    const KIND: JobKind = JobKind::Training;
+
+    fn id(&self) -> String {
+        TrainSpec::id(self)
+    }
+
+    fn cell(&self) -> (&str, &str) {
+        (&self.series, &self.column)
+    }
+
+    fn label(&self) -> String {
+        format!("{} / {} / {} / seed {} [{}]", self.series, self.column, self.variant(), self.seed, self.id())
+    }
+
+    fn note_header(&self) -> String {
+        format!("series: {}\ncolumn: {}\nseed: {}\n", self.series, self.column, self.seed)
+    }
+
+    fn describe(&self) -> String {
+        format!("{} {} {} {} seed={} env_steps={}", self.id(), self.series, self.column, self.variant(), self.seed, self.length.env_steps)
     }
 }
 

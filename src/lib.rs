@@ -1,10 +1,11 @@
 //! mbrl-amortize: a harness that reproduces *Evaluating model-based planning
 //! and planner amortization for continuous control* (Byravan et al., ICLR 2022).
 //!
-//! Data flows one way: catalogue → jobs → runner (env + agent) → results store
-//! → report (tables, claims). `job` is the typed job all of them share.
+//! Data flows one way: catalogue → plan of typed jobs → runner (env + agent)
+//! → results store → report (tables, figures, claims). `job` holds the
+//! typed jobs and the `Job` trait all of them share.
 
-pub mod agents;
+pub mod evaluation_agent;
 pub mod bench;
 pub mod bodies;
 pub mod catalogue;
@@ -32,7 +33,8 @@ pub enum Error {
     Catalogue { file: String, msg: String },
     #[error("scene: {0}")]
     Scene(String),
-    #[error("not built yet: {0}")]
+    /// An entry none of whose columns this build runs.
+    #[error("{0}")]
     NotBuilt(String),
     #[error("job: {0}")]
     Job(String),

@@ -17,27 +17,30 @@ fn error_of(text: &str) -> String {
 fn the_shipped_catalogue_is_valid_and_expands() {
     let entry = Entry::parse(GOOD, Path::new("experiments/table1.yaml")).unwrap();
     assert_eq!(entry.columns.len(), 6);
-    assert_eq!(entry.rows.len(), 10);
-    let small = entry.expand("small").unwrap();
+    assert_eq!(entry.rows().len(), 10);
+    let plan = entry.plan("small").unwrap();
+    let small = plan.jobs.evaluation().unwrap();
     // Every row (the Gaussian and the pre-trained proposal; no model, the
     // ground truth and the pre-trained model) on all six columns, one setting each.
     assert_eq!(small.len(), 10 * 6);
     let ant_cem = small.iter().find(|j| j.column == "ant_walk_forward" && j.row == "gt_cem_gaussian").unwrap();
-    assert_eq!((ant_cem.params.elite_fraction, ant_cem.params.iterations, ant_cem.params.init_std), (Some(0.15), Some(4), Some(1.0)));
+    let p = ant_cem.params.flat();
+    assert_eq!((p.elite_fraction, p.iterations, p.init_std), (Some(0.15), Some(4), Some(1.0)));
     // `small_sweep`: Gaussian CEM (ground truth and pre-trained model) on the
     // two Ant walking columns sweeps 2 E x 2 I x 2 σ_init.
-    assert_eq!(entry.expand("small_sweep").unwrap().len(), 10 * 6 + 2 * 2 * 7);
+    assert_eq!(entry.plan("small_sweep").unwrap().jobs.len(), 10 * 6 + 2 * 2 * 7);
     let pretrained_cem: Vec<_> = small.iter().filter(|j| j.row == "gt_cem_pretrained").collect();
     assert_eq!(pretrained_cem.len(), 6, "one setting per column for CEM with the pre-trained proposal");
-    assert!(pretrained_cem.iter().all(|j| j.params.iterations == Some(2) && j.params.elite_fraction == Some(0.15)));
+    assert!(pretrained_cem.iter().all(|j| j.params.flat().iterations == Some(2) && j.params.flat().elite_fraction == Some(0.15)));
     let gttp_smc = small.iter().find(|j| j.column == "ant_gttp" && j.row == "gt_smc_gaussian").unwrap();
-    assert_eq!(gttp_smc.params.temperature, Some(0.01), "GTTP uses the paper's τ = 0.01");
-    let paper = entry.expand("paper").unwrap();
+    assert_eq!(gttp_smc.params.flat().temperature, Some(0.01), "GTTP uses the paper's τ = 0.01");
+    let paper_plan = entry.plan("paper").unwrap();
+    let paper = paper_plan.jobs.evaluation().unwrap();
     // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72;
     // the pre-trained proposal has no σ to sweep: 1, 3τ, 2E x 3I x 4σ_init;
     // the planner rows twice (ground truth and pre-trained model).
     assert_eq!(paper.len(), 6 * (3 + 2 * (9 + 72)) + 6 * (1 + 2 * (3 + 24)));
-    assert!(paper.iter().all(|j| j.params.horizon.is_none_or(|h| h == 30)));
+    assert!(paper.iter().all(|j| j.params.flat().horizon.is_none_or(|h| h == 30)));
 }
 
 #[test]
@@ -81,17 +84,17 @@ fn a_claim_naming_a_missing_row_is_refused() {
 #[test]
 fn the_catalogue_declares_every_table_and_figure_and_every_claim() {
     let entries = Entry::load_dir(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"))).unwrap();
-    let ids: Vec<&str> = entries.iter().map(|e| e.entry.as_str()).collect();
+    let ids: Vec<&str> = entries.iter().map(|e| e.id.as_str()).collect();
     let mut want = vec!["table1".to_string(), "pretrain".into(), "fig2".into(), "fig3".into()];
     want.extend((7..=20).map(|n| format!("fig{n}")));
     assert_eq!(ids, want.iter().map(String::as_str).collect::<Vec<_>>(), "entries, in order");
     for e in &entries {
         match e.status() {
             Status::Runnable { .. } => {}
-            Status::Needs(needs) => assert!(!needs.is_empty() && e.expand("paper").is_err(), "{}", e.entry),
+            Status::Needs(needs) => assert!(!needs.is_empty() && e.plan("paper").is_err(), "{}", e.id),
         }
     }
-    let fig20 = entries.iter().find(|e| e.entry == "fig20").unwrap();
+    let fig20 = entries.iter().find(|e| e.id == "fig20").unwrap();
     assert!(matches!(fig20.status(), Status::Runnable { ref partial } if partial.is_empty()), "the DM Control Suite is built");
     let claims: Vec<&str> = entries.iter().flat_map(|e| e.claims.iter().map(|c| c.id.as_str())).collect();
     for n in 1..=8 {
@@ -132,4 +135,30 @@ fn a_claim_missing_or_mixing_its_kinds_fields_is_refused() {
 fn unknown_body_is_named_with_the_accepted_ones() {
     let e = error_of(&GOOD.replacen("body: ant", "body: cheetah", 1));
     assert!(e.contains("columns[0].body") && e.contains("cheetah") && e.contains("`op3`"), "{e}");
+}
+
+#[test]
+fn a_series_setting_that_does_not_exist_is_named_with_the_valid_ones() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/fig2.yaml")).unwrap();
+    assert!(text.contains("settings: {alpha: 1, beta: 0, p_plan: 0}"));
+    let e = error_of(&text.replacen("settings: {alpha: 1, beta: 0, p_plan: 0}", "settings: {alpha: 1, beta: 0, p_plan: 0, samplez: 10}", 1));
+    assert!(e.contains("experiments/broken.yaml") && e.contains("samplez") && e.contains("samples"), "{e}");
+    let e = error_of(&text.replacen("settings: {alpha: 1, beta: 0, p_plan: 0}", "settings: {alpha: 1, beta: 0, p_plan: 2}", 1));
+    assert!(e.contains("p_plan") && e.contains("probability"), "{e}");
+}
+
+#[test]
+fn an_unknown_metric_is_refused_when_the_file_is_read() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/fig2.yaml")).unwrap();
+    let (start, _) = text.match_indices("metrics: [").next().expect("fig2 names its metrics");
+    let broken = format!("{}metrics: [actor_retrun, {}", &text[..start], &text[start + "metrics: [".len()..]);
+    let e = error_of(&broken);
+    assert!(e.contains("actor_retrun") && e.contains("actor_return"), "{e}");
+}
+
+#[test]
+fn a_budget_the_entry_lacks_is_named_with_the_ones_it_has() {
+    let entry = Entry::parse(GOOD, Path::new("experiments/table1.yaml")).unwrap();
+    let e = entry.plan("smal").unwrap_err().to_string();
+    assert!(e.contains("experiments/table1.yaml") && e.contains("budgets.smal") && e.contains("\"small\""), "{e}");
 }

@@ -1,5 +1,5 @@
-//! The command line: `list` shows every entry's status, an entry that is not
-//! runnable yet says what it needs and fails, `check` on the folder reports
+//! The command line: `list` shows every entry's status, an entry none of
+//! whose columns runs says why and fails, `check` on the folder reports
 //! every claim.
 
 mod common;
@@ -28,16 +28,34 @@ fn list_shows_every_entry_with_its_status() {
 }
 
 #[test]
-fn an_entry_not_runnable_yet_says_what_it_needs_and_fails() {
+fn an_entry_whose_every_column_is_left_out_says_why_and_fails() {
     let dir = common::tempdir().unwrap();
     let yaml = dir.path().join("fig99.yaml");
-    std::fs::write(&yaml, "entry: fig99\ntitle: named only\nkind: described\ndescription: the text ends before it\nneeds: [paper_text]\n").unwrap();
+    std::fs::write(
+        &yaml,
+        "entry: fig99\ntitle: left out\ncolumns: [{id: stand, label: Humanoid stand, body: humanoid, task: stand}]\n\
+         rows: [{id: gaussian, model: none, planner: none, proposal: gaussian}]\n\
+         budgets: {small: {description: tiny, episodes: 1, episode_length: 5}}\n",
+    )
+    .unwrap();
     let out = mbrl(&["--results", dir.path().to_str().unwrap(), "run", yaml.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("fig99") && err.contains("description"), "{err}");
+    assert!(err.contains("fig99") && err.contains("STAND task on the HUMANOID body") && err.contains("egocentric"), "{err}");
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "table", yaml.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().path().extension().is_some_and(|x| x == "md")), "a placeholder table was written");
+}
+
+#[test]
+fn a_kind_of_entry_that_does_not_exist_is_named_with_the_ones_that_do() {
+    let dir = common::tempdir().unwrap();
+    let yaml = dir.path().join("fig99.yaml");
+    std::fs::write(&yaml, "entry: fig99\ntitle: named only\nkind: described\nneeds: [learning]\n").unwrap();
     let out = mbrl(&["--results", dir.path().to_str().unwrap(), "figure", yaml.to_str().unwrap(), "--out", dir.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("fig99.yaml") && err.contains("described") && err.contains("learning"), "{err}");
     assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().path().extension().is_some_and(|x| x == "png")), "a placeholder plot was written");
 }
 

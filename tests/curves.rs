@@ -9,7 +9,7 @@ use std::path::Path;
 
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::job::TrainSpec;
-use mbrl_amortize::report::{self, Verdict};
+use mbrl_amortize::report::{self, Reports, Verdict};
 use mbrl_amortize::results::{CurvePoint, Store};
 
 const ENTRY: &str = r#"
@@ -82,8 +82,8 @@ fn fake_curve(job: &TrainSpec, seed_index: u64, up_to: u64) -> Vec<CurvePoint> {
 /// stops halfway; on walking the second seed's points lie 3 steps past
 /// their multiples of `eval_every`.
 fn store_curves(entry: &Entry, results: &Path) -> Store {
-    let store = Store::new(results, &entry.entry);
-    for job in entry.expand_training("small").unwrap() {
+    let store = Store::new(results, &entry.id);
+    for job in entry.plan("small").unwrap().jobs.training().unwrap().iter().cloned() {
         let seed_index = job.seed - entry.seed;
         let halfway = job.series == "mpo_bc" && job.learner.bc_weight == 0.1 && job.column == "ant_gttp" && seed_index == 1;
         let up_to = if halfway { job.length.env_steps / 2 } else { job.length.env_steps };
@@ -101,8 +101,9 @@ fn store_curves(entry: &Entry, results: &Path) -> Store {
 fn rendered() -> (String, common::TempDir) {
     let (entry, dir) = (entry(), common::tempdir().unwrap());
     let store = store_curves(&entry, &dir.path().join("results"));
-    let md = report::render_learning_curves(&entry, "small", &store, &dir.path().join("figures")).unwrap();
-    (md, dir)
+    let figure = report::figure(&entry.plan("small").unwrap(), &store).unwrap();
+    Reports::figures(&dir.path().join("figures")).figure(&entry.id, &figure).unwrap();
+    (figure.markdown, dir)
 }
 
 #[test]
@@ -143,10 +144,11 @@ fn a_partial_curve_is_reported_and_not_counted() {
 #[test]
 fn without_a_complete_curve_it_says_to_run_first() {
     let (entry, dir) = (entry(), common::tempdir().unwrap());
-    let store = Store::new(&dir.path().join("results"), &entry.entry);
-    let job = &entry.expand_training("small").unwrap()[0];
+    let store = Store::new(&dir.path().join("results"), &entry.id);
+    let plan = entry.plan("small").unwrap();
+    let job = &plan.jobs.training().unwrap()[0];
     store.save_curve(job, &fake_curve(job, 0, 1000), "test").unwrap();
-    let err = report::render_learning_curves(&entry, "small", &store, &dir.path().join("figures")).unwrap_err().to_string();
+    let err = report::figure(&plan, &store).err().expect("no complete curve").to_string();
     assert!(err.contains("no complete learning curve") && err.contains("mbrl run curvetest.yaml --budget small"), "{err}");
     assert!(!dir.path().join("figures/curvetest.png").exists());
 }
@@ -155,8 +157,10 @@ fn without_a_complete_curve_it_says_to_run_first() {
 fn learning_claims_are_checked_over_the_curves() {
     let (entry, dir) = (entry(), common::tempdir().unwrap());
     let store = store_curves(&entry, &dir.path().join("results"));
-    let runs: Vec<_> = entry.expand_training("small").unwrap().into_iter().map(|j| (j.clone(), store.load_curve(&j).unwrap())).collect();
-    let results = report::check_learning_claims(&entry, "small", &runs);
+    let plan = entry.plan("small").unwrap();
+    let runs: Vec<_> = plan.jobs.training().unwrap().iter().map(|j| (j.clone(), store.load_curve(j).unwrap())).collect();
+    let results = report::check_curves(&plan, &runs).unwrap();
+    assert_eq!(report::check(&plan, &store).unwrap().iter().map(|r| &r.verdict).collect::<Vec<_>>(), results.iter().map(|r| &r.verdict).collect::<Vec<_>>());
     let verdict = |id: &str| results.iter().find(|r| r.id == id).unwrap();
     // Per seed the mean over the points with an actor return (1000, 2000):
     // MPC+MPO 35 and 39, MPO 25 and 29: a gap of 10 on each seed.
@@ -174,27 +178,27 @@ fn learning_claims_are_checked_over_the_curves() {
     // Walking: MPO+BC at its best β (0.1: 50, 54 per seed at the two points' mean) over MPO's 27: outside [0.8, 1.25].
     assert_eq!(verdict("walking").verdict, Verdict::Fail, "{:?}", verdict("walking"));
     // Without runs every claim is undecided, none fails.
-    let none = report::check_learning_claims(&entry, "small", &[]);
+    let none = report::check_curves(&plan, &[]).unwrap();
     assert!(none.iter().all(|r| matches!(r.verdict, Verdict::NotRunnable(_))), "{none:?}");
-    // Episode records cannot decide a learning claim.
-    assert!(report::check_claims(&entry, "small", &[]).iter().all(|r| matches!(r.verdict, Verdict::NotRunnable(_))));
+    // Nor at a budget the entry lacks.
+    assert!(report::check_without_results(&entry, "paper").iter().all(|r| matches!(r.verdict, Verdict::NotRunnable(_))));
 }
 
 #[test]
 fn a_budget_decides_a_claim_on_its_columns_and_a_claim_meaningful_elsewhere_only_indicates() {
     let (entry, dir) = (entry(), common::tempdir().unwrap());
     let store = store_curves(&entry, &dir.path().join("results"));
-    let runs = |budget: &str| -> Vec<_> { entry.expand_training(budget).unwrap().into_iter().map(|j| (j.clone(), store.load_curve(&j).unwrap())).collect() };
+    let check = |budget: &str| report::check(&entry.plan(budget).unwrap(), &store).unwrap();
     let find = |results: &[report::ClaimResult], id: &str| results.iter().find(|r| r.id == id).unwrap().clone();
     // The GTTP-only budget decides the two-column claim on GTTP, and says so.
-    let gttp = report::check_learning_claims(&entry, "gttp_only", &runs("gttp_only"));
+    let gttp = check("gttp_only");
     let both = find(&gttp, "both_columns");
     assert_eq!(both.verdict, Verdict::Pass, "{both:?}");
     assert!(both.evidence.iter().any(|e| e.contains("decided on ant_gttp only: budget gttp_only does not run ant_walk_forward")), "{both:?}");
     // A walking-only claim is not runnable there.
     assert!(matches!(&find(&gttp, "walking").verdict, Verdict::NotRunnable(why) if why.contains("runs none of its columns")));
     // A claim meaningful at `gttp_only` only: decided at `small`, its FAIL only indicative.
-    let small = report::check_learning_claims(&entry, "small", &runs("small"));
+    let small = check("small");
     let elsewhere_only = find(&small, "elsewhere_only");
     assert!(elsewhere_only.indicative.as_deref().is_some_and(|w| w.contains("meaningful at budget gttp_only")), "{elsewhere_only:?}");
     assert!(matches!(elsewhere_only.verdict, Verdict::KnownFail(_)), "a FAIL that does not fail `check`: {elsewhere_only:?}");

@@ -9,7 +9,7 @@ use std::process::Command;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use mbrl_amortize::agents::Agent;
+use mbrl_amortize::evaluation_agent::EvaluationAgent;
 use mbrl_amortize::bodies::{ant::Ant, Body};
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::env::Env;
@@ -51,8 +51,8 @@ fn write_catalogue(dir: &Path) -> std::path::PathBuf {
 }
 
 fn returns(entry: &Entry, root: &Path) -> Vec<(String, usize, u64)> {
-    let mut out: Vec<_> = Store::new(root, &entry.entry)
-        .load_episodes(&entry.expand("tiny").unwrap())
+    let mut out: Vec<_> = Store::new(root, &entry.id)
+        .load_episodes(entry.plan("tiny").unwrap().jobs.evaluation().unwrap())
         .unwrap()
         .into_iter()
         .map(|r| (r.job_id, r.episode, r.ret.to_bits()))
@@ -66,7 +66,8 @@ fn a_killed_run_resumes_to_the_same_results() {
     let dir = common::tempdir().unwrap();
     let catalogue = write_catalogue(dir.path());
     let entry = Entry::parse(SWEEP, &catalogue).unwrap();
-    let jobs = entry.expand("tiny").unwrap();
+    let plan = entry.plan("tiny").unwrap();
+    let jobs = plan.jobs.evaluation().unwrap();
     let (killed, reference) = (dir.path().join("killed"), dir.path().join("reference"));
 
     // Start a run and kill it (SIGKILL) as soon as the first planner job has stored an episode.
@@ -121,13 +122,14 @@ fn a_panicking_job_is_recorded_marked_and_retried() {
     assert!(t.contains("Failed jobs"), "{t}");
     // The other row still ran.
     let entry = Entry::parse(SWEEP, &catalogue).unwrap();
-    let (store, jobs) = (Store::new(&root, "sweep"), entry.expand("tiny").unwrap());
-    let records = store.load_episodes(&jobs).unwrap();
+    let plan = entry.plan("tiny").unwrap();
+    let (store, jobs) = (Store::new(&root, "sweep"), plan.jobs.evaluation().unwrap());
+    let records = store.load_episodes(jobs).unwrap();
     assert_eq!(records.iter().filter(|r| r.job.row == "gaussian").count(), 2 * 3);
     assert!(records.iter().all(|r| r.job.row != "smc"));
     // Without the fault, a rerun retries and clears the failures.
     assert!(mbrl(&root, &["run", cat, "--budget", "tiny", "--quiet"]).status().unwrap().success());
-    assert!(store.failures(&jobs).is_empty());
+    assert!(store.failures(jobs).is_empty());
     assert!(!table(&root).contains("failed"));
 }
 
@@ -174,8 +176,8 @@ fn a_diverging_simulation_is_an_error() {
     let task = Arc::new(Diverging { inner, steps: 0.into() });
     let mut env = Env::new(body, task);
     let entry = Entry::parse(SWEEP, Path::new("sweep.yaml")).unwrap();
-    let job = entry.expand("tiny").unwrap().remove(0);
-    let mut agent = Agent::for_job(&job, &env).unwrap();
+    let job = entry.plan("tiny").unwrap().jobs.evaluation().unwrap()[0].clone();
+    let mut agent = EvaluationAgent::for_job(&job, &env).unwrap();
     let err = runner::run_episode(&job, &job.id(), &mut env, &mut agent, 0).unwrap_err();
     assert!(err.to_string().contains("diverged") && err.to_string().contains("step 5"), "{err}");
 }

@@ -32,14 +32,14 @@ claims:
 /// Records for every job of the entry, returns from `f(samples)` plus a small spread.
 fn records(entry: &Entry, f: impl Fn(Option<usize>) -> f64) -> Vec<EpisodeRecord> {
     let mut out = vec![];
-    for job in entry.expand("small").unwrap() {
+    for job in entry.plan("small").unwrap().jobs.evaluation().unwrap().iter().cloned() {
         for k in 0..job.episodes {
             out.push(EpisodeRecord {
                 job_id: job.id(),
                 job: job.clone(),
                 episode: k,
                 seed: k as u64,
-                ret: f(job.params.samples) + k as f64,
+                ret: f(job.params.flat().samples) + k as f64,
                 length: job.episode_length,
                 targets: k % 2,
                 warnings: 0,
@@ -52,7 +52,7 @@ fn records(entry: &Entry, f: impl Fn(Option<usize>) -> f64) -> Vec<EpisodeRecord
 }
 
 fn verdicts(entry: &Entry, recs: &[EpisodeRecord]) -> Vec<Verdict> {
-    report::check_claims(entry, "small", recs).into_iter().map(|r| r.verdict).collect()
+    report::check_episodes(&entry.plan("small").unwrap(), recs).unwrap().into_iter().map(|r| r.verdict).collect()
 }
 
 #[test]
@@ -104,15 +104,18 @@ fn figure_renders_png_svg_and_numbers() {
     let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
     let recs = records(&entry, |s| s.map_or(0.0, |s| (s as f64).ln()));
     let dir = common::tempdir().unwrap();
-    let md = report::render_figure(&entry, "small", &recs, dir.path()).unwrap();
+    let figure = report::figure::render(&entry.plan("small").unwrap(), &recs).unwrap();
+    let written = report::Reports::figures(dir.path()).figure(&entry.id, &figure).unwrap();
+    assert_eq!(written.len(), 3, "{written:?}");
+    let md = std::fs::read_to_string(dir.path().join("figtest.md")).unwrap();
+    assert_eq!(md, figure.markdown);
     for ext in ["png", "svg"] {
         let len = std::fs::metadata(dir.path().join(format!("figtest.{ext}"))).unwrap().len();
         assert!(len > 5_000, "{ext} is only {len} bytes");
     }
     let svg = std::fs::read_to_string(dir.path().join("figtest.svg")).unwrap();
     assert!(svg.contains("best agent") && svg.contains("no planning"), "legend entries missing");
-    // Every row kind is built: the pre-trained row is drawn like the others.
-    assert!(!md.contains("not yet available"), "{md}");
+    // The pre-trained row is drawn like the others.
     assert_eq!(md.lines().filter(|l| l.starts_with("| fwd | smc_pt |")).count(), 3, "{md}");
     // One line per (row, x) of the planner row, plus the baseline.
     assert_eq!(md.lines().filter(|l| l.starts_with("| fwd | smc |")).count(), 3, "{md}");
@@ -120,7 +123,7 @@ fn figure_renders_png_svg_and_numbers() {
 
 /// `records` with job `row` at `samples` cut to its first `keep` episodes.
 fn cut(recs: &[EpisodeRecord], row: &str, samples: Option<usize>, keep: usize) -> Vec<EpisodeRecord> {
-    recs.iter().filter(|r| r.job.row != row || r.job.params.samples != samples || r.episode < keep).cloned().collect()
+    recs.iter().filter(|r| r.job.row != row || r.job.params.flat().samples != samples || r.episode < keep).cloned().collect()
 }
 
 #[test]
@@ -138,7 +141,7 @@ fn a_partial_job_never_wins_a_cell_or_decides_a_claim() {
     assert!(matches!(&v[2], Verdict::NotRunnable(why) if why.contains("partial")), "{v:?}");
     // A cell whose only job is partial shows as partial in the table, with its count.
     let gaussian_partial = cut(&recs, "gaussian", None, 3);
-    let md = report::markdown_table(&entry, "small", &gaussian_partial, &[]);
+    let md = report::table::render(&entry.plan("small").unwrap(), &gaussian_partial, &[]).unwrap().markdown;
     assert!(md.contains("partial: 3 of 4 episodes"), "{md}");
     assert!(matches!(&verdicts(&entry, &gaussian_partial)[2], Verdict::NotRunnable(why) if why.contains("3 of 4")));
 }
@@ -148,7 +151,7 @@ fn a_setting_not_run_yet_leaves_the_claim_undecided() {
     let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
     let recs = records(&entry, |s| s.map_or(0.0, |s| s as f64));
     // S = 1000 has not started: no record says it exists, the budget does.
-    let missing: Vec<_> = recs.iter().filter(|r| !(r.job.row == "smc" && r.job.params.samples == Some(1000))).cloned().collect();
+    let missing: Vec<_> = recs.iter().filter(|r| !(r.job.row == "smc" && r.job.params.flat().samples == Some(1000))).cloned().collect();
     let v = verdicts(&entry, &missing);
     assert!(matches!(&v[2], Verdict::NotRunnable(why) if why.contains("2 of 3 settings")), "{v:?}");
 }

@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 
 use mbrl_amortize::catalogue::Entry;
-use mbrl_amortize::results::Store;
+use mbrl_amortize::results::{EpisodeRecord, Store};
 use mbrl_amortize::runner::{self, RunOptions};
 
 const TINY: &str = r#"
@@ -36,49 +36,61 @@ fn opts(root: &Path) -> RunOptions {
     RunOptions { results_root: root.to_path_buf(), progress: false, shard: None }
 }
 
+/// Runs the tiny entry's `tiny` budget into `root`.
+fn run(entry: &Entry, options: &RunOptions) -> runner::RunSummary {
+    runner::run(&entry.plan("tiny").unwrap(), options).unwrap()
+}
+
+/// Every episode the store holds for the tiny budget, in the plan's order.
+fn stored(entry: &Entry, root: &Path) -> Vec<EpisodeRecord> {
+    Store::new(root, "tiny").load_episodes(entry.plan("tiny").unwrap().jobs.evaluation().unwrap()).unwrap()
+}
+
 #[test]
 fn rerun_resumes_without_redoing_finished_jobs() {
     let dir = common::tempdir().unwrap();
     let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
-    let jobs = entry.expand("tiny").unwrap();
+    let plan = entry.plan("tiny").unwrap();
+    let jobs = plan.jobs.evaluation().unwrap();
     // Only the Ant column is runnable (the walker has the suite's tasks, not
     // walk_forward): 3 rows x 2 σ.
     assert_eq!(jobs.len(), 6);
 
-    let first = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    let first = run(&entry, &opts(dir.path()));
     assert!(first.failures.is_empty(), "{:?}", first.failures);
-    assert_eq!((first.skipped, first.episodes_run, first.records.len()), (0, 12, 12));
+    let first_records = stored(&entry, dir.path());
+    assert_eq!((first.skipped, first.episodes_run, first_records.len()), (0, 12, 12));
     let store = Store::new(dir.path(), "tiny");
-    for job in &jobs {
+    for job in jobs {
         assert!(store.job_path(&job.id()).exists());
         assert!(store.job_path(&job.id()).with_extension("csv").exists());
     }
     assert!(dir.path().join("tiny/episodes-tiny.parquet").exists());
 
-    let second = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    let second = run(&entry, &opts(dir.path()));
     assert_eq!((second.skipped, second.episodes_run), (6, 0), "a rerun redid finished jobs");
-    assert_eq!(second.records, first.records);
+    assert_eq!(stored(&entry, dir.path()), first_records);
 
     // A job that lost its file reruns, alone, and gives the same episodes.
     std::fs::remove_file(store.job_path(&jobs[1].id())).unwrap();
-    let third = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    let third = run(&entry, &opts(dir.path()));
     assert_eq!((third.skipped, third.episodes_run), (5, 2));
-    let returns = |s: &runner::RunSummary| s.records.iter().map(|r| (r.job_id.clone(), r.episode, r.ret)).collect::<Vec<_>>();
-    assert_eq!(returns(&third), returns(&first), "the same config and seed gave other numbers");
+    let returns = |rs: &[EpisodeRecord]| rs.iter().map(|r| (r.job_id.clone(), r.episode, r.ret)).collect::<Vec<_>>();
+    assert_eq!(returns(&stored(&entry, dir.path())), returns(&first_records), "the same config and seed gave other numbers");
 
     // A corrupted file is detected and its job reruns.
     std::fs::write(store.job_path(&jobs[2].id()), b"not parquet").unwrap();
     assert!(store.load_job(&jobs[2]).is_err());
-    let fourth = runner::run(&entry, "tiny", &opts(dir.path())).unwrap();
+    let fourth = run(&entry, &opts(dir.path()));
     assert_eq!((fourth.skipped, fourth.episodes_run), (5, 2));
-    assert_eq!(returns(&fourth), returns(&first));
+    assert_eq!(returns(&stored(&entry, dir.path())), returns(&first_records));
 }
 
 #[test]
 fn a_changed_setting_is_a_new_job() {
     let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
     let changed = Entry::parse(&TINY.replace("horizon: [2]", "horizon: [3]"), Path::new("tiny.yaml")).unwrap();
-    let ids = |e: &Entry| e.expand("tiny").unwrap().iter().map(|j| j.id()).collect::<Vec<_>>();
+    let ids = |e: &Entry| e.plan("tiny").unwrap().jobs.evaluation().unwrap().iter().map(|j| j.id()).collect::<Vec<_>>();
     let (a, b) = (ids(&entry), ids(&changed));
     // The Gaussian-alone jobs do not use the horizon; the planner jobs do.
     assert_eq!(a[..2], b[..2]);
@@ -91,8 +103,8 @@ fn one_and_two_worker_threads_give_identical_returns() {
     let run_with = |threads: usize| {
         let dir = common::tempdir().unwrap();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        let summary = pool.install(|| runner::run(&entry, "tiny", &opts(dir.path())).unwrap());
-        let mut out: Vec<_> = summary.records.iter().map(|r| (r.job_id.clone(), r.episode, r.ret.to_bits(), r.length)).collect();
+        pool.install(|| run(&entry, &opts(dir.path())));
+        let mut out: Vec<_> = stored(&entry, dir.path()).iter().map(|r| (r.job_id.clone(), r.episode, r.ret.to_bits(), r.length)).collect();
         out.sort();
         out
     };
@@ -109,22 +121,24 @@ fn shards_together_give_the_unsharded_run() {
     use mbrl_amortize::report::status;
     let entry = Entry::parse(TINY, Path::new("tiny.yaml")).unwrap();
     let (whole, sharded) = (common::tempdir().unwrap(), common::tempdir().unwrap());
-    let all = runner::run(&entry, "tiny", &opts(whole.path())).unwrap();
+    run(&entry, &opts(whole.path()));
+    let all = stored(&entry, whole.path());
+    let plan = entry.plan("tiny").unwrap();
+    let progress = |root: &Path| status::progress(&plan, &Store::new(root, "tiny")).unwrap();
     let mut ran = 0;
     for i in 0..4 {
         let shard = Some(runner::Shard { index: i, count: 4 });
-        let summary = runner::run(&entry, "tiny", &RunOptions { shard, ..opts(sharded.path()) }).unwrap();
+        let summary = run(&entry, &RunOptions { shard, ..opts(sharded.path()) });
         assert_eq!(summary.jobs, if i < 2 { 2 } else { 1 }, "shard {i} of 6 jobs");
         ran += summary.jobs;
-        let done: usize = status::progress(&entry, "tiny", sharded.path()).unwrap().iter().map(|(_, p)| p.done).sum();
+        let done: usize = progress(sharded.path()).iter().map(|(_, p)| p.done).sum();
         assert_eq!(done, ran, "status after shard {i}");
     }
-    let cells = status::progress(&entry, "tiny", sharded.path()).unwrap();
+    let cells = progress(sharded.path());
     assert!(cells.iter().all(|(_, p)| p.left == 0 && p.started == 0 && p.failed == 0));
     let key = |r: &mbrl_amortize::results::episodes::EpisodeRecord| (r.job_id.clone(), r.episode, r.ret.to_bits());
-    let mut a: Vec<_> = all.records.iter().map(key).collect();
-    let store = Store::new(sharded.path(), "tiny");
-    let mut b: Vec<_> = store.load_episodes(&entry.expand("tiny").unwrap()).unwrap().iter().map(key).collect();
+    let mut a: Vec<_> = all.iter().map(key).collect();
+    let mut b: Vec<_> = stored(&entry, sharded.path()).iter().map(key).collect();
     a.sort();
     b.sort();
     assert_eq!(a, b, "the shards' episodes are the unsharded run's, none lost or repeated");

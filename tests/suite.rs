@@ -153,7 +153,7 @@ fn ground_truth_model_matches_the_environment() {
 fn fig20s_planning_jobs_learn_a_model_and_plan_through_it() {
     let path = std::path::Path::new("experiments/fig20.yaml");
     let entry = mbrl_amortize::catalogue::Entry::load(path).unwrap();
-    let jobs: Vec<_> = entry.expand_training("small").unwrap().into_iter().filter(|j| j.p_plan > 0.0 && j.seed == 0).collect();
+    let jobs: Vec<_> = entry.plan("small").unwrap().jobs.training().unwrap().iter().cloned().filter(|j| j.p_plan > 0.0 && j.seed == 0).collect();
     let columns: Vec<_> = jobs.iter().map(|j| j.body).collect();
     assert_eq!(columns, [BodyKind::Walker, BodyKind::Humanoid], "one planning job per column at seed 0");
     let dir = common::tempdir().unwrap();

@@ -116,7 +116,7 @@ fn one_and_two_threads_give_the_same_curve() {
 #[ignore]
 fn an_ant_walking_mpo_run_improves_its_return() {
     let entry = Entry::load(&mbrl_amortize::experiments_dir().join("fig13.yaml")).unwrap();
-    let mut job = entry.expand_training("small").unwrap().into_iter().find(|j| j.series == "mpo").unwrap();
+    let mut job = entry.plan("small").unwrap().jobs.training().unwrap().iter().cloned().find(|j| j.series == "mpo").unwrap();
     job.length.env_steps = 15_000;
     let dir = common::tempdir().unwrap();
     let out = train(&job, &Store::new(dir.path(), &job.entry), None).unwrap();

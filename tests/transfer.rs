@@ -57,7 +57,7 @@ learning:
 
 fn jobs(yaml: &str) -> Result<Vec<TrainSpec>, String> {
     let entry = Entry::parse(yaml, std::path::Path::new("tiny_transfer.yaml")).map_err(|e| e.to_string())?;
-    entry.expand_training("tiny").map_err(|e| e.to_string())
+    entry.plan("tiny").map(|p| p.jobs.training().unwrap_or_default().to_vec()).map_err(|e| e.to_string())
 }
 
 fn job(series: &str, column: &str) -> TrainSpec {

@@ -61,7 +61,8 @@ fn learner_rate(config: &LearnerConfig, seconds: f64) -> Result<f64, Error> {
 /// A short training run of the fig13 `small` budget's first job.
 fn training_rate(env_steps: u64) -> Result<(f64, usize), Error> {
     let entry = Entry::load(&crate::experiments_dir().join("fig13.yaml"))?;
-    let mut job = entry.expand_training("small")?.remove(0);
+    let plan = entry.plan("small")?;
+    let mut job = plan.jobs.training().and_then(|j| j.first()).cloned().ok_or_else(|| Error::Job("fig13 `small` has no training job".into()))?;
     job.length.env_steps = env_steps;
     job.length.eval_every = env_steps;
     job.length.checkpoint_every = env_steps;

@@ -43,11 +43,6 @@ impl BodyKind {
         }
     }
 
-    /// Whether this build can load the body.
-    pub fn built(self) -> bool {
-        true
-    }
-
     /// Compiles the body's scene.
     pub fn load(self) -> Result<Arc<dyn Body>, Error> {
         match self {

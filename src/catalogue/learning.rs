@@ -1,14 +1,13 @@
-//! Learning entries: series, the paper's settings, and budgets that expand
-//! into training jobs (one per series, column, BC weight and seed).
+//! Learning entries: series, the paper's settings, and budgets (`plan`
+//! expands them into training jobs: one per series, column, β, M and seed).
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Capability, Entry};
 use crate::bodies::BodyKind;
-use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, RunLength, TaskKind, TrainSpec, TransferSpec, TRAINING_VERSION};
-use crate::Error;
+use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TaskKind};
+use crate::learning::curve::Metric;
 
 /// Series, axes and settings of a learning-curve entry, as the paper gives them.
 #[derive(Clone, Debug, Deserialize)]
@@ -16,7 +15,7 @@ use crate::Error;
 pub struct LearningSpec {
     /// The x axis (environment steps) and the metrics plotted against it.
     pub x: String,
-    pub metrics: Vec<String>,
+    pub metrics: Vec<Metric>,
     /// Seeds per curve in the paper.
     pub seeds: u32,
     pub series: Vec<LearningSeries>,
@@ -38,11 +37,8 @@ pub struct LearningSpec {
 pub struct LearningSeries {
     pub id: String,
     pub label: String,
-    /// `alpha` (MPO weight), `beta` (BC weight: a number or a list to sweep),
-    /// `p_plan`, the planner's keys; transfer: `model` (`fine_tuned` or
-    /// `frozen`) and `proposal` (`transferred`), from the column's `source`.
     #[serde(default)]
-    pub settings: BTreeMap<String, serde_yaml::Value>,
+    pub settings: SeriesSettings,
 }
 
 /// A budget of a learning entry: run length, seeds, and the learner's settings.
@@ -81,7 +77,7 @@ pub struct LearningBudget {
     /// Planner settings of the series that plan (see `learning::PlanningConfig`):
     /// the paper's per-column defaults, then these, then the series' own.
     #[serde(default)]
-    pub planner: serde_yaml::Mapping,
+    pub planner: PlannerOverrides,
     /// The learned model trained alongside in the series that plan (layer
     /// sizes, learning rate, and its batch, drawn from replay apart from the
     /// learner's; its sequence length is replay's T).
@@ -152,99 +148,138 @@ fn yes() -> bool {
     true
 }
 
-/// What a series asks of the agent.
-#[derive(Clone, Debug, PartialEq)]
+/// What a series asks of the agent, read by serde: a key this does not
+/// list is an error naming the series and the keys it takes.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SeriesSettings {
-    pub mpo_weight: f64,
-    pub bc_weights: Vec<f64>,
+    /// α, the MPO term's weight (1 when absent).
+    #[serde(default = "one")]
+    pub alpha: f64,
+    /// β, the BC weight: a number, or a list to sweep (0 when absent).
+    #[serde(default)]
+    pub beta: Option<BcWeights>,
+    /// Probability of acting with the planner (Alg. 1).
+    #[serde(default)]
     pub p_plan: f64,
-    /// The series' planner settings by name (`samples`, `horizon`, ...).
-    pub planner: serde_yaml::Mapping,
-    /// Transfer from the column's source task: the model, and whether the proposal.
-    pub model_transfer: Option<ModelTransfer>,
-    pub proposal_transfer: bool,
+    /// Transfer from the column's source task: the model (`fine_tuned` or
+    /// `frozen`), and the proposal (`transferred`).
+    pub model: Option<ModelTransfer>,
+    pub proposal: Option<ProposalTransfer>,
     /// The learned model's kind, over the budget's `learned_model`: PETS-style
     /// stochastic heads, and the ensemble's size.
     pub stochastic_model: Option<bool>,
     pub ensemble: Option<usize>,
+    /// The planner's settings (see `learning::PlanningConfig`), over the budget's.
+    pub samples: Option<usize>,
+    pub horizon: Option<usize>,
+    pub temperature: Option<f64>,
+    pub value_bootstrap: Option<bool>,
+    pub value_actions: Option<usize>,
 }
 
-impl LearningSeries {
-    pub fn resolved(&self) -> Result<SeriesSettings, String> {
-        let num = |key: &str, default: f64| -> Result<f64, String> {
-            match self.settings.get(key) {
-                None => Ok(default),
-                Some(v) => v.as_f64().ok_or_else(|| format!("series `{}`: settings.{key}: expected a number, got {v:?}", self.id)),
-            }
-        };
-        let bc_weights = match self.settings.get("beta") {
+/// β as the catalogue gives it.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged, expecting = "β: a number, or a list of numbers to sweep")]
+pub enum BcWeights {
+    One(f64),
+    Sweep(Vec<f64>),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProposalTransfer {
+    /// The source's task-agnostic proposal, mixed into the policy and annealed away.
+    Transferred,
+}
+
+/// Planner settings a budget or a series gives; the rest keep the paper's.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerOverrides {
+    pub samples: Option<usize>,
+    pub horizon: Option<usize>,
+    pub temperature: Option<f64>,
+    pub value_bootstrap: Option<bool>,
+    pub value_actions: Option<usize>,
+}
+
+impl PlannerOverrides {
+    fn apply(&self, c: &mut PlanningConfig) {
+        c.samples = self.samples.unwrap_or(c.samples);
+        c.horizon = self.horizon.unwrap_or(c.horizon);
+        c.temperature = self.temperature.unwrap_or(c.temperature);
+        c.value_bootstrap = self.value_bootstrap.unwrap_or(c.value_bootstrap);
+        c.value_actions = self.value_actions.unwrap_or(c.value_actions);
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for SeriesSettings {
+    /// A series without settings: α = 1, β = 0, no planning, no transfer.
+    fn default() -> Self {
+        Self {
+            alpha: one(),
+            beta: None,
+            p_plan: 0.0,
+            model: None,
+            proposal: None,
+            stochastic_model: None,
+            ensemble: None,
+            samples: None,
+            horizon: None,
+            temperature: None,
+            value_bootstrap: None,
+            value_actions: None,
+        }
+    }
+}
+
+impl SeriesSettings {
+    /// The β values the series runs.
+    pub fn bc_weights(&self) -> Vec<f64> {
+        match &self.beta {
             None => vec![0.0],
-            Some(serde_yaml::Value::Sequence(vs)) => vs
-                .iter()
-                .map(|v| v.as_f64().ok_or_else(|| format!("series `{}`: settings.beta: expected numbers, got {v:?}", self.id)))
-                .collect::<Result<_, _>>()?,
-            Some(v) => vec![v.as_f64().ok_or_else(|| format!("series `{}`: settings.beta: expected a number or a list, got {v:?}", self.id))?],
-        };
-        const OTHER_KEYS: [&str; 7] = ["alpha", "beta", "p_plan", "model", "proposal", "stochastic_model", "ensemble"];
-        if let Some(k) = self.settings.keys().find(|k| !OTHER_KEYS.contains(&k.as_str()) && !PlanningConfig::KEYS.contains(&k.as_str())) {
-            return Err(format!(
-                "series `{}`: settings.{k}: no such setting (fix: one of {:?} or the planner's {:?})",
-                self.id,
-                OTHER_KEYS,
-                PlanningConfig::KEYS
-            ));
+            Some(BcWeights::One(b)) => vec![*b],
+            Some(BcWeights::Sweep(bs)) => bs.clone(),
         }
-        let p_plan = num("p_plan", 0.0)?;
-        if !(0.0..=1.0).contains(&p_plan) {
-            return Err(format!("series `{}`: settings.p_plan: {p_plan} is not a probability (fix: a number in [0, 1])", self.id));
-        }
-        let mut planner = serde_yaml::Mapping::new();
-        for key in PlanningConfig::KEYS {
-            if let Some(v) = self.settings.get(key) {
-                planner.insert(key.into(), v.clone());
-            }
-        }
-        let text = |key: &str| -> Result<Option<&str>, String> {
-            match self.settings.get(key) {
-                None => Ok(None),
-                Some(v) => v.as_str().map(Some).ok_or_else(|| format!("series `{}`: settings.{key}: expected a name, got {v:?}", self.id)),
-            }
-        };
-        let model_transfer = match text("model")? {
-            None => None,
-            Some(name) => Some(ModelTransfer::parse(name).ok_or_else(|| {
-                format!("series `{}`: settings.model: no transfer `{name}` (fix: one of {:?})", self.id, ModelTransfer::NAMES)
-            })?),
-        };
-        if model_transfer.is_some() && p_plan == 0.0 {
-            return Err(format!("series `{}`: settings.model: a transferred model needs a planner (fix: set p_plan above 0)", self.id));
-        }
-        let proposal_transfer = match text("proposal")? {
-            None => false,
-            Some("transferred") => true,
-            Some(other) => return Err(format!("series `{}`: settings.proposal: `{other}` (fix: `transferred`, or leave it out)", self.id)),
-        };
-        let stochastic_model = match self.settings.get("stochastic_model") {
-            None => None,
-            Some(v) => Some(v.as_bool().ok_or_else(|| format!("series `{}`: settings.stochastic_model: expected true or false, got {v:?}", self.id))?),
-        };
-        let ensemble = match self.settings.get("ensemble") {
-            None => None,
-            Some(v) => match v.as_u64() {
-                Some(k) if k >= 1 => Some(k as usize),
-                _ => return Err(format!("series `{}`: settings.ensemble: expected a model count of at least 1, got {v:?}", self.id)),
-            },
-        };
-        if (stochastic_model.is_some() || ensemble.is_some()) && p_plan == 0.0 {
-            return Err(format!("series `{}`: settings.stochastic_model / ensemble: only a series that plans has a model (fix: set p_plan above 0)", self.id));
-        }
-        Ok(SeriesSettings { mpo_weight: num("alpha", 1.0)?, bc_weights, p_plan, planner, model_transfer, proposal_transfer, stochastic_model, ensemble })
     }
 
-    /// What this build lacks for the series: p_plan > 0 plans in the actor loop.
-    pub fn needs(&self) -> Option<&'static str> {
-        let planning = self.resolved().map(|s| s.p_plan > 0.0).unwrap_or(false);
-        (planning && !Capability::PlanningActor.built()).then_some(Capability::PlanningActor.describe())
+    pub fn proposal_transfer(&self) -> bool {
+        self.proposal.is_some()
+    }
+
+    pub fn planner(&self) -> PlannerOverrides {
+        PlannerOverrides {
+            samples: self.samples,
+            horizon: self.horizon,
+            temperature: self.temperature,
+            value_bootstrap: self.value_bootstrap,
+            value_actions: self.value_actions,
+        }
+    }
+
+    /// What serde cannot check: a probability, and settings that only a series that plans has.
+    fn check(&self) -> Result<(), String> {
+        if !(0.0..=1.0).contains(&self.p_plan) {
+            return Err(format!("settings.p_plan: {} is not a probability (fix: a number in [0, 1])", self.p_plan));
+        }
+        if self.model.is_some() && self.p_plan == 0.0 {
+            return Err("settings.model: a transferred model needs a planner (fix: set p_plan above 0)".into());
+        }
+        if self.ensemble == Some(0) {
+            return Err("settings.ensemble: expected a model count of at least 1, got 0".into());
+        }
+        if (self.stochastic_model.is_some() || self.ensemble.is_some()) && self.p_plan == 0.0 {
+            return Err("settings.stochastic_model / ensemble: only a series that plans has a model (fix: set p_plan above 0)".into());
+        }
+        if matches!(&self.beta, Some(BcWeights::Sweep(bs)) if bs.is_empty()) {
+            return Err("settings.beta: an empty list (fix: a number, or a list of at least one)".into());
+        }
+        Ok(())
     }
 }
 
@@ -253,7 +288,7 @@ impl LearningSpec {
     pub fn validate(&self, column_ids: &[&str]) -> Result<(), String> {
         let series_ids: Vec<&str> = self.series.iter().map(|s| s.id.as_str()).collect();
         for s in &self.series {
-            s.resolved().map_err(|e| format!("learning.{e}"))?;
+            s.settings.check().map_err(|e| format!("learning.series `{}`: {e}", s.id))?;
         }
         for (name, b) in &self.budgets {
             let at = format!("learning.budgets.{name}");
@@ -300,8 +335,7 @@ impl LearningSpec {
                 }
             }
             for series in &self.series {
-                let planner = series.resolved().map(|s| s.planner).unwrap_or_default();
-                planning_config(&b.planner, &planner, BodyKind::Ant, TaskKind::WalkForward)
+                planning_config(&b.planner, &series.settings.planner(), BodyKind::Ant, TaskKind::WalkForward)
                     .map_err(|e| format!("{at}.planner (with series `{}`): {e}", series.id))?;
             }
         }
@@ -321,131 +355,12 @@ pub fn learner_config(overrides: &serde_yaml::Mapping, task: TaskKind) -> Result
 
 /// A planning series' planner: the paper's settings for the column, then
 /// the budget's, then the series' own.
-pub fn planning_config(budget: &serde_yaml::Mapping, series: &serde_yaml::Mapping, body: BodyKind, task: TaskKind) -> Result<PlanningConfig, String> {
-    let mut merged = match serde_yaml::to_value(PlanningConfig::paper(body, task)) {
-        Ok(serde_yaml::Value::Mapping(m)) => m,
-        _ => unreachable!("a planning config serialises to a mapping"),
-    };
-    for (k, v) in budget.iter().chain(series) {
-        merged.insert(k.clone(), v.clone());
-    }
-    let config: PlanningConfig = serde_yaml::from_value(serde_yaml::Value::Mapping(merged))
-        .map_err(|e| format!("{e} (fix: one of {:?})", PlanningConfig::KEYS))?;
+pub fn planning_config(budget: &PlannerOverrides, series: &PlannerOverrides, body: BodyKind, task: TaskKind) -> Result<PlanningConfig, String> {
+    let mut config = PlanningConfig::paper(body, task);
+    budget.apply(&mut config);
+    series.apply(&mut config);
     if config.samples == 0 || config.horizon == 0 || !(config.temperature > 0.0) {
         return Err(format!("samples and horizon must be at least 1 and temperature positive, got {config:?}"));
     }
     Ok(config)
-}
-
-impl Entry {
-    pub fn learning_budget(&self, name: &str) -> Result<&LearningBudget, Error> {
-        let budgets = self.learning.as_ref().map(|l| &l.budgets);
-        budgets.and_then(|b| b.get(name)).ok_or_else(|| Error::Catalogue {
-            file: self.source.display().to_string(),
-            msg: format!(
-                "learning.budgets.{name}: no such budget (budgets: {:?})",
-                budgets.map(|b| b.keys().collect::<Vec<_>>()).unwrap_or_default()
-            ),
-        })
-    }
-
-    /// Every training job of the budget, over runnable series and columns.
-    pub fn expand_training(&self, budget_name: &str) -> Result<Vec<TrainSpec>, Error> {
-        let spec = self.learning.as_ref().ok_or_else(|| Error::Job(format!("{} is not a learning entry", self.entry)))?;
-        let missing = self.entry_needs();
-        if !missing.is_empty() {
-            let needs: Vec<&str> = missing.iter().map(|c| c.describe()).collect();
-            return Err(Error::NotBuilt(format!("{} is not runnable yet: it needs {}", self.entry, needs.join(", "))));
-        }
-        let budget = self.learning_budget(budget_name)?;
-        let err = |msg: String| Error::Catalogue { file: self.source.display().to_string(), msg };
-        let mut jobs = vec![];
-        for col in self.columns.iter().filter(|c| budget.columns.as_ref().is_none_or(|ids| ids.contains(&c.id))) {
-            if !Self::column_needs(col).is_empty() {
-                continue;
-            }
-            let base = learner_config(&budget.learner, col.task).map_err(|e| err(format!("learning.budgets.{budget_name}.learner: {e}")))?;
-            for series in spec.series.iter().filter(|s| budget.series.as_ref().is_none_or(|ids| ids.contains(&s.id))) {
-                if series.needs().is_some() {
-                    continue;
-                }
-                let s = series.resolved().map_err(err)?;
-                let planning = if s.p_plan > 0.0 {
-                    Some(planning_config(&budget.planner, &s.planner, col.body, col.task).map_err(|e| err(format!("learning.budgets.{budget_name}.planner (series `{}`): {e}", series.id)))?)
-                } else {
-                    None
-                };
-                let model = planning.as_ref().map(|_| {
-                    let mut m = budget.learned_model.clone().unwrap_or_default();
-                    m.stochastic = s.stochastic_model.unwrap_or(m.stochastic);
-                    m.ensemble = s.ensemble.unwrap_or(m.ensemble);
-                    m
-                });
-                // Transfer: one job per M of the column's sweep (one, None, without proposal transfer).
-                let transfers: Vec<Option<TransferSpec>> = if s.model_transfer.is_none() && !s.proposal_transfer {
-                    vec![None]
-                } else {
-                    let at = format!("columns.{}.source", col.id);
-                    let source_task = col.source.ok_or_else(|| err(format!("{at}: series `{}` transfers, so the column needs its source task (fix: e.g. `source: gttp`)", series.id)))?;
-                    let source = format!("{}_{}", col.body.name(), source_task.name());
-                    let mut manifests = vec![];
-                    if s.model_transfer.is_some() {
-                        manifests.push(crate::pretrained::MODEL_MANIFEST);
-                    }
-                    if s.proposal_transfer {
-                        manifests.push(crate::pretrained::PROPOSAL_MANIFEST);
-                    }
-                    let identity = crate::pretrained::identity(&source, &manifests).unwrap_or_default();
-                    let base = TransferSpec {
-                        source,
-                        identity,
-                        model: s.model_transfer,
-                        kinematics: s.model_transfer.is_some() && source_task == TaskKind::Gttp && col.task == TaskKind::Gttp,
-                        anneal_steps: None,
-                    };
-                    if s.proposal_transfer {
-                        let ms = budget.anneal_steps.get(&col.id).ok_or_else(|| {
-                            err(format!("learning.budgets.{budget_name}.anneal_steps.{}: series `{}` transfers its proposal, so the column needs its values of M (fix: e.g. `anneal_steps: {{{}: [100, 200]}}`)", col.id, series.id, col.id))
-                        })?;
-                        ms.iter().map(|&m| Some(TransferSpec { anneal_steps: Some(m), ..base.clone() })).collect()
-                    } else {
-                        vec![Some(base)]
-                    }
-                };
-                let betas = match &budget.bc_weight {
-                    Some(over) if s.bc_weights.iter().any(|b| *b > 0.0) => over.clone(),
-                    _ => s.bc_weights.clone(),
-                };
-                for &bc_weight in &betas {
-                  for transfer in &transfers {
-                    for seed in 0..budget.seeds {
-                        jobs.push(TrainSpec {
-                            version: TRAINING_VERSION,
-                            entry: self.store_name().to_string(),
-                            series: series.id.clone(),
-                            column: col.id.clone(),
-                            body: col.body,
-                            task: col.task,
-                            p_plan: s.p_plan,
-                            seed: self.seed.wrapping_add(seed),
-                            learner: LearnerConfig { mpo_weight: s.mpo_weight, bc_weight, ..base.clone() },
-                            planning: planning.clone(),
-                            model: model.clone(),
-                            transfer: transfer.clone(),
-                            length: RunLength {
-                                env_steps: budget.env_steps_per_column.get(&col.id).copied().unwrap_or(budget.env_steps),
-                                episode_length: budget.episode_length,
-                                eval_every: budget.eval_every,
-                                eval_episodes: budget.eval_episodes,
-                                checkpoint_every: budget.checkpoint_every,
-                                checkpoint_replay: budget.checkpoint_replay,
-                            },
-                        });
-                    }
-                  }
-                }
-            }
-        }
-        Ok(jobs)
-    }
 }

@@ -36,9 +36,6 @@ pub struct PlanningConfig {
 }
 
 impl PlanningConfig {
-    /// The setting names a series or budget may give (the serde fields).
-    pub const KEYS: [&'static str; 5] = ["samples", "horizon", "temperature", "value_bootstrap", "value_actions"];
-
     /// The paper's settings for a column (App. F.2): S = 250, H = 10; τ = 0.1
     /// on Ant walking and 0.01 elsewhere; value bootstrapping on walking, not
     /// on go-to-target-pose; V from 10 policy actions.

@@ -45,6 +45,39 @@ pub struct LearnerMetrics {
     pub q_mean: f64,
 }
 
+impl std::ops::AddAssign for LearnerMetrics {
+    fn add_assign(&mut self, o: Self) {
+        self.critic_loss += o.critic_loss;
+        self.policy_loss += o.policy_loss;
+        self.bc_loss += o.bc_loss;
+        self.proposal_bc_loss += o.proposal_bc_loss;
+        self.kl_mean += o.kl_mean;
+        self.kl_cov += o.kl_cov;
+        self.temperature += o.temperature;
+        self.alpha_mean += o.alpha_mean;
+        self.alpha_cov += o.alpha_cov;
+        self.q_mean += o.q_mean;
+    }
+}
+
+impl LearnerMetrics {
+    /// Every metric divided by `n`: the mean of `n` summed steps.
+    pub fn divided_by(self, n: f64) -> Self {
+        Self {
+            critic_loss: self.critic_loss / n,
+            policy_loss: self.policy_loss / n,
+            bc_loss: self.bc_loss / n,
+            proposal_bc_loss: self.proposal_bc_loss / n,
+            kl_mean: self.kl_mean / n,
+            kl_cov: self.kl_cov / n,
+            temperature: self.temperature / n,
+            alpha_mean: self.alpha_mean / n,
+            alpha_cov: self.alpha_cov / n,
+            q_mean: self.q_mean / n,
+        }
+    }
+}
+
 pub struct Learner {
     pub config: LearnerConfig,
     pub dims: Dims,
@@ -115,6 +148,11 @@ impl Learner {
     }
 
     /// One update from `batch` (B sequences of T steps).
+    ///
+    /// Longer than the house's 80 lines on purpose: it reads best whole,
+    /// as MPO.md states the update (the Retrace targets, the critic, the
+    /// E-step, the M-step with BC, the duals, the proposal, the targets'
+    /// copy), each step using the tensors of the one before.
     pub fn step(&mut self, batch: &Batch) -> Result<LearnerMetrics> {
         let c = self.config.clone();
         let Dims { obs: o, actions: a, .. } = self.dims;

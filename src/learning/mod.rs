@@ -6,6 +6,7 @@
 pub mod acting;
 pub mod checkpoint;
 pub mod config;
+pub mod curve;
 pub mod learner;
 pub mod model_learner;
 pub mod mpo;

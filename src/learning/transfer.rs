@@ -51,18 +51,6 @@ pub enum ModelTransfer {
     Frozen,
 }
 
-impl ModelTransfer {
-    pub const NAMES: [&'static str; 2] = ["fine_tuned", "frozen"];
-
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "fine_tuned" => Some(Self::FineTuned),
-            "frozen" => Some(Self::Frozen),
-            _ => None,
-        }
-    }
-}
-
 impl TransferSpec {
     fn dir(&self) -> std::path::PathBuf {
         crate::pretrained::pretrained_dir(&self.source)
@@ -168,11 +156,11 @@ mod tests {
     }
 
     #[test]
-    fn names_parse() {
-        for n in ModelTransfer::NAMES {
-            let t = ModelTransfer::parse(n).unwrap();
+    fn names_are_the_catalogues() {
+        for (t, n) in [(ModelTransfer::FineTuned, "fine_tuned"), (ModelTransfer::Frozen, "frozen")] {
             assert_eq!(serde_json::to_string(&t).unwrap(), format!("\"{n}\""));
+            assert_eq!(serde_json::from_str::<ModelTransfer>(&format!("\"{n}\"")).unwrap(), t);
         }
-        assert_eq!(ModelTransfer::parse("thawed"), None);
+        assert!(serde_json::from_str::<ModelTransfer>("\"thawed\"").is_err());
     }
 }

@@ -23,8 +23,8 @@ impl Proposal for Gaussian {
     }
 
     fn sample_batch(&self, _obs: &[f64], rng: &mut ChaCha8Rng, actions: &mut [f64]) {
-        // Row by row, component by component: the order one draw per row
-        // used to take, so batching changed no number.
+        // Row by row, component by component: the draws' order is part of
+        // every stored result, so a faster order would change every number.
         for row in actions.chunks_mut(self.range.len()) {
             for (a, [lo, hi]) in row.iter_mut().zip(&self.range) {
                 let z: f64 = StandardNormal.sample(rng);

@@ -11,8 +11,9 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::output::{Chart, Figure};
 use super::{best_cells_by, Cell, CellKey};
-use crate::catalogue::{Entry, FigureSpec, Metric};
+use crate::catalogue::{Budget, Entry, EvalBudget, FigureMetric as Metric, FigureSpec, Plan};
 use crate::job::PlannerKind;
 use crate::results::EpisodeRecord;
 use crate::Error;
@@ -50,7 +51,6 @@ struct Panel {
     baselines: Vec<(String, f64, RGBColor)>,
     /// The paper's best-agent return scaled to this budget's episode length, and that length.
     best_agent: Option<(f64, usize)>,
-    unavailable: Vec<String>,
 }
 
 pub(crate) const COLORS: [RGBColor; 6] = [
@@ -86,16 +86,10 @@ fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], steps: usize, ce
                 best_agent: (metric == Metric::Return)
                     .then(|| spec.best_agent.get(col).map(|v| (v * scale, steps)))
                     .flatten(),
-                unavailable: vec![],
             };
-            for (i, row) in entry.rows.iter().enumerate() {
+            for (i, row) in entry.rows().iter().enumerate() {
                 let color = COLORS[i % COLORS.len()];
                 let name = row.label.clone().unwrap_or_else(|| row.id.clone());
-                let needs = Entry::row_needs(row);
-                if !needs.is_empty() {
-                    panel.unavailable.push(format!("{name} (needs {})", needs.join(" + ")));
-                    continue;
-                }
                 let mine: Vec<(&CellKey, &Cell)> = cells.iter().filter(|(k, _)| &k.row == &row.id && &k.column == col).collect();
                 if row.planner == PlannerKind::None {
                     if let Some((_, c)) = mine.iter().max_by(|a, b| a.1.mean.total_cmp(&b.1.mean)) {
@@ -155,6 +149,35 @@ fn short(label: &str) -> &str {
     label.rsplit(' ').next().unwrap_or(label)
 }
 
+/// A panel's y axis: (low, high, padding, decimals), with headroom above
+/// the data for the legend.
+fn y_range(panel: &Panel) -> (f64, f64, f64, usize) {
+    let mut ys: Vec<f64> = panel.series.iter().flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])).collect();
+    ys.extend(panel.baselines.iter().map(|b| b.1));
+    ys.extend(panel.best_agent.map(|b| b.0));
+    let (mut lo, mut hi) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    // A flat panel (e.g. no target ever reached) still gets a readable axis.
+    if hi - lo < 1.0 {
+        (lo, hi) = (lo.min(0.0), hi.max(lo.min(0.0) + 1.0));
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-3);
+    let hi = hi + (hi - lo) * 0.45;
+    (lo, hi, pad, if hi - lo < 5.0 { 2 } else { 0 })
+}
+
+/// A dashed horizontal line at `y` as short segments along the x range.
+fn dashes(x_lo: f64, x_hi: f64, y: f64, log_x: bool) -> Vec<Vec<(f64, f64)>> {
+    let n = 40;
+    let at = |k: usize| {
+        let t = k as f64 / n as f64;
+        if log_x { x_lo * (x_hi / x_lo).powf(t) } else { x_lo + (x_hi - x_lo) * t }
+    };
+    (0..n).filter(|i| i % 2 == 0).map(|i| vec![(at(i), y), (at(i + 1), y)]).collect()
+}
+
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, spec: &FigureSpec, title: &str, panels: &[Panel], cols: usize) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -173,21 +196,7 @@ where
     let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let (x_lo, x_hi) = if xs.is_empty() { (1.0, 10.0) } else if spec.log_x { (x_lo / 1.5, x_hi * 1.5) } else { (x_lo - 1.0, x_hi + 1.0) };
     for (area, panel) in areas.iter().zip(panels) {
-        let mut ys: Vec<f64> = panel.series.iter().flat_map(|s| s.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])).collect();
-        ys.extend(panel.baselines.iter().map(|b| b.1));
-        ys.extend(panel.best_agent.map(|b| b.0));
-        let (mut lo, mut hi) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
-        if !lo.is_finite() {
-            (lo, hi) = (0.0, 1.0);
-        }
-        // A flat panel (e.g. no target ever reached) still gets a readable axis.
-        if hi - lo < 1.0 {
-            (lo, hi) = (lo.min(0.0), hi.max(lo.min(0.0) + 1.0));
-        }
-        let pad = ((hi - lo) * 0.08).max(1e-3);
-        // Headroom above the data for the legend.
-        let hi = hi + (hi - lo) * 0.45;
-        let y_decimals = if hi - lo < 5.0 { 2 } else { 0 };
+        let (lo, hi, pad, y_decimals) = y_range(panel);
         let mut builder = ChartBuilder::on(area);
         builder.caption(panel.title.as_str(), ("sans-serif", 15)).margin(10).x_label_area_size(35).y_label_area_size(55);
         macro_rules! plot {
@@ -224,28 +233,9 @@ where
                         .label(label.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(1)));
                 }
-                for name in &panel.unavailable {
-                    chart
-                        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                        .map_err(err)?
-                        .label(format!("{name}: not yet available"))
-                        .legend(|(x, y)| Cross::new((x + 9, y), 3, RGBColor(150, 150, 150).stroke_width(1)));
-                }
                 if let Some((y, steps)) = panel.best_agent {
-                    // Dashes drawn as short segments along the x range.
-                    let n = 40;
-                    let segs: Vec<Vec<(f64, f64)>> = (0..n)
-                        .filter(|i| i % 2 == 0)
-                        .map(|i| {
-                            let at = |k: usize| {
-                                let t = k as f64 / n as f64;
-                                if spec.log_x { x_lo * (x_hi / x_lo).powf(t) } else { x_lo + (x_hi - x_lo) * t }
-                            };
-                            vec![(at(i), y), (at(i + 1), y)]
-                        })
-                        .collect();
                     chart
-                        .draw_series(segs.into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(1))))
+                        .draw_series(dashes(x_lo, x_hi, y, spec.log_x).into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(1))))
                         .map_err(err)?
                         .label(format!("best agent (paper), scaled to {steps} steps"))
                         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 6, y), (x + 9, y), (x + 15, y)], BLACK.stroke_width(1)));
@@ -271,33 +261,51 @@ where
     root.present().map_err(err)
 }
 
-/// Renders a figure entry from its results into `<dir>/<entry>.png`, `.svg`
-/// and `.md` (the numbers); returns the Markdown.
-pub fn render_figure(entry: &Entry, budget: &str, records: &[EpisodeRecord], dir: &Path) -> Result<String, Error> {
-    let spec = entry.figure.as_ref().ok_or_else(|| Error::Results(format!("{} is not a figure entry", entry.entry)))?;
+/// A figure entry's chart and numbers from its results: only complete
+/// jobs are drawn, partial ones listed as partial.
+pub fn render(plan: &Plan, records: &[EpisodeRecord]) -> Result<Figure, Error> {
+    let entry = plan.entry;
+    let (Some(spec), Budget::Evaluation { name: budget, spec: b }) = (entry.figure(), plan.budget) else {
+        return Err(Error::Results(format!("{} is not a figure entry", entry.id)));
+    };
     register_font()?;
-    let b = entry.budget(budget)?;
     let columns: Vec<String> = entry.budget_columns(b).iter().map(|c| c.id.clone()).collect();
     let all_cells = best_cells_by(records, Some(spec.x), spec.series_by);
-    // Only complete jobs are drawn; partial ones are listed as partial below.
     let cells: BTreeMap<CellKey, Cell> = all_cells.iter().filter(|(_, c)| c.complete()).map(|(k, c)| (k.clone(), c.clone())).collect();
     let panels = panels(entry, spec, &columns, b.episode_length as usize, &cells);
-    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    let markdown = numbers(entry, spec, budget, b, &columns, &all_cells, &panels);
     let cols = columns.len().max(1);
     let rows = panels.len().div_ceil(cols);
     let size = ((520 * cols as u32).max(900), 400 * rows as u32 + 40);
-    let title = format!("{}: {} (budget {budget})", entry.entry, entry.title);
-    let png = dir.join(format!("{}.png", entry.entry));
-    let svg = dir.join(format!("{}.svg", entry.entry));
-    draw(BitMapBackend::new(&png, size).into_drawing_area(), spec, &title, &panels, cols)
-        .map_err(|e| Error::Results(format!("{}: {e}", png.display())))?;
-    draw(SVGBackend::new(&svg, size).into_drawing_area(), spec, &title, &panels, cols)
-        .map_err(|e| Error::Results(format!("{}: {e}", svg.display())))?;
+    let title = format!("{}: {} (budget {budget})", entry.id, entry.title);
+    Ok(Figure { chart: Box::new(FigureChart { spec: spec.clone(), title, panels, cols, size }), markdown })
+}
 
-    let mut md = format!("# {} — {}\n\nBudget `{budget}`: {}\n\n", entry.entry, entry.title, b.description);
+/// The figure as plotters draws it.
+struct FigureChart {
+    spec: FigureSpec,
+    title: String,
+    panels: Vec<Panel>,
+    cols: usize,
+    size: (u32, u32),
+}
+
+impl Chart for FigureChart {
+    fn draw_png(&self, path: &Path) -> Result<(), String> {
+        draw(BitMapBackend::new(path, self.size).into_drawing_area(), &self.spec, &self.title, &self.panels, self.cols)
+    }
+
+    fn draw_svg(&self, path: &Path) -> Result<(), String> {
+        draw(SVGBackend::new(path, self.size).into_drawing_area(), &self.spec, &self.title, &self.panels, self.cols)
+    }
+}
+
+/// The figure's numbers: every cell, then what a panel lacks and its reference.
+fn numbers(entry: &Entry, spec: &FigureSpec, budget: &str, b: &EvalBudget, columns: &[String], all_cells: &BTreeMap<CellKey, Cell>, panels: &[Panel]) -> String {
+    let mut md = format!("# {} — {}\n\nBudget `{budget}`: {}\n\n", entry.id, entry.title, b.description);
     let _ = writeln!(md, "| column | row | {} | series | return (mean ± s.e.) | targets / episode | episodes reaching a target | episodes |", spec.x.label());
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for (k, c) in &all_cells {
+    for (k, c) in all_cells {
         let x = k.x.map_or("–".into(), |v| v.to_string());
         let s = k.series.map_or("–".into(), |v| v.to_string());
         let _ = writeln!(
@@ -314,13 +322,9 @@ pub fn render_figure(entry: &Entry, budget: &str, records: &[EpisodeRecord], dir
         );
     }
     for p in panels.iter().take(columns.len()) {
-        if !p.unavailable.is_empty() {
-            let _ = writeln!(md, "\n{}: not yet available: {}.", p.title, p.unavailable.join("; "));
-        }
         if let Some((y, steps)) = p.best_agent {
             let _ = writeln!(md, "\n{}: the paper's best agent, scaled to {steps} steps: {y:.0}.", p.title);
         }
     }
-    std::fs::write(dir.join(format!("{}.md", entry.entry)), &md).map_err(|e| Error::Results(e.to_string()))?;
-    Ok(md)
+    md
 }

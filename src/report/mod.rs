@@ -1,17 +1,40 @@
 //! Reading the results store into tables (Markdown, LaTeX), figures (PNG,
-//! SVG) and claim checks. The report knows results, not planners.
+//! SVG) and claim checks, each from a [`Plan`]. The report knows results,
+//! not planners.
 
+mod claim_checks;
 pub mod claims;
-pub mod curves;
 pub mod figure;
-pub mod model_error;
+pub mod learning_curves;
+pub mod model_error_figure;
+pub mod output;
 pub mod status;
 pub mod table;
 
-pub use claims::{check_claims, check_learning_claims, claims_markdown, claims_summary, ClaimResult, Verdict};
-pub use curves::render_learning_curves;
-pub use figure::render_figure;
-pub use table::{latex_table, markdown_table};
+pub use claims::{check, check_curves, check_episodes, check_without_results, claims_markdown, claims_summary, ClaimResult, Verdict};
+pub use output::{Chart, Figure, Report, Reports, Table};
+
+use crate::catalogue::{Content, Jobs, Plan};
+use crate::results::Store;
+use crate::Error;
+
+/// An evaluation plan's table, from its stored episodes and failure notes.
+pub fn table(plan: &Plan, store: &Store) -> Result<Table, Error> {
+    match &plan.jobs {
+        Jobs::Evaluation(jobs) => table::render(plan, &store.load_episodes(jobs)?, &store.failures(jobs)),
+        Jobs::Training(_) => Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id))),
+    }
+}
+
+/// A plan's figure: a figure entry's cells against its x axis, or a
+/// learning entry's curves.
+pub fn figure(plan: &Plan, store: &Store) -> Result<Figure, Error> {
+    match (&plan.entry.content, &plan.jobs) {
+        (Content::Figure { .. }, Jobs::Evaluation(jobs)) => figure::render(plan, &store.load_episodes(jobs)?),
+        (Content::Learning(_) | Content::Panels { .. }, _) => learning_curves::render(plan, store),
+        _ => Err(Error::Results(format!("{} is a table: it has no figure (fix: `mbrl table`)", plan.entry.id))),
+    }
+}
 
 use std::collections::BTreeMap;
 
@@ -79,7 +102,7 @@ pub fn mean_se(values: &[f64]) -> (f64, Option<f64>) {
 }
 
 fn setting_text(r: &EpisodeRecord) -> String {
-    let p = &r.job.params;
+    let p = r.job.params.flat();
     let mut parts = vec![format!("σ={}", p.proposal_std)];
     let mut opt = |k: &str, v: Option<String>| {
         if let Some(v) = v {

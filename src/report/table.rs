@@ -3,10 +3,20 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use super::output::Table;
 use super::{best_cells, Cell};
-use crate::catalogue::{Entry, Reported, ReportedMarker, Row};
+use crate::catalogue::{column_needs, Budget, Entry, EvalBudget, Plan, Reported, ReportedMarker, Row};
 use crate::job::{ModelKind, PlannerKind, ProposalKind};
 use crate::results::{EpisodeRecord, Failure};
+use crate::Error;
+
+/// A table entry's Markdown and LaTeX from its results and failure notes.
+pub fn render(plan: &Plan, records: &[EpisodeRecord], failures: &[Failure]) -> Result<Table, Error> {
+    let Budget::Evaluation { name, spec } = plan.budget else {
+        return Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id)));
+    };
+    Ok(Table { markdown: markdown_table(plan.entry, name, spec, records, failures), latex: latex_table(plan.entry, name, spec, records, failures) })
+}
 
 fn kind_name(row: &Row) -> [String; 3] {
     let model = match row.model {
@@ -44,28 +54,21 @@ enum Ours {
 
 /// Text of every cell: ours and the paper's. A cell with a failed job is
 /// marked `†` (or shows the failure when nothing else ran).
-fn cell_texts(
-    entry: &Entry,
-    budget: &str,
-    best: &BTreeMap<(String, String), Cell>,
-    failures: &[Failure],
-) -> Vec<Vec<(Ours, String)>> {
-    let b = entry.budget(budget).expect("budget was checked by the caller");
+fn cell_texts(entry: &Entry, budget: &str, b: &EvalBudget, best: &BTreeMap<(String, String), Cell>, failures: &[Failure]) -> Vec<Vec<(Ours, String)>> {
     let run_cols: Vec<&str> = entry.budget_columns(b).iter().map(|c| c.id.as_str()).collect();
     entry
-        .rows
+        .rows()
         .iter()
         .map(|row| {
             entry
                 .columns
                 .iter()
                 .map(|col| {
-                    let mut needs = Entry::row_needs(row);
-                    needs.extend(Entry::column_needs(col));
+                    let needs = column_needs(col);
                     let failed = failures.iter().find(|(r, c, _)| *r == row.id && *c == col.id);
                     let cell = best.get(&(row.id.clone(), col.id.clone()));
-                    let ours = if !needs.is_empty() {
-                        Ours::Unavailable(format!("needs {}", needs.join(" + ")))
+                    let ours = if let Some(needs) = needs {
+                        Ours::Unavailable(format!("needs {needs}"))
                     } else if let Some(c) = cell.filter(|c| !c.complete()) {
                         // A partial job never stands as a result: say how far it got.
                         Ours::Unavailable(format!("partial: {} of {} episodes", c.episodes, c.planned_episodes))
@@ -89,12 +92,11 @@ fn cell_texts(
 }
 
 /// Table 1 in Markdown: our value per cell with the paper's beside it.
-pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord], failures: &[Failure]) -> String {
+pub fn markdown_table(entry: &Entry, budget: &str, b: &EvalBudget, records: &[EpisodeRecord], failures: &[Failure]) -> String {
     let best = best_cells(records);
-    let b = entry.budget(budget).expect("budget was checked by the caller");
-    let texts = cell_texts(entry, budget, &best, failures);
+    let texts = cell_texts(entry, budget, b, &best, failures);
     let mut md = String::new();
-    let _ = writeln!(md, "# {} — {}\n", entry.entry, entry.title);
+    let _ = writeln!(md, "# {} — {}\n", entry.id, entry.title);
     let lengths: Vec<String> = entry
         .budget_columns(b)
         .iter()
@@ -124,7 +126,7 @@ pub fn markdown_table(entry: &Entry, budget: &str, records: &[EpisodeRecord], fa
         let _ = write!(md, " {} |", c.near_optimal.map_or("–".into(), |v| format!("≈{v:.0}")));
     }
     md.push('\n');
-    for (row, cells) in entry.rows.iter().zip(&texts) {
+    for (row, cells) in entry.rows().iter().zip(&texts) {
         let [m, p, q] = kind_name(row);
         let _ = write!(md, "| {m} | {p} | {q} |");
         for (ours, paper) in cells {
@@ -155,18 +157,18 @@ fn tex_escape(s: &str) -> String {
 }
 
 /// The same table as a LaTeX `tabular`.
-pub fn latex_table(entry: &Entry, budget: &str, records: &[EpisodeRecord], failures: &[Failure]) -> String {
+pub fn latex_table(entry: &Entry, budget: &str, b: &EvalBudget, records: &[EpisodeRecord], failures: &[Failure]) -> String {
     let best = best_cells(records);
-    let texts = cell_texts(entry, budget, &best, failures);
+    let texts = cell_texts(entry, budget, b, &best, failures);
     let mut tex = String::new();
-    let _ = writeln!(tex, "% {} ({}), budget `{budget}`; each cell: ours / paper", entry.entry, entry.title);
+    let _ = writeln!(tex, "% {} ({}), budget `{budget}`; each cell: ours / paper", entry.id, entry.title);
     let _ = writeln!(tex, "\\begin{{tabular}}{{lll{}}}\n\\toprule", "c".repeat(entry.columns.len()));
     let _ = write!(tex, "Model & Planner & Proposal");
     for c in &entry.columns {
         let _ = write!(tex, " & {}", tex_escape(&c.label));
     }
     let _ = writeln!(tex, " \\\\\n\\midrule");
-    for (row, cells) in entry.rows.iter().zip(&texts) {
+    for (row, cells) in entry.rows().iter().zip(&texts) {
         let [m, p, q] = kind_name(row);
         let _ = write!(tex, "{} & {} & {}", tex_escape(&m), tex_escape(&p), tex_escape(&q));
         for (ours, paper) in cells {

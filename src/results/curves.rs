@@ -5,75 +5,14 @@
 use std::path::PathBuf;
 
 use polars::prelude::*;
-use serde::{Deserialize, Serialize};
 
-use super::{io_err, read_frame, write_frame, Store};
+pub use crate::learning::curve::{CurvePoint, Metric};
+
+use super::{io_err, read_frame, write_frame, Store, Stored, StoredJob};
 use crate::job::TrainSpec;
 use crate::Error;
 
 const CURVES_FOLDER: &str = "curves";
-
-/// One evaluation point of a training run.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct CurvePoint {
-    pub env_steps: u64,
-    pub learner_steps: u64,
-    pub episodes: u64,
-    /// Mean return and targets reached of the actor's episodes since the
-    /// previous point (none before the first episode).
-    pub actor_return: Option<f64>,
-    pub actor_targets: Option<f64>,
-    /// Mean return and targets of the policy's mean action alone (Fig. 2's dashed lines).
-    pub proposal_return: f64,
-    pub proposal_targets: f64,
-    /// Learner means since the previous point (none before the first learner step).
-    pub critic_loss: Option<f64>,
-    pub policy_loss: Option<f64>,
-    pub bc_loss: Option<f64>,
-    pub proposal_bc_loss: Option<f64>,
-    pub kl_mean: Option<f64>,
-    pub kl_cov: Option<f64>,
-    pub temperature: Option<f64>,
-    pub q_mean: Option<f64>,
-    /// The learned model's multi-step loss (series that plan), and the
-    /// fraction of the actor's steps the planner chose, since the previous point.
-    pub model_loss: Option<f64>,
-    pub planned_fraction: Option<f64>,
-    /// Seconds since the run started, over all its resumptions.
-    pub wall_s: f64,
-}
-
-/// A metric of a curve point, by the name the catalogue uses.
-pub fn metric(p: &CurvePoint, name: &str) -> Option<f64> {
-    match name {
-        "actor_return" => p.actor_return,
-        "proposal_return" => Some(p.proposal_return),
-        "targets_reached" | "actor_targets" => p.actor_targets,
-        "proposal_targets" => Some(p.proposal_targets),
-        "critic_loss" => p.critic_loss,
-        "kl_mean" => p.kl_mean,
-        "kl_cov" => p.kl_cov,
-        "temperature" => p.temperature,
-        "model_loss" => p.model_loss,
-        "planned_fraction" => p.planned_fraction,
-        _ => None,
-    }
-}
-
-/// Metric names [`metric`] knows.
-pub const METRICS: [&str; 11] = [
-    "actor_return",
-    "proposal_return",
-    "targets_reached",
-    "actor_targets",
-    "proposal_targets",
-    "critic_loss",
-    "kl_mean",
-    "kl_cov",
-    "temperature",
-    "model_loss",
-    "planned_fraction",
-];
 
 impl Store {
     pub fn curve_path(&self, id: &str) -> PathBuf {
@@ -84,20 +23,6 @@ impl Store {
     pub fn save_curve(&self, job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> Result<(), Error> {
         let path = self.curve_path(&job.id());
         write_frame(&path, frame_of(job, points, git_rev).map_err(|e| io_err(&path, e))?)
-    }
-
-    /// Records why a training job failed (`status` counts it; a rerun retries it).
-    pub fn save_training_failure(&self, job: &TrainSpec, error: &str) -> Result<(), Error> {
-        self.save_failure_note(&job.id(), &format!("series: {}\ncolumn: {}\nseed: {}\n", job.series, job.column, job.seed), error)
-    }
-
-    /// The recorded error of a failed training job, if any.
-    pub fn training_failure(&self, job: &TrainSpec) -> Option<String> {
-        self.failure_note(&job.id())
-    }
-
-    pub fn clear_training_failure(&self, job: &TrainSpec) {
-        self.clear_failure_note(&job.id())
     }
 
     /// The stored curve of a job, up to the job's length; empty when none.
@@ -113,6 +38,19 @@ impl Store {
             points.truncate(end + 1);
         }
         Ok(points)
+    }
+}
+
+impl StoredJob for TrainSpec {
+    fn stored(&self, store: &Store) -> Result<Stored, Error> {
+        let curve = store.load_curve(self)?;
+        Ok(if complete(self, &curve) {
+            Stored::Complete
+        } else if curve.is_empty() {
+            Stored::Nothing
+        } else {
+            Stored::Partial
+        })
     }
 }
 

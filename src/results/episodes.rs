@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use polars::prelude::*;
 
-use super::{io_err, read_frame, write_frame, Store};
-use crate::job::JobSpec;
+use super::{io_err, read_frame, write_frame, Store, Stored, StoredJob};
+use crate::job::{FlatParams, JobSpec};
 use crate::Error;
 
 /// Folder of the per-job episode files.
@@ -74,6 +74,16 @@ impl Store {
     }
 }
 
+impl StoredJob for JobSpec {
+    fn stored(&self, store: &Store) -> Result<Stored, Error> {
+        Ok(match store.load_job(self)?.len() {
+            0 => Stored::Nothing,
+            n if n >= self.episodes => Stored::Complete,
+            _ => Stored::Partial,
+        })
+    }
+}
+
 /// A kind's catalogue name, as serde writes it (`ground_truth`, `walk_forward`).
 fn serde_name(kind: &impl serde::Serialize) -> String {
     serde_json::to_string(kind).expect("a kind serialises").trim_matches('"').to_string()
@@ -81,6 +91,7 @@ fn serde_name(kind: &impl serde::Serialize) -> String {
 
 fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
     let s = |f: &dyn Fn(&EpisodeRecord) -> String| records.iter().map(f).collect::<Vec<String>>();
+    let params: Vec<FlatParams> = records.iter().map(|r| r.job.params.flat()).collect();
     let cols = vec![
         Column::new("entry".into(), s(&|r| r.job.entry.clone())),
         Column::new("job_id".into(), s(&|r| r.job_id.clone())),
@@ -89,17 +100,17 @@ fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         Column::new("body".into(), s(&|r| serde_name(&r.job.body))),
         Column::new("task".into(), s(&|r| serde_name(&r.job.task))),
         Column::new("model".into(), s(&|r| serde_name(&r.job.model))),
-        Column::new("planner".into(), s(&|r| serde_name(&r.job.planner))),
+        Column::new("planner".into(), s(&|r| serde_name(&r.job.planner()))),
         Column::new("proposal".into(), s(&|r| serde_name(&r.job.proposal))),
-        Column::new("proposal_std".into(), records.iter().map(|r| r.job.params.proposal_std).collect::<Vec<f64>>()),
-        Column::new("horizon".into(), records.iter().map(|r| r.job.params.horizon.map(|v| v as u64)).collect::<Vec<_>>()),
-        Column::new("samples".into(), records.iter().map(|r| r.job.params.samples.map(|v| v as u64)).collect::<Vec<_>>()),
-        Column::new("temperature".into(), records.iter().map(|r| r.job.params.temperature).collect::<Vec<_>>()),
-        Column::new("elite_fraction".into(), records.iter().map(|r| r.job.params.elite_fraction).collect::<Vec<_>>()),
-        Column::new("iterations".into(), records.iter().map(|r| r.job.params.iterations.map(|v| v as u64)).collect::<Vec<_>>()),
-        Column::new("init_std".into(), records.iter().map(|r| r.job.params.init_std).collect::<Vec<_>>()),
-        Column::new("warm_start".into(), records.iter().map(|r| r.job.params.warm_start).collect::<Vec<_>>()),
-        Column::new("fall_termination".into(), records.iter().map(|r| r.job.params.fall_termination).collect::<Vec<_>>()),
+        Column::new("proposal_std".into(), params.iter().map(|p| p.proposal_std).collect::<Vec<f64>>()),
+        Column::new("horizon".into(), params.iter().map(|p| p.horizon.map(|v| v as u64)).collect::<Vec<_>>()),
+        Column::new("samples".into(), params.iter().map(|p| p.samples.map(|v| v as u64)).collect::<Vec<_>>()),
+        Column::new("temperature".into(), params.iter().map(|p| p.temperature).collect::<Vec<_>>()),
+        Column::new("elite_fraction".into(), params.iter().map(|p| p.elite_fraction).collect::<Vec<_>>()),
+        Column::new("iterations".into(), params.iter().map(|p| p.iterations.map(|v| v as u64)).collect::<Vec<_>>()),
+        Column::new("init_std".into(), params.iter().map(|p| p.init_std).collect::<Vec<_>>()),
+        Column::new("warm_start".into(), params.iter().map(|p| p.warm_start).collect::<Vec<_>>()),
+        Column::new("fall_termination".into(), params.iter().map(|p| p.fall_termination).collect::<Vec<_>>()),
         Column::new("episode_length".into(), records.iter().map(|r| r.job.episode_length as u64).collect::<Vec<_>>()),
         Column::new("base_seed".into(), records.iter().map(|r| r.job.seed).collect::<Vec<_>>()),
         Column::new("episode".into(), records.iter().map(|r| r.episode as u64).collect::<Vec<_>>()),

@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 
-use crate::job::JobSpec;
+use crate::job::Job;
 use crate::Error;
 
-/// A failed job: (row, column, error).
+/// A failed job: (row or series, column, error).
 pub type Failure = (String, String, String);
 
 /// Where an entry's results live: `<root>/<entry>/`.
@@ -45,43 +45,50 @@ impl Store {
         self.dir.join("failures").join(format!("{id}.txt"))
     }
 
-    /// Writes job `id`'s failure note: `header` lines, then the error.
-    fn save_failure_note(&self, id: &str, header: &str, error: &str) -> Result<(), Error> {
-        let path = self.failure_path(id);
+    /// Records why `job` failed: a note naming the job, then the error. The
+    /// table marks its cell, `status` counts it, and a rerun retries it.
+    pub fn save_failure<J: Job>(&self, job: &J, error: &str) -> Result<(), Error> {
+        let path = self.failure_path(&job.id());
         let dir = path.parent().expect("has a folder");
         std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-        std::fs::write(&path, format!("{header}error: {error}\n")).map_err(|e| io_err(&path, e))
-    }
-
-    /// The error in job `id`'s failure note, if it has one.
-    fn failure_note(&self, id: &str) -> Option<String> {
-        let text = std::fs::read_to_string(self.failure_path(id)).ok()?;
-        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
-    }
-
-    fn clear_failure_note(&self, id: &str) {
-        let _ = std::fs::remove_file(self.failure_path(id));
-    }
-
-    /// Records why a job failed; the table marks its cell and a rerun retries it.
-    pub fn save_failure(&self, job: &JobSpec, error: &str) -> Result<(), Error> {
-        let header = format!("row: {}\ncolumn: {}\nparams: {}\n", job.row, job.column, serde_json::to_string(&job.params).unwrap());
-        self.save_failure_note(&job.id(), &header, error)
-    }
-
-    pub fn clear_failure(&self, job: &JobSpec) {
-        self.clear_failure_note(&job.id())
+        std::fs::write(&path, format!("{}error: {error}\n", job.note_header())).map_err(|e| io_err(&path, e))
     }
 
     /// The recorded error of a failed job, if any.
-    pub fn failure(&self, job: &JobSpec) -> Option<String> {
-        self.failure_note(&job.id())
+    pub fn failure<J: Job>(&self, job: &J) -> Option<String> {
+        let text = std::fs::read_to_string(self.failure_path(&job.id())).ok()?;
+        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
     }
 
-    /// The recorded failures of `jobs`.
-    pub fn failures(&self, jobs: &[JobSpec]) -> Vec<Failure> {
-        jobs.iter().filter_map(|job| self.failure(job).map(|e| (job.row.clone(), job.column.clone(), e))).collect()
+    pub fn clear_failure<J: Job>(&self, job: &J) {
+        let _ = std::fs::remove_file(self.failure_path(&job.id()));
     }
+
+    /// The recorded failures of `jobs`, by cell.
+    pub fn failures<J: Job>(&self, jobs: &[J]) -> Vec<Failure> {
+        jobs.iter()
+            .filter_map(|job| {
+                let (row, column) = job.cell();
+                self.failure(job).map(|e| (row.to_string(), column.to_string(), e))
+            })
+            .collect()
+    }
+}
+
+/// How much of a job the store holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stored {
+    Nothing,
+    /// Some results: running now, or interrupted (a rerun resumes it).
+    Partial,
+    Complete,
+}
+
+/// A job whose results the store can read back: each job kind knows its
+/// own files (episodes, a curve).
+pub trait StoredJob: Job {
+    /// How much of the job is stored; an unreadable file is an error.
+    fn stored(&self, store: &Store) -> Result<Stored, Error>;
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {

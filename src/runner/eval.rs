@@ -3,20 +3,19 @@
 
 use std::time::Instant;
 
-use indicatif::ProgressBar;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{derive_seed, episode_seed, GIT_REV, INJECT_PANIC_VAR};
-use crate::agents::Agent;
+use super::{derive_seed, episode_seed, JobContext, Ran, RunJob, GIT_REV, INJECT_PANIC_VAR};
+use crate::evaluation_agent::EvaluationAgent;
 use crate::env::Env;
 use crate::job::JobSpec;
-use crate::results::{EpisodeRecord, Store};
+use crate::results::EpisodeRecord;
 use crate::Error;
 
 /// Runs episode `k` of `job`; a simulation that diverges (non-finite reward
 /// or observation) is an error, not a result.
-pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent, k: usize) -> Result<EpisodeRecord, Error> {
+pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<EpisodeRecord, Error> {
     let start = Instant::now();
     let seed = episode_seed(job, k);
     let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[&job.config_hash(), &k.to_string()]));
@@ -51,30 +50,41 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Agent
     })
 }
 
-/// Runs the missing episodes of one job; returns all its records and how many ran now.
-pub(super) fn run_job(job: &JobSpec, store: &Store, eps_bar: &ProgressBar) -> Result<(Vec<EpisodeRecord>, usize), Error> {
-    let id = job.id();
-    let mut records = store.load_job(job).unwrap_or_else(|e| {
-        eps_bar.suspend(|| eprintln!("{e}; rerunning job {id}"));
-        vec![]
-    });
-    records.truncate(job.episodes);
-    eps_bar.inc(records.len() as u64);
-    let done_before = records.len();
-    if done_before == job.episodes {
-        return Ok((records, 0));
+impl RunJob for JobSpec {
+    type Output = Vec<EpisodeRecord>;
+
+    fn units(&self) -> usize {
+        self.episodes
     }
-    if std::env::var(INJECT_PANIC_VAR).is_ok_and(|row| row == job.row) {
-        panic!("injected fault ({INJECT_PANIC_VAR}={})", job.row);
+
+    /// Runs the missing episodes, storing the job's file after each.
+    fn run(&self, ctx: &JobContext) -> Result<Ran<Vec<EpisodeRecord>>, Error> {
+        let (job, id) = (self, self.id());
+        let mut records = ctx.store.load_job(job).unwrap_or_else(|e| {
+            ctx.units.suspend(|| eprintln!("{e}; rerunning job {id}"));
+            vec![]
+        });
+        records.truncate(job.episodes);
+        ctx.units.inc(records.len() as u64);
+        let done_before = records.len();
+        if done_before == job.episodes {
+            let summary = format!("already complete ({} episodes)", records.len());
+            return Ok(Ran { output: records, fresh: false, units_now: 0, summary });
+        }
+        if std::env::var(INJECT_PANIC_VAR).is_ok_and(|row| row == job.row) {
+            panic!("injected fault ({INJECT_PANIC_VAR}={})", job.row);
+        }
+        let body = job.body.load()?;
+        let task = job.task.make(body.as_ref())?;
+        let mut env = Env::new(body, task);
+        let mut agent = EvaluationAgent::for_job(job, &env)?;
+        for k in done_before..job.episodes {
+            records.push(run_episode(job, &id, &mut env, &mut agent, k)?);
+            ctx.store.save_job(job, &records)?;
+            ctx.units.inc(1);
+        }
+        let mean = records.iter().map(|r| r.ret).sum::<f64>() / records.len().max(1) as f64;
+        let summary = format!("return {mean:.1} over {} episodes", records.len());
+        Ok(Ran { output: records, fresh: true, units_now: job.episodes - done_before, summary })
     }
-    let body = job.body.load()?;
-    let task = job.task.make(body.as_ref())?;
-    let mut env = Env::new(body, task);
-    let mut agent = Agent::for_job(job, &env)?;
-    for k in done_before..job.episodes {
-        records.push(run_episode(job, &id, &mut env, &mut agent, k)?);
-        store.save_job(job, &records)?;
-        eps_bar.inc(1);
-    }
-    Ok((records, job.episodes - done_before))
 }

@@ -1,6 +1,8 @@
-//! Runs jobs in parallel, one atomic results file per job; a rerun resumes
-//! from whatever is already stored. Each kind of job has its own loop, read
-//! top to bottom: `eval` (episodes of a fixed agent).
+//! Runs a plan's jobs in parallel, one atomic results file per job; a rerun
+//! resumes from whatever is already stored. One loop (`run_all`) serves
+//! every kind of job: progress, panics caught, failure notes, shards. Each
+//! kind's own work is read top to bottom in its file: `eval` (episodes of a
+//! fixed agent), `train` (a training run).
 
 mod eval;
 pub mod pretrain;
@@ -8,6 +10,7 @@ pub mod pretrain_model;
 pub mod shard;
 pub mod slurm;
 pub mod train;
+mod train_state;
 
 pub use shard::Shard;
 
@@ -22,9 +25,9 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
-use crate::catalogue::Entry;
-use crate::job::JobSpec;
-use crate::results::{EpisodeRecord, Store};
+use crate::catalogue::{Jobs, Plan};
+use crate::job::{JobKind, JobSpec};
+use crate::results::{EpisodeRecord, Store, StoredJob};
 use crate::Error;
 
 /// The git revision this binary was built from (`-dirty` with uncommitted changes).
@@ -55,79 +58,124 @@ pub struct RunOptions {
     pub results_root: PathBuf,
     /// Show progress: bars on a terminal, else a line per finished job (off in tests).
     pub progress: bool,
-    /// Run only this shard of the budget's jobs (`--shard I/N`).
+    /// Run only this shard of the plan's jobs (`--shard I/N`).
     pub shard: Option<Shard>,
 }
 
 impl RunOptions {
     /// The jobs of `all` this run does: its shard's, or all.
-    pub fn select<T: Clone>(&self, all: Vec<T>) -> Vec<T> {
+    pub fn select<T: Clone>(&self, all: &[T]) -> Vec<T> {
         match &self.shard {
-            Some(s) => s.select(&all),
-            None => all,
+            Some(s) => s.select(all),
+            None => all.to_vec(),
         }
     }
 }
 
 /// What a run did.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct RunSummary {
+    pub kind: JobKind,
     pub jobs: usize,
     /// Jobs already complete before this run.
     pub skipped: usize,
+    /// Episodes an evaluation run ran now.
     pub episodes_run: usize,
+    /// (job label, error) of every job that failed.
     pub failures: Vec<(String, String)>,
-    pub records: Vec<EpisodeRecord>,
 }
 
-/// Runs every job of `budget` that is not finished yet.
-pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary, Error> {
-    let jobs = opts.select(entry.expand(budget)?);
-    let store = Store::new(&opts.results_root, &entry.entry);
-    let total_episodes: usize = jobs.iter().map(|j| j.episodes).sum();
-    // Bars on a terminal; without one (CI logs, `| tee`) one line per finished job.
+impl std::fmt::Display for RunSummary {
+    /// `6 evaluation jobs (2 already complete), 8 episodes run`
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = match self.kind {
+            JobKind::Evaluation => "evaluation",
+            JobKind::Training => "training",
+        };
+        write!(f, "{} {kind} jobs ({} already complete)", self.jobs, self.skipped)?;
+        if self.kind == JobKind::Evaluation {
+            write!(f, ", {} episodes run", self.episodes_run)?;
+        }
+        Ok(())
+    }
+}
+
+/// What running one job did.
+pub struct Ran<O> {
+    /// The job's results, whole (those stored before included).
+    pub output: O,
+    /// Whether anything ran now (else the job was already complete).
+    pub fresh: bool,
+    /// Work units (episodes) done now.
+    pub units_now: usize,
+    /// What a progress line says of the job.
+    pub summary: String,
+}
+
+/// Where a job runs: the store it writes to, and the bar it advances.
+pub struct JobContext<'a> {
+    pub store: &'a Store,
+    /// Work units (episodes) of the whole run; a job advances it as it goes.
+    pub units: &'a ProgressBar,
+}
+
+/// A job the runner can run: each kind runs (or resumes) itself.
+pub trait RunJob: StoredJob {
+    /// What the job leaves besides its files, for the run's end (the
+    /// episodes, for the combined file).
+    type Output: Send;
+    /// Work units the progress bar counts (episodes; none for a training run).
+    fn units(&self) -> usize;
+    /// Runs the job's missing part; returns the whole job's output.
+    fn run(&self, ctx: &JobContext) -> Result<Ran<Self::Output>, Error>;
+}
+
+/// Runs every unfinished job of the plan (of its shard), then, for an
+/// evaluation plan, writes the budget's combined episode file.
+pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, Error> {
+    let store = Store::new(&opts.results_root, plan.entry.store_name());
+    let entry = &plan.entry.id;
+    match &plan.jobs {
+        Jobs::Evaluation(jobs) => {
+            let (summary, outputs) = run_all(entry, &opts.select(jobs), &store, opts);
+            // The combined file holds every stored episode of the budget: a
+            // shard has run only its own jobs, so it reads the others' from their files.
+            let records: Vec<EpisodeRecord> = match opts.shard {
+                None => outputs.into_iter().flatten().collect(),
+                Some(_) => store.load_episodes(jobs)?,
+            };
+            store.save_combined(&format!("episodes-{}", plan.budget.name()), &records)?;
+            Ok(summary)
+        }
+        Jobs::Training(jobs) => Ok(run_all(entry, &opts.select(jobs), &store, opts).0),
+    }
+}
+
+/// Runs `jobs` on the rayon pool, each with its panics caught and its
+/// failure noted (a success clears an old note). Bars on a terminal;
+/// without one (CI logs, `| tee`) one line per finished job.
+pub fn run_all<J: RunJob>(entry: &str, jobs: &[J], store: &Store, opts: &RunOptions) -> (RunSummary, Vec<J::Output>) {
     let terminal = std::io::stderr().is_terminal();
     let log_lines = opts.progress && !terminal;
-    let multi = MultiProgress::with_draw_target(if opts.progress && terminal {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    });
-    let finished = AtomicUsize::new(0);
+    let multi = MultiProgress::with_draw_target(if opts.progress && terminal { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() });
     let style = ProgressStyle::with_template("{prefix:>9} [{bar:30}] {pos}/{len} {elapsed_precise} (eta {eta}) {msg}")
         .expect("valid template")
         .progress_chars("=> ");
     let jobs_bar = multi.add(ProgressBar::new(jobs.len() as u64).with_style(style.clone()).with_prefix("jobs"));
-    let eps_bar = multi.add(ProgressBar::new(total_episodes as u64).with_style(style).with_prefix("episodes"));
-
-    let outcomes: Vec<Result<(Vec<EpisodeRecord>, usize), (String, String)>> = jobs
+    let total_units: usize = jobs.iter().map(J::units).sum();
+    let units = if total_units > 0 { multi.add(ProgressBar::new(total_units as u64).with_style(style).with_prefix("episodes")) } else { ProgressBar::hidden() };
+    let finished = AtomicUsize::new(0);
+    let ctx = JobContext { store, units: &units };
+    let outcomes: Vec<Result<Ran<J::Output>, (String, String)>> = jobs
         .par_iter()
         .map(|job| {
-            let id = job.id();
-            let label = format!("{} / {} [{id}]", job.row, job.column);
-            let started = Instant::now();
-            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| eval::run_job(job, &store, &eps_bar)))
-                .unwrap_or_else(|panic| {
-                    let msg = panic
-                        .downcast_ref::<String>()
-                        .cloned()
-                        .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                        .unwrap_or_else(|| "panic".into());
-                    Err(Error::Job(format!("panicked: {msg}")))
-                });
+            let (label, started) = (job.label(), Instant::now());
+            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job.run(&ctx))).unwrap_or_else(|panic| {
+                let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()));
+                Err(Error::Job(format!("panicked: {}", msg.unwrap_or_else(|| "panic".into()))))
+            });
             jobs_bar.inc(1);
             let left = jobs.len() - 1 - finished.fetch_add(1, Ordering::SeqCst);
-            if log_lines {
-                let what = match &outcome {
-                    Ok((records, 0)) => format!("already complete ({} episodes)", records.len()),
-                    Ok((records, _)) => {
-                        let mean = records.iter().map(|r| r.ret).sum::<f64>() / records.len().max(1) as f64;
-                        format!("return {mean:.1} over {} episodes", records.len())
-                    }
-                    Err(e) => format!("FAILED: {e}"),
-                };
-                eprintln!("{}: {label}: {what}, {:.1} s, {left} jobs left", entry.entry, started.elapsed().as_secs_f64());
-            }
             match &outcome {
                 Ok(_) => store.clear_failure(job),
                 Err(e) => {
@@ -137,33 +185,29 @@ pub fn run(entry: &Entry, budget: &str, opts: &RunOptions) -> Result<RunSummary,
                     }
                 }
             }
+            if log_lines {
+                let what = match &outcome {
+                    Ok(ran) => ran.summary.clone(),
+                    Err(e) => format!("FAILED: {e}"),
+                };
+                eprintln!("{entry}: {label}: {what}, {:.1} s, {left} jobs left", started.elapsed().as_secs_f64());
+            }
             outcome.map_err(|e| (label, e.to_string()))
         })
         .collect();
     jobs_bar.finish();
-    eps_bar.finish();
-
-    let mut summary = RunSummary { jobs: jobs.len(), ..Default::default() };
+    units.finish();
+    let mut summary = RunSummary { kind: J::KIND, jobs: jobs.len(), skipped: 0, episodes_run: 0, failures: vec![] };
+    let mut outputs = Vec::with_capacity(jobs.len());
     for outcome in outcomes {
         match outcome {
-            Ok((records, ran)) => {
-                summary.skipped += usize::from(ran == 0);
-                summary.episodes_run += ran;
-                summary.records.extend(records);
+            Ok(ran) => {
+                summary.skipped += usize::from(!ran.fresh);
+                summary.episodes_run += ran.units_now;
+                outputs.push(ran.output);
             }
             Err(failure) => summary.failures.push(failure),
         }
     }
-    // The combined file holds every stored episode of the budget: a shard
-    // has run only its own jobs, so it reads the others' from their files.
-    let stored;
-    let combined = match opts.shard {
-        None => &summary.records,
-        Some(_) => {
-            stored = store.load_episodes(&entry.expand(budget)?)?;
-            &stored
-        }
-    };
-    store.save_combined(&format!("episodes-{budget}"), combined)?;
-    Ok(summary)
+    (summary, outputs)
 }

@@ -8,9 +8,9 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::train::{checkpoint_dir, net_episode, run_training, Seeds};
+use super::train::{checkpoint_dir, net_episode, Seeds};
 use super::{RunOptions, GIT_REV};
-use crate::catalogue::Entry;
+use crate::catalogue::{Jobs, Plan};
 use crate::env::Env;
 use crate::job::TrainSpec;
 use crate::learning::checkpoint;
@@ -21,13 +21,16 @@ use crate::Error;
 
 /// Trains (or resumes) every job of `budget`, then exports, per column, the
 /// seed whose final policy-mean return is highest.
-pub fn pretrain(entry: &Entry, budget: &str, opts: &RunOptions, out: &Path, eval_episodes: usize) -> Result<Vec<Manifest>, Error> {
-    let summary = run_training(entry, budget, opts)?;
+pub fn pretrain(plan: &Plan, opts: &RunOptions, out: &Path, eval_episodes: usize) -> Result<Vec<Manifest>, Error> {
+    let Jobs::Training(jobs) = &plan.jobs else {
+        return Err(plan.entry.error("pre-training needs a learning entry (fix: experiments/pretrain.yaml)".into()));
+    };
+    let summary = super::run(plan, opts)?;
     if let Some((job, e)) = summary.failures.first() {
         return Err(Error::Job(format!("pre-training {job} failed: {e}")));
     }
-    let store = Store::new(&opts.results_root, &entry.entry);
-    let jobs = entry.expand_training(budget)?;
+    let budget = plan.budget.name();
+    let store = Store::new(&opts.results_root, plan.entry.store_name());
     let mut columns: Vec<&str> = jobs.iter().map(|j| j.column.as_str()).collect();
     columns.dedup();
     let mut manifests = vec![];

@@ -20,7 +20,7 @@ use serde::Serialize;
 use super::GIT_REV;
 use crate::bodies::{clip_unit, BodyKind};
 use crate::catalogue::ModelPretraining;
-use crate::catalogue::{Column, Entry};
+use crate::catalogue::{Budget, Column, Plan};
 use crate::env::Env;
 use crate::learning::{ModelBatch, ModelLearner};
 use crate::models::learned::weights::{load_model_manifest, save_model, GroupError, ModelManifest, OpenLoopError, MODEL_MANIFEST_FILE};
@@ -63,9 +63,11 @@ struct HashedConfig<'a> {
 /// Trains (or finds done) every column's model of `budget` into
 /// `out/<column>/`, and stores their open-loop errors in the results store
 /// (`<results>/<entry>/model_error.*`, what `mbrl model-error` draws).
-pub fn pretrain_models(entry: &Entry, budget: &str, out: &Path, results_root: &Path) -> Result<Vec<ModelManifest>, Error> {
-    let spec = entry.learning.as_ref().ok_or_else(|| Error::Job(format!("{} is not a learning entry", entry.entry)))?;
-    let b = spec.budgets.get(budget).ok_or_else(|| Error::Job(format!("{}: no learning budget `{budget}`", entry.entry)))?;
+pub fn pretrain_models(plan: &Plan, out: &Path, results_root: &Path) -> Result<Vec<ModelManifest>, Error> {
+    let (entry, budget) = (plan.entry, plan.budget.name());
+    let Budget::Learning { spec: b, .. } = plan.budget else {
+        return Err(entry.error("pre-training needs a learning entry (fix: experiments/pretrain.yaml)".into()));
+    };
     let Some(cfg) = &b.model else {
         return Ok(vec![]);
     };
@@ -75,7 +77,7 @@ pub fn pretrain_models(entry: &Entry, budget: &str, out: &Path, results_root: &P
         return Err(Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg} (column {col})") });
     }
     let manifests: Vec<ModelManifest> =
-        columns.par_iter().map(|col| pretrain_column(&entry.entry, budget, &cfg.for_column(&col.id), col, &out.join(&col.id))).collect::<Result<_, _>>()?;
+        columns.par_iter().map(|col| pretrain_column(&entry.id, budget, &cfg.for_column(&col.id), col, &out.join(&col.id))).collect::<Result<_, _>>()?;
     let mut records = vec![];
     for (m, col) in manifests.iter().zip(&columns) {
         let e = &m.eval;
@@ -96,7 +98,7 @@ pub fn pretrain_models(entry: &Entry, budget: &str, out: &Path, results_root: &P
             }
         }
     }
-    Store::new(results_root, &entry.entry).save_model_error(&records)?;
+    Store::new(results_root, entry.store_name()).save_model_error(&records)?;
     Ok(manifests)
 }
 
@@ -132,18 +134,7 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     // 1. Data: the trained policy's samples, with extra action noise by episode.
     let weights = candle_core::safetensors::load(dir.join(POLICY_FILE), &crate::nets::DEVICE).map_err(nn)?;
     let policy = GaussianNet::saved(full.len(), &policy_manifest.policy_hidden, body.action_len(), "policy", &weights).map_err(nn)?;
-    let mut episodes: Vec<Episode> = vec![];
-    // `episodes` of them, and with `min_steps`, more until the ones before
-    // the held-out tail hold that many steps (at most 100 times as many).
-    let enough = |eps: &[Episode]| {
-        let train: usize = eps.iter().rev().skip(cfg.held_out).map(Episode::steps).sum();
-        eps.len() >= cfg.episodes && cfg.min_steps.is_none_or(|m| train >= m)
-    };
-    while !enough(&episodes) && episodes.len() < 100 * cfg.episodes {
-        let k = episodes.len();
-        let noise = cfg.action_noise.get(k % cfg.action_noise.len().max(1)).copied().unwrap_or(0.0);
-        episodes.push(collect(&mut env, &policy, rng.random(), cfg.episode_length, noise, &mut rng).map_err(nn)?);
-    }
+    let mut episodes = collect_data(&mut env, &policy, cfg, &mut rng).map_err(nn)?;
     let held_out = cfg.held_out.min(episodes.len().saturating_sub(1));
     let test = episodes.split_off(episodes.len() - held_out);
     let train = episodes;
@@ -174,32 +165,7 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
         return Err(Error::Job(format!("{}: no training window of {t} steps in the data", col.id)));
     }
     let a = layout.action_len;
-    let mut recent = vec![];
-    for step in 0..cfg.steps {
-        let picks: Vec<(usize, usize)> = (0..cfg.learner.batch).map(|_| windows[rng.random_range(0..windows.len())]).collect();
-        let batch = ModelBatch {
-            states: picks.iter().map(|&(i, s)| &train[i].proprio[s * p..(s + t) * p]).collect(),
-            actions: picks.iter().map(|&(i, s)| &train[i].actions[s * a..(s + t - 1) * a]).collect(),
-            steps: t,
-        };
-        let m = learner.step(&batch).map_err(nn)?;
-        recent.push(m.dynamics_loss);
-        if recent.len() > 100 {
-            recent.remove(0);
-        }
-        if (step + 1) % 1000 == 0 || step + 1 == cfg.steps {
-            eprintln!(
-                "{}: model step {}/{}: multi-step loss {:.4}, kinematics {:.4} + {:.4}",
-                col.id,
-                step + 1,
-                cfg.steps,
-                m.dynamics_loss,
-                m.kinematics_position_loss,
-                m.kinematics_orientation_loss
-            );
-        }
-    }
-    let final_loss = recent.iter().sum::<f64>() / recent.len().max(1) as f64;
+    let final_loss = train_model(&mut learner, cfg, &train, &windows, &layout, &col.id, &mut rng)?;
 
     // 4. Open-loop error on the held-out episodes, through the planners' model.
     let steps = learner.steps;
@@ -226,20 +192,70 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
         kinematics_hidden: (col.task == TaskKind::Gttp).then(|| cfg.learner.kinematics_hidden.clone()),
         eval,
     };
-    let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises");
-    // Written last: a model.json with this hash means the weights beside it are complete.
+    write_manifest(dir, &manifest)?;
+    Ok(manifest)
+}
+
+/// The trained policy's episodes, with extra action noise by episode:
+/// `episodes` of them, and with `min_steps`, more until the ones before the
+/// held-out tail hold that many steps (at most 100 times as many).
+fn collect_data(env: &mut Env, policy: &GaussianNet, cfg: &ModelPretraining, rng: &mut ChaCha8Rng) -> candle_core::Result<Vec<Episode>> {
+    let mut episodes: Vec<Episode> = vec![];
+    let enough = |eps: &[Episode]| {
+        let train: usize = eps.iter().rev().skip(cfg.held_out).map(Episode::steps).sum();
+        eps.len() >= cfg.episodes && cfg.min_steps.is_none_or(|m| train >= m)
+    };
+    while !enough(&episodes) && episodes.len() < 100 * cfg.episodes {
+        let k = episodes.len();
+        let noise = cfg.action_noise.get(k % cfg.action_noise.len().max(1)).copied().unwrap_or(0.0);
+        let seed = rng.random();
+        episodes.push(collect(env, policy, seed, cfg.episode_length, noise, rng)?);
+    }
+    Ok(episodes)
+}
+
+/// `cfg.steps` steps of the multi-step loss over windows of T steps drawn
+/// uniformly; returns the mean loss of the last 100.
+fn train_model(learner: &mut ModelLearner, cfg: &ModelPretraining, train: &[Episode], windows: &[(usize, usize)], layout: &DynamicsLayout, column: &str, rng: &mut ChaCha8Rng) -> Result<f64, Error> {
+    let nn = |e: candle_core::Error| Error::Job(format!("{column}: {e}"));
+    let (t, p, a) = (cfg.learner.sequence, layout.proprio_len, layout.action_len);
+    let mut recent = vec![];
+    for step in 0..cfg.steps {
+        let picks: Vec<(usize, usize)> = (0..cfg.learner.batch).map(|_| windows[rng.random_range(0..windows.len())]).collect();
+        let batch = ModelBatch {
+            states: picks.iter().map(|&(i, s)| &train[i].proprio[s * p..(s + t) * p]).collect(),
+            actions: picks.iter().map(|&(i, s)| &train[i].actions[s * a..(s + t - 1) * a]).collect(),
+            steps: t,
+        };
+        let m = learner.step(&batch).map_err(nn)?;
+        recent.push(m.dynamics_loss);
+        if recent.len() > 100 {
+            recent.remove(0);
+        }
+        if (step + 1) % 1000 == 0 || step + 1 == cfg.steps {
+            eprintln!(
+                "{column}: model step {}/{}: multi-step loss {:.4}, kinematics {:.4} + {:.4}",
+                step + 1,
+                cfg.steps,
+                m.dynamics_loss,
+                m.kinematics_position_loss,
+                m.kinematics_orientation_loss
+            );
+        }
+    }
+    Ok(recent.iter().sum::<f64>() / recent.len().max(1) as f64)
+}
+
+/// Written last: a model.json with this hash means the weights beside it
+/// are complete. Says the model's error at 10 steps (or its longest).
+fn write_manifest(dir: &Path, manifest: &ModelManifest) -> Result<(), Error> {
+    let text = serde_json::to_string_pretty(manifest).expect("a manifest serialises");
     let tmp = dir.join(format!("{MODEL_MANIFEST_FILE}.tmp"));
     std::fs::write(&tmp, text + "\n").and_then(|_| std::fs::rename(&tmp, dir.join(MODEL_MANIFEST_FILE))).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
-    let h = manifest.eval.horizons.iter().position(|&h| h == 10).unwrap_or(manifest.eval.horizons.len() - 1);
-    eprintln!(
-        "{}: open-loop error at {} steps {:.3} (holding still: {:.3}) -> {}",
-        col.id,
-        manifest.eval.horizons[h],
-        manifest.eval.learned[h],
-        manifest.eval.hold_still[h],
-        dir.display()
-    );
-    Ok(manifest)
+    let eval = &manifest.eval;
+    let h = eval.horizons.iter().position(|&h| h == 10).unwrap_or(eval.horizons.len() - 1);
+    eprintln!("{}: open-loop error at {} steps {:.3} (holding still: {:.3}) -> {}", manifest.column, eval.horizons[h], eval.learned[h], eval.hold_still[h], dir.display());
+    Ok(())
 }
 
 fn collect(env: &mut Env, policy: &GaussianNet, seed: u64, length: usize, noise: f64, rng: &mut ChaCha8Rng) -> candle_core::Result<Episode> {

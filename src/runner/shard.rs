@@ -1,6 +1,6 @@
 //! Shards of a budget's jobs, for running one budget as many processes
 //! (a SLURM job array): shard I of N holds the jobs whose position in the
-//! budget's expansion is I modulo N. The expansion's order is the
+//! budget's plan is I modulo N. The plan's order is the
 //! catalogue's, so every process that reads the same catalogue agrees on
 //! it; round-robin gives every shard a share of every row and column.
 //! Results are stored per job id, atomically, so shards never collide and a
@@ -17,12 +17,12 @@ pub struct Shard {
 }
 
 impl Shard {
-    /// Whether the job at `position` of the expansion belongs to this shard.
+    /// Whether the job at `position` of the plan belongs to this shard.
     pub fn holds(&self, position: usize) -> bool {
         position % self.count == self.index
     }
 
-    /// The items of `all` (in expansion order) this shard holds.
+    /// The items of `all` (in the plan's order) this shard holds.
     pub fn select<T: Clone>(&self, all: &[T]) -> Vec<T> {
         all.iter().enumerate().filter(|(i, _)| self.holds(*i)).map(|(_, j)| j.clone()).collect()
     }

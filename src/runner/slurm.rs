@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::catalogue::{Entry, EntryKind};
+use crate::catalogue::{EntryKind, Plan};
 use crate::Error;
 
 /// The resources of each array task.
@@ -54,14 +54,15 @@ fn header(name: &str, opts: &SlurmOptions, cpus: usize, log: &Path) -> String {
 /// `finish.sbatch` for `catalogue` (the entry's YAML file) at `budget`.
 /// The scripts run `binary` in `workdir` (both absolute), with the
 /// environment `sbatch` passes on (by default, the submitting shell's).
-pub fn write_scripts(catalogue: &Path, entry: &Entry, budget: &str, opts: &SlurmOptions, results: &Path, binary: &Path, workdir: &Path) -> Result<Scripts, Error> {
+pub fn write_scripts(catalogue: &Path, plan: &Plan, opts: &SlurmOptions, results: &Path, binary: &Path, workdir: &Path) -> Result<Scripts, Error> {
+    let (entry, budget) = (plan.entry, plan.budget.name());
     if opts.shards == 0 || opts.cpus_per_task == 0 {
         return Err(Error::Job("--shards and --cpus-per-task must be at least 1".into()));
     }
     let dir = results.join(entry.store_name()).join("slurm").join(budget);
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).map_err(|e| Error::Results(format!("{}: {e}", logs.display())))?;
-    let name = format!("mbrl-{}-{budget}", entry.entry);
+    let name = format!("mbrl-{}-{budget}", entry.id);
     let (bin, cat, res, cwd) = (quote(binary), quote(catalogue), quote(results), quote(workdir));
     let n = opts.shards;
     let array = format!(
@@ -72,7 +73,7 @@ pub fn write_scripts(catalogue: &Path, entry: &Entry, budget: &str, opts: &Slurm
         header(&name, opts, opts.cpus_per_task, &logs.join("%A_%a.out")),
         n - 1
     );
-    let render = match entry.kind {
+    let render = match entry.kind() {
         EntryKind::Table => format!("{bin} --results {res} table {cat} --budget {budget} > /dev/null"),
         _ => format!("{bin} --results {res} figure {cat} --budget {budget} --out {} > /dev/null", quote(&workdir.join("figures"))),
     };

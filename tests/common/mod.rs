@@ -36,7 +36,7 @@ pub fn tempdir() -> std::io::Result<TempDir> {
 #[allow(dead_code)]
 pub fn tiny_training_job(yaml: &str, file: &str) -> mbrl_amortize::job::TrainSpec {
     let entry = mbrl_amortize::catalogue::Entry::parse(yaml, Path::new(file)).unwrap();
-    let mut jobs = entry.expand_training("tiny").unwrap();
+    let mut jobs = entry.plan("tiny").unwrap().jobs.training().unwrap().to_vec();
     assert_eq!(jobs.len(), 1);
     jobs.remove(0)
 }

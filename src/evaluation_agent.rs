@@ -1,10 +1,12 @@
-//! Agents: a fixed proposal acting alone, or MPC = planner(model, proposal, reward).
+//! The evaluation agent of tables and figures: a fixed proposal acting
+//! alone, or MPC = planner(model, proposal, reward). (The training actor,
+//! which plans with a learned model as it learns, is `learning::acting`.)
 
 use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::job::{JobSpec, ModelKind, PlannerKind, ProposalKind};
+use crate::job::{JobSpec, ModelKind, PlannerParams, ProposalKind};
 use crate::env::Env;
 use crate::models::{GroundTruth, LearnedModel, Model, RootView};
 use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
@@ -13,7 +15,7 @@ use crate::proposals::{Gaussian, Proposal};
 use crate::tasks::Reward;
 use crate::Error;
 
-pub enum Agent {
+pub enum EvaluationAgent {
     /// Acts with samples of the proposal, no planning.
     ProposalOnly { proposal: Box<dyn Proposal> },
     /// Model-predictive control: plans every step, executes the first action.
@@ -28,7 +30,7 @@ pub enum Agent {
     },
 }
 
-impl Agent {
+impl EvaluationAgent {
     /// Builds the agent a job describes, for `env`; planner particles are
     /// stepped in parallel on the current rayon pool.
     pub fn for_job(job: &JobSpec, env: &Env) -> Result<Self, Error> {
@@ -40,16 +42,28 @@ impl Agent {
                 Box::new(NetworkProposal::pretrained(&pretrained_dir(&job.column), env.layout().len())?)
             }
         };
-        if job.planner == PlannerKind::None {
-            return Ok(Agent::ProposalOnly { proposal });
-        }
+        let (planner, fall_termination): (Box<dyn Planner>, Option<bool>) = match &p.planner {
+            PlannerParams::None => return Ok(EvaluationAgent::ProposalOnly { proposal }),
+            PlannerParams::Smc(s) => (Box::new(Smc::new(SmcConfig { horizon: s.horizon, samples: s.samples, temperature: s.temperature })), s.fall_termination),
+            PlannerParams::Cem(c) => {
+                let config = CemConfig {
+                    horizon: c.horizon,
+                    samples: c.samples,
+                    elite_fraction: c.elite_fraction,
+                    iterations: c.iterations,
+                    init_std: c.init_std,
+                    action_range: body.action_range(),
+                    warm_start: c.warm_start.unwrap_or(false),
+                };
+                (Box::new(Cem::new(config)), c.fall_termination)
+            }
+        };
         let model: Box<dyn Model> = match job.model {
             ModelKind::GroundTruth => Box::new(
-                GroundTruth::for_current_pool(body.clone(), env.task().clone())
-                    .with_fall_termination(p.fall_termination.unwrap_or(false)),
+                GroundTruth::for_current_pool(body.clone(), env.task().clone()).with_fall_termination(fall_termination.unwrap_or(false)),
             ),
             ModelKind::Pretrained => {
-                if p.fall_termination == Some(true) {
+                if fall_termination == Some(true) {
                     // The fall test reads the root's height, which no observation holds.
                     return Err(Error::Job(format!("row {}: fall_termination is not available with the learned model (fix: drop it from this row's sweep)", job.row)));
                 }
@@ -57,32 +71,13 @@ impl Agent {
             }
             ModelKind::None => return Err(Error::Job(format!("row {}: a planner needs a model", job.row))),
         };
-        let need = |v: Option<usize>, key: &str| v.ok_or_else(|| Error::Job(format!("job {}: no `{key}`", job.row)));
-        let needf = |v: Option<f64>, key: &str| v.ok_or_else(|| Error::Job(format!("job {}: no `{key}`", job.row)));
-        let horizon = need(p.horizon, "horizon")?;
-        let samples = need(p.samples, "samples")?;
-        let planner: Box<dyn Planner> = match job.planner {
-            PlannerKind::Smc => {
-                Box::new(Smc::new(SmcConfig { horizon, samples, temperature: needf(p.temperature, "temperature")? }))
-            }
-            PlannerKind::Cem => Box::new(Cem::new(CemConfig {
-                horizon,
-                samples,
-                elite_fraction: needf(p.elite_fraction, "elite_fraction")?,
-                iterations: need(p.iterations, "iterations")?,
-                init_std: needf(p.init_std, "init_std")?,
-                action_range: body.action_range(),
-                warm_start: p.warm_start.unwrap_or(false),
-            })),
-            PlannerKind::None => unreachable!("handled above"),
-        };
         let reward = env.task().planner_reward();
-        Ok(Agent::Mpc { planner, model, proposal, reward, root: vec![], physics: vec![] })
+        Ok(EvaluationAgent::Mpc { planner, model, proposal, reward, root: vec![], physics: vec![] })
     }
 
     /// Starts an episode: a planner forgets its previous plan.
     pub fn reset(&mut self) {
-        if let Agent::Mpc { planner, .. } = self {
+        if let EvaluationAgent::Mpc { planner, .. } = self {
             planner.reset();
         }
     }
@@ -91,11 +86,11 @@ impl Agent {
     /// numerical warnings raised while planning.
     pub fn act(&mut self, env: &Env, rng: &mut ChaCha8Rng, action: &mut [f64]) -> u64 {
         match self {
-            Agent::ProposalOnly { proposal } => {
+            EvaluationAgent::ProposalOnly { proposal } => {
                 proposal.sample(env.obs(), rng, action);
                 0
             }
-            Agent::Mpc { planner, model, proposal, reward, root, physics } => {
+            EvaluationAgent::Mpc { planner, model, proposal, reward, root, physics } => {
                 model.root_state(&RootView::of_env(env, physics), root);
                 let parts = PlanningParts { model: model.as_mut(), proposal: proposal.as_ref(), reward: reward.as_ref(), value: None };
                 let plan = planner.plan(parts, root, env.obs(), rng);

@@ -11,6 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{register_font, COLORS};
+use super::output::{Chart, Figure};
 use crate::results::model_error::ALL_GROUPS;
 use crate::results::{ModelErrorRecord, Store};
 use crate::Error;
@@ -138,22 +139,30 @@ fn markdown(records: &[ModelErrorRecord]) -> String {
     md
 }
 
-/// Draws `figures/model_error.{png,svg,md}` from the stored records of `entry`.
-pub fn render_model_error(store: &Store, dir: &Path) -> Result<String, Error> {
+/// The learned models' error against horizon, from the stored records of
+/// `make pretrain`'s entry (the file stem the caller writes it under: `model_error`).
+pub fn render(store: &Store) -> Result<Figure, Error> {
     let records = store.load_model_error()?;
     if records.is_empty() {
         return Err(Error::Results(format!("{}: no model-error records (fix: run `make pretrain`, which evaluates the models)", store.dir().display())));
     }
     register_font()?;
-    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     let panels = panels(&records);
     let rows = panels.len().div_ceil(3) as u32;
-    let size = (1500, 430 * rows + 40);
-    let png = dir.join("model_error.png");
-    draw(BitMapBackend::new(&png, size).into_drawing_area(), &panels).map_err(|e| Error::Results(format!("{}: {e}", png.display())))?;
-    let svg = dir.join("model_error.svg");
-    draw(SVGBackend::new(&svg, size).into_drawing_area(), &panels).map_err(|e| Error::Results(format!("{}: {e}", svg.display())))?;
-    let md = markdown(&records);
-    std::fs::write(dir.join("model_error.md"), &md).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
-    Ok(md)
+    Ok(Figure { chart: Box::new(ModelErrorChart { panels, size: (1500, 430 * rows + 40) }), markdown: markdown(&records) })
+}
+
+struct ModelErrorChart {
+    panels: Vec<Panel>,
+    size: (u32, u32),
+}
+
+impl Chart for ModelErrorChart {
+    fn draw_png(&self, path: &Path) -> Result<(), String> {
+        draw(BitMapBackend::new(path, self.size).into_drawing_area(), &self.panels)
+    }
+
+    fn draw_svg(&self, path: &Path) -> Result<(), String> {
+        draw(SVGBackend::new(path, self.size).into_drawing_area(), &self.panels)
+    }
 }

@@ -15,8 +15,10 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::figure::{register_font, COLORS};
 use super::mean_se;
-use crate::catalogue::{Entry, LearningSpec};
+use super::output::{Chart, Figure};
+use crate::catalogue::{Budget, Entry, Jobs, LearningBudget, LearningSpec, Plan};
 use crate::job::{TaskKind, TrainSpec};
+use crate::learning::curve::{Metric, MetricGroup, Stroke};
 use crate::results::curves::{self, CurvePoint};
 use crate::results::Store;
 use crate::Error;
@@ -54,43 +56,12 @@ struct Aggregate {
     seeds: usize,
     steps: Vec<u64>,
     /// Per metric of `learning.metrics`, one entry per step (none: no seed has it).
-    stats: BTreeMap<String, Vec<Option<Stat>>>,
-}
-
-/// How a metric is drawn: the actor solid, the policy's mean action alone dashed.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Stroke {
-    Solid,
-    Dashed,
-}
-
-/// Metrics drawn together in one panel (the actor and proposal returns), with its axis label.
-fn panel_group(metric: &str) -> (&'static str, &'static str) {
-    match metric {
-        "actor_return" | "proposal_return" => ("return", "episode return"),
-        "targets_reached" | "actor_targets" | "proposal_targets" => ("targets", "targets reached per episode"),
-        "critic_loss" => ("critic_loss", "critic loss"),
-        "kl_mean" => ("kl_mean", "KL of the mean"),
-        "kl_cov" => ("kl_cov", "KL of the covariance"),
-        "temperature" => ("temperature", "MPO temperature"),
-        _ => ("other", "value"),
-    }
-}
-
-/// The actor's own measurements (planner and policy as the series acts).
-const ACTOR_METRICS: [&str; 3] = ["actor_return", "actor_targets", "targets_reached"];
-
-fn stroke_of(metric: &str) -> Stroke {
-    if metric.starts_with("proposal_") {
-        Stroke::Dashed
-    } else {
-        Stroke::Solid
-    }
+    stats: BTreeMap<Metric, Vec<Option<Stat>>>,
 }
 
 /// Targets exist on go-to-target-pose only; elsewhere they are a constant 0, not data.
-fn applies_to(metric: &str, task: TaskKind) -> bool {
-    panel_group(metric).0 != "targets" || task == TaskKind::Gttp
+fn applies_to(metric: Metric, task: TaskKind) -> bool {
+    metric.group() != MetricGroup::Targets || task == TaskKind::Gttp
 }
 
 /// The lines of the budget's jobs, in catalogue order of the series then by
@@ -148,7 +119,7 @@ fn aggregates(spec: &LearningSpec, lines: &[Line], runs: &[StoredCurve]) -> Vec<
                             let values: Vec<f64> = group
                                 .iter()
                                 .filter_map(|r| at(r, *s))
-                                .filter_map(|p| curves::metric(p, m))
+                                .filter_map(|p| m.of(p))
                                 .filter(|v| v.is_finite())
                                 .collect();
                             (!values.is_empty()).then(|| {
@@ -157,7 +128,7 @@ fn aggregates(spec: &LearningSpec, lines: &[Line], runs: &[StoredCurve]) -> Vec<
                             })
                         })
                         .collect();
-                    (m.clone(), per_step)
+                    (*m, per_step)
                 })
                 .collect();
             Aggregate { line, column: column.to_string(), seeds: group.len(), steps, stats }
@@ -184,31 +155,31 @@ struct Panel {
 /// entry's columns; a group without data in a column leaves its cell empty,
 /// and a group without data anywhere has no row.
 fn panels(entry: &Entry, spec: &LearningSpec, columns: &[&str], lines: &[Line], aggs: &[Aggregate]) -> Vec<Vec<Option<Panel>>> {
-    let mut groups: Vec<(&str, &str, Vec<&str>)> = vec![];
-    for m in &spec.metrics {
-        let (key, y_label) = panel_group(m);
-        match groups.iter_mut().find(|g| g.0 == key) {
-            Some(g) => g.2.push(m),
-            None => groups.push((key, y_label, vec![m])),
+    let mut groups: Vec<(MetricGroup, Vec<Metric>)> = vec![];
+    for &m in &spec.metrics {
+        match groups.iter_mut().find(|g| g.0 == m.group()) {
+            Some(g) => g.1.push(m),
+            None => groups.push((m.group(), vec![m])),
         }
     }
     let mut rows = vec![];
-    for (key, y_label, metrics) in groups {
+    for (key, metrics) in groups {
+        let y_label = key.axis_label();
         let row: Vec<Option<Panel>> = columns
             .iter()
             .map(|&col| {
                 let column = entry.column(col)?;
                 let mut drawn = vec![];
                 for agg in aggs.iter().filter(|a| a.column == col) {
-                    for m in metrics.iter().filter(|m| applies_to(m, column.task)) {
+                    for &m in metrics.iter().filter(|m| applies_to(**m, column.task)) {
                         let points: Vec<(f64, f64, f64)> = agg
                             .steps
                             .iter()
-                            .zip(&agg.stats[*m])
+                            .zip(&agg.stats[&m])
                             .filter_map(|(s, stat)| stat.map(|st| (*s as f64, st.mean, st.se.unwrap_or(0.0))))
                             .collect();
                         if !points.is_empty() {
-                            drawn.push(DrawnLine { color: lines[agg.line].color, stroke: stroke_of(m), points });
+                            drawn.push(DrawnLine { color: lines[agg.line].color, stroke: m.stroke(), points });
                         }
                     }
                 }
@@ -216,7 +187,7 @@ fn panels(entry: &Entry, spec: &LearningSpec, columns: &[&str], lines: &[Line], 
                     title: format!("{}: {}", column.label, y_label),
                     y_label: y_label.to_string(),
                     lines: drawn,
-                    reference: (key == "return")
+                    reference: (key == MetricGroup::Return)
                         .then(|| spec.reference.get(col).map(|v| (format!("reference (paper) {v}"), *v)))
                         .flatten(),
                 })
@@ -366,10 +337,10 @@ fn legend_items(spec: &LearningSpec, lines: &[Line], aggs: &[Aggregate], has_ref
         .filter(|(i, _)| aggs.iter().any(|a| a.line == *i))
         .map(|(_, l)| LegendItem { label: l.label.clone(), color: l.color, stroke: LegendStroke::Solid })
         .collect();
-    if spec.metrics.iter().any(|m| ACTOR_METRICS.contains(&m.as_str())) {
+    if spec.metrics.iter().any(|m| m.is_actor()) {
         items.push(LegendItem { label: "actor (as the series acts)".into(), color: BLACK, stroke: LegendStroke::Solid });
     }
-    if spec.metrics.iter().any(|m| stroke_of(m) == Stroke::Dashed) {
+    if spec.metrics.iter().any(|m| m.stroke() == Stroke::Dashed) {
         items.push(LegendItem { label: "policy's mean action alone".into(), color: BLACK, stroke: LegendStroke::Dashed });
     }
     if has_reference {
@@ -378,21 +349,17 @@ fn legend_items(spec: &LearningSpec, lines: &[Line], aggs: &[Aggregate], has_ref
     items
 }
 
-fn value_text(metric: &str, stat: Option<Stat>, seeds: usize) -> String {
+fn value_text(metric: Metric, stat: Option<Stat>, seeds: usize) -> String {
     let Some(st) = stat else { return "–".into() };
-    let decimals = match panel_group(metric).0 {
-        "return" => 1,
-        "targets" => 2,
-        _ => 4,
-    };
+    let decimals = metric.group().decimals();
     let se = st.se.map_or("n/a".to_string(), |se| format!("{se:.decimals$}"));
     let fewer = if st.seeds < seeds { format!(" ({} seeds)", st.seeds) } else { String::new() };
     format!("{:.decimals$} ± {se}{fewer}", st.mean)
 }
 
-fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, lines: &[Line], aggs: &[Aggregate], runs: &[StoredCurve]) -> String {
-    let description = entry.learning_budget(budget).map(|b| b.description.trim().to_string()).unwrap_or_default();
-    let mut md = format!("# {} — {}\n\nBudget `{budget}`: {description}\n\n", entry.entry, entry.title);
+fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, b: &LearningBudget, lines: &[Line], aggs: &[Aggregate], runs: &[StoredCurve]) -> String {
+    let description = b.description.trim();
+    let mut md = format!("# {} — {}\n\nBudget `{budget}`: {description}\n\n", entry.id, entry.title);
     let _ = writeln!(
         md,
         "Mean ± s.e. over seeds (the paper: {}) at the env steps every seed's curve has. \
@@ -409,9 +376,9 @@ fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, lines: &[Line], ag
             let values: Vec<String> = spec
                 .metrics
                 .iter()
-                .map(|m| match task {
+                .map(|&m| match task {
                     Some(t) if !applies_to(m, t) => "–".to_string(),
-                    _ => value_text(m, agg.stats[m][i], agg.seeds),
+                    _ => value_text(m, agg.stats[&m][i], agg.seeds),
                 })
                 .collect();
             let _ = writeln!(md, "| {} | {} | {} | {step} | {} | {} |", line.label, agg.column, line.variant, values.join(" | "), agg.seeds);
@@ -430,15 +397,10 @@ fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, lines: &[Line], ag
     if !unfinished.is_empty() {
         let _ = writeln!(md, "\nNot drawn (incomplete curves):\n\n{}", unfinished.join("\n"));
     }
-    let not_built: Vec<String> = spec.series.iter().filter_map(|s| s.needs().map(|n| format!("- {}: needs {n}", s.label))).collect();
-    if !not_built.is_empty() {
-        let _ = writeln!(md, "\nNot run (this build lacks what they need):\n\n{}", not_built.join("\n"));
-    }
-    let budget_series = entry.learning_budget(budget).ok().and_then(|b| b.series.clone());
     let left_out: Vec<&str> = spec
         .series
         .iter()
-        .filter(|s| s.needs().is_none() && budget_series.as_ref().is_some_and(|ids| !ids.contains(&s.id)))
+        .filter(|s| b.series.as_ref().is_some_and(|ids| !ids.contains(&s.id)))
         .map(|s| s.label.as_str())
         .collect();
     if !left_out.is_empty() {
@@ -450,48 +412,51 @@ fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, lines: &[Line], ag
     md
 }
 
-/// Renders a learning entry's curves at `budget`, from `store`, into
-/// `<dir>/<entry>.png`, `.svg` and `.md` (the numbers); returns the Markdown.
-/// Only complete curves are drawn; an error when the budget has none.
-pub fn render_learning_curves(entry: &Entry, budget: &str, store: &Store, dir: &Path) -> Result<String, Error> {
-    let spec = entry.learning.as_ref().ok_or_else(|| Error::Results(format!("{} is not a learning entry", entry.entry)))?;
-    if let Some(m) = spec.metrics.iter().find(|m| !curves::METRICS.contains(&m.as_str())) {
-        return Err(Error::Catalogue {
-            file: entry.source.display().to_string(),
-            msg: format!("learning.metrics: no metric `{m}` (fix: one of {:?})", curves::METRICS),
-        });
-    }
-    let jobs = entry.expand_training(budget)?;
+/// A learning entry's curves at the plan's budget, from `store`: only
+/// complete curves are drawn; an error when the budget has none.
+pub fn render(plan: &Plan, store: &Store) -> Result<Figure, Error> {
+    let entry = plan.entry;
+    let (Some(spec), Budget::Learning { name: budget, spec: b }, Jobs::Training(jobs)) = (entry.learning(), plan.budget, &plan.jobs) else {
+        return Err(Error::Results(format!("{} is not a learning entry", entry.id)));
+    };
     let runs = jobs.iter().map(|job| Ok(StoredCurve { job: job.clone(), points: store.load_curve(job)? })).collect::<Result<Vec<_>, Error>>()?;
     if !runs.iter().any(|r| curves::complete(&r.job, &r.points)) {
         return Err(Error::Results(format!(
             "{}: no complete learning curve at budget `{budget}` in {} (fix: run `mbrl run {} --budget {budget}` first)",
-            entry.entry,
+            entry.id,
             store.dir().display(),
             entry.source.display()
         )));
     }
     register_font()?;
-    let lines = lines_of(spec, &jobs);
+    let lines = lines_of(spec, jobs);
     let aggs = aggregates(spec, &lines, &runs);
     let columns: Vec<&str> = entry.columns.iter().map(|c| c.id.as_str()).filter(|c| jobs.iter().any(|j| j.column == *c)).collect();
     let rows = panels(entry, spec, &columns, &lines, &aggs);
     let has_reference = rows.iter().flatten().flatten().any(|p| p.reference.is_some());
     let legend = legend_items(spec, &lines, &aggs, has_reference);
-
-    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     let cols = rows.first().map_or(1, Vec::len) as u32;
     let width = (560 * cols).max(820);
     let size = (width, 400 * rows.len().max(1) as u32 + 40 + legend_rows(legend.len(), width) * LEGEND_LINE + 12);
-    let title = format!("{}: {} (budget {budget})", entry.entry, entry.title);
-    let png = dir.join(format!("{}.png", entry.entry));
-    let svg = dir.join(format!("{}.svg", entry.entry));
-    draw(BitMapBackend::new(&png, size).into_drawing_area(), &title, &rows, &legend)
-        .map_err(|e| Error::Results(format!("{}: {e}", png.display())))?;
-    draw(SVGBackend::new(&svg, size).into_drawing_area(), &title, &rows, &legend)
-        .map_err(|e| Error::Results(format!("{}: {e}", svg.display())))?;
-    let md = markdown(entry, spec, budget, &lines, &aggs, &runs);
-    let md_path = dir.join(format!("{}.md", entry.entry));
-    std::fs::write(&md_path, &md).map_err(|e| Error::Results(format!("{}: {e}", md_path.display())))?;
-    Ok(md)
+    let title = format!("{}: {} (budget {budget})", entry.id, entry.title);
+    let markdown = markdown(entry, spec, budget, b, &lines, &aggs, &runs);
+    Ok(Figure { chart: Box::new(CurvesChart { title, rows, legend, size }), markdown })
+}
+
+/// The curves as plotters draws them.
+struct CurvesChart {
+    title: String,
+    rows: Vec<Vec<Option<Panel>>>,
+    legend: Vec<LegendItem>,
+    size: (u32, u32),
+}
+
+impl Chart for CurvesChart {
+    fn draw_png(&self, path: &Path) -> Result<(), String> {
+        draw(BitMapBackend::new(path, self.size).into_drawing_area(), &self.title, &self.rows, &self.legend)
+    }
+
+    fn draw_svg(&self, path: &Path) -> Result<(), String> {
+        draw(SVGBackend::new(path, self.size).into_drawing_area(), &self.title, &self.rows, &self.legend)
+    }
 }

@@ -1,0 +1,123 @@
+//! Output formats: each a [`Report`] that writes what it can of a rendered
+//! table or figure (Markdown, LaTeX, PNG, SVG), as criterion.rs's reports
+//! do. A report's methods default to doing nothing; [`Reports`] hands each
+//! call on to every enabled output, so a caller names the formats and a
+//! folder, never a file path.
+
+use std::path::{Path, PathBuf};
+
+use crate::Error;
+
+/// A chart that draws itself on a plotters backend of each kind.
+pub trait Chart {
+    fn draw_png(&self, path: &Path) -> Result<(), String>;
+    fn draw_svg(&self, path: &Path) -> Result<(), String>;
+}
+
+/// A table: its Markdown and its LaTeX.
+pub struct Table {
+    pub markdown: String,
+    pub latex: String,
+}
+
+/// A figure: its chart, and its numbers as Markdown.
+pub struct Figure {
+    pub chart: Box<dyn Chart>,
+    pub markdown: String,
+}
+
+/// One output format. `name` is the file stem (the entry's id); each
+/// method returns the file it wrote, if it wrote one.
+pub trait Report {
+    fn table(&self, _name: &str, _table: &Table) -> Result<Option<PathBuf>, Error> {
+        Ok(None)
+    }
+
+    fn figure(&self, _name: &str, _figure: &Figure) -> Result<Option<PathBuf>, Error> {
+        Ok(None)
+    }
+}
+
+fn write(path: PathBuf, text: &str) -> Result<Option<PathBuf>, Error> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    }
+    std::fs::write(&path, text).map_err(|e| Error::Results(format!("{}: {e}", path.display())))?;
+    Ok(Some(path))
+}
+
+fn draw(dir: &Path, name: &str, ext: &str, draw: impl FnOnce(&Path) -> Result<(), String>) -> Result<Option<PathBuf>, Error> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    let path = dir.join(format!("{name}.{ext}"));
+    draw(&path).map_err(|e| Error::Results(format!("{}: {e}", path.display())))?;
+    Ok(Some(path))
+}
+
+/// `<dir>/<name>.md`: a table, or a figure's numbers.
+pub struct Markdown(pub PathBuf);
+
+impl Report for Markdown {
+    fn table(&self, name: &str, table: &Table) -> Result<Option<PathBuf>, Error> {
+        write(self.0.join(format!("{name}.md")), &table.markdown)
+    }
+
+    fn figure(&self, name: &str, figure: &Figure) -> Result<Option<PathBuf>, Error> {
+        write(self.0.join(format!("{name}.md")), &figure.markdown)
+    }
+}
+
+/// `<dir>/<name>.tex`: a table as a LaTeX tabular.
+pub struct Latex(pub PathBuf);
+
+impl Report for Latex {
+    fn table(&self, name: &str, table: &Table) -> Result<Option<PathBuf>, Error> {
+        write(self.0.join(format!("{name}.tex")), &table.latex)
+    }
+}
+
+/// `<dir>/<name>.png`: a figure as a bitmap.
+pub struct Png(pub PathBuf);
+
+impl Report for Png {
+    fn figure(&self, name: &str, figure: &Figure) -> Result<Option<PathBuf>, Error> {
+        draw(&self.0, name, "png", |p| figure.chart.draw_png(p))
+    }
+}
+
+/// `<dir>/<name>.svg`: a figure as vector graphics.
+pub struct Svg(pub PathBuf);
+
+impl Report for Svg {
+    fn figure(&self, name: &str, figure: &Figure) -> Result<Option<PathBuf>, Error> {
+        draw(&self.0, name, "svg", |p| figure.chart.draw_svg(p))
+    }
+}
+
+/// Every enabled output, called in turn; the files written, in order.
+pub struct Reports {
+    outputs: Vec<Box<dyn Report>>,
+}
+
+impl Reports {
+    pub fn new(outputs: Vec<Box<dyn Report>>) -> Self {
+        Self { outputs }
+    }
+
+    /// A table's formats: Markdown and LaTeX in `dir`.
+    pub fn tables(dir: &Path) -> Self {
+        Self::new(vec![Box::new(Markdown(dir.to_path_buf())), Box::new(Latex(dir.to_path_buf()))])
+    }
+
+    /// A figure's formats: PNG, SVG, and its numbers as Markdown, in `dir`.
+    pub fn figures(dir: &Path) -> Self {
+        Self::new(vec![Box::new(Png(dir.to_path_buf())), Box::new(Svg(dir.to_path_buf())), Box::new(Markdown(dir.to_path_buf()))])
+    }
+
+    pub fn table(&self, name: &str, table: &Table) -> Result<Vec<PathBuf>, Error> {
+        self.outputs.iter().filter_map(|o| o.table(name, table).transpose()).collect()
+    }
+
+    pub fn figure(&self, name: &str, figure: &Figure) -> Result<Vec<PathBuf>, Error> {
+        self.outputs.iter().filter_map(|o| o.figure(name, figure).transpose()).collect()
+    }
+}

@@ -1,0 +1,247 @@
+//! What a training run keeps between steps: its seeds, the sums since the
+//! last curve point, the state a checkpoint holds, and the measurement of a
+//! curve point (an evaluation of the policy's mean action).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::derive_seed;
+use crate::env::Env;
+use crate::job::{RunLength, TrainSpec};
+use crate::learning::learner::LearnerState;
+use crate::learning::rng_state::RngState;
+use crate::learning::{checkpoint, Learner, LearnerMetrics, ModelLearner, RateLimiter, Replay};
+use crate::results::{CurvePoint, Store};
+use crate::Error;
+
+/// Sums since the last curve point.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub(super) struct Accumulator {
+    pub episodes: u64,
+    pub ret: f64,
+    pub targets: f64,
+    /// Learner steps, and their metrics summed.
+    pub steps: u64,
+    #[serde(deserialize_with = "summed_metrics")]
+    pub metrics: LearnerMetrics,
+    /// The model's multi-step loss summed over its steps; actor steps, and those the planner chose.
+    #[serde(default)]
+    pub model_loss: f64,
+    #[serde(default)]
+    pub model_steps: u64,
+    #[serde(default)]
+    pub acted: u64,
+    #[serde(default)]
+    pub planned: u64,
+}
+
+impl Accumulator {
+    pub fn add_metrics(&mut self, m: &LearnerMetrics) {
+        self.metrics += *m;
+        self.steps += 1;
+    }
+
+    fn mean_metrics(&self) -> Option<LearnerMetrics> {
+        (self.steps > 0).then(|| self.metrics.divided_by(self.steps as f64))
+    }
+}
+
+/// The summed metrics as a checkpoint holds them: by name, or (checkpoints
+/// written before they had names) as a list in `LearnerMetrics`' field order,
+/// empty before the first learner step.
+fn summed_metrics<'de, D: serde::Deserializer<'de>>(d: D) -> Result<LearnerMetrics, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Stored {
+        Named(LearnerMetrics),
+        Listed(Vec<f64>),
+    }
+    match Stored::deserialize(d)? {
+        Stored::Named(m) => Ok(m),
+        Stored::Listed(v) if v.is_empty() => Ok(LearnerMetrics::default()),
+        Stored::Listed(v) => match v[..] {
+            [critic_loss, policy_loss, bc_loss, proposal_bc_loss, kl_mean, kl_cov, temperature, alpha_mean, alpha_cov, q_mean] => {
+                Ok(LearnerMetrics { critic_loss, policy_loss, bc_loss, proposal_bc_loss, kl_mean, kl_cov, temperature, alpha_mean, alpha_cov, q_mean })
+            }
+            _ => Err(serde::de::Error::custom(format!("acc.metrics: {} values, expected 10 or none", v.len()))),
+        },
+    }
+}
+
+/// Everything of a run that is not a tensor, as a checkpoint keeps it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(super) struct RunState {
+    pub env_steps: u64,
+    pub episodes: u64,
+    pub next_eval: u64,
+    pub next_checkpoint: u64,
+    pub wall_s: f64,
+    pub limiter: RateLimiter,
+    pub learner: LearnerState,
+    pub actor_rng: RngState,
+    pub replay_rng: RngState,
+    pub acc: Accumulator,
+    pub curve: Vec<CurvePoint>,
+    pub replay_kept: bool,
+}
+
+/// The seeds of a run, derived from its configuration hash.
+pub struct Seeds {
+    pub learner: u64,
+    pub actor: u64,
+    pub replay: u64,
+    /// Episode `k`'s initial state and goals: `episode(k)`.
+    pub episode_base: u64,
+}
+
+impl Seeds {
+    /// Common random numbers: seed k of a column draws the same initial
+    /// networks (of the same sizes), the same episodes and the same actor
+    /// noise in every series and entry, so series differ by what they do,
+    /// not by their draws, and a learning claim can compare seed with seed.
+    pub fn of(job: &TrainSpec) -> Self {
+        let (body, task) = (serde_json::to_string(&job.body).unwrap_or_default(), serde_json::to_string(&job.task).unwrap_or_default());
+        Self::from(derive_seed(&["training", &body, &task, &job.seed.to_string()]))
+    }
+
+    pub fn from(base: u64) -> Self {
+        let mix = |k: u64| base.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(k.wrapping_mul(0xbf58_476d_1ce4_e5b9));
+        Self { learner: mix(1), actor: mix(2), replay: mix(3), episode_base: mix(4) }
+    }
+
+    pub(super) fn episode(&self, k: u64) -> u64 {
+        self.episode_base ^ k.wrapping_mul(0x94d0_49bb_1331_11eb)
+    }
+
+    /// Evaluation episodes: their own seeds, the same at every point of the curve.
+    pub fn eval_episode(&self, k: u64) -> u64 {
+        self.episode(u64::MAX - k)
+    }
+}
+
+/// Where a training job keeps its checkpoint: `<entry>/checkpoints/<id>`.
+pub fn checkpoint_dir(store: &Store, job: &TrainSpec) -> PathBuf {
+    store.dir().join("checkpoints").join(job.id())
+}
+
+/// The parts of a run a checkpoint saves.
+pub(super) struct Saved<'a> {
+    pub state: &'a RunState,
+    pub learner: &'a Learner,
+    pub model: Option<&'a ModelLearner>,
+    pub replay: &'a Replay,
+    pub actor_rng: &'a ChaCha8Rng,
+    pub replay_rng: &'a ChaCha8Rng,
+}
+
+/// Writes a checkpoint: the networks (and replay, where kept) as tensors,
+/// the rest as the run's state with the random streams where they are now.
+pub(super) fn save(dir: &Path, parts: Saved, started: Instant) -> Result<(), Error> {
+    let nn = |e: candle_core::Error| Error::Job(format!("checkpoint: {e}"));
+    let mut tensors = std::collections::HashMap::new();
+    parts.learner.save_into(&mut tensors).map_err(nn)?;
+    if let Some(m) = parts.model {
+        m.save_into("model", &mut tensors).map_err(nn)?;
+    }
+    if parts.state.replay_kept {
+        parts.replay.save_into(&mut tensors).map_err(nn)?;
+    }
+    let mut saved = parts.state.clone();
+    saved.learner = parts.learner.state();
+    saved.actor_rng = RngState::of(parts.actor_rng);
+    saved.replay_rng = RngState::of(parts.replay_rng);
+    saved.wall_s = parts.state.wall_s + started.elapsed().as_secs_f64();
+    checkpoint::save(dir, &tensors, &saved)
+}
+
+/// The curve point now: the actor's and learner's means since the last
+/// point, and an evaluation of the policy's mean action.
+pub(super) fn measure(env: &mut Env, learner: &Learner, state: &mut RunState, length: &RunLength, seeds: &Seeds, started: Instant) -> candle_core::Result<CurvePoint> {
+    let (ret, targets) = evaluate(env, learner, length, seeds)?;
+    let acc = std::mem::take(&mut state.acc);
+    let n = acc.episodes.max(1) as f64;
+    let m = acc.mean_metrics();
+    Ok(CurvePoint {
+        env_steps: state.env_steps,
+        learner_steps: learner.steps(),
+        episodes: state.episodes,
+        actor_return: (acc.episodes > 0).then(|| acc.ret / n),
+        actor_targets: (acc.episodes > 0).then(|| acc.targets / n),
+        proposal_return: ret,
+        proposal_targets: targets,
+        critic_loss: m.map(|m| m.critic_loss),
+        policy_loss: m.map(|m| m.policy_loss),
+        bc_loss: m.map(|m| m.bc_loss),
+        proposal_bc_loss: m.map(|m| m.proposal_bc_loss),
+        kl_mean: m.map(|m| m.kl_mean),
+        kl_cov: m.map(|m| m.kl_cov),
+        temperature: m.map(|m| m.temperature),
+        q_mean: m.map(|m| m.q_mean),
+        model_loss: (acc.model_steps > 0).then(|| acc.model_loss / acc.model_steps as f64),
+        planned_fraction: (acc.acted > 0).then(|| acc.planned as f64 / acc.acted as f64),
+        wall_s: state.wall_s + started.elapsed().as_secs_f64(),
+    })
+}
+
+/// Mean return and targets of the policy's mean action over the evaluation episodes.
+fn evaluate(env: &mut Env, learner: &Learner, length: &RunLength, seeds: &Seeds) -> candle_core::Result<(f64, f64)> {
+    let mut unused = ChaCha8Rng::seed_from_u64(0);
+    let (mut total, mut targets) = (0.0, 0.0);
+    for k in 0..length.eval_episodes {
+        let (ret, reached) = net_episode(env, &learner.policy, seeds.eval_episode(k as u64), length.episode_length, &mut unused, false)?;
+        total += ret;
+        targets += reached as f64;
+    }
+    let n = length.eval_episodes.max(1) as f64;
+    Ok((total / n, targets / n))
+}
+
+/// One episode of `net` acting alone from the reset of `seed`: its mean
+/// action, or (`sample`) draws from its Gaussian. Returns the return and the
+/// targets reached.
+pub(crate) fn net_episode(
+    env: &mut Env,
+    net: &crate::nets::GaussianNet,
+    seed: u64,
+    episode_length: usize,
+    rng: &mut ChaCha8Rng,
+    sample: bool,
+) -> candle_core::Result<(f64, usize)> {
+    let obs_len = env.layout().len();
+    let mut action = vec![0.0; net.actions()];
+    let mut obs = env.reset(seed).to_vec();
+    let mut ret = 0.0;
+    for _ in 0..episode_length {
+        net.act(&obs, obs_len, rng, !sample, &mut action, None)?;
+        let step = env.step(&action);
+        ret += step.reward;
+        obs.clear();
+        obs.extend_from_slice(env.obs());
+        if step.terminated {
+            break;
+        }
+    }
+    Ok((ret, env.achieved()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Accumulator;
+
+    /// A checkpoint from before the metrics had names still resumes.
+    #[test]
+    fn an_accumulator_of_the_listed_form_reads_back() {
+        let old = r#"{"episodes":2,"ret":3.0,"targets":0.0,"steps":2,"metrics":[1,2,3,4,5,6,7,8,9,10]}"#;
+        let acc: Accumulator = serde_json::from_str(old).unwrap();
+        assert_eq!((acc.metrics.critic_loss, acc.metrics.temperature, acc.metrics.q_mean), (1.0, 7.0, 10.0));
+        let fresh: Accumulator = serde_json::from_str(r#"{"episodes":0,"ret":0.0,"targets":0.0,"steps":0,"metrics":[]}"#).unwrap();
+        assert_eq!(fresh, Accumulator::default());
+        let round: Accumulator = serde_json::from_str(&serde_json::to_string(&acc).unwrap()).unwrap();
+        assert_eq!(round, acc);
+        assert!(serde_json::from_str::<Accumulator>(r#"{"episodes":0,"ret":0.0,"targets":0.0,"steps":0,"metrics":[1,2]}"#).is_err());
+    }
+}

@@ -1,0 +1,79 @@
+//! Job ids seed every random stream and name every results file: a
+//! refactor must leave them alone. These ids were computed by the build
+//! before the catalogue and the jobs were restructured (one pipeline), from
+//! the same YAML; a change here changes every stored number, so it must be
+//! deliberate (a `RESULTS_VERSION` or `TRAINING_VERSION` bump, results
+//! regenerated).
+
+use std::path::Path;
+
+use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::job::Job;
+
+const EVALUATION: &str = r#"
+entry: pinned
+title: job ids pinned across builds
+seed: 7
+columns: [{id: fwd, label: Ant fwd, body: ant, task: walk_forward}, {id: gttp, label: OP3 GTTP, body: op3, task: gttp}]
+rows:
+  [{id: gaussian, model: none, planner: none, proposal: gaussian}, {id: smc, model: ground_truth, planner: smc, proposal: gaussian},
+   {id: cem, model: ground_truth, planner: cem, proposal: gaussian}]
+sweep: {horizon: [5], samples: [20], proposal_std: [0.5], temperature: [0.1], elite_fraction: [0.25], iterations: [2], init_std: [1.0]}
+budgets:
+  tiny:
+    description: tiny
+    episodes: 2
+    episode_length: 10
+    per_row: {cem: {warm_start: [true], fall_termination: [false]}}
+"#;
+
+const LEARNING: &str = r#"
+entry: pinned_learning
+title: training job ids pinned across builds
+kind: learning
+needs: [learning]
+seed: 11
+columns:
+  - {id: fwd, label: Ant fwd, body: ant, task: walk_forward}
+learning:
+  x: env_steps
+  metrics: [actor_return]
+  seeds: 1
+  series:
+    - {id: mpo, label: MPO, settings: {alpha: 1, beta: 0, p_plan: 0}}
+    - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {beta: [0.1], p_plan: 0.5, samples: 50}}
+  budgets:
+    tiny:
+      description: tiny
+      seeds: 1
+      env_steps: 1000
+      episode_length: 50
+      eval_every: 500
+      checkpoint_every: 500
+      learner: {batch: 8, policy_hidden: [16]}
+      planner: {horizon: 5}
+"#;
+
+#[test]
+fn evaluation_job_ids_and_hashed_settings_are_the_pinned_ones() {
+    let entry = Entry::parse(EVALUATION, Path::new("pinned.yaml")).unwrap();
+    let plan = entry.plan("tiny").unwrap();
+    let lines = plan.jobs.describe();
+    let want = [
+        r#"fd6e66c8127e72b8 gaussian fwd {"proposal_std":0.5,"horizon":null,"samples":null,"temperature":null,"elite_fraction":null,"iterations":null,"init_std":null}"#,
+        r#"4088345b038d1732 smc fwd {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":0.1,"elite_fraction":null,"iterations":null,"init_std":null}"#,
+        r#"d0aa71d52cb74784 cem fwd {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":null,"elite_fraction":0.25,"iterations":2,"init_std":1.0,"warm_start":true,"fall_termination":false}"#,
+        r#"ce0a7626d4077765 gaussian gttp {"proposal_std":0.5,"horizon":null,"samples":null,"temperature":null,"elite_fraction":null,"iterations":null,"init_std":null}"#,
+        r#"b9be98dc38889d34 smc gttp {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":0.1,"elite_fraction":null,"iterations":null,"init_std":null}"#,
+        r#"0053daa9694009f6 cem gttp {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":null,"elite_fraction":0.25,"iterations":2,"init_std":1.0,"warm_start":true,"fall_termination":false}"#,
+    ];
+    assert_eq!(lines, want);
+}
+
+#[test]
+fn training_job_ids_are_the_pinned_ones() {
+    let entry = Entry::parse(LEARNING, Path::new("pinned_learning.yaml")).unwrap();
+    let plan = entry.plan("tiny").unwrap();
+    let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
+    assert_eq!(ids, ["1a200cc5aa696337", "9c956d9b99b4cc8f"]);
+}
