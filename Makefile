@@ -28,7 +28,7 @@ all: table1
 
 help:
 	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
-	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md, check its claims"
+	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md|csv, check its claims"
 	@echo "make fig2 | fig13 [BUDGET=…]      train the four series (small: CI-sized; small_all: all four), render the learning curves, check C6"
 	@echo "make fig10 | fig11 | fig12 [BUDGET=…] the planning ablations (S, H, p_plan, value bootstrapping), render, check C7"
 	@echo "make fig3 [BUDGET=small|small_op3|small_all|paper]  model and proposal transfer, render, check C8"

@@ -122,6 +122,9 @@ fn the_markdown_has_the_mean_and_standard_error_over_two_seeds() {
     assert!(md.contains("| MPC+MPO | ant_gttp | β=0 | 2000 | 42.0 ± 2.0 |"), "{md}");
     assert!(md.contains("ant_gttp: the paper's reference: 60."), "{md}");
     assert_eq!(std::fs::read_to_string(figures.join("curvetest.md")).unwrap(), md);
+    // The same numbers as CSV, one line per point and metric.
+    let csv = std::fs::read_to_string(figures.join("curvetest.csv")).unwrap();
+    assert!(csv.lines().any(|l| l == "mpo,β=0,ant_walk_forward,2000,actor_return,32,2,2"), "{csv}");
     for ext in ["png", "svg"] {
         let len = std::fs::metadata(figures.join(format!("curvetest.{ext}"))).map(|m| m.len()).unwrap_or(0);
         assert!(len > 1000, "curvetest.{ext}: {len} bytes");

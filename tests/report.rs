@@ -106,7 +106,10 @@ fn figure_renders_png_svg_and_numbers() {
     let dir = common::tempdir().unwrap();
     let figure = report::figure::render(&entry.plan("small").unwrap(), &recs).unwrap();
     let written = report::Reports::figures(dir.path()).figure(&entry.id, &figure).unwrap();
-    assert_eq!(written.len(), 3, "{written:?}");
+    assert_eq!(written.len(), 4, "png, svg, md and csv: {written:?}");
+    let csv = std::fs::read_to_string(dir.path().join("figtest.csv")).unwrap();
+    assert!(csv.starts_with("column,row,number of samples S,series,mean,se,"), "{csv}");
+    assert_eq!(csv.lines().filter(|l| l.starts_with("fwd,smc,")).count(), 3, "{csv}");
     let md = std::fs::read_to_string(dir.path().join("figtest.md")).unwrap();
     assert_eq!(md, figure.markdown);
     for ext in ["png", "svg"] {
@@ -141,8 +144,11 @@ fn a_partial_job_never_wins_a_cell_or_decides_a_claim() {
     assert!(matches!(&v[2], Verdict::NotRunnable(why) if why.contains("partial")), "{v:?}");
     // A cell whose only job is partial shows as partial in the table, with its count.
     let gaussian_partial = cut(&recs, "gaussian", None, 3);
-    let md = report::table::render(&entry.plan("small").unwrap(), &gaussian_partial, &[]).unwrap().markdown;
-    assert!(md.contains("partial: 3 of 4 episodes"), "{md}");
+    let table = report::table::render(&entry.plan("small").unwrap(), &gaussian_partial, &[]).unwrap();
+    assert!(table.markdown.contains("partial: 3 of 4 episodes"), "{}", table.markdown);
+    // Its CSV line has no number, and says why.
+    let line = table.csv.lines().find(|l| l.starts_with("gaussian,fwd,")).unwrap();
+    assert_eq!(line, "gaussian,fwd,,,,,,,,partial: 3 of 4 episodes,,", "{}", table.csv);
     assert!(matches!(&verdicts(&entry, &gaussian_partial)[2], Verdict::NotRunnable(why) if why.contains("3 of 4")));
 }
 

@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::output::{Chart, Figure};
+use super::output::{csv_text, Chart, Figure};
 use super::{best_cells_by, Cell, CellKey};
 use crate::catalogue::{Budget, Entry, EvalBudget, FigureMetric as Metric, FigureSpec, Plan};
 use crate::job::PlannerKind;
@@ -274,11 +274,20 @@ pub fn render(plan: &Plan, records: &[EpisodeRecord]) -> Result<Figure, Error> {
     let cells: BTreeMap<CellKey, Cell> = all_cells.iter().filter(|(_, c)| c.complete()).map(|(k, c)| (k.clone(), c.clone())).collect();
     let panels = panels(entry, spec, &columns, b.episode_length as usize, &cells);
     let markdown = numbers(entry, spec, budget, b, &columns, &all_cells, &panels);
+    let csv = csv_text(
+        &["column", "row", spec.x.label(), "series", "mean", "se", "targets_mean", "targets_se", "reached_fraction", "episodes", "planned_episodes"],
+        all_cells.iter().map(|(k, c)| {
+            let opt = |v: Option<i64>| v.map_or(String::new(), |v| v.to_string());
+            let se = c.se.map_or(String::new(), |s| s.to_string());
+            let (t, ts, r) = (c.targets_mean.to_string(), c.targets_se.to_string(), c.reached_fraction.to_string());
+            vec![k.column.clone(), k.row.clone(), opt(k.x), opt(k.series), c.mean.to_string(), se, t, ts, r, c.episodes.to_string(), c.planned_episodes.to_string()]
+        }),
+    );
     let cols = columns.len().max(1);
     let rows = panels.len().div_ceil(cols);
     let size = ((520 * cols as u32).max(900), 400 * rows as u32 + 40);
     let title = format!("{}: {} (budget {budget})", entry.id, entry.title);
-    Ok(Figure { chart: Box::new(FigureChart { spec: spec.clone(), title, panels, cols, size }), markdown })
+    Ok(Figure { chart: Box::new(FigureChart { spec: spec.clone(), title, panels, cols, size }), markdown, csv: Some(csv) })
 }
 
 /// The figure as plotters draws it.

@@ -15,7 +15,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::figure::{register_font, COLORS};
 use super::mean_se;
-use super::output::{Chart, Figure};
+use super::output::{csv_text, Chart, Figure};
 use crate::catalogue::{Budget, Entry, Jobs, LearningBudget, LearningSpec, Plan};
 use crate::job::{TaskKind, TrainSpec};
 use crate::learning::curve::{Metric, MetricGroup, Stroke};
@@ -440,7 +440,24 @@ pub fn render(plan: &Plan, store: &Store) -> Result<Figure, Error> {
     let size = (width, 400 * rows.len().max(1) as u32 + 40 + legend_rows(legend.len(), width) * LEGEND_LINE + 12);
     let title = format!("{}: {} (budget {budget})", entry.id, entry.title);
     let markdown = markdown(entry, spec, budget, b, &lines, &aggs, &runs);
-    Ok(Figure { chart: Box::new(CurvesChart { title, rows, legend, size }), markdown })
+    let csv = curves_csv(spec, &lines, &aggs);
+    Ok(Figure { chart: Box::new(CurvesChart { title, rows, legend, size }), markdown, csv: Some(csv) })
+}
+
+/// One line per (series and setting, column, env step, metric) the figure draws from.
+fn curves_csv(spec: &LearningSpec, lines: &[Line], aggs: &[Aggregate]) -> String {
+    let mut rows = vec![];
+    for agg in aggs {
+        let line = &lines[agg.line];
+        for (i, step) in agg.steps.iter().enumerate() {
+            for m in &spec.metrics {
+                let Some(st) = agg.stats[m][i] else { continue };
+                let se = st.se.map_or(String::new(), |s| s.to_string());
+                rows.push(vec![line.series.clone(), line.variant.clone(), agg.column.clone(), step.to_string(), m.name().into(), st.mean.to_string(), se, st.seeds.to_string()]);
+            }
+        }
+    }
+    csv_text(&["series", "setting", "column", "env_steps", "metric", "mean", "se", "seeds"], rows)
 }
 
 /// The curves as plotters draws them.

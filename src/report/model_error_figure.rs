@@ -149,7 +149,8 @@ pub fn render(store: &Store) -> Result<Figure, Error> {
     register_font()?;
     let panels = panels(&records);
     let rows = panels.len().div_ceil(3) as u32;
-    Ok(Figure { chart: Box::new(ModelErrorChart { panels, size: (1500, 430 * rows + 40) }), markdown: markdown(&records) })
+    // The records themselves are the store's `model_error` file (Parquet and CSV).
+    Ok(Figure { chart: Box::new(ModelErrorChart { panels, size: (1500, 430 * rows + 40) }), markdown: markdown(&records), csv: None })
 }
 
 struct ModelErrorChart {

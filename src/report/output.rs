@@ -1,6 +1,6 @@
 //! Output formats: each a [`Report`] that writes what it can of a rendered
-//! table or figure (Markdown, LaTeX, PNG, SVG), as criterion.rs's reports
-//! do. A report's methods default to doing nothing; [`Reports`] hands each
+//! table or figure (Markdown, LaTeX, CSV, PNG, SVG), as criterion.rs's
+//! reports do. A report's methods default to doing nothing; [`Reports`] hands each
 //! call on to every enabled output, so a caller names the formats and a
 //! folder, never a file path.
 
@@ -14,16 +14,31 @@ pub trait Chart {
     fn draw_svg(&self, path: &Path) -> Result<(), String>;
 }
 
-/// A table: its Markdown and its LaTeX.
+/// A table: its Markdown, its LaTeX, and its cells as CSV.
 pub struct Table {
     pub markdown: String,
     pub latex: String,
+    pub csv: String,
 }
 
-/// A figure: its chart, and its numbers as Markdown.
+/// A figure: its chart, and its numbers as Markdown and (where they are a
+/// table of their own) as CSV.
 pub struct Figure {
     pub chart: Box<dyn Chart>,
     pub markdown: String,
+    pub csv: Option<String>,
+}
+
+/// CSV text: a header line, then one line per row; a field with a comma, a
+/// quote or a line break is quoted.
+pub fn csv_text(header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) -> String {
+    let field = |f: &str| if f.contains([',', '"', '\n']) { format!("\"{}\"", f.replace('"', "\"\"")) } else { f.to_string() };
+    let mut out = header.join(",") + "\n";
+    for row in rows {
+        out += &row.iter().map(|f| field(f)).collect::<Vec<_>>().join(",");
+        out.push('\n');
+    }
+    out
 }
 
 /// One output format. `name` is the file stem (the entry's id); each
@@ -75,6 +90,22 @@ impl Report for Latex {
     }
 }
 
+/// `<dir>/<name>.csv`: a table's cells, or a figure's numbers.
+pub struct Csv(pub PathBuf);
+
+impl Report for Csv {
+    fn table(&self, name: &str, table: &Table) -> Result<Option<PathBuf>, Error> {
+        write(self.0.join(format!("{name}.csv")), &table.csv)
+    }
+
+    fn figure(&self, name: &str, figure: &Figure) -> Result<Option<PathBuf>, Error> {
+        match &figure.csv {
+            Some(csv) => write(self.0.join(format!("{name}.csv")), csv),
+            None => Ok(None),
+        }
+    }
+}
+
 /// `<dir>/<name>.png`: a figure as a bitmap.
 pub struct Png(pub PathBuf);
 
@@ -103,14 +134,16 @@ impl Reports {
         Self { outputs }
     }
 
-    /// A table's formats: Markdown and LaTeX in `dir`.
+    /// A table's formats: Markdown, LaTeX and CSV in `dir`.
     pub fn tables(dir: &Path) -> Self {
-        Self::new(vec![Box::new(Markdown(dir.to_path_buf())), Box::new(Latex(dir.to_path_buf()))])
+        let d = || dir.to_path_buf();
+        Self::new(vec![Box::new(Markdown(d())), Box::new(Latex(d())), Box::new(Csv(d()))])
     }
 
-    /// A figure's formats: PNG, SVG, and its numbers as Markdown, in `dir`.
+    /// A figure's formats: PNG, SVG, and its numbers as Markdown and CSV, in `dir`.
     pub fn figures(dir: &Path) -> Self {
-        Self::new(vec![Box::new(Png(dir.to_path_buf())), Box::new(Svg(dir.to_path_buf())), Box::new(Markdown(dir.to_path_buf()))])
+        let d = || dir.to_path_buf();
+        Self::new(vec![Box::new(Png(d())), Box::new(Svg(d())), Box::new(Markdown(d())), Box::new(Csv(d()))])
     }
 
     pub fn table(&self, name: &str, table: &Table) -> Result<Vec<PathBuf>, Error> {

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use super::output::Table;
+use super::output::{csv_text, Table};
 use super::{best_cells, Cell};
 use crate::catalogue::{column_needs, Budget, Entry, EvalBudget, Plan, Reported, ReportedMarker, Row};
 use crate::job::{ModelKind, PlannerKind, ProposalKind};
@@ -15,7 +15,47 @@ pub fn render(plan: &Plan, records: &[EpisodeRecord], failures: &[Failure]) -> R
     let Budget::Evaluation { name, spec } = plan.budget else {
         return Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id)));
     };
-    Ok(Table { markdown: markdown_table(plan.entry, name, spec, records, failures), latex: latex_table(plan.entry, name, spec, records, failures) })
+    let (entry, best) = (plan.entry, best_cells(records));
+    Ok(Table {
+        markdown: markdown_table(entry, name, spec, records, failures),
+        latex: latex_table(entry, name, spec, records, failures),
+        csv: csv_table(entry, &cell_texts(entry, name, spec, &best, failures), &best),
+    })
+}
+
+/// One line per (row, column): our best cell's numbers (empty where there
+/// is none, with why), the paper's.
+fn csv_table(entry: &Entry, texts: &[Vec<(Ours, String)>], best: &BTreeMap<(String, String), Cell>) -> String {
+    let header = ["row", "column", "mean", "se", "episodes", "planned_episodes", "warnings", "setting", "job_id", "ours", "paper_mean", "paper_se"];
+    let mut rows = vec![];
+    for (row, cells) in entry.rows().iter().zip(texts) {
+        for (col, (ours, _)) in entry.columns.iter().zip(cells) {
+            let c = best.get(&(row.id.clone(), col.id.clone())).filter(|_| matches!(ours, Ours::Measured(_)));
+            let num = |f: &dyn Fn(&Cell) -> String| c.map(f).unwrap_or_default();
+            let (paper_mean, paper_se) = match row.paper.get(&col.id) {
+                Some(Reported::MeanSe([m, s])) => (m.to_string(), s.to_string()),
+                Some(Reported::Marker(ReportedMarker::NumericalIssues)) => ("*".to_string(), String::new()),
+                None => Default::default(),
+            };
+            rows.push(vec![
+                row.id.clone(),
+                col.id.clone(),
+                num(&|c| c.mean.to_string()),
+                num(&|c| c.se.map_or(String::new(), |s| s.to_string())),
+                num(&|c| c.episodes.to_string()),
+                num(&|c| c.planned_episodes.to_string()),
+                num(&|c| c.warnings.to_string()),
+                num(&|c| c.setting.clone()),
+                num(&|c| c.job_id.clone()),
+                match ours {
+                    Ours::Measured(text) | Ours::Unavailable(text) => text.clone(),
+                },
+                paper_mean,
+                paper_se,
+            ]);
+        }
+    }
+    csv_text(&header, rows)
 }
 
 fn kind_name(row: &Row) -> [String; 3] {
