@@ -15,11 +15,13 @@ pub fn render(plan: &Plan, records: &[EpisodeRecord], failures: &[Failure]) -> R
     let Budget::Evaluation { name, spec } = plan.budget else {
         return Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id)));
     };
+    // The best cells and their texts once, for every format.
     let (entry, best) = (plan.entry, best_cells(records));
+    let texts = cell_texts(entry, name, spec, &best, failures);
     Ok(Table {
-        markdown: markdown_table(entry, name, spec, records, failures),
-        latex: latex_table(entry, name, spec, records, failures),
-        csv: csv_table(entry, &cell_texts(entry, name, spec, &best, failures), &best),
+        markdown: markdown_table(entry, name, spec, &best, &texts, failures),
+        latex: latex_table(entry, name, &texts),
+        csv: csv_table(entry, &texts, &best),
     })
 }
 
@@ -132,9 +134,7 @@ fn cell_texts(entry: &Entry, budget: &str, b: &EvalBudget, best: &BTreeMap<(Stri
 }
 
 /// Table 1 in Markdown: our value per cell with the paper's beside it.
-pub fn markdown_table(entry: &Entry, budget: &str, b: &EvalBudget, records: &[EpisodeRecord], failures: &[Failure]) -> String {
-    let best = best_cells(records);
-    let texts = cell_texts(entry, budget, b, &best, failures);
+fn markdown_table(entry: &Entry, budget: &str, b: &EvalBudget, best: &BTreeMap<(String, String), Cell>, texts: &[Vec<(Ours, String)>], failures: &[Failure]) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# {} — {}\n", entry.id, entry.title);
     let lengths: Vec<String> = entry
@@ -166,7 +166,7 @@ pub fn markdown_table(entry: &Entry, budget: &str, b: &EvalBudget, records: &[Ep
         let _ = write!(md, " {} |", c.near_optimal.map_or("–".into(), |v| format!("≈{v:.0}")));
     }
     md.push('\n');
-    for (row, cells) in entry.rows().iter().zip(&texts) {
+    for (row, cells) in entry.rows().iter().zip(texts) {
         let [m, p, q] = kind_name(row);
         let _ = write!(md, "| {m} | {p} | {q} |");
         for (ours, paper) in cells {
@@ -185,7 +185,7 @@ pub fn markdown_table(entry: &Entry, budget: &str, b: &EvalBudget, records: &[Ep
         }
     }
     let _ = writeln!(md, "\n## Best settings\n\n| Row | Column | Setting | Episodes | Warnings | Job |\n|---|---|---|---|---|---|");
-    for ((row, col), c) in &best {
+    for ((row, col), c) in best {
         let partial = if c.complete() { String::new() } else { format!(" (partial, of {})", c.planned_episodes) };
         let _ = writeln!(md, "| {row} | {col} | {} | {}{partial} | {} | `{}` |", c.setting, c.episodes, c.warnings, c.job_id);
     }
@@ -197,9 +197,7 @@ fn tex_escape(s: &str) -> String {
 }
 
 /// The same table as a LaTeX `tabular`.
-pub fn latex_table(entry: &Entry, budget: &str, b: &EvalBudget, records: &[EpisodeRecord], failures: &[Failure]) -> String {
-    let best = best_cells(records);
-    let texts = cell_texts(entry, budget, b, &best, failures);
+fn latex_table(entry: &Entry, budget: &str, texts: &[Vec<(Ours, String)>]) -> String {
     let mut tex = String::new();
     let _ = writeln!(tex, "% {} ({}), budget `{budget}`; each cell: ours / paper", entry.id, entry.title);
     let _ = writeln!(tex, "\\begin{{tabular}}{{lll{}}}\n\\toprule", "c".repeat(entry.columns.len()));
@@ -208,7 +206,7 @@ pub fn latex_table(entry: &Entry, budget: &str, b: &EvalBudget, records: &[Episo
         let _ = write!(tex, " & {}", tex_escape(&c.label));
     }
     let _ = writeln!(tex, " \\\\\n\\midrule");
-    for (row, cells) in entry.rows().iter().zip(&texts) {
+    for (row, cells) in entry.rows().iter().zip(texts) {
         let [m, p, q] = kind_name(row);
         let _ = write!(tex, "{} & {} & {}", tex_escape(&m), tex_escape(&p), tex_escape(&q));
         for (ours, paper) in cells {
