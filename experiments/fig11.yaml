@@ -34,7 +34,7 @@ learning:
         action_samples: 10
         replay_capacity: 100000
     paper:
-      description: The paper's settings (2 seeds for ablations, 1000-step episodes, acme-sized networks, batch 256, the model 256-256); days of CPU per curve.
+      description: The paper's settings (2 seeds for ablations, 1000-step episodes, acme-sized networks, batch 256, the model 256-256); cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 186 days on 2 cores and 54 days on a 16-core node.
       seeds: 2
       env_steps: 20000000
       episode_length: 1000

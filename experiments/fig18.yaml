@@ -54,7 +54,7 @@ learning:
         action_samples: 10
         replay_capacity: 100000
     paper:
-      description: The paper's learning settings (4 seeds, 1000-step episodes, batch 256, S = 250); days of CPU per curve.
+      description: The paper's learning settings (4 seeds, 1000-step episodes, batch 256, S = 250); cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 700 days on 2 cores and 88 days on a 16-core node.
       seeds: 4
       env_steps: 20000000
       episode_length: 1000

@@ -64,6 +64,28 @@ learning:
         batch: 32
         action_samples: 10
         replay_capacity: 100000
+    small_actors:
+      description: >-
+        The small budget's MPO series with 2 lockstep actors beside the
+        learner (`actors: 2`): the same seeds, env steps and settings, for
+        what parallel actors do to a run's speed and its curve; the same
+        numbers on any thread count. About a minute on 2 cores.
+      seeds: 3
+      env_steps: 10000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      actors: 2
+      columns: [ant_gttp]
+      series: [mpo]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
     small_walking:
       description: >-
         Part 1's CI budget: Ant backward walking, MPO and MPO+BC (β = 0.1), 2
@@ -130,7 +152,7 @@ learning:
         action_samples: 10
         replay_capacity: 100000
     paper:
-      description: The paper's settings (4 seeds, 1000-step episodes, acme-sized networks, batch 256); days of CPU per curve.
+      description: The paper's settings (4 seeds, 1000-step episodes, acme-sized networks, batch 256); cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 3,524 days on 2 cores and 441 days on a 16-core node.
       seeds: 4
       env_steps: 20000000
       episode_length: 1000

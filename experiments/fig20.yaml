@@ -51,7 +51,7 @@ learning:
       description: >-
         The paper's agent settings (4 seeds, the suite's 1000-step
         episodes, acme-sized networks, batch 256, S = 250, H = 10) for 2e6
-        env steps; days of CPU per curve.
+        env steps. Cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as at least 110 days on 2 cores and at least 14 days on a 16-core node (the walker's and humanoid's stepping not benched).
       seeds: 4
       env_steps: 2000000
       episode_length: 1000

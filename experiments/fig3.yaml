@@ -110,8 +110,8 @@ learning:
         The paper's settings (4 seeds, 1000-step episodes, batch 256, S = 250,
         the per-pair M sweeps of App. F.3; GTTP -> backward walking at the
         Ant's grid). The source assets must have the budget's network sizes:
-        retrain them with `make pretrain` at matching sizes first. Days of CPU
-        per curve.
+        retrain them with `make pretrain` at matching sizes first. Cost:
+        estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 12,815 days on 2 cores and 1,602 days on a 16-core node.
       seeds: 4
       env_steps: 20000000
       episode_length: 1000

@@ -29,7 +29,8 @@ sweep:
 
 budgets:
   paper:
-    description: The paper's horizon (H = 30) and sample counts, 100 episodes of 500 steps (10 s, as table1's Ant GTTP).
+    description: >-
+      The paper's horizon (H = 30) and sample counts, 100 episodes of 500 steps (10 s, as table1's Ant GTTP). Cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 3.4 days on 2 cores and 42 h on a 16-core node.
     episodes: 100
     episode_length: 500
   small:

@@ -30,7 +30,8 @@ sweep:
 
 budgets:
   paper:
-    description: The paper's horizon (H = 30) and sample counts, 100 episodes of 1000 steps.
+    description: >-
+      The paper's horizon (H = 30) and sample counts, 100 episodes of 1000 steps. Cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 13.7 days on 2 cores and 3.5 days on a 16-core node.
     episodes: 100
     episode_length: 1000
   small:

@@ -31,7 +31,7 @@ budgets:
   paper:
     description: >-
       Samples from 100 to 25,600 at horizons 10, 20 and 30, 100 episodes of
-      1000 steps (an episode ends when the OP3 falls).
+      1000 steps (an episode ends when the OP3 falls). Cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 367 days on 2 cores and 138 days on a 16-core node.
     episodes: 100
     episode_length: 1000
   small:

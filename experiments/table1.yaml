@@ -151,8 +151,7 @@ budgets:
   paper:
     description: >-
       The paper's setting: H = 30, S = 2000, the rest of the F.1 grid swept,
-      100 episodes of 1000 steps (500 on Ant GTTP). Days of CPU time per
-      column.
+      100 episodes of 1000 steps (500 on Ant GTTP). Cost estimated by `mbrl run --dry-run` from this machine's one-thread `make bench` rates of 2026-12-18 (CPU only) as 5,279 days on 2 cores and 660 days on a 16-core node.
     episodes: 100
     episode_length: 1000
     sweep: {horizon: [30], samples: [2000]}

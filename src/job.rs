@@ -325,6 +325,15 @@ pub struct RunLength {
     pub checkpoint_every: u64,
     /// Keep replay's contents in checkpoints (exact resume; large at paper sizes).
     pub checkpoint_replay: bool,
+    /// Actors stepping in lockstep, each with its own environment and random
+    /// stream. Part of the hash only when it is not 1, so one-actor jobs keep
+    /// their ids; a checkpoint of one N never resumes a run of another.
+    #[serde(skip_serializing_if = "is_one")]
+    pub actors: usize,
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 /// A training run: one (series, column, β, seed) of a learning entry's budget.

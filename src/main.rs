@@ -53,6 +53,11 @@ enum Command {
         /// position in the plan is I modulo N.
         #[arg(long)]
         shard: Option<runner::Shard>,
+        /// Run nothing: print each job's env steps, learner steps and planner
+        /// rollouts, and the wall time they take at the rates `make bench`
+        /// stored in the results folder.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// How far a budget's jobs are: done, started, failed, left per row and column.
     Status {
@@ -208,9 +213,16 @@ fn real_main() -> Result<ExitCode> {
     set_up_threads(cli.threads)?;
     let results = cli.results;
     match cli.command {
-        Command::Run { catalogue, budget, quiet, shard } => {
+        Command::Run { catalogue, budget, quiet, shard, dry_run } => {
             let entry = Entry::load(&catalogue)?;
-            return run(&entry.plan(&budget)?, &RunOptions { results_root: results, progress: !quiet, shard });
+            let plan = entry.plan(&budget)?;
+            if dry_run {
+                let costs = report::cost::plan_cost(&plan, &report::cost::Rates::load(&results))?;
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                println!("# {} at `{budget}`: what it costs\n\n{}", entry.id, report::cost::markdown(&costs, cores));
+                return Ok(ExitCode::SUCCESS);
+            }
+            return run(&plan, &RunOptions { results_root: results, progress: !quiet, shard });
         }
         Command::Pretrain { catalogue, budget, out, eval_episodes, models_only } => {
             let entry = Entry::load(&catalogue)?;

@@ -83,40 +83,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
     assert!(got.is_finite());
 }
 
-const ENTRY: &str = r#"
-entry: tiny_planning
-title: A tiny training run that plans
-kind: learning
-needs: [learning, planning_actor]
-columns:
-  - {id: ant_gttp, label: Ant GTTP, body: ant, task: gttp}
-learning:
-  x: env_steps
-  metrics: [actor_return, proposal_return]
-  seeds: 1
-  series:
-    - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {beta: 0.1, p_plan: 0.5, samples: 8}}
-  budgets:
-    tiny:
-      description: 600 steps, checkpoints every 200.
-      seeds: 1
-      env_steps: 600
-      episode_length: 100
-      eval_every: 200
-      eval_episodes: 1
-      checkpoint_every: 200
-      planner: {horizon: 3}
-      learned_model: {hidden: [16], kinematics_hidden: [16]}
-      learner:
-        policy_hidden: [16]
-        critic_hidden: [16]
-        proposal_hidden: [16]
-        batch: 4
-        action_samples: 4
-        min_replay_steps: 100
-        replay_capacity: 1000
-        actor_steps_per_learner_step: 4
-"#;
+use common::TINY_PLANNING as ENTRY;
 
 fn job() -> TrainSpec {
     common::tiny_training_job(ENTRY, "tiny_planning.yaml")

@@ -210,3 +210,35 @@ fn concurrent_writers_of_the_combined_file_all_succeed() {
     let rows = std::fs::read_to_string(dir.path().join("figtest/episodes-small.csv")).unwrap().lines().count();
     assert_eq!(rows, recs.len() + 1, "a whole file: the header and every record");
 }
+
+/// `--dry-run`'s counts follow the plan, its estimate the stored rates, and
+/// a part with no rate is named, never guessed.
+#[test]
+fn a_plans_cost_counts_its_rollouts_and_names_what_has_no_rate() {
+    use mbrl_amortize::report::cost::{markdown, plan_cost, wall_on, Rates};
+    let entry = Entry::parse(FIG, Path::new("figtest.yaml")).unwrap();
+    let plan = entry.plan("small").unwrap();
+    let dir = common::tempdir().unwrap();
+    let unmeasured = plan_cost(&plan, &Rates::load(dir.path())).unwrap();
+    let smc_1000 = unmeasured.iter().find(|c| c.label.starts_with("smc / fwd SMC S=1000 H=10")).unwrap_or_else(|| panic!("{unmeasured:?}"));
+    assert_eq!(smc_1000.env_steps, 4 * 100);
+    assert_eq!(smc_1000.physics_steps, 4 * 100 * 1000 * 10, "S × H control steps per action");
+    assert_eq!(smc_1000.seconds, 0.0);
+    let text = markdown(&unmeasured, 2);
+    assert!(text.contains("No rate measured for") && text.contains("smc on the ant") && text.contains("not measured"), "{text}");
+    // The Ant takes 5 physics steps per control step (`substeps`); SMC runs 1e6 a second here.
+    std::fs::write(
+        dir.path().join("bench.csv"),
+        "body,what,threads,samples,horizon,physics_steps_per_s,ratio_to_raw,actions_per_s,ratio_to_rollout,ratio_to_observed\n\
+         ant,mj_step (free run),1,0,0,2000000,1,NaN,NaN,NaN\nant,smc,1,100,10,1000000,0.5,1,NaN,NaN\nant,smc,2,100,10,1900000,0.5,1,NaN,NaN\n",
+    )
+    .unwrap();
+    let measured = plan_cost(&plan, &Rates::load(dir.path())).unwrap();
+    let smc = measured.iter().find(|c| c.label == smc_1000.label).unwrap();
+    let substeps = mbrl_amortize::bodies::BodyKind::Ant.load().unwrap().substeps() as f64;
+    let want = 400.0 * substeps / 2e6 + 4e6 * substeps / 1e6;
+    assert!((smc.seconds - want).abs() < 1e-9, "{} s, want {want} s", smc.seconds);
+    assert!(smc.unmeasured.is_empty(), "{:?}", smc.unmeasured);
+    assert!(measured.iter().any(|c| !c.unmeasured.is_empty()), "the learned-model row has no rate");
+    assert!(wall_on(&measured, 16) >= smc.seconds, "never below the longest job");
+}

@@ -8,37 +8,7 @@ use mbrl_amortize::job::TrainSpec;
 use mbrl_amortize::results::{curves, Store};
 use mbrl_amortize::runner::train::train;
 
-const ENTRY: &str = r#"
-entry: tiny_learning
-title: A tiny training run
-kind: learning
-needs: [learning]
-columns:
-  - {id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}
-learning:
-  x: env_steps
-  metrics: [actor_return, proposal_return]
-  seeds: 1
-  series:
-    - {id: mpo_bc, label: MPO+BC, settings: {beta: 0.1}}
-  budgets:
-    tiny:
-      description: 600 steps, checkpoints every 200.
-      seeds: 1
-      env_steps: 600
-      episode_length: 100
-      eval_every: 200
-      eval_episodes: 1
-      checkpoint_every: 200
-      learner:
-        policy_hidden: [32, 32]
-        critic_hidden: [32, 32]
-        proposal_hidden: [32]
-        batch: 8
-        action_samples: 4
-        min_replay_steps: 100
-        replay_capacity: 1000
-"#;
+use common::TINY_LEARNING as ENTRY;
 
 fn job() -> TrainSpec {
     common::tiny_training_job(ENTRY, "tiny.yaml")

@@ -1,7 +1,8 @@
 //! Learner speed: MPO(+BC) learner steps per second at batch 256 × T = 10
 //! on synthetic replay (the networks' and step's cost alone), on 1 and 2
 //! threads, and the environment steps per second of a short training run
-//! (actor and learner together) at the small budget's settings.
+//! (actors and learner together) at the small budget's settings, with 1, 2
+//! and 4 lockstep actors.
 
 use std::time::Instant;
 
@@ -27,15 +28,6 @@ pub struct LearnerRow {
 /// The Ant's walking observation and action sizes.
 const ANT: Dims = Dims { obs: 40, proprio: 37, actions: 8 };
 
-pub fn small_networks() -> LearnerConfig {
-    LearnerConfig {
-        policy_hidden: vec![128, 128],
-        critic_hidden: vec![128, 128],
-        proposal_hidden: vec![128, 128],
-        action_samples: 10,
-        ..LearnerConfig::default()
-    }
-}
 
 fn learner_rate(config: &LearnerConfig, seconds: f64) -> Result<f64, Error> {
     let nn = |e: candle_core::Error| Error::Job(format!("learner bench: {e}"));
@@ -58,15 +50,19 @@ fn learner_rate(config: &LearnerConfig, seconds: f64) -> Result<f64, Error> {
     Ok(n as f64 / start.elapsed().as_secs_f64())
 }
 
-/// A short training run of the fig13 `small` budget's first job.
-fn training_rate(env_steps: u64) -> Result<(f64, usize), Error> {
-    let entry = Entry::load(&crate::experiments_dir().join("fig13.yaml"))?;
+/// A short training run of `entry`'s `small` budget's first job of
+/// `series`, with `actors` lockstep actors (1: the budget's own actor and
+/// learner interleaved).
+fn training_rate(entry: &str, series: &str, env_steps: u64, actors: usize) -> Result<(f64, usize), Error> {
+    let entry = Entry::load(&crate::experiments_dir().join(format!("{entry}.yaml")))?;
     let plan = entry.plan("small")?;
-    let mut job = plan.jobs.training().and_then(|j| j.first()).cloned().ok_or_else(|| Error::Job("fig13 `small` has no training job".into()))?;
+    let first = plan.jobs.training().and_then(|j| j.iter().find(|j| j.series == series));
+    let mut job = first.cloned().ok_or_else(|| Error::Job(format!("{} `small` has no `{series}` job", entry.id)))?;
     job.length.env_steps = env_steps;
     job.length.eval_every = env_steps;
     job.length.checkpoint_every = env_steps;
-    let dir = std::env::temp_dir().join(format!("mbrl-bench-{}", std::process::id()));
+    job.length.actors = actors;
+    let dir = std::env::temp_dir().join(format!("mbrl-bench-{}-{series}-{actors}", std::process::id()));
     let store = Store::new(&dir, &job.entry);
     let start = Instant::now();
     let out = crate::runner::train::train(&job, &store, None);
@@ -75,10 +71,35 @@ fn training_rate(env_steps: u64) -> Result<(f64, usize), Error> {
     out.map(|_| (rate, job.learner.batch))
 }
 
+/// Model learner steps per second (the multi-step loss of the dynamics
+/// network, and the FK network's for GTTP) on random sequences of the Ant.
+fn model_learner_rate(hidden: &[usize], gttp: bool, batch: usize, seconds: f64) -> Result<f64, Error> {
+    use crate::learning::{ModelConfig, ModelLearner};
+    use crate::models::learned::{DynamicsLayout, Scales};
+    let nn = |e: candle_core::Error| Error::Job(format!("model learner bench: {e}"));
+    let body = crate::bodies::BodyKind::Ant.load()?;
+    let config = ModelConfig { hidden: hidden.to_vec(), kinematics_hidden: hidden.to_vec(), batch, ..ModelConfig::default() };
+    let layout = DynamicsLayout::of(body.as_ref());
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut learner = ModelLearner::build(&body, gttp, Scales::unit(layout.proprio_len), &config, &mut rng).map_err(nn)?;
+    let (p, a, t) = (layout.proprio_len, layout.action_len, config.sequence);
+    let mut u = |n: usize| (0..n).map(|_| rng.random_range(-0.5..0.5)).collect::<Vec<f64>>();
+    let states: Vec<Vec<f64>> = (0..batch).map(|_| u((t + 1) * p)).collect();
+    let actions: Vec<Vec<f64>> = (0..batch).map(|_| u(t * a)).collect();
+    let sequences = crate::learning::model_learner::ModelBatch { states: states.iter().map(Vec::as_slice).collect(), actions: actions.iter().map(Vec::as_slice).collect(), steps: t + 1 };
+    learner.step(&sequences).map_err(nn)?;
+    let (start, mut n) = (Instant::now(), 0);
+    while n < 2 || start.elapsed().as_secs_f64() < seconds {
+        learner.step(&sequences).map_err(nn)?;
+        n += 1;
+    }
+    Ok(n as f64 / start.elapsed().as_secs_f64())
+}
+
 pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
     let seconds = if quick { 0.0 } else { 5.0 };
     let mut rows = vec![];
-    let configs = [("small", small_networks()), ("paper", LearnerConfig::default())];
+    let configs = [("small", LearnerConfig::small_networks()), ("paper", LearnerConfig::default())];
     for (name, config) in configs.iter().take(if quick { 1 } else { 2 }) {
         let config = LearnerConfig { batch: if quick { 4 } else { 256 }, ..config.clone() };
         for threads in [1, 2] {
@@ -96,9 +117,42 @@ pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
             rows.push(LearnerRow { what: "learner step".into(), networks: name.to_string(), threads, batch: config.batch, steps_per_s: rate });
         }
     }
-    let (rate, batch) = training_rate(if quick { 300 } else { 5000 })?;
-    rows.push(LearnerRow { what: "training run (env steps/s)".into(), networks: "small".into(), threads: 1, batch, steps_per_s: rate });
+    // The model trained alongside a planning run, at its default batch.
+    for hidden in [vec![128, 128], vec![256, 256]].into_iter().take(if quick { 1 } else { 2 }) {
+        for gttp in [false, true] {
+            let batch = if quick { 4 } else { 256 };
+            let rate = with_one_thread(|| model_learner_rate(&hidden, gttp, batch, seconds))?;
+            let what = format!("model learner step ({})", if gttp { "gttp" } else { "walking" });
+            let widths: Vec<String> = hidden.iter().map(usize::to_string).collect();
+            rows.push(LearnerRow { what, networks: widths.join("-"), threads: 1, batch, steps_per_s: rate });
+        }
+    }
+    // Env steps per second against the number of lockstep actors, on the
+    // whole pool: how far parallel actors carry a run on this machine. The
+    // MPO run's learner is its cost; the planning run's actors are (its
+    // first 1000 steps, before the learner starts, act without planning).
+    let threads = rayon::current_num_threads();
+    let runs = [("fig13", "mpo", "training run, MPO", 5000), ("fig2", "mpc_mpo", "training run, MPC+MPO", 3000)];
+    for (entry, series, what, steps) in runs.into_iter().take(if quick { 1 } else { 2 }) {
+        for actors in [1, 2, 4].into_iter().take(if quick { 2 } else { 3 }) {
+            let (rate, batch) = training_rate(entry, series, if quick { 400 } else { steps }, actors)?;
+            let what = format!("{what}, {actors} actor{} (env steps/s)", if actors == 1 { "" } else { "s" });
+            rows.push(LearnerRow { what, networks: "small".into(), threads: if actors == 1 { 1 } else { threads }, batch, steps_per_s: rate });
+        }
+    }
     Ok(rows)
+}
+
+/// Runs `f` with candle's products on one thread, as a training job's are.
+fn with_one_thread<T>(f: impl FnOnce() -> T) -> T {
+    let before = std::env::var_os("RAYON_NUM_THREADS");
+    std::env::set_var("RAYON_NUM_THREADS", "1");
+    let out = f();
+    match before {
+        Some(v) => std::env::set_var("RAYON_NUM_THREADS", v),
+        None => std::env::remove_var("RAYON_NUM_THREADS"),
+    }
+    out
 }
 
 pub fn markdown(rows: &[LearnerRow]) -> String {

@@ -55,6 +55,10 @@ pub struct LearningBudget {
     pub checkpoint_every: u64,
     #[serde(default = "yes")]
     pub checkpoint_replay: bool,
+    /// Actors stepping in lockstep beside the learner (1: one actor and the
+    /// learner interleaved, as the small budgets run).
+    #[serde(default = "one_actor")]
+    pub actors: usize,
     /// Column ids to run (all when absent).
     pub columns: Option<Vec<String>>,
     /// Series ids to run (all when absent).
@@ -146,6 +150,10 @@ fn two() -> usize {
 
 fn yes() -> bool {
     true
+}
+
+fn one_actor() -> usize {
+    1
 }
 
 /// What a series asks of the agent, read by serde: a key this does not
@@ -299,6 +307,9 @@ impl LearningSpec {
             }
             if b.episode_length == 0 {
                 return Err(format!("{at}.episode_length: must be at least 1 (fix: a positive number of steps)"));
+            }
+            if b.actors == 0 {
+                return Err(format!("{at}.actors: must be at least 1 (fix: 1 for one actor interleaved with the learner, N for N lockstep actors)"));
             }
             for c in b.columns.iter().flatten() {
                 if !column_ids.contains(&c.as_str()) {

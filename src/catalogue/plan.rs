@@ -203,7 +203,18 @@ impl Entry {
             eval_episodes: budget.eval_episodes,
             checkpoint_every: budget.checkpoint_every,
             checkpoint_replay: budget.checkpoint_replay,
+            actors: budget.actors,
         };
+        // Lockstep actors run their episodes side by side: one round of them
+        // must fit in replay, or it evicts its own sequences unsampled.
+        let per_round = budget.actors * budget.episode_length.div_ceil(learner.sequence.max(1));
+        if budget.actors > 1 && per_round > learner.replay_capacity {
+            return Err(self.error(format!(
+                "learning.budgets.{name}.actors: {} actors write {per_round} sequences of T = {} per round of episodes, \
+                 more than replay holds (replay_capacity {}) (fix: fewer actors, or a larger learner.replay_capacity)",
+                budget.actors, learner.sequence, learner.replay_capacity
+            )));
+        }
         let mut jobs = vec![];
         for &bc_weight in &betas {
             for transfer in &transfers {

@@ -85,3 +85,17 @@ impl Default for LearnerConfig {
         }
     }
 }
+
+impl LearnerConfig {
+    /// The small budgets' networks (128-128 everywhere, N = 10), the rest at
+    /// the paper's values: what `make bench` calls `small`.
+    pub fn small_networks() -> Self {
+        Self {
+            policy_hidden: vec![128, 128],
+            critic_hidden: vec![128, 128],
+            proposal_hidden: vec![128, 128],
+            action_samples: 10,
+            ..Self::default()
+        }
+    }
+}

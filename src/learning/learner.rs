@@ -278,6 +278,14 @@ impl Learner {
         self.proposal_opt.load_from("opt.proposal", map)
     }
 
+    /// Sets the networks actors act with (the policy, and the critic that
+    /// bootstraps a planner's values) to `other`'s: lockstep actors' copy of
+    /// the weights, refreshed between rounds while the learner moves on.
+    pub fn copy_acting_weights_from(&self, other: &Learner) -> Result<()> {
+        self.policy.params.copy_from(&other.policy.params)?;
+        self.critic.params.copy_from(&other.critic.params)
+    }
+
     /// Counters and the noise RNG, for a checkpoint's state file.
     pub fn state(&self) -> LearnerState {
         LearnerState { steps: self.steps, rng: RngState::of(&self.rng) }

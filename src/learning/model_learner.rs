@@ -199,6 +199,18 @@ impl ModelLearner {
         Ok(Self { dynamics, dynamics_opt, others: vec![], kinematics, steps: 0, frozen_dynamics: false, frozen_kinematics: false })
     }
 
+    /// Sets every network's weights (each ensemble member's, the FK
+    /// network's) to `other`'s, which has the same shapes.
+    pub fn copy_weights_from(&self, other: &ModelLearner) -> Result<()> {
+        for (dst, src) in self.members().zip(other.members()) {
+            dst.params.copy_from(&src.params)?;
+        }
+        if let (Some(dst), Some(src)) = (self.kinematics(), other.kinematics()) {
+            dst.params.copy_from(&src.params)?;
+        }
+        Ok(())
+    }
+
     /// Keeps the dynamics network and/or the FK network fixed from now on.
     pub fn freeze(&mut self, dynamics: bool, kinematics: bool) {
         self.frozen_dynamics = dynamics;

@@ -4,6 +4,7 @@
 
 mod claim_checks;
 pub mod claims;
+pub mod cost;
 pub mod figure;
 pub mod learning_curves;
 pub mod model_error_figure;

@@ -13,6 +13,8 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+mod lockstep;
+
 pub use super::train_state::{checkpoint_dir, Seeds};
 pub(crate) use super::train_state::net_episode;
 use super::train_state::{measure, save, Accumulator, RunState, Saved};
@@ -45,13 +47,18 @@ fn nn(e: candle_core::Error) -> Error {
 
 /// Runs (or resumes from its checkpoint) a training job, writing its curve to
 /// `store` at every checkpoint. `stop_after` ends it after that many episodes
-/// of this call without saving, as a kill would (tests of resume).
+/// (groups of episodes, for lockstep actors) of this call without saving, as
+/// a kill would (tests of resume).
 pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<Outcome, Error> {
     let mut run = TrainingRun::start(job, store)?;
     let mut episodes_now = 0;
     while run.state.env_steps < job.length.env_steps {
         run.measure_if_due()?;
-        run.actor_episode()?;
+        if job.length.actors > 1 {
+            run.lockstep_episodes()?;
+        } else {
+            run.actor_episode()?;
+        }
         episodes_now += 1;
         let last = run.state.env_steps >= job.length.env_steps;
         if run.state.env_steps >= run.state.next_checkpoint || last {
@@ -102,6 +109,8 @@ struct TrainingRun<'a> {
     state: RunState,
     actor_rng: ChaCha8Rng,
     replay_rng: ChaCha8Rng,
+    /// Lockstep actors (`actors: N`, N > 1), made at the first group.
+    team: Option<lockstep::Team>,
 }
 
 impl<'a> TrainingRun<'a> {
@@ -131,6 +140,7 @@ impl<'a> TrainingRun<'a> {
             acc: Accumulator::default(),
             curve: vec![],
             replay_kept: job.length.checkpoint_replay,
+            actor_rngs: vec![],
         };
         let (actor_rng, replay_rng) = (state.actor_rng.restore(), state.replay_rng.restore());
         let mut run = TrainingRun {
@@ -153,6 +163,7 @@ impl<'a> TrainingRun<'a> {
             state,
             actor_rng,
             replay_rng,
+            team: None,
         };
         run.resume()?;
         Ok(run)

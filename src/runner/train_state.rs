@@ -87,6 +87,9 @@ pub(super) struct RunState {
     pub acc: Accumulator,
     pub curve: Vec<CurvePoint>,
     pub replay_kept: bool,
+    /// Each lockstep actor's random stream (none for a one-actor run).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub actor_rngs: Vec<RngState>,
 }
 
 /// The seeds of a run, derived from its configuration hash.

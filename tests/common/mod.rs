@@ -46,3 +46,74 @@ pub fn tiny_training_job(yaml: &str, file: &str) -> mbrl_amortize::job::TrainSpe
 pub fn without_wall(curve: &[mbrl_amortize::results::CurvePoint]) -> Vec<mbrl_amortize::results::CurvePoint> {
     curve.iter().cloned().map(|p| mbrl_amortize::results::CurvePoint { wall_s: 0.0, ..p }).collect()
 }
+
+/// A tiny MPO+BC run on Ant forward walking: 600 steps, checkpoints every 200.
+#[allow(dead_code)]
+pub const TINY_LEARNING: &str = r#"
+entry: tiny_learning
+title: A tiny training run
+kind: learning
+needs: [learning]
+columns:
+  - {id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}
+learning:
+  x: env_steps
+  metrics: [actor_return, proposal_return]
+  seeds: 1
+  series:
+    - {id: mpo_bc, label: MPO+BC, settings: {beta: 0.1}}
+  budgets:
+    tiny:
+      description: 600 steps, checkpoints every 200.
+      seeds: 1
+      env_steps: 600
+      episode_length: 100
+      eval_every: 200
+      eval_episodes: 1
+      checkpoint_every: 200
+      learner:
+        policy_hidden: [32, 32]
+        critic_hidden: [32, 32]
+        proposal_hidden: [32]
+        batch: 8
+        action_samples: 4
+        min_replay_steps: 100
+        replay_capacity: 1000
+"#;
+
+/// A tiny MPC+MPO+BC run on Ant GTTP, planning through the model learned alongside.
+#[allow(dead_code)]
+pub const TINY_PLANNING: &str = r#"
+entry: tiny_planning
+title: A tiny training run that plans
+kind: learning
+needs: [learning, planning_actor]
+columns:
+  - {id: ant_gttp, label: Ant GTTP, body: ant, task: gttp}
+learning:
+  x: env_steps
+  metrics: [actor_return, proposal_return]
+  seeds: 1
+  series:
+    - {id: mpc_mpo_bc, label: MPC+MPO+BC, settings: {beta: 0.1, p_plan: 0.5, samples: 8}}
+  budgets:
+    tiny:
+      description: 600 steps, checkpoints every 200.
+      seeds: 1
+      env_steps: 600
+      episode_length: 100
+      eval_every: 200
+      eval_episodes: 1
+      checkpoint_every: 200
+      planner: {horizon: 3}
+      learned_model: {hidden: [16], kinematics_hidden: [16]}
+      learner:
+        policy_hidden: [16]
+        critic_hidden: [16]
+        proposal_hidden: [16]
+        batch: 4
+        action_samples: 4
+        min_replay_steps: 100
+        replay_capacity: 1000
+        actor_steps_per_learner_step: 4
+"#;
