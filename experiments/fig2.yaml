@@ -106,6 +106,48 @@ learning:
         batch: 32
         action_samples: 10
         replay_capacity: 100000
+    small_walking_dual_lr:
+      description: >-
+        `small_walking` with the duals' learning rate at 1e-2 (acme's
+        default) instead of the paper's 1e-4: whether the KL constraints
+        bind at small budgets (`kl_q_rel`, η, α_μ, α_Σ in the curves).
+      seeds: 2
+      env_steps: 30000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_walk_backward]
+      series: [mpo, mpo_bc]
+      bc_weight: [0.1]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
+        dual_lr: 0.01
+    small_walking_batch128:
+      description: >-
+        `small_walking` at the learner's batch 128 instead of 32 (four times
+        the sample reuse per learner step).
+      seeds: 2
+      env_steps: 30000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_walk_backward]
+      series: [mpo, mpo_bc]
+      bc_weight: [0.1]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 128
+        action_samples: 10
+        replay_capacity: 100000
     small_all:
       description: >-
         All four variants on Ant GTTP and Ant backward walking at 2 cores'

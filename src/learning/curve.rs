@@ -25,6 +25,11 @@ pub struct CurvePoint {
     pub kl_mean: Option<f64>,
     pub kl_cov: Option<f64>,
     pub temperature: Option<f64>,
+    /// The M-step's multipliers α_μ and α_Σ, and the E-step's realised KL
+    /// over ε (acme's `kl_q_rel`); none in curves written before they were.
+    pub alpha_mean: Option<f64>,
+    pub alpha_cov: Option<f64>,
+    pub kl_q_rel: Option<f64>,
     pub q_mean: Option<f64>,
     /// The learned model's multi-step loss (series that plan), and the
     /// fraction of the actor's steps the planner chose, since the previous point.

@@ -43,6 +43,10 @@ pub struct LearnerMetrics {
     pub alpha_cov: f64,
     /// Mean target-critic value of the sampled states.
     pub q_mean: f64,
+    /// The E-step's realised KL over ε (acme's `kl_q_rel`); 0 in
+    /// checkpoints written before it was measured.
+    #[serde(default)]
+    pub kl_q_rel: f64,
 }
 
 impl std::ops::AddAssign for LearnerMetrics {
@@ -57,6 +61,7 @@ impl std::ops::AddAssign for LearnerMetrics {
         self.alpha_mean += o.alpha_mean;
         self.alpha_cov += o.alpha_cov;
         self.q_mean += o.q_mean;
+        self.kl_q_rel += o.kl_q_rel;
     }
 }
 
@@ -74,6 +79,7 @@ impl LearnerMetrics {
             alpha_mean: self.alpha_mean / n,
             alpha_cov: self.alpha_cov / n,
             q_mean: self.q_mean / n,
+            kl_q_rel: self.kl_q_rel / n,
         }
     }
 }
@@ -205,7 +211,9 @@ impl Learner {
         // E-step: weights exp(Q/η) over the N samples; η fitted to ε.
         let eta = mpo::positive(&self.eta)?;
         let eta_loss = mpo::temperature_loss(&q_sampled, &eta, c.epsilon)?;
-        let weights = mpo::weights(&q_sampled, &eta)?.t()?; // [n, m]
+        let weights = mpo::weights(&q_sampled, &eta)?;
+        let kl_q_rel = mpo::relative_e_step_kl(&weights, c.epsilon)?;
+        let weights = weights.t()?; // [n, m]
 
         // M-step: decoupled mean and covariance, each under its trust region.
         let (mean, std) = self.policy.forward(&obs)?;
@@ -248,6 +256,7 @@ impl Learner {
             alpha_mean: scalar(&alpha_mean)?,
             alpha_cov: scalar(&alpha_cov)?,
             q_mean: values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
+            kl_q_rel: scalar(&kl_q_rel)?,
         })
     }
 

@@ -30,6 +30,16 @@ pub fn weights(q: &Tensor, eta: &Tensor) -> Result<Tensor> {
     Ok(candle_nn::ops::softmax(&q.broadcast_div(&eta.detach())?, D::Minus1)?.detach())
 }
 
+/// The E-step's realised KL over its bound, acme's `kl_q_rel`:
+/// `mean_i Σ_j w_ij log(N w_ij) / ε` for weights `[states, N]` (KL(q ‖ π')
+/// with π' weighing each of its N samples 1/N). 1 when the dual binds.
+pub fn relative_e_step_kl(weights: &Tensor, epsilon: f64) -> Result<Tensor> {
+    let n = weights.dim(1)? as f64;
+    // w log(N w) → 0 as w → 0: clamped inside the log only.
+    let log_ratio = (weights * n)?.clamp(1e-30, f64::MAX)?.log()?;
+    (weights * log_ratio)?.sum(D::Minus1)?.mean_all()? / epsilon
+}
+
 /// `mean_s Σ_d (μ_d − μ'_d)² / (2 σ'_d²)`: KL(π' ‖ N(μ, σ')).
 pub fn kl_mean(mean: &Tensor, target_mean: &Tensor, target_std: &Tensor) -> Result<Tensor> {
     ((mean - target_mean)?.sqr()? / (target_std.sqr()? * 2.0)?)?.sum(D::Minus1)?.mean_all()
@@ -66,6 +76,10 @@ mod tests {
         let n = 8.0f64;
         let kl: f64 = w.iter().map(|row| row.iter().map(|&x| x as f64 * (x as f64 * n).ln()).sum::<f64>()).sum::<f64>() / 4.0;
         assert!((kl - epsilon).abs() < 0.02, "KL(q‖π') = {kl}, bound {epsilon}");
+        let rel = relative_e_step_kl(&weights(&q, &eta).unwrap(), epsilon).unwrap().to_scalar::<f32>().unwrap() as f64;
+        assert!((rel - kl / epsilon).abs() < 1e-4, "kl_q_rel {rel} against {}", kl / epsilon);
+        let uniform = Tensor::full(0.125f32, (4, 8), &DEVICE).unwrap();
+        assert!(relative_e_step_kl(&uniform, epsilon).unwrap().to_scalar::<f32>().unwrap().abs() < 1e-6, "uniform weights: no KL");
     }
 
     #[test]

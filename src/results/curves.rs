@@ -99,6 +99,9 @@ fn frame_of(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> PolarsResu
         Column::new("kl_mean".into(), opt(|p| p.kl_mean)),
         Column::new("kl_cov".into(), opt(|p| p.kl_cov)),
         Column::new("temperature".into(), opt(|p| p.temperature)),
+        Column::new("alpha_mean".into(), opt(|p| p.alpha_mean)),
+        Column::new("alpha_cov".into(), opt(|p| p.alpha_cov)),
+        Column::new("kl_q_rel".into(), opt(|p| p.kl_q_rel)),
         Column::new("q_mean".into(), opt(|p| p.q_mean)),
         Column::new("model_loss".into(), opt(|p| p.model_loss)),
         Column::new("planned_fraction".into(), opt(|p| p.planned_fraction)),
@@ -139,6 +142,7 @@ fn points_from_frame(df: &DataFrame, id: &str) -> PolarsResult<Vec<CurvePoint>> 
     // Columns newer than some stored curves: absent means not measured.
     let optional = |name: &str| if df.column(name).is_ok() { f(name) } else { Ok(vec![None; df.height()]) };
     let (model_loss, planned_fraction) = (optional("model_loss")?, optional("planned_fraction")?);
+    let (alpha_mean, alpha_cov, kl_q_rel) = (optional("alpha_mean")?, optional("alpha_cov")?, optional("kl_q_rel")?);
     let mut out = Vec::with_capacity(df.height());
     for i in 0..df.height() {
         if ids.get(i) != Some(id) {
@@ -159,6 +163,9 @@ fn points_from_frame(df: &DataFrame, id: &str) -> PolarsResult<Vec<CurvePoint>> 
             kl_mean: kl_mean[i],
             kl_cov: kl_cov[i],
             temperature: temperature[i],
+            alpha_mean: alpha_mean[i],
+            alpha_cov: alpha_cov[i],
+            kl_q_rel: kl_q_rel[i],
             q_mean: q_mean[i],
             model_loss: model_loss[i],
             planned_fraction: planned_fraction[i],

@@ -65,7 +65,7 @@ fn summed_metrics<'de, D: serde::Deserializer<'de>>(d: D) -> Result<LearnerMetri
         Stored::Listed(v) if v.is_empty() => Ok(LearnerMetrics::default()),
         Stored::Listed(v) => match v[..] {
             [critic_loss, policy_loss, bc_loss, proposal_bc_loss, kl_mean, kl_cov, temperature, alpha_mean, alpha_cov, q_mean] => {
-                Ok(LearnerMetrics { critic_loss, policy_loss, bc_loss, proposal_bc_loss, kl_mean, kl_cov, temperature, alpha_mean, alpha_cov, q_mean })
+                Ok(LearnerMetrics { critic_loss, policy_loss, bc_loss, proposal_bc_loss, kl_mean, kl_cov, temperature, alpha_mean, alpha_cov, q_mean, kl_q_rel: 0.0 })
             }
             _ => Err(serde::de::Error::custom(format!("acc.metrics: {} values, expected 10 or none", v.len()))),
         },
@@ -183,6 +183,9 @@ pub(super) fn measure(env: &mut Env, learner: &Learner, state: &mut RunState, le
         kl_mean: m.map(|m| m.kl_mean),
         kl_cov: m.map(|m| m.kl_cov),
         temperature: m.map(|m| m.temperature),
+        alpha_mean: m.map(|m| m.alpha_mean),
+        alpha_cov: m.map(|m| m.alpha_cov),
+        kl_q_rel: m.map(|m| m.kl_q_rel),
         q_mean: m.map(|m| m.q_mean),
         model_loss: (acc.model_steps > 0).then(|| acc.model_loss / acc.model_steps as f64),
         planned_fraction: (acc.acted > 0).then(|| acc.planned as f64 / acc.acted as f64),
