@@ -328,12 +328,8 @@ pub struct RunLength {
     /// Actors stepping in lockstep, each with its own environment and random
     /// stream. Part of the hash only when it is not 1, so one-actor jobs keep
     /// their ids; a checkpoint of one N never resumes a run of another.
-    #[serde(skip_serializing_if = "is_one")]
+    #[serde(skip_serializing_if = "crate::learning::model_learner::is_one")]
     pub actors: usize,
-}
-
-fn is_one(n: &usize) -> bool {
-    *n == 1
 }
 
 /// A training run: one (series, column, β, seed) of a learning entry's budget.

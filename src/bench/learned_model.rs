@@ -10,7 +10,7 @@ use candle_core::Tensor;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::ACTOR_HZ;
+use super::{with_threads, ACTOR_HZ};
 use crate::bodies::{Body, BodyKind};
 use crate::env::Env;
 use crate::models::learned::{DynamicsLayout, DynamicsNet, KinematicsNet, LearnedModel, Scales};
@@ -74,19 +74,6 @@ fn model_flops(layout: &DynamicsLayout, hidden: &[usize], body: &dyn Body, gttp:
         macs += 2 * (mlp(3 * b) + mlp(4 * b));
     }
     2.0 * macs as f64
-}
-
-/// Sets the thread count candle's matrix products use (it reads `RAYON_NUM_THREADS` per call).
-fn with_threads<T>(threads: usize, f: impl FnOnce() -> T) -> T {
-    let before = std::env::var_os("RAYON_NUM_THREADS");
-    // SAFETY: the benchmark runs on the main thread with no other thread reading the environment.
-    unsafe { std::env::set_var("RAYON_NUM_THREADS", threads.to_string()) };
-    let out = f();
-    match before {
-        Some(v) => unsafe { std::env::set_var("RAYON_NUM_THREADS", v) },
-        None => unsafe { std::env::remove_var("RAYON_NUM_THREADS") },
-    }
-    out
 }
 
 pub fn run(quick: bool, hidden: &[usize]) -> Result<Vec<LearnedModelRow>, Error> {

@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::catalogue::Entry;
 use crate::learning::{Batch, Dims, Learner, LearnerConfig, Replay, SequenceShape};
 use crate::results::Store;
+use super::with_threads;
 use crate::Error;
 
 #[derive(Clone, Debug)]
@@ -106,14 +107,7 @@ pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             // candle splits its matrix products by RAYON_NUM_THREADS (the
             // binary sets it to 1 for training jobs); measure both settings.
-            let before = std::env::var_os("RAYON_NUM_THREADS");
-            std::env::set_var("RAYON_NUM_THREADS", threads.to_string());
-            let rate = pool.install(|| learner_rate(&config, seconds));
-            match before {
-                Some(v) => std::env::set_var("RAYON_NUM_THREADS", v),
-                None => std::env::remove_var("RAYON_NUM_THREADS"),
-            }
-            let rate = rate?;
+            let rate = with_threads(threads, || pool.install(|| learner_rate(&config, seconds)))?;
             rows.push(LearnerRow { what: "learner step".into(), networks: name.to_string(), threads, batch: config.batch, steps_per_s: rate });
         }
     }
@@ -121,7 +115,7 @@ pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
     for hidden in [vec![128, 128], vec![256, 256]].into_iter().take(if quick { 1 } else { 2 }) {
         for gttp in [false, true] {
             let batch = if quick { 4 } else { 256 };
-            let rate = with_one_thread(|| model_learner_rate(&hidden, gttp, batch, seconds))?;
+            let rate = with_threads(1, || model_learner_rate(&hidden, gttp, batch, seconds))?;
             let what = format!("model learner step ({})", if gttp { "gttp" } else { "walking" });
             let widths: Vec<String> = hidden.iter().map(usize::to_string).collect();
             rows.push(LearnerRow { what, networks: widths.join("-"), threads: 1, batch, steps_per_s: rate });
@@ -141,18 +135,6 @@ pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
         }
     }
     Ok(rows)
-}
-
-/// Runs `f` with candle's products on one thread, as a training job's are.
-fn with_one_thread<T>(f: impl FnOnce() -> T) -> T {
-    let before = std::env::var_os("RAYON_NUM_THREADS");
-    std::env::set_var("RAYON_NUM_THREADS", "1");
-    let out = f();
-    match before {
-        Some(v) => std::env::set_var("RAYON_NUM_THREADS", v),
-        None => std::env::remove_var("RAYON_NUM_THREADS"),
-    }
-    out
 }
 
 pub fn markdown(rows: &[LearnerRow]) -> String {

@@ -315,3 +315,16 @@ pub fn markdown(rows: &[BenchRow]) -> String {
     }
     md
 }
+
+/// Sets the thread count candle's matrix products use (it reads `RAYON_NUM_THREADS` per call).
+pub(crate) fn with_threads<T>(threads: usize, f: impl FnOnce() -> T) -> T {
+    let before = std::env::var_os("RAYON_NUM_THREADS");
+    // SAFETY: the benchmark runs on the main thread with no other thread reading the environment.
+    unsafe { std::env::set_var("RAYON_NUM_THREADS", threads.to_string()) };
+    let out = f();
+    match before {
+        Some(v) => unsafe { std::env::set_var("RAYON_NUM_THREADS", v) },
+        None => unsafe { std::env::remove_var("RAYON_NUM_THREADS") },
+    }
+    out
+}

@@ -39,7 +39,7 @@ pub struct ModelConfig {
     pub ensemble: usize,
 }
 
-fn is_one(k: &usize) -> bool {
+pub(crate) fn is_one(k: &usize) -> bool {
     *k == 1
 }
 
