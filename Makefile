@@ -22,7 +22,7 @@ BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
 CARGO ?= cargo
 
-.PHONY: all setup assets build test learning-test slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
+.PHONY: all setup assets build test learning-test build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -91,6 +91,33 @@ test: assets
 learning-test: assets
 	$(CARGO) test --release --test training -- --ignored
 
+# The `cuda` build (`--device cuda`), in its own target folder so the default
+# binary never depends on CUDA. Without a CUDA_HOME holding nvcc, nvcc, the
+# headers and the CUDA 13.0 libraries come from PyPI wheels (scripts/cuda-toolkit.sh).
+# CUDA_COMPUTE_CAP 80 emits PTX that the driver compiles for sm_80 and newer.
+CUDA_WHEELS := $(CACHE)/cuda-13.0
+CUDA_HOME ?= $(CUDA_WHEELS)
+CUDA_COMPUTE_CAP ?= 80
+CUDA_TARGET_DIR ?= $(CARGO_TARGET_DIR)-cuda
+CUDA_BIN := $(CUDA_TARGET_DIR)/release/mbrl
+CUDA_ENV = PATH=$(CUDA_HOME)/bin:$$PATH CUDA_HOME=$(CUDA_HOME) CUDA_COMPUTE_CAP=$(CUDA_COMPUTE_CAP) CARGO_TARGET_DIR=$(CUDA_TARGET_DIR)
+# Where no GPU is, the stub driver and the wheels' libraries let the binary start.
+CUDA_CPU_LIBS := $(CUDA_HOME)/lib:$(CUDA_HOME)/lib/stubs
+build-cuda: assets
+	@if [ "$(CUDA_HOME)" = "$(CUDA_WHEELS)" ]; then scripts/cuda-toolkit.sh $(CUDA_WHEELS) >/dev/null; fi
+	@[ -x $(CUDA_HOME)/bin/nvcc ] || { echo "error: no nvcc in CUDA_HOME=$(CUDA_HOME)/bin (set CUDA_HOME to a CUDA 13.0 toolkit, or unset it to fetch one from PyPI)" >&2; exit 1; }
+	$(CUDA_ENV) $(CARGO) build --release --features cuda
+	mkdir -p target-cuda
+	strip -o target-cuda/mbrl-cuda $(CUDA_BIN)
+	scripts/curand-shim.sh target-cuda/mbrl-cuda target-cuda/curand-shim >/dev/null
+	@# 78 MiB, mostly candle's PTX and its MoE kernels' machine code: compressed for a 64 MiB carry.
+	xz -T0 -6 -kf target-cuda/mbrl-cuda
+	@ls -l target-cuda/mbrl-cuda target-cuda/mbrl-cuda.xz | awk '{printf "%s: %.1f MiB\n", $$NF, $$5 / 1048576}'
+
+# The learning tests through the `cuda` build, on the CPU (no GPU needed).
+learning-test-cuda: build-cuda
+	$(CUDA_ENV) LD_LIBRARY_PATH=$(CUDA_CPU_LIBS) $(CARGO) test --release --features cuda --test training --test lockstep --test cuda_build -- --include-ignored
+
 # Near-optimal agents and pre-trained proposals for Table 1 (resumes; see
 # experiments/pretrain.yaml). The committed assets/pretrained/ came from it.
 PRETRAIN_BUDGET ?= pretrain
@@ -149,6 +176,18 @@ $(BENCH_VENV)/bin/python:
 	$(need_pip)
 	python3 -m venv $(BENCH_VENV)
 	$(BENCH_VENV)/bin/pip install --quiet mujoco==$(MUJOCO_VERSION)
+
+# The learner step in PyTorch beside candle's (opt-in, not in CI; about 3 GB
+# of wheels): same networks, batch, noise, losses, Adam and clipping.
+TORCH_VENV := $(CACHE)/torch-venv
+$(TORCH_VENV)/bin/python: scripts/bench_torch.requirements.txt
+	$(need_pip)
+	python3 -m venv $(TORCH_VENV)
+	nice $(TORCH_VENV)/bin/pip install --quiet -r scripts/bench_torch.requirements.txt
+	touch $@
+bench-torch: build $(TORCH_VENV)/bin/python
+	for n in small paper; do $(BIN) learner-export --networks $$n --batch 256 --out $(CACHE)/learner-export/$$n || exit 1; done
+	$(TORCH_VENV)/bin/python scripts/bench_torch.py --export $(CACHE)/learner-export/small $(CACHE)/learner-export/paper --threads 1 2 --out results/bench_torch.csv
 
 bench: build $(BENCH_VENV)/bin/python
 	$(BIN) bench --out results/bench.csv --rollout-python $(BENCH_VENV)/bin/python

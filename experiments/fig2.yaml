@@ -106,6 +106,27 @@ learning:
         batch: 32
         action_samples: 10
         replay_capacity: 100000
+    gpu_check:
+      description: >-
+        scripts/gpu-check.sh's run: `small_walking`'s MPO series for 20k env
+        steps over 3 seeds, once with `--device cuda` and once on the CPU, so
+        the two devices' returns can be compared (not bit-identical: the GPU
+        sums in another order). About a minute on a 16-core node.
+      seeds: 3
+      env_steps: 20000
+      episode_length: 250
+      eval_every: 5000
+      eval_episodes: 2
+      checkpoint_every: 10000
+      columns: [ant_walk_backward]
+      series: [mpo]
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 32
+        action_samples: 10
+        replay_capacity: 100000
     small_walking_dual_lr:
       description: >-
         `small_walking` with the duals' learning rate at 1e-2 (acme's

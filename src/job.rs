@@ -5,6 +5,8 @@
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use crate::nets::ComputeDevice;
+
 pub use crate::bodies::BodyKind;
 pub use crate::learning::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TransferSpec};
 pub use crate::tasks::TaskKind;
@@ -306,7 +308,7 @@ fn versioned_id(version: u32, config_hash: &str) -> String {
 
 /// What a learning curve means: bumped whenever a change to the learner,
 /// replay or acting changes the curve a training job gives (see [`RESULTS_VERSION`]).
-pub const TRAINING_VERSION: u32 = 2;
+pub const TRAINING_VERSION: u32 = 3;
 
 /// How long a training run is, and how often it is measured and saved.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -358,6 +360,10 @@ pub struct TrainSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub transfer: Option<TransferSpec>,
     pub length: RunLength,
+    /// Where the learner runs: not part of the id, so a checkpoint written
+    /// on one device resumes on the other.
+    #[serde(skip)]
+    pub device: ComputeDevice,
 }
 
 impl TrainSpec {

@@ -38,6 +38,9 @@ pub enum Error {
     NotBuilt(String),
     #[error("job: {0}")]
     Job(String),
+    /// A learner device that cannot be had (a build without CUDA, no GPU, a library missing).
+    #[error("{0}")]
+    Device(String),
     #[error("results: {0}")]
     Results(String),
 }

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use mbrl_amortize::bodies::BodyKind;
 use mbrl_amortize::catalogue::{column_needs, Entry, Plan, Status};
+use mbrl_amortize::nets::ComputeDevice;
 use mbrl_amortize::report::{self, Reports};
 use mbrl_amortize::results::Store;
 use mbrl_amortize::runner::{self, RunOptions};
@@ -58,6 +59,9 @@ enum Command {
         /// stored in the results folder.
         #[arg(long)]
         dry_run: bool,
+        /// Where training jobs put their learner (overrides the budget's `device:`).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
     },
     /// How far a budget's jobs are: done, started, failed, left per row and column.
     Status {
@@ -104,6 +108,9 @@ enum Command {
         /// Only the learned models, from the policies already exported in `out`.
         #[arg(long)]
         models_only: bool,
+        /// Where the agents' learners run (overrides the budget's `device:`).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
     },
     /// Render the entry's table (Markdown and LaTeX) from stored results.
     Table {
@@ -171,6 +178,26 @@ enum Command {
         /// Only this body's planner measurements.
         #[arg(long)]
         body: Option<BodyKind>,
+        /// `cuda`: the learner steps on the GPU beside the CPU's, into
+        /// bench_learner_cuda.csv (nothing else is measured).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
+    },
+    /// Export one learner step (initial weights, a batch, its E-step noise,
+    /// candle's losses and steps/s) for scripts/bench_torch.py (`make bench-torch`).
+    LearnerExport {
+        #[arg(long, value_enum, default_value = "small")]
+        networks: mbrl_amortize::bench::torch_export::Networks,
+        #[arg(long, default_value_t = 256)]
+        batch: usize,
+        #[arg(long)]
+        out: PathBuf,
+        /// Seconds each of candle's 1- and 2-thread rates is measured over.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// `cuda`: candle's rate on the GPU too (the exported numbers stay the CPU's).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
     },
     /// List the jobs a budget expands to, and the columns left out.
     Jobs {
@@ -179,6 +206,11 @@ enum Command {
         budget: String,
     },
 }
+
+/// mimalloc keeps freed pages for reuse; glibc hands the learner's large
+/// temporaries back to the kernel and faults them in again every step.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
     match real_main() {
@@ -213,7 +245,7 @@ fn real_main() -> Result<ExitCode> {
     set_up_threads(cli.threads)?;
     let results = cli.results;
     match cli.command {
-        Command::Run { catalogue, budget, quiet, shard, dry_run } => {
+        Command::Run { catalogue, budget, quiet, shard, dry_run, device } => {
             let entry = Entry::load(&catalogue)?;
             let plan = entry.plan(&budget)?;
             if dry_run {
@@ -222,11 +254,12 @@ fn real_main() -> Result<ExitCode> {
                 println!("# {} at `{budget}`: what it costs\n\n{}", entry.id, report::cost::markdown(&costs, cores));
                 return Ok(ExitCode::SUCCESS);
             }
+            let plan = plan.on_device(device)?;
             return run(&plan, &RunOptions { results_root: results, progress: !quiet, shard });
         }
-        Command::Pretrain { catalogue, budget, out, eval_episodes, models_only } => {
+        Command::Pretrain { catalogue, budget, out, eval_episodes, models_only, device } => {
             let entry = Entry::load(&catalogue)?;
-            let plan = entry.plan(&budget)?;
+            let plan = entry.plan(&budget)?.on_device(device)?;
             if !models_only {
                 runner::pretrain::pretrain(&plan, &RunOptions { results_root: results.clone(), progress: true, shard: None }, &out, eval_episodes)?;
             }
@@ -285,7 +318,21 @@ fn real_main() -> Result<ExitCode> {
             poses.save(&path, b.as_ref())?;
             eprintln!("wrote {} poses of the {} to {}", poses.len(), body.name(), path.display());
         }
-        Command::Bench { out, quick, only, rollout_python, body } => bench(&out, quick, only, rollout_python, body)?,
+        Command::Bench { out, quick, only, rollout_python, body, device: Some(ComputeDevice::Cuda) } => {
+            let _ = (only, rollout_python, body);
+            let gpu = ComputeDevice::Cuda.open().map_err(anyhow::Error::msg)?;
+            let rows = mbrl_amortize::bench::learner::run(quick, Some(&gpu))?;
+            let learner_out = out.with_file_name("bench_learner_cuda.csv");
+            std::fs::write(&learner_out, mbrl_amortize::bench::learner::csv(&rows))?;
+            println!("{}", mbrl_amortize::bench::learner::markdown(&rows));
+            eprintln!("wrote {}", learner_out.display());
+        }
+        Command::Bench { out, quick, only, rollout_python, body, device: _ } => bench(&out, quick, only, rollout_python, body)?,
+        Command::LearnerExport { networks, batch, out, seconds, device } => {
+            let gpu = device.map(|d| d.open()).transpose().map_err(anyhow::Error::msg)?.filter(|d| !d.is_cpu());
+            mbrl_amortize::bench::torch_export::export(networks, batch, &out, seconds, gpu.as_ref())?;
+            eprintln!("wrote {}", out.display());
+        }
         Command::Jobs { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;
             jobs(&entry.plan(&budget)?)?;
@@ -360,7 +407,7 @@ fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: Optio
         eprintln!("wrote {}", out.display());
     }
     if wants(BenchPart::Learner) {
-        let learner = bench::learner::run(quick)?;
+        let learner = bench::learner::run(quick, None)?;
         let learner_out = out.with_file_name("bench_learner.csv");
         std::fs::write(&learner_out, bench::learner::csv(&learner))?;
         println!("{}", bench::learner::markdown(&learner));

@@ -75,5 +75,5 @@ fn training_job_ids_are_the_pinned_ones() {
     let entry = Entry::parse(LEARNING, Path::new("pinned_learning.yaml")).unwrap();
     let plan = entry.plan("tiny").unwrap();
     let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
-    assert_eq!(ids, ["1a200cc5aa696337", "9c956d9b99b4cc8f"]);
+    assert_eq!(ids, ["23f96411381837dd", "0eba4e7516b49e82"]);
 }

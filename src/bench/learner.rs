@@ -9,6 +9,8 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use candle_core::Device;
+
 use crate::catalogue::Entry;
 use crate::learning::{Batch, Dims, Learner, LearnerConfig, Replay, SequenceShape};
 use crate::results::Store;
@@ -27,20 +29,27 @@ pub struct LearnerRow {
 }
 
 /// The Ant's walking observation and action sizes.
-const ANT: Dims = Dims { obs: 40, proprio: 37, actions: 8 };
+pub(crate) const ANT: Dims = Dims { obs: 40, proprio: 37, actions: 8 };
 
 
-fn learner_rate(config: &LearnerConfig, seconds: f64) -> Result<f64, Error> {
-    let nn = |e: candle_core::Error| Error::Job(format!("learner bench: {e}"));
+/// Synthetic replay of the Ant's sizes for `config`'s sequence length.
+pub(crate) fn synthetic_replay(config: &LearnerConfig, rng: &mut ChaCha8Rng) -> Replay {
     let t = config.sequence;
     let mut replay = Replay::new(SequenceShape { steps: t, obs: ANT.obs, actions: ANT.actions }, 1000);
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     for _ in 0..1000 {
         let mut u = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<f32>>();
         let seq = Batch { obs: u((t + 1) * ANT.obs), actions: u(t * ANT.actions), rewards: u(t), continues: vec![1.0; t], behaviour_log_prob: u(t) };
         replay.insert(&seq);
     }
-    let mut learner = Learner::new(config.clone(), ANT, 0).map_err(nn)?;
+    replay
+}
+
+/// Learner steps per second at `config` on `device`, over at least `seconds`.
+pub(crate) fn learner_rate(config: &LearnerConfig, device: &Device, seconds: f64) -> Result<f64, Error> {
+    let nn = |e: candle_core::Error| Error::Job(format!("learner bench: {e}"));
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let replay = synthetic_replay(config, &mut rng);
+    let mut learner = Learner::on(device, config.clone(), ANT, 0).map_err(nn)?;
     learner.step(&replay.sample(config.batch, &mut rng)).map_err(nn)?;
     let (start, mut n) = (Instant::now(), 0);
     while n < 2 || start.elapsed().as_secs_f64() < seconds {
@@ -97,7 +106,9 @@ fn model_learner_rate(hidden: &[usize], gttp: bool, batch: usize, seconds: f64) 
     Ok(n as f64 / start.elapsed().as_secs_f64())
 }
 
-pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
+/// The learner rows on the CPU and, with `gpu`, the same steps on it
+/// (`learner step (cuda)`); a GPU bench takes only these rows.
+pub fn run(quick: bool, gpu: Option<&Device>) -> Result<Vec<LearnerRow>, Error> {
     let seconds = if quick { 0.0 } else { 5.0 };
     let mut rows = vec![];
     let configs = [("small", LearnerConfig::small_networks()), ("paper", LearnerConfig::default())];
@@ -107,9 +118,16 @@ pub fn run(quick: bool) -> Result<Vec<LearnerRow>, Error> {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             // candle splits its matrix products by RAYON_NUM_THREADS (the
             // binary sets it to 1 for training jobs); measure both settings.
-            let rate = with_threads(threads, || pool.install(|| learner_rate(&config, seconds)))?;
+            let rate = with_threads(threads, || pool.install(|| learner_rate(&config, &Device::Cpu, seconds)))?;
             rows.push(LearnerRow { what: "learner step".into(), networks: name.to_string(), threads, batch: config.batch, steps_per_s: rate });
         }
+        if let Some(gpu) = gpu {
+            let rate = with_threads(1, || learner_rate(&config, gpu, seconds))?;
+            rows.push(LearnerRow { what: "learner step (cuda)".into(), networks: name.to_string(), threads: 1, batch: config.batch, steps_per_s: rate });
+        }
+    }
+    if gpu.is_some() {
+        return Ok(rows);
     }
     // The model trained alongside a planning run, at its default batch.
     for hidden in [vec![128, 128], vec![256, 256]].into_iter().take(if quick { 1 } else { 2 }) {

@@ -5,6 +5,7 @@
 pub mod learned_model;
 pub mod learner;
 pub mod rollout;
+pub mod torch_export;
 
 use std::sync::Arc;
 use std::time::Instant;

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::bodies::BodyKind;
 use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TaskKind};
 use crate::learning::curve::Metric;
+use crate::nets::ComputeDevice;
 
 /// Series, axes and settings of a learning-curve entry, as the paper gives them.
 #[derive(Clone, Debug, Deserialize)]
@@ -59,6 +60,10 @@ pub struct LearningBudget {
     /// learner interleaved, as the small budgets run).
     #[serde(default = "one_actor")]
     pub actors: usize,
+    /// Where the learner's networks live (`cpu`, or `cuda` with the CUDA
+    /// build); `mbrl run --device` overrides it.
+    #[serde(default)]
+    pub device: ComputeDevice,
     /// Column ids to run (all when absent).
     pub columns: Option<Vec<String>>,
     /// Series ids to run (all when absent).

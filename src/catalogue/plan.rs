@@ -8,6 +8,7 @@ use super::needs::{column_needs, Status};
 use super::schema::{Column, Entry, EvalBudget, Grid, Row};
 use super::sweep::Sweep;
 use crate::job::{Job, LearnerConfig, ModelConfig, ModelKind, ProposalKind, RunLength, TaskKind, TrainSpec, TransferSpec, JobSpec, RESULTS_VERSION, TRAINING_VERSION};
+use crate::nets::ComputeDevice;
 use crate::Error;
 
 /// A budget by name, with its settings.
@@ -85,6 +86,27 @@ pub struct Plan<'a> {
     pub entry: &'a Entry,
     pub budget: Budget<'a>,
     pub jobs: Jobs,
+}
+
+impl Plan<'_> {
+    /// Puts every training job's learner on `device` (`mbrl run --device`;
+    /// the budget's `device:` otherwise), and opens each device the jobs
+    /// name once, so a missing driver or library stops the run before any work.
+    pub fn on_device(mut self, device: Option<ComputeDevice>) -> Result<Self, Error> {
+        let Jobs::Training(jobs) = &mut self.jobs else {
+            return match device {
+                Some(ComputeDevice::Cuda) => Err(Error::Device(format!("--device cuda: {} runs no learner (its jobs evaluate planners on the CPU)", self.entry.id))),
+                _ => Ok(self),
+            };
+        };
+        if let Some(d) = device {
+            jobs.iter_mut().for_each(|j| j.device = d);
+        }
+        if jobs.iter().any(|j| j.device == ComputeDevice::Cuda) {
+            ComputeDevice::Cuda.open().map_err(Error::Device)?;
+        }
+        Ok(self)
+    }
 }
 
 impl Entry {
@@ -233,6 +255,7 @@ impl Entry {
                         model: model.clone(),
                         transfer: transfer.clone(),
                         length: length.clone(),
+                        device: budget.device,
                     });
                 }
             }

@@ -5,11 +5,13 @@
 
 use std::collections::HashMap;
 
-use candle_core::{Result, Tensor, Var, D};
+use candle_core::{Device, Result, Tensor, Var, D};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
+
+pub use super::metrics::LearnerMetrics;
 
 use super::config::LearnerConfig;
 use super::mpo;
@@ -18,7 +20,7 @@ use super::replay::Batch;
 use super::retrace::{self, Sequence};
 use super::rng_state::RngState;
 use super::two_hot;
-use crate::nets::{diag_gaussian_log_prob, DistributionalCritic, GaussianNet, ParamSet, DEVICE};
+use crate::nets::{diag_gaussian_log_prob, DistributionalCritic, GaussianNet, ParamSet};
 
 /// Sizes the networks are built for.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,64 +31,10 @@ pub struct Dims {
     pub actions: usize,
 }
 
-/// What one learner step measured.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct LearnerMetrics {
-    pub critic_loss: f64,
-    pub policy_loss: f64,
-    pub bc_loss: f64,
-    pub proposal_bc_loss: f64,
-    pub kl_mean: f64,
-    pub kl_cov: f64,
-    pub temperature: f64,
-    pub alpha_mean: f64,
-    pub alpha_cov: f64,
-    /// Mean target-critic value of the sampled states.
-    pub q_mean: f64,
-    /// The E-step's realised KL over ε (acme's `kl_q_rel`); 0 in
-    /// checkpoints written before it was measured.
-    #[serde(default)]
-    pub kl_q_rel: f64,
-}
-
-impl std::ops::AddAssign for LearnerMetrics {
-    fn add_assign(&mut self, o: Self) {
-        self.critic_loss += o.critic_loss;
-        self.policy_loss += o.policy_loss;
-        self.bc_loss += o.bc_loss;
-        self.proposal_bc_loss += o.proposal_bc_loss;
-        self.kl_mean += o.kl_mean;
-        self.kl_cov += o.kl_cov;
-        self.temperature += o.temperature;
-        self.alpha_mean += o.alpha_mean;
-        self.alpha_cov += o.alpha_cov;
-        self.q_mean += o.q_mean;
-        self.kl_q_rel += o.kl_q_rel;
-    }
-}
-
-impl LearnerMetrics {
-    /// Every metric divided by `n`: the mean of `n` summed steps.
-    pub fn divided_by(self, n: f64) -> Self {
-        Self {
-            critic_loss: self.critic_loss / n,
-            policy_loss: self.policy_loss / n,
-            bc_loss: self.bc_loss / n,
-            proposal_bc_loss: self.proposal_bc_loss / n,
-            kl_mean: self.kl_mean / n,
-            kl_cov: self.kl_cov / n,
-            temperature: self.temperature / n,
-            alpha_mean: self.alpha_mean / n,
-            alpha_cov: self.alpha_cov / n,
-            q_mean: self.q_mean / n,
-            kl_q_rel: self.kl_q_rel / n,
-        }
-    }
-}
-
 pub struct Learner {
     pub config: LearnerConfig,
     pub dims: Dims,
+    device: Device,
     pub policy: GaussianNet,
     target_policy: GaussianNet,
     pub critic: DistributionalCritic,
@@ -107,18 +55,25 @@ pub struct Learner {
 }
 
 impl Learner {
+    /// A learner on the CPU.
     pub fn new(config: LearnerConfig, dims: Dims, seed: u64) -> Result<Self> {
+        Self::on(&Device::Cpu, config, dims, seed)
+    }
+
+    /// A learner whose networks, losses and optimisers live on `device`,
+    /// initialised as on the CPU (the same seed gives the same weights).
+    pub fn on(device: &Device, config: LearnerConfig, dims: Dims, seed: u64) -> Result<Self> {
         let mut init = ChaCha8Rng::seed_from_u64(seed);
         let c = &config;
-        let policy = GaussianNet::new(dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
-        let target_policy = GaussianNet::new(dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
+        let policy = GaussianNet::new_on(device, dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
+        let target_policy = GaussianNet::new_on(device, dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
         target_policy.params.copy_from(&policy.params)?;
         let critic_in = dims.obs + dims.actions;
-        let critic = DistributionalCritic::new(critic_in, &c.critic_hidden, c.bins, c.value_range, &mut init)?;
-        let target_critic = DistributionalCritic::new(critic_in, &c.critic_hidden, c.bins, c.value_range, &mut init)?;
+        let critic = DistributionalCritic::new_on(device, critic_in, &c.critic_hidden, c.bins, c.value_range, &mut init)?;
+        let target_critic = DistributionalCritic::new_on(device, critic_in, &c.critic_hidden, c.bins, c.value_range, &mut init)?;
         target_critic.params.copy_from(&critic.params)?;
-        let proposal = GaussianNet::new(dims.proprio, &c.proposal_hidden, dims.actions, &mut init)?;
-        let mut duals = ParamSet::new();
+        let proposal = GaussianNet::new_on(device, dims.proprio, &c.proposal_hidden, dims.actions, &mut init)?;
+        let mut duals = ParamSet::on(device);
         let eta = duals.add("eta", vec![mpo::raw_for(c.init_temperature) as f32], &[1])?;
         let alpha_mean = duals.add("alpha_mean", vec![mpo::raw_for(c.init_alpha_mean) as f32], &[1])?;
         let alpha_cov = duals.add("alpha_cov", vec![mpo::raw_for(c.init_alpha_cov) as f32], &[1])?;
@@ -131,6 +86,7 @@ impl Learner {
         Ok(Self {
             config,
             dims,
+            device: device.clone(),
             policy,
             target_policy,
             critic,
@@ -149,42 +105,80 @@ impl Learner {
         })
     }
 
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
     pub fn steps(&self) -> u64 {
         self.steps
     }
 
     /// One update from `batch` (B sequences of T steps).
+    pub fn step(&mut self, batch: &Batch) -> Result<LearnerMetrics> {
+        let noise = self.draw_noise(batch)?;
+        self.step_with_noise(batch, &noise)
+    }
+
+    /// One update from `batch` with the E-step's draws given ([`Self::draw_noise`]'s shape).
+    pub fn step_with_noise(&mut self, batch: &Batch, noise: &Tensor) -> Result<LearnerMetrics> {
+        let losses = self.losses(batch, noise)?;
+        // The four parts share no parameters: one backward pass serves all.
+        let grads = losses.total.backward()?;
+        self.critic_opt.step(&grads)?;
+        self.policy_opt.step(&grads)?;
+        self.dual_opt.step(&grads)?;
+        self.proposal_opt.step(&grads)?;
+        self.steps += 1;
+        if self.steps % self.config.target_period == 0 {
+            self.target_policy.params.copy_from(&self.policy.params)?;
+            self.target_critic.params.copy_from(&self.critic.params)?;
+        }
+        losses.metrics()
+    }
+
+    /// The E-step's standard-normal draws for `batch`, `[N, B (T + 1), A]`,
+    /// from the learner's own stream (drawn on the CPU on every device).
+    pub fn draw_noise(&mut self, batch: &Batch) -> Result<Tensor> {
+        let (n, a) = (self.config.action_samples, self.dims.actions);
+        let m = batch.obs.len() / self.dims.obs;
+        let noise: Vec<f32> = (0..n * m * a).map(|_| StandardNormal.sample(&mut self.rng)).collect();
+        Tensor::from_vec(noise, (n, m, a), &self.device)
+    }
+
+    /// The step's losses from `batch` and the E-step's `noise`, before any update.
     ///
     /// Longer than the house's 80 lines on purpose: it reads best whole,
     /// as MPO.md states the update (the Retrace targets, the critic, the
-    /// E-step, the M-step with BC, the duals, the proposal, the targets'
-    /// copy), each step using the tensors of the one before.
-    pub fn step(&mut self, batch: &Batch) -> Result<LearnerMetrics> {
-        let c = self.config.clone();
+    /// E-step, the M-step with BC, the duals, the proposal), each part using
+    /// the tensors of the one before.
+    pub fn losses(&self, batch: &Batch, noise: &Tensor) -> Result<Losses> {
+        let c = &self.config;
+        let dev = &self.device;
         let Dims { obs: o, actions: a, .. } = self.dims;
         let t = c.sequence;
         let b = batch.rewards.len() / t;
         let (m, n) = (b * (t + 1), c.action_samples);
-        let obs = Tensor::from_slice(&batch.obs, (m, o), &DEVICE)?;
+        let obs = Tensor::from_slice(&batch.obs, (m, o), dev)?;
         // The first T states of each sequence: those with a logged action.
         let first_t = |x: &Tensor, w: usize| -> Result<Tensor> { x.reshape((b, t + 1, w))?.narrow(1, 0, t)?.reshape((b * t, w)) };
         let obs_t = first_t(&obs, o)?;
-        let actions = Tensor::from_slice(&batch.actions, (b * t, a), &DEVICE)?;
+        let actions = Tensor::from_slice(&batch.actions, (b * t, a), dev)?;
 
         // Target networks: N actions per state from π', their values under Q'.
         let (t_mean, t_std) = self.target_policy.forward(&obs)?;
         let (t_mean, t_std) = (t_mean.detach(), t_std.detach());
-        let noise: Vec<f32> = (0..n * m * a).map(|_| StandardNormal.sample(&mut self.rng)).collect();
-        let noise = Tensor::from_vec(noise, (n, m, a), &DEVICE)?;
         let sampled = noise.broadcast_mul(&t_std.unsqueeze(0)?)?.broadcast_add(&t_mean.unsqueeze(0)?)?;
         let obs_rep = obs.unsqueeze(0)?.broadcast_as((n, m, o))?.contiguous()?.reshape((n * m, o))?;
         // The critic only ever sees executed, in-range actions.
         let sampled_in_range = sampled.reshape((n * m, a))?.clamp(-1f32, 1f32)?;
         let q_sampled = self.target_critic.mean(&self.target_critic.logits(&obs_rep, &sampled_in_range)?)?;
         let q_sampled = q_sampled.reshape((n, m))?.t()?.contiguous()?.detach(); // [m, n]
-        let values = q_sampled.mean(1)?.to_vec1::<f32>()?;
-        let q_logged = self.target_critic.mean(&self.target_critic.logits(&obs_t, &actions)?)?.detach().to_vec1::<f32>()?;
-        let log_pi = diag_gaussian_log_prob(&actions, &first_t(&t_mean, a)?, &first_t(&t_std, a)?)?.to_vec1::<f32>()?;
+        let q_logged = self.target_critic.mean(&self.target_critic.logits(&obs_t, &actions)?)?.detach();
+        let log_pi = diag_gaussian_log_prob(&actions, &first_t(&t_mean, a)?, &first_t(&t_std, a)?)?;
+        // Retrace runs on the host: its three inputs come off the device in one transfer.
+        let host = Tensor::cat(&[&q_sampled.mean(1)?, &q_logged, &log_pi], 0)?.to_vec1::<f32>()?;
+        let (values, rest) = host.split_at(m);
+        let (q_logged, log_pi) = rest.split_at(b * t);
 
         // Retrace targets per sequence, projected two-hot onto the support.
         let mut target_probs = Vec::with_capacity(b * t * c.bins);
@@ -195,8 +189,8 @@ impl Learner {
             let seq = Sequence {
                 rewards: &f(&batch.rewards, s * t, t),
                 continues: &f(&batch.continues, s * t, t),
-                q: &f(&q_logged, s * t, t),
-                values: &f(&values, s * (t + 1), t + 1),
+                q: &f(q_logged, s * t, t),
+                values: &f(values, s * (t + 1), t + 1),
                 log_ratio: &log_ratio,
             };
             retrace::targets(&seq, c.discount, c.retrace_lambda, &mut g);
@@ -204,7 +198,7 @@ impl Learner {
                 two_hot::project(target, c.bins, c.value_range, &mut target_probs);
             }
         }
-        let target_probs = Tensor::from_vec(target_probs, (b * t, c.bins), &DEVICE)?;
+        let target_probs = Tensor::from_vec(target_probs, (b * t, c.bins), dev)?;
         let logits = self.critic.logits(&obs_t, &actions)?;
         let critic_loss = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?.mean_all()?.neg()?;
 
@@ -232,31 +226,22 @@ impl Learner {
         let (p_mean, p_std) = self.proposal.forward(&obs_t)?;
         let proposal_bc = diag_gaussian_log_prob(&actions, &p_mean, &p_std)?.mean_all()?.neg()?;
 
-        // The four parts share no parameters: one backward pass serves all.
-        let total = (((&critic_loss + (&policy_loss * c.mpo_weight)?)? + (&bc_loss * c.bc_weight)?)? + ((eta_loss + alpha_loss)? + &proposal_bc)?)?;
-        let grads = total.backward()?;
-        self.critic_opt.step(&grads)?;
-        self.policy_opt.step(&grads)?;
-        self.dual_opt.step(&grads)?;
-        self.proposal_opt.step(&grads)?;
-        self.steps += 1;
-        if self.steps % c.target_period == 0 {
-            self.target_policy.params.copy_from(&self.policy.params)?;
-            self.target_critic.params.copy_from(&self.critic.params)?;
-        }
-        let scalar = |x: &Tensor| -> Result<f64> { Ok(x.flatten_all()?.to_vec1::<f32>()?[0] as f64) };
-        Ok(LearnerMetrics {
-            critic_loss: scalar(&critic_loss)?,
-            policy_loss: scalar(&policy_loss)?,
-            bc_loss: scalar(&bc_loss)?,
-            proposal_bc_loss: scalar(&proposal_bc)?,
-            kl_mean: scalar(&kl_mean)?,
-            kl_cov: scalar(&kl_cov)?,
-            temperature: scalar(&eta)?,
-            alpha_mean: scalar(&alpha_mean)?,
-            alpha_cov: scalar(&alpha_cov)?,
+        let total = (((&critic_loss + (&policy_loss * c.mpo_weight)?)? + (&bc_loss * c.bc_weight)?)? + ((&eta_loss + &alpha_loss)? + &proposal_bc)?)?;
+        Ok(Losses {
+            critic: critic_loss,
+            policy: policy_loss,
+            bc: bc_loss,
+            proposal_bc,
+            eta_loss,
+            alpha_loss,
+            total,
+            kl_mean,
+            kl_cov,
+            eta,
+            alpha_mean,
+            alpha_cov,
+            kl_q_rel,
             q_mean: values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
-            kl_q_rel: scalar(&kl_q_rel)?,
         })
     }
 
@@ -308,6 +293,50 @@ impl Learner {
     /// The duals' current values (for tests and logs).
     pub fn dual_vars(&self) -> Vec<&Var> {
         self.duals.vars().collect()
+    }
+}
+
+/// One step's losses (scalars, on the learner's device) and the values
+/// logged beside them, before the backward pass.
+pub struct Losses {
+    pub critic: Tensor,
+    /// The MPO policy loss with its α-weighted KL terms (before `mpo_weight`).
+    pub policy: Tensor,
+    pub bc: Tensor,
+    pub proposal_bc: Tensor,
+    pub eta_loss: Tensor,
+    pub alpha_loss: Tensor,
+    /// What is backpropagated: critic + α·policy + β·BC + the duals' losses + the proposal's BC.
+    pub total: Tensor,
+    pub kl_mean: Tensor,
+    pub kl_cov: Tensor,
+    /// The duals' positive values η, α_μ, α_Σ.
+    pub eta: Tensor,
+    pub alpha_mean: Tensor,
+    pub alpha_cov: Tensor,
+    pub kl_q_rel: Tensor,
+    pub q_mean: f64,
+}
+
+impl Losses {
+    /// The logged values, read off the device in one transfer.
+    pub fn metrics(&self) -> Result<LearnerMetrics> {
+        let parts = [&self.critic, &self.policy, &self.bc, &self.proposal_bc, &self.kl_mean, &self.kl_cov, &self.eta, &self.alpha_mean, &self.alpha_cov, &self.kl_q_rel];
+        let flat = parts.iter().map(|x| x.flatten_all()?.narrow(0, 0, 1)).collect::<Result<Vec<_>>>()?;
+        let v: Vec<f64> = Tensor::cat(&flat, 0)?.to_vec1::<f32>()?.into_iter().map(f64::from).collect();
+        Ok(LearnerMetrics {
+            critic_loss: v[0],
+            policy_loss: v[1],
+            bc_loss: v[2],
+            proposal_bc_loss: v[3],
+            kl_mean: v[4],
+            kl_cov: v[5],
+            temperature: v[6],
+            alpha_mean: v[7],
+            alpha_cov: v[8],
+            q_mean: self.q_mean,
+            kl_q_rel: v[9],
+        })
     }
 }
 
@@ -385,6 +414,25 @@ mod tests {
         let (ma, mb) = (a.step(&batch).unwrap(), b.step(&batch).unwrap());
         assert_eq!(ma, mb);
         assert_eq!(all_tensors(&a), all_tensors(&b));
+    }
+
+    #[test]
+    fn one_step_moves_every_trained_parameter() {
+        // The first layer and its layer norm included: candle-nn's fused
+        // layer norm has no backward pass and would leave them at their start.
+        let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+        let replay = filled_replay(dims, 3);
+        let mut l = Learner::new(tiny_config(), dims, 7).unwrap();
+        let before = all_tensors(&l);
+        l.step(&replay.sample(4, &mut ChaCha8Rng::seed_from_u64(1))).unwrap();
+        let after = all_tensors(&l);
+        let trained = |name: &str| ["policy.", "critic.", "proposal.", "duals."].iter().any(|p| name.starts_with(p));
+        let mut checked = 0;
+        for ((name, b), (_, a)) in before.iter().zip(&after).filter(|((n, _), _)| trained(n)) {
+            assert_ne!(a, b, "{name} did not move");
+            checked += 1;
+        }
+        assert!(checked >= 20, "only {checked} parameters checked");
     }
 
     #[test]

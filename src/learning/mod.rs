@@ -8,6 +8,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod curve;
 pub mod learner;
+pub mod metrics;
 pub mod model_learner;
 pub mod mpo;
 pub mod optim;
@@ -20,7 +21,7 @@ pub mod two_hot;
 
 pub use acting::{PlanningActor, PlanningConfig, PLANNED_LOG_PROB};
 pub use config::LearnerConfig;
-pub use learner::{Dims, Learner, LearnerMetrics};
+pub use learner::{Dims, Learner, LearnerMetrics, Losses};
 pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics, ProprioSequences, proprio_rows};
 pub use rate_limiter::RateLimiter;
 pub use transfer::{ModelTransfer, TransferSpec};

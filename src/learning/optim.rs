@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use candle_core::{backprop::GradStore, Result, Tensor, Var};
+use candle_core::{backprop::GradStore, Device, Result, Tensor, Var};
 
 use crate::nets::ParamSet;
 
@@ -38,10 +38,10 @@ impl Adam {
     /// the global gradient norm before clipping.
     pub fn step(&mut self, grads: &GradStore) -> Result<f64> {
         let gs: Vec<Option<Tensor>> = self.vars.iter().map(|v| grads.get(v).cloned()).collect();
-        let mut sq = 0.0;
-        for g in gs.iter().flatten() {
-            sq += g.sqr()?.sum_all()?.to_scalar::<f32>()? as f64;
-        }
+        // Each gradient's sum of squares in f32, summed in f64 in parameter
+        // order: read off the device in one transfer, not one per parameter.
+        let sums = gs.iter().flatten().map(|g| g.sqr()?.sum_all()?.reshape(1)).collect::<Result<Vec<_>>>()?;
+        let sq: f64 = if sums.is_empty() { 0.0 } else { Tensor::cat(&sums, 0)?.to_vec1::<f32>()?.into_iter().map(f64::from).sum() };
         let norm = sq.sqrt();
         let scale = match self.max_grad_norm {
             Some(max) if norm > max => max / norm,
@@ -65,8 +65,8 @@ impl Adam {
 
     pub fn save_into(&self, prefix: &str, map: &mut HashMap<String, Tensor>) -> Result<()> {
         for (i, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
-            map.insert(format!("{prefix}.m.{i}"), m.as_tensor().copy()?);
-            map.insert(format!("{prefix}.v.{i}"), v.as_tensor().copy()?);
+            map.insert(format!("{prefix}.m.{i}"), m.as_tensor().to_device(&Device::Cpu)?.copy()?);
+            map.insert(format!("{prefix}.v.{i}"), v.as_tensor().to_device(&Device::Cpu)?.copy()?);
         }
         map.insert(format!("{prefix}.step"), super::checkpoint::u64_tensor(self.step)?);
         Ok(())
@@ -75,8 +75,8 @@ impl Adam {
     pub fn load_from(&mut self, prefix: &str, map: &HashMap<String, Tensor>) -> Result<()> {
         let get = |k: String| map.get(&k).cloned().ok_or_else(|| candle_core::Error::Msg(format!("checkpoint has no `{k}`")));
         for (i, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
-            m.set(&get(format!("{prefix}.m.{i}"))?)?;
-            v.set(&get(format!("{prefix}.v.{i}"))?)?;
+            m.set(&get(format!("{prefix}.m.{i}"))?.to_device(m.device())?)?;
+            v.set(&get(format!("{prefix}.v.{i}"))?.to_device(v.device())?)?;
         }
         self.step = super::checkpoint::read_u64(map, &format!("{prefix}.step"))?;
         Ok(())

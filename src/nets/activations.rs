@@ -9,6 +9,10 @@ use super::fast_math;
 
 /// `elu(x) = x` for x > 0, `e^x − 1` otherwise, f32 only.
 pub fn elu(xs: &Tensor) -> Result<Tensor> {
+    if !xs.device().is_cpu() {
+        // The fused ops are CPU code; a GPU has candle's own kernels.
+        return xs.elu(1.0);
+    }
     xs.contiguous()?.apply_op1(Elu)
 }
 
@@ -52,6 +56,9 @@ impl CustomOp2 for EluGrad {
 
 /// `tanh(x)`, f32 only.
 pub fn tanh(xs: &Tensor) -> Result<Tensor> {
+    if !xs.device().is_cpu() {
+        return xs.tanh();
+    }
     xs.contiguous()?.apply_op1(Tanh)
 }
 

@@ -1,11 +1,11 @@
 //! The distributional critic (App. E.1): observations and action → logits
 //! over `bins` equally spaced values on `[v_min, v_max]`.
 
-use candle_core::{Module, Result, Tensor};
+use candle_core::{Device, Module, Result, Tensor};
 use candle_nn::Linear;
 use rand_chacha::ChaCha8Rng;
 
-use super::{Mlp, ParamSet, DEVICE};
+use super::{Mlp, ParamSet};
 
 /// Scale of the initial value distribution above the support's lower edge.
 const INITIAL_VALUE_SCALE: f64 = 10.0;
@@ -22,7 +22,12 @@ pub struct DistributionalCritic {
 
 impl DistributionalCritic {
     pub fn new(inputs: usize, hidden: &[usize], bins: usize, range: [f64; 2], rng: &mut ChaCha8Rng) -> Result<Self> {
-        let mut params = ParamSet::new();
+        Self::new_on(&Device::Cpu, inputs, hidden, bins, range, rng)
+    }
+
+    /// The critic with its parameters on `device` (the same initial values as on the CPU).
+    pub fn new_on(device: &Device, inputs: usize, hidden: &[usize], bins: usize, range: [f64; 2], rng: &mut ChaCha8Rng) -> Result<Self> {
+        let mut params = ParamSet::on(device);
         let torso = Mlp::new(&mut params, "torso", inputs, hidden, rng)?;
         let values = support(bins, range);
         // The head starts near a fixed distribution that decays from the
@@ -38,7 +43,7 @@ impl DistributionalCritic {
             0.1,
             &values.iter().map(|z| (-(z - range[0]) / INITIAL_VALUE_SCALE) as f32).collect::<Vec<_>>(),
         )?;
-        let support = Tensor::from_vec(values.iter().map(|&z| z as f32).collect::<Vec<_>>(), (1, bins), &DEVICE)?;
+        let support = Tensor::from_vec(values.iter().map(|&z| z as f32).collect::<Vec<_>>(), (1, bins), device)?;
         Ok(Self { params, torso, head, support })
     }
 

@@ -2,7 +2,7 @@
 //! std = softplus(x) + 1e-4. The policy sees every observation; the
 //! task-agnostic proposal only the proprioceptive prefix (`inputs` numbers).
 
-use candle_core::{Module, Result, Tensor};
+use candle_core::{Device, Module, Result, Tensor};
 use candle_nn::Linear;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -29,7 +29,12 @@ pub fn softplus(x: &Tensor) -> Result<Tensor> {
 
 impl GaussianNet {
     pub fn new(inputs: usize, hidden: &[usize], actions: usize, rng: &mut ChaCha8Rng) -> Result<Self> {
-        let mut params = ParamSet::new();
+        Self::new_on(&Device::Cpu, inputs, hidden, actions, rng)
+    }
+
+    /// The network with its parameters on `device` (the same initial values as on the CPU).
+    pub fn new_on(device: &Device, inputs: usize, hidden: &[usize], actions: usize, rng: &mut ChaCha8Rng) -> Result<Self> {
+        let mut params = ParamSet::on(device);
         let torso = Mlp::new(&mut params, "torso", inputs, hidden, rng)?;
         let head = params.linear("head", torso.out_len(), 2 * actions, rng)?;
         Ok(Self { params, torso, head, inputs, actions })

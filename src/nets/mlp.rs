@@ -6,6 +6,7 @@ use candle_nn::{LayerNorm, Linear};
 use rand_chacha::ChaCha8Rng;
 
 use super::activations::{elu, tanh};
+use super::layer_norm::layer_norm;
 use super::ParamSet;
 
 #[derive(Clone)]
@@ -38,7 +39,9 @@ impl Mlp {
 
 impl Module for Mlp {
     fn forward(&self, xs: &Tensor) -> Result<Tensor> {
-        let mut h = tanh(&self.norm.forward(&self.first.forward(xs)?)?)?;
+        let first = self.first.forward(xs)?;
+        let bias = self.norm.bias().ok_or_else(|| candle_core::Error::Msg("layer norm without a shift".into()))?;
+        let mut h = tanh(&layer_norm(&first, self.norm.weight(), bias, self.norm.eps() as f32)?)?;
         for layer in &self.rest {
             h = elu(&layer.forward(&h)?)?;
         }

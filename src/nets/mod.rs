@@ -4,14 +4,17 @@
 
 pub mod critic;
 pub mod activations;
+pub mod device;
 pub mod fast_math;
 pub mod gaussian;
 pub mod group_mlp;
+pub mod layer_norm;
 pub mod mlp;
 pub mod params;
 pub mod rows;
 
 pub use critic::DistributionalCritic;
+pub use device::ComputeDevice;
 pub use gaussian::{diag_gaussian_log_prob, softplus, GaussianNet};
 pub use group_mlp::GroupMlp;
 pub use mlp::Mlp;
@@ -20,5 +23,5 @@ pub use rows::{rows_to_tensor, tensor_to_rows};
 
 pub use candle_core::{Device, Result, Tensor};
 
-/// Every network runs on the CPU in f32.
+/// Networks run in f32 on the CPU, except the learner's on `--device cuda`.
 pub const DEVICE: Device = Device::Cpu;

@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use candle_core::{DType, Result, Tensor, Var};
+use candle_core::{DType, Device, Result, Tensor, Var};
 use candle_nn::{LayerNorm, Linear};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -12,19 +12,46 @@ use rand_chacha::ChaCha8Rng;
 use super::DEVICE;
 
 /// Cloning shares the parameters (a view that sees every update), it does not copy them.
-#[derive(Clone, Default)]
+#[derive(Clone)]
 pub struct ParamSet {
     entries: Vec<(String, Var)>,
+    device: Device,
+}
+
+impl Default for ParamSet {
+    fn default() -> Self {
+        Self::on(&DEVICE)
+    }
+}
+
+/// `t` on `device`: a copy of its own either way (never storage shared with `t`).
+fn copied_to(t: &Tensor, device: &Device) -> Result<Tensor> {
+    if t.device().same_device(device) {
+        t.copy()
+    } else {
+        t.to_device(device)
+    }
 }
 
 impl ParamSet {
+    /// Parameters on the CPU.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Parameters on `device`; their initial values are drawn on the CPU
+    /// all the same, so a seed gives the same network on every device.
+    pub fn on(device: &Device) -> Self {
+        Self { entries: vec![], device: device.clone() }
+    }
+
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
     /// A new parameter of `shape` holding `values`.
     pub fn add(&mut self, name: impl Into<String>, values: Vec<f32>, shape: &[usize]) -> Result<Tensor> {
-        let var = Var::from_tensor(&Tensor::from_vec(values, shape, &DEVICE)?)?;
+        let var = Var::from_tensor(&Tensor::from_vec(values, shape, &self.device)?)?;
         let t = var.as_tensor().clone();
         self.entries.push((name.into(), var));
         Ok(t)
@@ -84,15 +111,16 @@ impl ParamSet {
     pub fn copy_from(&self, other: &ParamSet) -> Result<()> {
         for ((name, dst), (oname, src)) in self.entries.iter().zip(&other.entries) {
             debug_assert_eq!(name, oname);
-            dst.set(&src.as_tensor().copy()?)?;
+            dst.set(&copied_to(src.as_tensor(), dst.device())?)?;
         }
         Ok(())
     }
 
-    /// Writes every parameter into `map` under `prefix.name`.
+    /// Writes every parameter into `map` under `prefix.name`, on the CPU
+    /// (so checkpoints and exports read the same from every device).
     pub fn save_into(&self, prefix: &str, map: &mut HashMap<String, Tensor>) -> Result<()> {
         for (name, v) in &self.entries {
-            map.insert(format!("{prefix}.{name}"), v.as_tensor().copy()?);
+            map.insert(format!("{prefix}.{name}"), copied_to(v.as_tensor(), &Device::Cpu)?);
         }
         Ok(())
     }
@@ -109,7 +137,7 @@ impl ParamSet {
                     v.dims()
                 )));
             }
-            v.set(&t.to_dtype(DType::F32)?)?;
+            v.set(&t.to_dtype(DType::F32)?.to_device(v.device())?)?;
         }
         Ok(())
     }

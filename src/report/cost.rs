@@ -56,8 +56,11 @@ impl Rates {
                 Some((r.get("body")?.clone(), r.get("task")?.clone(), r.get("hidden")?.clone(), per_s))
             })
             .collect();
+        // The GPU's learner rows (`mbrl bench --device cuda`) sit beside the CPU's as `learner step (cuda)`.
+        let gpu = read_rows(&results.join("bench_learner_cuda.csv")).into_iter().filter(|r| r.get("what").map(String::as_str) == Some("learner step (cuda)"));
         let learner = read_rows(&results.join("bench_learner.csv"))
             .into_iter()
+            .chain(gpu)
             .filter(one_thread)
             .filter_map(|r| Some((r.get("what")?.clone(), r.get("networks")?.clone(), r.get("batch")?.parse().ok()?, number(&r, "steps_per_s")?)))
             .collect();
@@ -76,6 +79,11 @@ impl Rates {
 
     fn learner(&self, config: &LearnerConfig) -> Option<f64> {
         self.step_rate("learner step", networks_name(config)?, config.batch)
+    }
+
+    /// The learner's steps/s on a GPU, where `mbrl bench --device cuda` measured it.
+    fn gpu_learner(&self, config: &LearnerConfig) -> Option<f64> {
+        self.step_rate("learner step (cuda)", networks_name(config)?, config.batch)
     }
 
     /// The model learner's steps/s (the bench's are the Ant's).
@@ -124,6 +132,10 @@ pub struct JobCost {
     pub seconds: f64,
     /// The parts with no measured rate (the estimate leaves them out).
     pub unmeasured: Vec<String>,
+    /// Of `seconds`, the learner's steps on the CPU; and the same steps on
+    /// a GPU, where its rate was measured.
+    pub learner_seconds: f64,
+    pub gpu_learner_seconds: Option<f64>,
 }
 
 impl JobCost {
@@ -217,6 +229,8 @@ fn training_cost(job: &TrainSpec, substeps: f64, rates: &Rates) -> JobCost {
     let mut cost = JobCost { label: job.label(), env_steps: acting + eval_steps, learner_steps, ..JobCost::default() };
     cost.add(cost.env_steps as f64 * substeps, rates.physics(job.body, "mj_step (free run)"), || format!("mj_step on the {}", job.body.name()));
     let rate = rates.learner(c);
+    cost.learner_seconds = rate.map_or(0.0, |r| learner_steps as f64 / r);
+    cost.gpu_learner_seconds = rates.gpu_learner(c).map(|r| learner_steps as f64 / r);
     cost.add(learner_steps as f64, rate, || {
         let nets = networks_name(c).map_or_else(|| format!("networks {:?}/{:?}", c.policy_hidden, c.critic_hidden), str::to_string);
         format!("the learner ({nets}, batch {})", c.batch)
@@ -289,6 +303,46 @@ pub fn markdown(costs: &[JobCost], cores: usize) -> String {
         let names: Vec<&str> = missing.iter().map(|s| s.as_str()).collect();
         out += &format!("No rate measured for: {} (left out of the estimate; `make bench` measures the planners, the learned model and the learner).\n", names.join("; "));
     }
-    out += "A GPU's rates are not measured here: the estimate is the CPU's.\n";
+    out += &match wall_with_gpu(costs, 16) {
+        Some(s) => format!("On a 16-core + 1-GPU node (the learners on the GPU one at a time, the rest one job per core): {}.\n", estimate(s, partial)),
+        None => "No GPU learner rate is stored (`mbrl bench --device cuda`, run by scripts/gpu-check.sh, measures it): the estimates are the CPU's.\n".into(),
+    };
     out
+}
+
+/// The plan's wall time on `cores` cores and one GPU that takes every job's
+/// learner steps in turn; `None` unless every job that learns has a GPU rate.
+pub fn wall_with_gpu(costs: &[JobCost], cores: usize) -> Option<f64> {
+    let learning: Vec<&JobCost> = costs.iter().filter(|c| c.learner_seconds > 0.0).collect();
+    if learning.is_empty() || learning.iter().any(|c| c.gpu_learner_seconds.is_none()) {
+        return None;
+    }
+    let gpu: f64 = learning.iter().filter_map(|c| c.gpu_learner_seconds).sum();
+    let cpu: Vec<JobCost> = costs.iter().map(|c| JobCost { seconds: c.seconds - c.learner_seconds, ..c.clone() }).collect();
+    let longest = costs.iter().map(|c| c.seconds - c.learner_seconds + c.gpu_learner_seconds.unwrap_or(0.0)).fold(0.0, f64::max);
+    Some(wall_on(&cpu, cores).max(gpu).max(longest))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(seconds: f64, learner: f64, gpu: Option<f64>) -> JobCost {
+        JobCost { seconds, learner_seconds: learner, gpu_learner_seconds: gpu, ..JobCost::default() }
+    }
+
+    #[test]
+    fn a_gpu_takes_the_learners_in_turn_and_the_cores_the_rest() {
+        // Four jobs of 100 s, 80 of them learning; the GPU learns 10 times as fast.
+        let costs = vec![job(100.0, 80.0, Some(8.0)); 4];
+        // On 16 cores: the CPU parts (20 s each) run side by side, the GPU's 4 × 8 s in turn.
+        assert_eq!(wall_with_gpu(&costs, 16), Some(32.0));
+        // One core: the 4 × 20 s of CPU work.
+        assert_eq!(wall_with_gpu(&costs, 1), Some(80.0));
+        // A job without a GPU rate: no GPU estimate at all.
+        let mut partial = costs.clone();
+        partial[0].gpu_learner_seconds = None;
+        assert_eq!(wall_with_gpu(&partial, 16), None);
+        assert_eq!(wall_with_gpu(&[job(50.0, 0.0, None)], 16), None);
+    }
 }

@@ -34,7 +34,7 @@ use crate::tasks::TaskKind;
 use crate::Error;
 
 /// Bumped whenever a change makes earlier pre-trained models stale.
-pub const MODEL_VERSION: u32 = 1;
+pub const MODEL_VERSION: u32 = 2;
 
 /// One episode of data: `steps + 1` observation rows, `steps` actions, and
 /// whether each step achieved a goal (the task observation jumps to a new target then).

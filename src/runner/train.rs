@@ -54,7 +54,7 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
     let mut episodes_now = 0;
     while run.state.env_steps < job.length.env_steps {
         run.measure_if_due()?;
-        if job.length.actors > 1 {
+        if run.lockstep() {
             run.lockstep_episodes()?;
         } else {
             run.actor_episode()?;
@@ -74,7 +74,9 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
     }
     // The final point: after the last episode.
     if run.state.curve.last().map(|p| p.env_steps) != Some(run.state.env_steps) {
-        let point = measure(&mut run.env, &run.learner, &mut run.state, &job.length, &run.seeds, run.started).map_err(nn)?;
+        // A view of the weights (a clone shares them).
+        let policy = run.acting().policy.clone();
+        let point = measure(&mut run.env, &policy, run.learner.steps(), &mut run.state, &job.length, &run.seeds, run.started).map_err(nn)?;
         run.state.curve.push(point);
         run.checkpoint()?;
     }
@@ -122,7 +124,8 @@ impl<'a> TrainingRun<'a> {
         let env = Env::new(body.clone(), task);
         let dims = Dims { obs: env.layout().len(), proprio: body.proprio_layout().len(), actions: body.action_len() };
         let shape = SequenceShape { steps: config.sequence, obs: dims.obs, actions: dims.actions };
-        let learner = Learner::new(config.clone(), dims, seeds.learner).map_err(nn)?;
+        let device = job.device.open().map_err(Error::Device)?;
+        let learner = Learner::on(&device, config.clone(), dims, seeds.learner).map_err(nn)?;
         let behaviour = match job.transfer.as_ref().filter(|t| t.anneal_steps.is_some()) {
             Some(t) => Mixture::with_reloaded(learner.policy.clone(), t.proposal(dims.proprio, dims.actions)?, dims.obs),
             None => Mixture::policy(learner.policy.clone(), dims.obs),
@@ -166,7 +169,26 @@ impl<'a> TrainingRun<'a> {
             team: None,
         };
         run.resume()?;
+        if run.lockstep() {
+            // Where the learner is on a GPU, even the first curve point is measured with the actors' CPU copy.
+            run.team = Some(lockstep::Team::new(&run)?);
+        }
         Ok(run)
+    }
+
+    /// Whether actors step in lockstep beside the learner: N > 1 actors, or a
+    /// learner on a GPU, whose actors act from a CPU copy of its weights.
+    fn lockstep(&self) -> bool {
+        self.job.length.actors > 1 || !self.learner.device().is_cpu()
+    }
+
+    /// The learner whose policy the actors and the evaluation use: the live
+    /// one on the CPU; the actors' copy, refreshed every round, on a GPU.
+    fn acting(&self) -> &Learner {
+        match &self.team {
+            Some(team) if !self.learner.device().is_cpu() => team.weights(),
+            _ => &self.learner,
+        }
     }
 
     /// Loads the job's checkpoint, if it has one: networks, replay (where
@@ -204,7 +226,8 @@ impl<'a> TrainingRun<'a> {
         }
         // A run extended past its old end has this point already.
         if self.state.curve.last().map(|p| p.env_steps) != Some(self.state.env_steps) {
-            let point = measure(&mut self.env, &self.learner, &mut self.state, &self.job.length, &self.seeds, self.started).map_err(nn)?;
+            let policy = self.acting().policy.clone();
+            let point = measure(&mut self.env, &policy, self.learner.steps(), &mut self.state, &self.job.length, &self.seeds, self.started).map_err(nn)?;
             self.state.curve.push(point);
         }
         self.state.next_eval += self.job.length.eval_every;

@@ -15,6 +15,7 @@ use crate::job::{RunLength, TrainSpec};
 use crate::learning::learner::LearnerState;
 use crate::learning::rng_state::RngState;
 use crate::learning::{checkpoint, Learner, LearnerMetrics, ModelLearner, RateLimiter, Replay};
+use crate::nets::GaussianNet;
 use crate::results::{CurvePoint, Store};
 use crate::Error;
 
@@ -162,15 +163,16 @@ pub(super) fn save(dir: &Path, parts: Saved, started: Instant) -> Result<(), Err
 }
 
 /// The curve point now: the actor's and learner's means since the last
-/// point, and an evaluation of the policy's mean action.
-pub(super) fn measure(env: &mut Env, learner: &Learner, state: &mut RunState, length: &RunLength, seeds: &Seeds, started: Instant) -> candle_core::Result<CurvePoint> {
-    let (ret, targets) = evaluate(env, learner, length, seeds)?;
+/// point, and an evaluation of the policy's mean action (`policy`: the
+/// learner's, or its CPU copy where the learner is on a GPU).
+pub(super) fn measure(env: &mut Env, policy: &GaussianNet, learner_steps: u64, state: &mut RunState, length: &RunLength, seeds: &Seeds, started: Instant) -> candle_core::Result<CurvePoint> {
+    let (ret, targets) = evaluate(env, policy, length, seeds)?;
     let acc = std::mem::take(&mut state.acc);
     let n = acc.episodes.max(1) as f64;
     let m = acc.mean_metrics();
     Ok(CurvePoint {
         env_steps: state.env_steps,
-        learner_steps: learner.steps(),
+        learner_steps,
         episodes: state.episodes,
         actor_return: (acc.episodes > 0).then(|| acc.ret / n),
         actor_targets: (acc.episodes > 0).then(|| acc.targets / n),
@@ -194,11 +196,11 @@ pub(super) fn measure(env: &mut Env, learner: &Learner, state: &mut RunState, le
 }
 
 /// Mean return and targets of the policy's mean action over the evaluation episodes.
-fn evaluate(env: &mut Env, learner: &Learner, length: &RunLength, seeds: &Seeds) -> candle_core::Result<(f64, f64)> {
+fn evaluate(env: &mut Env, policy: &GaussianNet, length: &RunLength, seeds: &Seeds) -> candle_core::Result<(f64, f64)> {
     let mut unused = ChaCha8Rng::seed_from_u64(0);
     let (mut total, mut targets) = (0.0, 0.0);
     for k in 0..length.eval_episodes {
-        let (ret, reached) = net_episode(env, &learner.policy, seeds.eval_episode(k as u64), length.episode_length, &mut unused, false)?;
+        let (ret, reached) = net_episode(env, policy, seeds.eval_episode(k as u64), length.episode_length, &mut unused, false)?;
         total += ret;
         targets += reached as f64;
     }

@@ -1,4 +1,5 @@
-//! N actors in lockstep beside the learner (`actors: N`, N > 1). A round is
+//! N actors in lockstep beside the learner (`actors: N`, N > 1, or any N
+//! where the learner is on a GPU and the actors act on the CPU). A round is
 //! one step of every actor whose episode is still running: the actors step
 //! in parallel on the pool, with their own copy of the weights, while the
 //! learner takes the steps the rate limiter owes it on the live weights.
@@ -69,7 +70,7 @@ fn actor_seed(base: u64, i: usize) -> u64 {
 impl Team {
     /// A team for `run`: its actors' streams where its checkpoint left them,
     /// their weights the learner's.
-    fn new(run: &TrainingRun) -> Result<Self, Error> {
+    pub(super) fn new(run: &TrainingRun) -> Result<Self, Error> {
         let job = run.job;
         let weights = Learner::new(job.learner.clone(), run.dims, run.seeds.learner).map_err(nn)?;
         let mut actors = Vec::with_capacity(job.length.actors);
@@ -90,6 +91,11 @@ impl Team {
         let mut team = Self { weights, model: None, actors };
         team.refresh(run)?;
         Ok(team)
+    }
+
+    /// The actors' copy of the learner (on the CPU).
+    pub(super) fn weights(&self) -> &Learner {
+        &self.weights
     }
 
     /// Copies the learner's weights to the actors; gives them planners over
