@@ -40,6 +40,9 @@ help:
 	@echo "make slurm-test                   a single-node SLURM cluster here: job arrays, cancel and requeue"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
+	@echo "make build-cuda                   the CUDA binary (target-cuda/mbrl-cuda, --device cuda; docs/gpu.md)"
+	@echo "make learning-test-cuda           the learning tests through the CUDA build, on the CPU"
+	@echo "make bench-torch                  the learner step in PyTorch beside candle's (about 3 GB of wheels)"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION), the Ant and the Suite's walker and humanoid"
 
 define need_pip
