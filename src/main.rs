@@ -318,16 +318,11 @@ fn real_main() -> Result<ExitCode> {
             poses.save(&path, b.as_ref())?;
             eprintln!("wrote {} poses of the {} to {}", poses.len(), body.name(), path.display());
         }
-        Command::Bench { out, quick, only, rollout_python, body, device: Some(ComputeDevice::Cuda) } => {
-            let _ = (only, rollout_python, body);
-            let gpu = ComputeDevice::Cuda.open().map_err(anyhow::Error::msg)?;
-            let rows = mbrl_amortize::bench::learner::run(quick, Some(&gpu))?;
-            let learner_out = out.with_file_name("bench_learner_cuda.csv");
-            std::fs::write(&learner_out, mbrl_amortize::bench::learner::csv(&rows))?;
-            println!("{}", mbrl_amortize::bench::learner::markdown(&rows));
-            eprintln!("wrote {}", learner_out.display());
+        Command::Bench { out, quick, only, rollout_python, body, device } => {
+            // `--device cuda`: the GPU's learner rows beside the CPU's, and nothing else.
+            let gpu = device.filter(|d| *d == ComputeDevice::Cuda).map(|d| d.open()).transpose().map_err(anyhow::Error::msg)?;
+            bench(&out, quick, only, rollout_python, body, gpu.as_ref())?
         }
-        Command::Bench { out, quick, only, rollout_python, body, device: _ } => bench(&out, quick, only, rollout_python, body)?,
         Command::LearnerExport { networks, batch, out, seconds, device } => {
             let gpu = device.map(|d| d.open()).transpose().map_err(anyhow::Error::msg)?.filter(|d| !d.is_cpu());
             mbrl_amortize::bench::torch_export::export(networks, batch, &out, seconds, gpu.as_ref())?;
@@ -389,12 +384,12 @@ fn check(catalogue: &Path, budget: &str, results: &Path) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: Option<PathBuf>, body: Option<BodyKind>) -> Result<()> {
+fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: Option<PathBuf>, body: Option<BodyKind>, gpu: Option<&mbrl_amortize::nets::Device>) -> Result<()> {
     use mbrl_amortize::bench;
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    let wants = |part: BenchPart| only.is_none_or(|o| o == part);
+    let wants = |part: BenchPart| if gpu.is_some() { part == BenchPart::Learner } else { only.is_none_or(|o| o == part) };
     if wants(BenchPart::Planners) {
         let rollout = rollout_python.map(|python| bench::rollout::RolloutBench {
             python,
@@ -407,8 +402,8 @@ fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: Optio
         eprintln!("wrote {}", out.display());
     }
     if wants(BenchPart::Learner) {
-        let learner = bench::learner::run(quick, None)?;
-        let learner_out = out.with_file_name("bench_learner.csv");
+        let learner = bench::learner::run(quick, gpu)?;
+        let learner_out = out.with_file_name(if gpu.is_some() { "bench_learner_cuda.csv" } else { "bench_learner.csv" });
         std::fs::write(&learner_out, bench::learner::csv(&learner))?;
         println!("{}", bench::learner::markdown(&learner));
         eprintln!("wrote {}", learner_out.display());
