@@ -73,6 +73,34 @@ learning:
           op3_walk_forward: &op3_model {min_steps: 10000, held_out: 60, eval_horizon: 10}
           op3_walk_backward: *op3_model
           op3_gttp: *op3_model
+    strong:
+      description: >-
+        The strong agents: the paper's 1000-step walking episodes (Ant GTTP
+        500), batch 128 at the paper's rate limit (8 actor steps per learner
+        step walking, 16 GTTP), 128-128 networks, one seed per column, run
+        in the background over several sittings (checkpoints every 20k env
+        steps, replay refilled on resume; the run length is not part of a
+        job's id, so a longer budget continues the run).
+      seeds: 1
+      env_steps: 1000000
+      # Where the runs stand: raise these to continue them.
+      env_steps_per_column: {ant_walk_forward: 260000, ant_walk_backward: 260000, ant_gttp: 280000, op3_walk_forward: 120023, op3_walk_backward: 20010, op3_gttp: 40013}
+      episode_length: 1000
+      episode_length_per_column: {ant_gttp: 500}
+      # The paper's near-optimal returns at its own episode lengths.
+      reference: {ant_walk_forward: 1580, ant_walk_backward: 1580, ant_gttp: 650, op3_walk_forward: 480, op3_walk_backward: 570, op3_gttp: 730}
+      eval_every: 20000
+      eval_episodes: 2
+      checkpoint_every: 20000
+      checkpoint_replay: false
+      learner:
+        policy_hidden: [128, 128]
+        critic_hidden: [128, 128]
+        proposal_hidden: [128, 128]
+        batch: 128
+        action_samples: 10
+        replay_capacity: 100000
+      model: *model
     ci:
       description: "A smoke test of `mbrl pretrain`, minutes: Ant forward walking only, 6k steps."
       seeds: 1

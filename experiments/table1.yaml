@@ -196,6 +196,39 @@ budgets:
     per_row:
       gt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
       pt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+  medium:
+    description: >-
+      Every row on all six columns at the paper's episode lengths (1000
+      steps, 500 on Ant GTTP; an OP3 episode ends when it falls), H = 10,
+      S = 250, 5 episodes, with the strong agents of `make pretrain
+      PRETRAIN_BUDGET=strong` as the pre-trained parts. SMC: tau = 0.1 on
+      walking, 0.01 on GTTP; CEM: E = 0.15, I = 2, sigma_init = 1 on Ant
+      walking (the small budget's choice, at I = 2 as its pre-trained-proposal
+      rows run), E = 0.3, I = 2, sigma_init = 0.5 elsewhere. About 2 hours on
+      2 cores, most of it the ground-truth planners.
+    episodes: 5
+    episode_length: 1000
+    sweep:
+      horizon: [10]
+      samples: [250]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.3]
+      iterations: [2]
+      init_std: [0.5]
+    per_column:
+      ant_walk_forward:
+        sweep: {elite_fraction: [0.15], init_std: [1.0]}
+      ant_walk_backward:
+        sweep: {elite_fraction: [0.15], init_std: [1.0]}
+      ant_gttp:
+        episode_length: 500
+        sweep: {temperature: [0.01]}
+      op3_gttp:
+        sweep: {temperature: [0.01]}
+    per_row:
+      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+      pt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
   small_sweep:
     description: >-
       The small budget with CEM sweeping a part of the F.1 grid on Ant

@@ -162,3 +162,39 @@ fn a_budget_the_entry_lacks_is_named_with_the_ones_it_has() {
     let e = entry.plan("smal").unwrap_err().to_string();
     assert!(e.contains("experiments/table1.yaml") && e.contains("budgets.smal") && e.contains("\"small\""), "{e}");
 }
+
+#[test]
+fn the_strong_pretraining_budget_runs_the_papers_episode_lengths() {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pretrain.yaml"));
+    let text = std::fs::read_to_string(path).unwrap();
+    let entry = Entry::parse(&text, path).unwrap();
+    let plan = entry.plan("strong").unwrap();
+    let jobs = plan.jobs.training().unwrap();
+    assert_eq!(jobs.len(), 6);
+    for j in jobs {
+        let want = if j.column == "ant_gttp" { 500 } else { 1000 };
+        assert_eq!(j.length.episode_length, want, "{}", j.column);
+        assert_eq!(j.learner.batch, 128);
+    }
+    let e = error_of(&text.replace("episode_length_per_column: {ant_gttp: 500}", "episode_length_per_column: {ant_gtp: 500}"));
+    assert!(e.contains("episode_length_per_column.ant_gtp") && e.contains("ant_gttp"), "{e}");
+    let e = error_of(&text.replace("episode_length_per_column: {ant_gttp: 500}", "episode_length_per_column: {ant_gttp: 0}"));
+    assert!(e.contains("episode_length_per_column.ant_gttp") && e.contains("at least 1"), "{e}");
+    let e = error_of(&text.replace("reference: {ant_walk_forward: 1580,", "reference: {ant_walk_forwrd: 1580,"));
+    assert!(e.contains("reference.ant_walk_forwrd"), "{e}");
+}
+
+#[test]
+fn table1_medium_runs_every_row_at_the_papers_episode_lengths() {
+    let entry = Entry::parse(GOOD, Path::new("experiments/table1.yaml")).unwrap();
+    let plan = entry.plan("medium").unwrap();
+    let jobs = plan.jobs.evaluation().unwrap();
+    assert_eq!(jobs.len(), 10 * 6);
+    for j in jobs {
+        assert_eq!(j.episodes, 5);
+        assert_eq!(j.episode_length, if j.column == "ant_gttp" { 500 } else { 1000 }, "{}", j.column);
+        let p = j.params.flat();
+        assert!(p.horizon.is_none_or(|h| h == 10) && p.samples.is_none_or(|s| s == 250), "{p:?}");
+        assert!(p.iterations.is_none_or(|i| i == 2), "{p:?}");
+    }
+}

@@ -77,3 +77,19 @@ fn training_job_ids_are_the_pinned_ones() {
     let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
     assert_eq!(ids, ["23f96411381837dd", "0eba4e7516b49e82"]);
 }
+
+/// The strong pre-training runs' checkpoints and curves are committed under
+/// `results/pretrain/` so that a later run continues them: they resume only
+/// while the budget gives these ids.
+#[test]
+fn the_strong_pretraining_jobs_keep_the_committed_checkpoints_ids() {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pretrain.yaml"));
+    let entry = Entry::parse(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    let plan = entry.plan("strong").unwrap();
+    let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
+    assert_eq!(ids, ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"]);
+    for id in &ids[..2] {
+        let ckpt = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/pretrain/checkpoints").join(id);
+        assert!(ckpt.join("state.json").is_file() && ckpt.join("tensors.safetensors").is_file(), "{} is not committed", ckpt.display());
+    }
+}

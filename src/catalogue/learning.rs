@@ -32,6 +32,27 @@ pub struct LearningSpec {
     pub reference: BTreeMap<String, f64>,
 }
 
+impl LearningSpec {
+    /// The reference lines a budget's figure draws: its own, else the entry's.
+    pub fn reference_at<'a>(&'a self, budget: &'a LearningBudget) -> &'a BTreeMap<String, f64> {
+        budget.reference.as_ref().unwrap_or(&self.reference)
+    }
+}
+
+/// A budget's per-column counts (env steps, episode lengths): every key a
+/// column of the entry, every value at least 1.
+fn per_column_counts<'a>(at: &str, field: &str, counts: impl Iterator<Item = (&'a String, u64)>, column_ids: &[&str]) -> Result<(), String> {
+    for (c, n) in counts {
+        if !column_ids.contains(&c.as_str()) {
+            return Err(format!("{at}.{field}.{c}: no such column (columns: {column_ids:?})"));
+        }
+        if n == 0 {
+            return Err(format!("{at}.{field}.{c}: must be at least 1 (fix: a positive number)"));
+        }
+    }
+    Ok(())
+}
+
 /// One agent variant of a learning-curve figure.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -74,6 +95,10 @@ pub struct LearningBudget {
     /// for the columns that need it most).
     #[serde(default)]
     pub env_steps_per_column: BTreeMap<String, u64>,
+    /// Per column id: a different episode length (the paper's go-to-target-pose
+    /// episodes are half as long as its walking ones).
+    #[serde(default)]
+    pub episode_length_per_column: BTreeMap<String, usize>,
     /// Proposal transfer: per column id, the values of M (learner steps over
     /// which the reloaded proposal's weight anneals 1 → 0) to sweep.
     #[serde(default)]
@@ -92,6 +117,10 @@ pub struct LearningBudget {
     /// learner's; its sequence length is replay's T).
     #[serde(default)]
     pub learned_model: Option<ModelConfig>,
+    /// The paper's reference lines at this budget's episode lengths,
+    /// replacing the entry's `reference`.
+    #[serde(default)]
+    pub reference: Option<BTreeMap<String, f64>>,
     /// The pre-trained learned model (`make pretrain` on `pretrain.yaml`):
     /// trained on data of each column's trained agent.
     #[serde(default)]
@@ -321,12 +350,13 @@ impl LearningSpec {
                     return Err(format!("{at}.columns: no column `{c}` (columns: {column_ids:?})"));
                 }
             }
-            for (c, steps) in &b.env_steps_per_column {
+            let steps = b.env_steps_per_column.iter().map(|(c, v)| (c, *v));
+            per_column_counts(&at, "env_steps_per_column", steps, column_ids)?;
+            let lengths = b.episode_length_per_column.iter().map(|(c, v)| (c, *v as u64));
+            per_column_counts(&at, "episode_length_per_column", lengths, column_ids)?;
+            for c in b.reference.iter().flat_map(BTreeMap::keys) {
                 if !column_ids.contains(&c.as_str()) {
-                    return Err(format!("{at}.env_steps_per_column.{c}: no such column (columns: {column_ids:?})"));
-                }
-                if *steps == 0 {
-                    return Err(format!("{at}.env_steps_per_column.{c}: must be at least 1"));
+                    return Err(format!("{at}.reference.{c}: no such column (columns: {column_ids:?})"));
                 }
             }
             for (c, ms) in &b.anneal_steps {

@@ -218,9 +218,10 @@ impl Entry {
             Some(over) if s.bc_weights().iter().any(|b| *b > 0.0) => over.clone(),
             _ => s.bc_weights(),
         };
+        let episode_length = budget.episode_length_per_column.get(&col.id).copied().unwrap_or(budget.episode_length);
         let length = RunLength {
             env_steps: budget.env_steps_per_column.get(&col.id).copied().unwrap_or(budget.env_steps),
-            episode_length: budget.episode_length,
+            episode_length,
             eval_every: budget.eval_every,
             eval_episodes: budget.eval_episodes,
             checkpoint_every: budget.checkpoint_every,
@@ -229,7 +230,7 @@ impl Entry {
         };
         // Lockstep actors run their episodes side by side: one round of them
         // must fit in replay, or it evicts its own sequences unsampled.
-        let per_round = budget.actors * budget.episode_length.div_ceil(learner.sequence.max(1));
+        let per_round = budget.actors * episode_length.div_ceil(learner.sequence.max(1));
         if budget.actors > 1 && per_round > learner.replay_capacity {
             return Err(self.error(format!(
                 "learning.budgets.{name}.actors: {} actors write {per_round} sequences of T = {} per round of episodes, \

@@ -154,7 +154,7 @@ struct Panel {
 /// Panels by (metric group, column): rows are metric groups, columns the
 /// entry's columns; a group without data in a column leaves its cell empty,
 /// and a group without data anywhere has no row.
-fn panels(entry: &Entry, spec: &LearningSpec, columns: &[&str], lines: &[Line], aggs: &[Aggregate]) -> Vec<Vec<Option<Panel>>> {
+fn panels(entry: &Entry, spec: &LearningSpec, reference: &BTreeMap<String, f64>, columns: &[&str], lines: &[Line], aggs: &[Aggregate]) -> Vec<Vec<Option<Panel>>> {
     let mut groups: Vec<(MetricGroup, Vec<Metric>)> = vec![];
     for &m in &spec.metrics {
         match groups.iter_mut().find(|g| g.0 == m.group()) {
@@ -188,7 +188,7 @@ fn panels(entry: &Entry, spec: &LearningSpec, columns: &[&str], lines: &[Line], 
                     y_label: y_label.to_string(),
                     lines: drawn,
                     reference: (key == MetricGroup::Return)
-                        .then(|| spec.reference.get(col).map(|v| (format!("reference (paper) {v}"), *v)))
+                        .then(|| reference.get(col).map(|v| (format!("reference (paper) {v}"), *v)))
                         .flatten(),
                 })
             })
@@ -406,7 +406,7 @@ fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, b: &LearningBudget
     if !left_out.is_empty() {
         let _ = writeln!(md, "\nNot in budget `{budget}`: {}.", left_out.join(", "));
     }
-    for (col, v) in &spec.reference {
+    for (col, v) in spec.reference_at(b) {
         let _ = writeln!(md, "\n{col}: the paper's reference: {v}.");
     }
     md
@@ -432,7 +432,7 @@ pub fn render(plan: &Plan, store: &Store) -> Result<Figure, Error> {
     let lines = lines_of(spec, jobs);
     let aggs = aggregates(spec, &lines, &runs);
     let columns: Vec<&str> = entry.columns.iter().map(|c| c.id.as_str()).filter(|c| jobs.iter().any(|j| j.column == *c)).collect();
-    let rows = panels(entry, spec, &columns, &lines, &aggs);
+    let rows = panels(entry, spec, spec.reference_at(b), &columns, &lines, &aggs);
     let has_reference = rows.iter().flatten().flatten().any(|p| p.reference.is_some());
     let legend = legend_items(spec, &lines, &aggs, has_reference);
     let cols = rows.first().map_or(1, Vec::len) as u32;
