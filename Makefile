@@ -121,9 +121,10 @@ build-cuda: assets
 learning-test-cuda: build-cuda
 	$(CUDA_ENV) LD_LIBRARY_PATH=$(CUDA_CPU_LIBS) $(CARGO) test --release --features cuda --test training --test lockstep --test cuda_build -- --include-ignored
 
-# Near-optimal agents and pre-trained proposals for Table 1 (resumes; see
-# experiments/pretrain.yaml). The committed assets/pretrained/ came from it.
-PRETRAIN_BUDGET ?= pretrain
+# Near-optimal agents and pre-trained proposals for Table 1 (resumes from the
+# committed checkpoints under results/pretrain/; see docs/pretraining.md).
+# The committed assets/pretrained/ came from the `strong` budget.
+PRETRAIN_BUDGET ?= strong
 PRETRAIN_OUT ?= assets/pretrained
 pretrain: build
 	nice $(BIN) pretrain experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET) --out $(PRETRAIN_OUT)
@@ -143,7 +144,7 @@ table1: build
 
 # Fig. 3 transfers `make pretrain`'s models and task-agnostic proposals of
 # its source columns (committed in assets/pretrained/); missing ones are
-# trained first (hours at the `pretrain` budget).
+# trained first (continuing the committed `strong` runs: minutes to hours).
 TRANSFER_SOURCES := $(foreach c,ant_gttp ant_walk_forward op3_gttp op3_walk_forward,$(PRETRAIN_OUT)/$(c)/model.json $(PRETRAIN_OUT)/$(c)/manifest.json)
 fig3: $(TRANSFER_SOURCES)
 $(TRANSFER_SOURCES):

@@ -71,5 +71,5 @@ claims:
     min_z: 3.0
     # Meaningful at `paper` (100 episodes per setting).
     known_failure:
-      small: "3 episodes per setting leave a standard error of 13.5 at S = 400 (the gap is 0.8 s.e.), and the committed OP3 pre-trained proposal from `make pretrain`'s short budget earns about 6 per episode alone; the claim is about a proposal distilled from a near-optimal agent"
+      small: "3 episodes per setting leave standard errors of 1.4-3.2 (the gap between S = 400 and 25 is 0.6 s.e., and S = 100 earns the most), and the committed OP3 pre-trained proposal (`make pretrain`'s `strong` budget) falls within about 20 steps, earning under 0.01 per step alone; the claim is about a proposal distilled from a near-optimal agent"
 

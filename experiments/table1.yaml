@@ -340,7 +340,7 @@ claims:
     min_gap_per_step: 0.2
     min_z: 3.0
     known_failure:
-      small: "the committed pre-trained proposals come from `make pretrain`'s short budget: alone they earn 0.2-0.3 per step on Ant walking (the paper's 0.6-0.7) and about nothing on the OP3 (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents"
+      small: "4 episodes of 150 steps: SMC with the pre-trained proposal adds 0.39-0.48 per step to the proposal alone on Ant walking, but at 1.3-2.3 s.e. (the proposal alone varies from episode to episode, ± 22-36), and CEM at I = 2 falls below the proposal alone (-0.19 per step), which this budget does not resolve against the paper's I and S"
   - id: C2-vs-gaussian-planner
     text: >-
       The same planners with the pre-trained proposal beat them with the
@@ -353,7 +353,7 @@ claims:
     min_gap_per_step: 0.1
     min_z: 3.0
     known_failure:
-      small: "the committed pre-trained proposals come from `make pretrain`'s short budget: alone they earn 0.2-0.3 per step on Ant walking (the paper's 0.6-0.7) and about nothing on the OP3 (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents"
+      small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant backward 4 episodes leave ± 41 against a gap of 74"
   - id: C3
     text: >-
       A pre-trained learned model plans about as well as the ground truth when
@@ -371,7 +371,7 @@ claims:
     # Meaningful with a model trained on near-optimal agents' data (`make
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
-      small: "the committed pre-trained models learned from about 10k steps of `make pretrain`'s weak agents (0.2-0.4 per step on the Ant), where the paper's learned from near-optimal agents; planning leaves that data, and on Ant walking the learned model plans at about half the ground truth's return"
+      small: "with the `strong` agents' proposals and models, the learned model plans at 0.08-0.32 of the ground truth's return on Ant walking (12-52 against 146-164 per 150 steps), though its 10-step open-loop error on the agents' held-out data is a sixteenth of holding still; the cause is not yet found (Table 1's `medium` budget, at the paper's episode lengths, is the next measurement)"
   - id: C4
     text: >-
       SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant
@@ -401,7 +401,7 @@ claims:
     min_z: 2.0
     # The paper's own gap is 2.1 s.e. over 100 episodes: meaningful at `paper`.
     known_failure:
-      small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it; the committed pre-trained model also learned from a weak agent's data"
+      small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it; the committed Ant GTTP model also learned from a weak agent's data (it reaches no targets)"
   - id: C4-gttp-pretrained
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and
@@ -416,4 +416,4 @@ claims:
     min_z: 2.0
     # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
     known_failure:
-      small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposal and model come from weak agents (the OP3's falls within about 17 steps), where the paper's are near-optimal"
+      small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposal and model come from weak agents (the OP3's falls within about 20 steps; Ant GTTP's reaches no targets), where the paper's are near-optimal"

@@ -98,7 +98,7 @@ enum Command {
     Pretrain {
         #[arg(default_value = "experiments/pretrain.yaml")]
         catalogue: PathBuf,
-        #[arg(long, default_value = "pretrain")]
+        #[arg(long, default_value = "strong")]
         budget: String,
         #[arg(long, default_value = "assets/pretrained")]
         out: PathBuf,

@@ -88,7 +88,7 @@ fn the_strong_pretraining_jobs_keep_the_committed_checkpoints_ids() {
     let plan = entry.plan("strong").unwrap();
     let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
     assert_eq!(ids, ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"]);
-    for id in &ids[..2] {
+    for id in &ids {
         let ckpt = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/pretrain/checkpoints").join(id);
         assert!(ckpt.join("state.json").is_file() && ckpt.join("tensors.safetensors").is_file(), "{} is not committed", ckpt.display());
     }
