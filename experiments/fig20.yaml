@@ -4,7 +4,7 @@
 # walk rewards are dm_control's (`walker.py`, `humanoid.py`, from the
 # dm-control wheel); the observation is this harness's egocentric
 # proprioception plus the centre of mass velocity and the root's height,
-# which the suite's rewards read (README, "DM Control Suite").
+# which the suite's rewards read (docs/learning.md, "DM Control Suite").
 entry: fig20
 title: DM Control Suite walker and humanoid - MPO vs MPC+MPO+BC (our reconstruction)
 kind: learning

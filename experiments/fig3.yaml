@@ -16,7 +16,7 @@ description: >-
   transfers the dynamics and FK models, otherwise the dynamics model only.
   The sources are `make pretrain`'s model and task-agnostic proposal of the
   source column (assets/pretrained/<body>_<source task>/), not the paper's
-  best MPC+MPO+BC agent of the source task (README, deviations).
+  best MPC+MPO+BC agent of the source task (docs/deviations.md).
 needs: [learning, learned_model, planning_actor, transfer]
 columns:
   - {id: ant_gttp_to_gttp, label: Ant GTTP -> GTTP, body: ant, task: gttp, source: gttp}

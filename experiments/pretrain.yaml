@@ -10,7 +10,7 @@ kind: learning
 description: >-
   The paper pre-trains an MPO agent per task to near-optimal returns and
   distils a proprioception-only proposal from it. Here the agents are as
-  strong as the budget allows on 2 cores; the manifests and the README say
+  strong as the budget allows on 2 cores; the manifests and docs/pretraining.md say
   how strong each is.
 needs: [learning]
 seed: 0
@@ -27,9 +27,10 @@ learning:
   seeds: 1
   series:
     - {id: mpo, label: MPO, settings: {alpha: 1, beta: 0, p_plan: 0}}
-  # The paper's near-optimal returns (Table 1, per 1000-step episode) scaled
-  # to this entry's 250-step episodes: a quarter.
-  reference: {ant_walk_forward: 395, ant_walk_backward: 395, ant_gttp: 162.5, op3_walk_forward: 120, op3_walk_backward: 142.5, op3_gttp: 182.5}
+  # The paper's near-optimal returns (Table 1: per 1000-step episode on
+  # walking, per 500-step episode on GTTP) scaled to the `pretrain` budget's
+  # 250-step episodes: a quarter on walking, a half on GTTP.
+  reference: {ant_walk_forward: 395, ant_walk_backward: 395, ant_gttp: 325, op3_walk_forward: 120, op3_walk_backward: 142.5, op3_gttp: 182.5}
   budgets:
     pretrain:
       description: >-
@@ -65,8 +66,8 @@ learning:
         steps: 15000
         eval_horizon: 20
         learner: {hidden: [128, 128], kinematics_hidden: [128, 128], learning_rate: 1.0e-4, batch: 32, sequence: 10}
-        # The OP3 falls within about 17 steps of these agents' (noisy)
-        # actions: 48 episodes hold only about 700 steps. More episodes, until
+        # The OP3 falls within about 20-30 steps of these agents' (noisy)
+        # actions: 48 episodes hold only about 1,000-1,400 steps. More episodes, until
         # the training part holds 10k steps, a larger held-out part, and a
         # shorter evaluation horizon (a window must fit in an episode).
         per_column:

@@ -157,7 +157,7 @@ budgets:
     sweep: {horizon: [30], samples: [2000]}
     # Ant GTTP episodes of 10 s: with the curriculum's first target at phase
     # 1 this reproduces the paper's Gaussian row (188 +- 11 vs 197 +- 2; the
-    # README's deviations say why).
+    # docs/deviations.md says why).
     per_column:
       ant_gttp: {episode_length: 500}
   small:

@@ -159,7 +159,7 @@ if scontrol requeue "$victim" 2>/dev/null; then
   # the test lets it start now, which changes nothing of what it checks.
   scontrol update JobId="$victim" StartTime=now 2>/dev/null || say "could not move the requeued task's start time; waiting for slurmctld's delay"
 else
-  say "scontrol requeue refused a cancelled task; resubmitting shard 2 (the README's way to resubmit a failure)"
+  say "scontrol requeue refused a cancelled task; resubmitting shard 2 (docs/cluster.md's way to resubmit a failure)"
   sbatch --parsable --array=2 "$WORK/requeue/$ENTRY/slurm/small/array.sbatch" > "$WORK/resubmitted"
 fi
 wait_jobs 600 "$array" "$(cat "$WORK/resubmitted" 2>/dev/null || echo "$array")"

@@ -36,12 +36,7 @@ impl EvaluationAgent {
     pub fn for_job(job: &JobSpec, env: &Env) -> Result<Self, Error> {
         let body = env.body();
         let p = &job.params;
-        let proposal: Box<dyn Proposal> = match job.proposal {
-            ProposalKind::Gaussian => Box::new(Gaussian::new(p.proposal_std, &body.action_range())),
-            ProposalKind::Pretrained => {
-                Box::new(NetworkProposal::pretrained(&pretrained_dir(&job.column), env.layout().len())?)
-            }
-        };
+        let proposal = proposal_for(job, env)?;
         let (planner, fall_termination): (Box<dyn Planner>, Option<bool>) = match &p.planner {
             PlannerParams::None => return Ok(EvaluationAgent::ProposalOnly { proposal }),
             PlannerParams::Smc(s) => (Box::new(Smc::new(SmcConfig { horizon: s.horizon, samples: s.samples, temperature: s.temperature })), s.fall_termination),
@@ -99,6 +94,14 @@ impl EvaluationAgent {
             }
         }
     }
+}
+
+/// The proposal `job` samples from, for `env`.
+pub fn proposal_for(job: &JobSpec, env: &Env) -> Result<Box<dyn Proposal>, Error> {
+    Ok(match job.proposal {
+        ProposalKind::Gaussian => Box::new(Gaussian::new(job.params.proposal_std, &env.body().action_range())),
+        ProposalKind::Pretrained => Box::new(NetworkProposal::pretrained(&pretrained_dir(&job.column), env.layout().len())?),
+    })
 }
 
 pub use crate::pretrained::pretrained_dir;

@@ -13,6 +13,7 @@ pub mod env;
 pub mod geometry;
 pub mod job;
 pub mod learning;
+pub mod model_audit;
 pub mod models;
 pub mod nets;
 pub mod obs;

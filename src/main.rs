@@ -205,6 +205,33 @@ enum Command {
         #[arg(long, default_value = "small")]
         budget: String,
     },
+    /// How well a row's learned model ranks the proposal's rollouts against
+    /// the ground truth, at states of one episode of the proposal alone.
+    ModelAudit {
+        catalogue: PathBuf,
+        #[arg(long, default_value = "small")]
+        budget: String,
+        /// A row that plans with the pre-trained model.
+        #[arg(long)]
+        row: String,
+        #[arg(long)]
+        column: String,
+        /// The job's episode to audit (its seeds, as the runner draws them).
+        #[arg(long, default_value_t = 0)]
+        episode: usize,
+        /// States audited.
+        #[arg(long, default_value_t = 10)]
+        states: usize,
+        /// Environment steps between audited states.
+        #[arg(long, default_value_t = 10)]
+        every: usize,
+        /// Who acts in the audited episode: the proposal alone, or the row's planner.
+        #[arg(long, value_enum, default_value = "proposal")]
+        actor: mbrl_amortize::model_audit::Actor,
+        /// The model the proposal chooses the sequences in (`learned`: as the planner does).
+        #[arg(long, value_enum, default_value = "truth")]
+        generate: mbrl_amortize::model_audit::Generator,
+    },
 }
 
 /// mimalloc keeps freed pages for reuse; glibc hands the learner's large
@@ -331,6 +358,18 @@ fn real_main() -> Result<ExitCode> {
         Command::Jobs { catalogue, budget } => {
             let entry = Entry::load(&catalogue)?;
             jobs(&entry.plan(&budget)?)?;
+        }
+        Command::ModelAudit { catalogue, budget, row, column, episode, states, every, actor, generate } => {
+            let entry = Entry::load(&catalogue)?;
+            let plan = entry.plan(&budget)?;
+            let mbrl_amortize::catalogue::Jobs::Evaluation(jobs) = &plan.jobs else {
+                anyhow::bail!("{}: a learning entry has no planning rows to audit", catalogue.display());
+            };
+            let job = jobs.iter().find(|j| j.row == row && j.column == column).with_context(|| {
+                let rows: std::collections::BTreeSet<_> = jobs.iter().map(|j| format!("{}/{}", j.row, j.column)).collect();
+                format!("{}: no job of row `{row}` on column `{column}` at budget {budget} (row/column pairs: {})", catalogue.display(), rows.into_iter().collect::<Vec<_>>().join(", "))
+            })?;
+            println!("{}", mbrl_amortize::model_audit::audit(job, mbrl_amortize::model_audit::AuditOptions { episode, states, every, actor, generator: generate })?.markdown());
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -148,7 +148,7 @@ fn ground_truth_model_matches_the_environment() {
 /// MPC+MPO+BC with value bootstrapping through a model learned alongside),
 /// cut to their first two episodes with the learner starting after one: each
 /// trains its model and plans through it on the suite's bodies. CI runs
-/// this in place of the whole figure (README, "CI").
+/// this in place of the whole figure (docs/testing.md, "CI").
 #[test]
 fn fig20s_planning_jobs_learn_a_model_and_plan_through_it() {
     let path = std::path::Path::new("experiments/fig20.yaml");

@@ -1,5 +1,5 @@
 //! Every setting of the learner, replay and rate limit, with the paper's
-//! values (SPEC §3-4, App. E) as defaults. The catalogue overrides them by
+//! values (the paper's Sec. 4 and App. E) as defaults. The catalogue overrides them by
 //! name (`learning.settings`, series settings, budgets); layer sizes are not
 //! in the paper and default to acme's MPO networks.
 

@@ -1,5 +1,5 @@
 //! One learner step of MPO(+BC) with a distributional Retrace critic, and
-//! BC of the task-agnostic proposal alongside (Alg. 1's learner loop, SPEC §3).
+//! BC of the task-agnostic proposal alongside (Alg. 1's learner loop, the paper's App. E).
 //! Read top to bottom: targets from the target networks, critic loss, E-step,
 //! M-step with trust regions, BC, one backward pass, four optimisers.
 
@@ -148,7 +148,7 @@ impl Learner {
     /// The step's losses from `batch` and the E-step's `noise`, before any update.
     ///
     /// Longer than the house's 80 lines on purpose: it reads best whole,
-    /// as MPO.md states the update (the Retrace targets, the critic, the
+    /// as the standard MPO and Retrace papers state the update (the Retrace targets, the critic, the
     /// E-step, the M-step with BC, the duals, the proposal), each part using
     /// the tensors of the one before.
     pub fn losses(&self, batch: &Batch, noise: &Tensor) -> Result<Losses> {

@@ -44,7 +44,7 @@ pub struct GttpParams {
     /// `m` achieved targets is drawn at phase `m + first_phase`. The text's
     /// formula read literally (`first_phase` 0) puts the first target where
     /// the agent stands; 1 reproduces the paper's Gaussian row on Ant GTTP
-    /// (see the README's deviations).
+    /// (see docs/deviations.md).
     pub first_phase: usize,
     /// Half-width of the heading and orientation shifts (rad).
     pub max_shift: f64,
