@@ -311,6 +311,8 @@ claims:
     columns: [ant_walk_forward, ant_walk_backward]
     min_gap_per_step: 0.1
     min_z: 3.0
+    known_failure:
+      medium: "SMC walks (0.51 per step more than random actions on Ant forward), but CEM at this budget's setting on Ant walking (E = 0.15, I = 2, sigma_init = 1) walks at 0.07-0.10 per step over 1000 steps (91 ± 12 and 85 ± 8), under the 0.1 needed, where at `small` (I = 4, the `small_sweep` budget's best, over 150 steps) it walks at 0.46; whether the iterations or the longer episodes hold it back is not yet measured (CEM at I = 4 at this budget is the next run)"
   - id: C1-op3
     text: >-
       With a Gaussian proposal, planning with the ground truth does not help
@@ -341,6 +343,7 @@ claims:
     min_z: 3.0
     known_failure:
       small: "4 episodes of 150 steps: SMC with the pre-trained proposal adds 0.39-0.48 per step to the proposal alone on Ant walking, but at 1.3-2.3 s.e. (the proposal alone varies from episode to episode, ± 22-36), and CEM at I = 2 falls below the proposal alone (-0.19 per step), which this budget does not resolve against the paper's I and S"
+      medium: "over 1000 steps ground-truth SMC with the `strong` proposal earns 829 ± 120 and 688 ± 83 on Ant walking against the proposal alone's 649 ± 60 and 543 ± 180 (the paper: 1064 and 1207 against 615 and 693): 0.14-0.18 per step more, under the 0.2 needed, at 0.7-1.3 s.e. over 5 episodes, with H = 10 and S = 250 where the paper plans with H = 30 and S = 2000. CEM with the proposal earns a third and a quarter of the proposal alone (216, 129): at sigma_init = 1 its candidates spread over the whole action range around one sampled proposal rollout (Alg. 3), and the budget does not sweep sigma_init (the paper's grid reaches 0.1)"
   - id: C2-vs-gaussian-planner
     text: >-
       The same planners with the pre-trained proposal beat them with the
@@ -354,6 +357,7 @@ claims:
     min_z: 3.0
     known_failure:
       small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant backward 4 episodes leave ± 41 against a gap of 74"
+      medium: "the pre-trained proposal adds 0.32 and 0.15 per step to ground-truth SMC on Ant walking (829 against 507, 688 against 537; the 0.1 needed is met), but at 2.7 and 1.8 s.e. over 5 episodes (SMC with the proposal varies, ± 83-120); the committed OP3 proposals fall within about 20 steps (0.001 per step more)"
   - id: C3
     text: >-
       A pre-trained learned model plans about as well as the ground truth when
@@ -371,7 +375,8 @@ claims:
     # Meaningful with a model trained on near-optimal agents' data (`make
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
-      small: "with the `strong` agents' proposals and models, the learned model plans at 0.08-0.32 of the ground truth's return on Ant walking (12-52 against 146-164 per 150 steps), though its 10-step open-loop error on the agents' held-out data is a sixteenth of holding still; the cause is not yet found (Table 1's `medium` budget, at the paper's episode lengths, is the next measurement)"
+      small: "with the `strong` agents' proposals and models, the learned model plans at 0.08-0.32 of the ground truth's return on Ant walking (12-52 against 146-164 per 150 steps). `mbrl model-audit` shows why: on the proposal's own states the model ranks the proposal's sequences well (rank correlation 0.38-0.65, its pick above the average in the simulator), but planning over it steers the Ant into upright states from which the proposal's sequences earn next to nothing, outside the model's data (42 episodes of one policy; the paper's model learns from its agents' whole replay): docs/learned-model.md"
+      medium: "over 1000 steps the learned model plans at 0.07 and 0.02 of the ground truth on Ant walking (55 ± 9 against 829 ± 120, 13 ± 4 against 688 ± 83), below the proposal alone (649, 543), and at 0.90 on Ant GTTP (210 against 235, where neither planner reaches a target): the mechanism `mbrl model-audit` shows at `small` (planning over the model steers the Ant out of the model's data; docs/learned-model.md)"
   - id: C4
     text: >-
       SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant
@@ -387,6 +392,8 @@ claims:
     min_ratio: 0.7
     max_ratio: 1.4
     control: C1-ant
+    known_failure:
+      medium: "this budget runs CEM on Ant walking at E = 0.15, I = 2, sigma_init = 1, not the `small_sweep` budget's best (I = 4), and over 1000 steps that CEM walks at 0.08-0.09 per step where SMC walks at 0.5 (ratios of 5.6 and 6.3); its control C1-ant fails for the same reason"
   - id: C4-gttp-gaussian
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and
@@ -402,6 +409,7 @@ claims:
     # The paper's own gap is 2.1 s.e. over 100 episodes: meaningful at `paper`.
     known_failure:
       small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it; the committed Ant GTTP model also learned from a weak agent's data (it reaches no targets)"
+      medium: "SMC 158 ± 18 against CEM 171 ± 8 over 500 steps (the paper: 411 ± 15 against 365 ± 16): 5 episodes leave standard errors of 8-18 against the paper's gap of 46, and the committed Ant GTTP model learned from a weak agent's data (it reaches no targets)"
   - id: C4-gttp-pretrained
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and
@@ -417,3 +425,4 @@ claims:
     # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
     known_failure:
       small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposal and model come from weak agents (the OP3's falls within about 20 steps; Ant GTTP's reaches no targets), where the paper's are near-optimal"
+      medium: "on Ant GTTP SMC is ahead by 0.057 per step (210 ± 18 against 182 ± 7 over 500 steps) but at 1.5 s.e. over 5 episodes; on OP3 GTTP both fall within about 20 steps (8 each), the committed OP3 proposal and model coming from an agent that falls"
