@@ -206,7 +206,7 @@ enum Command {
         budget: String,
     },
     /// How well a row's learned model ranks the proposal's rollouts against
-    /// the ground truth, at states of one episode of the proposal alone.
+    /// the ground truth, at states of one of the row's episodes.
     ModelAudit {
         catalogue: PathBuf,
         #[arg(long, default_value = "small")]

@@ -1,7 +1,7 @@
 //! How well a learned model ranks the rollouts a planner chooses between.
 //!
-//! At states of an episode that the job's proposal acts in alone, the
-//! proposal is rolled closed loop through one model for `S` sequences of
+//! At states of one of the job's episodes, acted in by the proposal alone
+//! or by the job's own planner over the learned model, the proposal is rolled closed loop through one model for `S` sequences of
 //! `H` actions (as the planner's particles sample them) and each sequence
 //! is replayed open loop through the other: generated in the ground truth,
 //! the audit measures how the learned model ranks realistic sequences;
@@ -22,7 +22,8 @@ use crate::evaluation_agent::{proposal_for, EvaluationAgent};
 use crate::job::{JobSpec, ModelKind, PlannerParams};
 use crate::models::learned::ProprioIndex;
 use crate::models::{GroundTruth, LearnedModel, Model, RootView};
-use crate::runner::{derive_seed, episode_seed};
+use crate::runner::{agent_seed, derive_seed, episode_seed};
+use crate::planners::fill_rows;
 use crate::pretrained::pretrained_dir;
 use crate::proposals::Proposal;
 use crate::tasks::Reward;
@@ -76,7 +77,6 @@ pub struct Audit {
     pub states: Vec<StateAudit>,
 }
 
-/// Audits `job`'s learned model at `states` states, `every` steps apart, of one episode.
 /// Which episode of the job, and how its states are audited.
 #[derive(Clone, Copy, Debug)]
 pub struct AuditOptions {
@@ -88,6 +88,7 @@ pub struct AuditOptions {
     pub generator: Generator,
 }
 
+/// Audits `job`'s learned model at `states` states, `every` steps apart, of its episode `episode`.
 pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
     let AuditOptions { episode, states, every, actor, generator } = o;
     if job.model != ModelKind::Pretrained {
@@ -108,7 +109,7 @@ pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
     // The audit's own draws come from a stream apart from the agent's, so
     // that the audited episode is the job's episode `episode`.
     let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(&[&job.config_hash(), "audit", &episode.to_string()]));
-    let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[&job.config_hash(), &episode.to_string()]));
+    let mut agent_rng = ChaCha8Rng::seed_from_u64(agent_seed(job, episode));
     env.reset(episode_seed(job, episode));
     let z_axis = ProprioIndex::of(body.proprio_layout()).z_axis;
     let mut agent = match actor {
@@ -116,10 +117,10 @@ pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
         Actor::Planner => Some(EvaluationAgent::for_job(job, &env)?),
     };
     let mut action = vec![0.0; body.action_len()];
+    let parts = Parts { proposal: proposal.as_ref(), reward: reward.as_ref(), horizon, samples, generator };
     let mut out: Vec<StateAudit> = Vec::with_capacity(states);
     for step in 0..states * every {
         if step % every == 0 {
-            let parts = Parts { proposal: proposal.as_ref(), reward: reward.as_ref(), horizon, samples, generator };
             let mut a = parts.audit_state(&env, &mut truth, &mut learned, &mut rng);
             a.step = step;
             a.upright = env.obs()[z_axis + 2];
@@ -158,8 +159,9 @@ fn roll(model: &mut dyn Model, root: &RootView<'_>, p: &Parts<'_>, plans: &mut V
     let mut state = vec![];
     model.root_state(root, &mut state);
     let sl = state.len();
-    let mut states: Vec<f64> = state.iter().copied().cycle().take(s * sl).collect();
-    let mut obs: Vec<f64> = root.obs.iter().copied().cycle().take(s * ol).collect();
+    let (mut states, mut obs) = (vec![0.0; s * sl], vec![0.0; s * ol]);
+    fill_rows(&mut states, &state);
+    fill_rows(&mut obs, root.obs);
     let (mut next, mut actions) = (vec![0.0; s * ol], vec![0.0; s * al]);
     let choose = plans.is_empty();
     if choose {
@@ -281,8 +283,8 @@ impl Audit {
         for a in &self.states {
             s += &row(a, a.step.to_string());
         }
-        s += &row(&self.mean(), "mean".into());
         let m = self.mean();
+        s += &row(&m, "mean".into());
         s += "\n| horizon step | reward bias (predicted − true) | reward rms error |\n|---|---|---|\n";
         for t in 0..self.horizon {
             s += &format!("| {} | {:+.3} | {:.3} |\n", t + 1, m.reward_bias[t], m.reward_rms[t]);

@@ -6,7 +6,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{derive_seed, episode_seed, JobContext, Ran, RunJob, GIT_REV, INJECT_PANIC_VAR};
+use super::{agent_seed, episode_seed, JobContext, Ran, RunJob, GIT_REV, INJECT_PANIC_VAR};
 use crate::evaluation_agent::EvaluationAgent;
 use crate::env::Env;
 use crate::job::JobSpec;
@@ -18,7 +18,7 @@ use crate::Error;
 pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<EpisodeRecord, Error> {
     let start = Instant::now();
     let seed = episode_seed(job, k);
-    let mut agent_rng = ChaCha8Rng::seed_from_u64(derive_seed(&[&job.config_hash(), &k.to_string()]));
+    let mut agent_rng = ChaCha8Rng::seed_from_u64(agent_seed(job, k));
     env.reset(seed);
     agent.reset();
     let mut action = vec![0.0; env.body().action_len()];

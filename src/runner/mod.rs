@@ -52,6 +52,12 @@ pub fn episode_seed(job: &JobSpec, k: usize) -> u64 {
     derive_seed(&[&job.entry, &job.seed.to_string(), &job.column, &k.to_string()])
 }
 
+/// The seed of the agent's random stream in episode `k` of `job` (its
+/// planner's and proposal's draws): the job's own, unlike the initial state.
+pub fn agent_seed(job: &JobSpec, k: usize) -> u64 {
+    derive_seed(&[&job.config_hash(), &k.to_string()])
+}
+
 /// Options of a run.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
