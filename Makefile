@@ -22,7 +22,7 @@ BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
 CARGO ?= cargo
 
-.PHONY: all setup assets build test learning-test build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
+.PHONY: all setup assets build test system-deps render-deps report-deps report clip learning-test build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -40,6 +40,8 @@ help:
 	@echo "make slurm-test                   a single-node SLURM cluster here: job arrays, cancel and requeue"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
+	@echo "make report                       results/index.html: every table, figure, claim, clip and run record"
+	@echo "make clip                         the README's clip (mbrl render: MP4 with ffmpeg, else GIF)"
 	@echo "make build-cuda                   the CUDA binary (target-cuda/mbrl-cuda, --device cuda; docs/gpu.md)"
 	@echo "make learning-test-cuda           the learning tests through the CUDA build, on the CPU"
 	@echo "make bench-torch                  the learner step in PyTorch beside candle's (about 3 GB of wheels)"
@@ -87,8 +89,31 @@ assets setup: $(MUJOCO_LIB)/libmujoco.so $(ANT_XML) $(SUITE_XMLS) $(FONT)
 build: assets
 	$(CARGO) build --release
 
-test: assets
+# The tests render a clip (EGL, Mesa's software renderer without a GPU) and
+# screenshot the report page (Chromium): Debian's packages, installed when
+# missing and root (else the command to install them is printed).
+test: assets system-deps
 	$(CARGO) test --release --no-fail-fast
+
+system-deps:
+	scripts/system-deps.sh render report
+
+render-deps:
+	scripts/system-deps.sh render
+
+report-deps:
+	scripts/system-deps.sh report
+
+# results/index.html: every stored table, figure, claim, clip and run record.
+REPORT_BUDGETS ?= small,medium
+report: build
+	$(BIN) report --budget $(REPORT_BUDGETS)
+
+# The README's clip: ground-truth SMC with the pre-trained proposal walking
+# the Ant (Table 1's row at `medium`: H = 10, S = 250), 5 s of simulated time.
+CLIP := figures/clips/ant_walk_forward_gt_smc_pretrained.gif
+clip: build render-deps
+	$(BIN) render table1 --budget medium --row gt_smc_pretrained --column ant_walk_forward --seconds 5 --width 400 --height 300 --fps 25 --out $(CLIP) --check
 
 # A short Ant walking MPO run must improve its return (minutes: CI, not `make test`).
 learning-test: assets

@@ -1,6 +1,7 @@
 //! Embeds the MuJoCo library folder as an rpath, so binaries and tests find
 //! `libmujoco.so` without the user setting `LD_LIBRARY_PATH`, and the git
-//! revision the binary was built from, which every result row carries.
+//! revision the binary was built from, which every result row carries, and
+//! the candle and rustc versions, which every run record names.
 use std::process::Command;
 
 fn main() {
@@ -20,4 +21,12 @@ fn main() {
     let rev = git(&["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
     let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
     println!("cargo::rustc-env=MBRL_GIT_REV={rev}{}", if dirty { "-dirty" } else { "" });
+    // Run records name the candle and rustc that built the binary.
+    println!("cargo::rerun-if-changed=Cargo.lock");
+    let lock = std::fs::read_to_string("Cargo.lock").unwrap_or_default();
+    let candle = lock.split("[[package]]").find(|p| p.contains("name = \"candle-core\"\n")).and_then(|p| p.lines().find_map(|l| l.strip_prefix("version = "))).map(|v| v.trim_matches('"').to_string());
+    println!("cargo::rustc-env=MBRL_CANDLE_VERSION={}", candle.unwrap_or_else(|| "unknown".into()));
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let version = Command::new(rustc).arg("--version").output().ok().map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    println!("cargo::rustc-env=MBRL_RUSTC_VERSION={}", version.unwrap_or_else(|| "unknown".into()));
 }

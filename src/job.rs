@@ -237,6 +237,8 @@ pub trait Job: Clone + Send + Sync {
     fn note_header(&self) -> String;
     /// One line of `mbrl jobs`: the id, then what the job runs.
     fn describe(&self) -> String;
+    /// The resolved job as its run record keeps it.
+    fn config(&self) -> serde_yaml::Value;
 }
 
 impl Job for JobSpec {
@@ -263,6 +265,15 @@ impl Job for JobSpec {
         let params = serde_json::to_string(&self.params).expect("parameters serialise");
         format!("{} {} {} {params}", self.id(), self.row, self.column)
     }
+
+    fn config(&self) -> serde_yaml::Value {
+        let mut v = serde_yaml::to_value(self).expect("a job serialises");
+        if let Some(m) = v.as_mapping_mut() {
+            m.insert("version".into(), self.version.into());
+            m.insert("assets".into(), self.assets.clone().map_or(serde_yaml::Value::Null, Into::into));
+        }
+        v
+    }
 }
 
 impl Job for TrainSpec {
@@ -286,6 +297,10 @@ impl Job for TrainSpec {
 
     fn describe(&self) -> String {
         format!("{} {} {} {} seed={} env_steps={}", self.id(), self.series, self.column, self.variant(), self.seed, self.length.env_steps)
+    }
+
+    fn config(&self) -> serde_yaml::Value {
+        serde_yaml::to_value(self).expect("a job serialises")
     }
 }
 

@@ -20,6 +20,7 @@ pub mod obs;
 pub mod planners;
 pub mod pretrained;
 pub mod proposals;
+pub mod render;
 pub mod report;
 pub mod results;
 pub mod runner;
@@ -44,6 +45,9 @@ pub enum Error {
     Device(String),
     #[error("results: {0}")]
     Results(String),
+    /// `mbrl render`: no OpenGL context, an encoder that failed, an unknown agent.
+    #[error("render: {0}")]
+    Render(String),
 }
 
 /// The catalogue folder: `$MBRL_EXPERIMENTS_DIR`, else the crate's `experiments/`.

@@ -87,6 +87,13 @@ fn slurm_writes_an_array_of_shards_and_a_dependent_check() {
     }
     let finish = std::fs::read_to_string(folder.join("finish.sbatch")).unwrap();
     assert!(finish.contains(" table ") && finish.contains(" check "), "{finish}");
+    // Overrides reach every task and the finishing job.
+    let set = mbrl(&["--results", dir.path().to_str().unwrap(), "slurm", "tests/fixtures/slurm.yaml", "--shards", "2", "--set", "episodes=1"]);
+    assert!(set.status.success(), "{}", String::from_utf8_lossy(&set.stderr));
+    for script in ["array.sbatch", "finish.sbatch"] {
+        let text = std::fs::read_to_string(folder.join(script)).unwrap();
+        assert!(text.contains("--set 'episodes=1'"), "{script}: {text}");
+    }
     let bad = mbrl(&["--results", dir.path().to_str().unwrap(), "slurm", "tests/fixtures/slurm.yaml", "--shards", "3", "--budget", "nope"]);
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("nope"));
     let bad = mbrl(&["run", "tests/fixtures/slurm.yaml", "--shard", "3/3"]);

@@ -8,13 +8,17 @@
 //! - `learning`: series, learning budgets and the learner's and planner's settings;
 //! - `validate`: the checks serde cannot make;
 //! - `needs`: what the entry uses, and which columns this build leaves out;
-//! - `plan`: a budget resolved once, its jobs expanded.
+//! - `overrides`: the command line's `--set key=value`, applied to the YAML before it is read;
+//! - `plan`: a budget resolved once, its jobs expanded;
+//! - `selection`: the part of a plan `--rows`, `--columns`, `--series` and `--seeds` keep.
 
 mod claims;
 mod learning;
 mod needs;
+pub mod overrides;
 mod plan;
 mod schema;
+mod selection;
 mod sweep;
 mod validate;
 
@@ -24,7 +28,9 @@ pub use learning::{
     SeriesSettings,
 };
 pub use needs::{column_needs, Capability, Status};
+pub use overrides::Override;
 pub use plan::{Budget, Jobs, Plan};
+pub use selection::{parse_seeds, Selection};
 pub use schema::{Column, ColumnBudget, Content, Entry, EntryFile, EntryKind, EvalBudget, FigureMetric, FigureSpec, Grid, PanelsOf, Param, Reported, ReportedMarker, Row};
 pub use sweep::{cartesian, Sweep};
 
@@ -35,13 +41,25 @@ use crate::Error;
 impl Entry {
     /// Reads and validates a catalogue file.
     pub fn load(path: &Path) -> Result<Self, Error> {
+        Self::load_with(path, &[], &[])
+    }
+
+    /// Reads a catalogue file with `overrides` set at each of `budgets`
+    /// (`--set`), then validates it as the file would be.
+    pub fn load_with(path: &Path, budgets: &[String], overrides: &[Override]) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::Catalogue { file: path.display().to_string(), msg: e.to_string() })?;
-        Self::parse(&text, path)
+        Self::parse_with(&text, path, budgets, overrides)
     }
 
     /// Reads an entry from `text`, as the file `path`; a `panels_of` entry
     /// also reads the entry it draws, from the same folder.
     pub fn parse(text: &str, path: &Path) -> Result<Self, Error> {
+        Self::parse_with(text, path, &[], &[])
+    }
+
+    /// [`Entry::parse`] with `overrides` at `budgets`; a `panels_of` entry
+    /// takes them on the entry it draws, whose budgets it runs.
+    pub fn parse_with(text: &str, path: &Path, budgets: &[String], overrides: &[Override]) -> Result<Self, Error> {
         let err = |msg: String| Error::Catalogue { file: path.display().to_string(), msg };
         let file: EntryFile = serde_yaml::from_str(text).map_err(|e| err(e.to_string()))?;
         let runs = match &file.panels_of {
@@ -50,14 +68,18 @@ impl Entry {
                 let other = path.with_file_name(format!("{}.yaml", panels.entry));
                 let text = std::fs::read_to_string(&other)
                     .map_err(|e| err(format!("panels_of.entry: {}: {e} (fix: the id of a learning entry in the same folder)", other.display())))?;
-                let other_file: EntryFile = serde_yaml::from_str(&text).map_err(|e| Error::Catalogue { file: other.display().to_string(), msg: e.to_string() })?;
+                let other_err = |msg: String| Error::Catalogue { file: other.display().to_string(), msg };
+                let other_file = read_file(&text, budgets, overrides).map_err(other_err)?;
                 if other_file.panels_of.is_some() {
                     return Err(err(format!("panels_of.entry: `{}` draws another's runs itself (fix: name the learning entry that trains them)", panels.entry)));
                 }
-                Some(other_file.into_entry(&other, None).map_err(|msg| Error::Catalogue { file: other.display().to_string(), msg })?)
+                Some(other_file.into_entry(&other, None).map_err(other_err)?)
             }
         };
-        file.into_entry(path, runs).map_err(err)
+        let file = if runs.is_none() && !overrides.is_empty() { read_file(text, budgets, overrides).map_err(err)? } else { file };
+        let mut entry = file.into_entry(path, runs).map_err(|e| err(with_overrides(e, overrides)))?;
+        entry.overrides = overrides.to_vec();
+        Ok(entry)
     }
 
     /// Every `*.yaml` entry of a folder, in file-name order; entry ids must be unique.
@@ -85,6 +107,50 @@ impl Entry {
 
     /// An error about this entry's file.
     pub fn error(&self, msg: String) -> Error {
-        Error::Catalogue { file: self.source.display().to_string(), msg }
+        Error::Catalogue { file: self.source.display().to_string(), msg: with_overrides(msg, &self.overrides) }
+    }
+}
+
+/// An entry file with `overrides` set in its budgets, read as the file is.
+fn read_file(text: &str, budgets: &[String], overrides: &[Override]) -> Result<EntryFile, String> {
+    if overrides.is_empty() {
+        return serde_yaml::from_str(text).map_err(|e| e.to_string());
+    }
+    let mut doc: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| e.to_string())?;
+    overrides::apply(&mut doc, budgets, overrides)?;
+    serde_yaml::from_value(doc).map_err(|e| with_overrides(e.to_string(), overrides))
+}
+
+/// An error about an entry read with overrides names them: the file alone no longer says what was read.
+fn with_overrides(msg: String, overrides: &[Override]) -> String {
+    if overrides.is_empty() {
+        msg
+    } else {
+        format!("{msg} (with {})", overrides::describe(overrides))
+    }
+}
+
+/// The file an entry named on the command line is read from: `name` itself
+/// where it is a file, else the entry of `dir` whose file stem or id is `name`.
+pub fn resolve(name: &str, dir: &Path) -> Result<PathBuf, Error> {
+    let as_path = Path::new(name);
+    if as_path.is_file() {
+        return Ok(as_path.to_path_buf());
+    }
+    let by_stem = dir.join(format!("{name}.yaml"));
+    if by_stem.is_file() {
+        return Ok(by_stem);
+    }
+    let err = |msg: String| Error::Catalogue { file: name.to_string(), msg };
+    if name.ends_with(".yaml") || name.contains('/') {
+        return Err(err("no such file (fix: an entry's id, as `mbrl list` prints them, or the path of its YAML file)".into()));
+    }
+    let entries = Entry::load_dir(dir)?;
+    match entries.iter().find(|e| e.id == name) {
+        Some(e) => Ok(e.source.clone()),
+        None => {
+            let ids: Vec<&str> = entries.iter().map(|e| e.id.as_str()).collect();
+            Err(err(format!("no entry of that id in {} (entries: {}) (fix: one of them, or the path of a YAML file)", dir.display(), ids.join(", "))))
+        }
     }
 }

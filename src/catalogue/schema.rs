@@ -60,6 +60,8 @@ pub struct Entry {
     pub content: Content,
     /// The YAML file it was read from.
     pub source: PathBuf,
+    /// The command line's `--set` overrides it was read with.
+    pub overrides: Vec<super::Override>,
 }
 
 /// What an entry runs and draws.

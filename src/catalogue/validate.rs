@@ -173,7 +173,7 @@ impl EntryFile {
             (EntryKind::Learning, None, Some(learning), None, _) => Content::Learning(learning),
             (kind, ..) => return Err(format!("a `{kind:?}` entry whose sections do not fit its kind (fix: see experiments/README.md)")),
         };
-        Ok(Entry { id: self.entry, title: self.title, description: self.description, needs, seed, columns, claims: self.claims, content, source: source.to_path_buf() })
+        Ok(Entry { id: self.entry, title: self.title, description: self.description, needs, seed, columns, claims: self.claims, content, source: source.to_path_buf(), overrides: vec![] })
     }
 }
 

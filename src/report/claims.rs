@@ -27,6 +27,17 @@ pub enum Verdict {
 }
 
 impl Verdict {
+    /// The verdict's kind, as JSON names it, and its reason where it has one.
+    pub fn kind(&self) -> (&'static str, Option<&str>) {
+        match self {
+            Verdict::Pass => ("pass", None),
+            Verdict::Fail => ("fail", None),
+            Verdict::Unsupported(why) => ("unsupported", Some(why)),
+            Verdict::NotRunnable(why) => ("not_runnable", Some(why)),
+            Verdict::KnownFail(why) => ("known_fail", Some(why)),
+        }
+    }
+
     pub fn label(&self) -> String {
         match self {
             Verdict::Pass => "PASS".into(),
@@ -246,6 +257,8 @@ fn check_each(entry: &Entry, budget: &str, check: impl Fn(&Claim) -> (Verdict, V
 pub struct CheckedEntry<'a> {
     pub entry: &'a Entry,
     pub results: Vec<(String, ClaimResult)>,
+    /// The git revisions of the results the verdicts were decided over.
+    pub revisions: Vec<String>,
 }
 
 /// Checks every claim of `entries` over the results under `root`, each at
@@ -255,10 +268,12 @@ pub fn check_entries<'a>(entries: &'a [Entry], budgets: &[String], root: &Path) 
     let mut checked = vec![];
     for entry in entries {
         let tried: Vec<&String> = budgets.iter().enumerate().filter(|(i, b)| *i == 0 || entry.has_budget(b)).map(|(_, b)| b).collect();
-        let mut per_budget = vec![];
+        let (mut per_budget, mut revisions) = (vec![], vec![]);
         for b in tried {
             let results = if entry.has_budget(b) && entry.status().runnable() {
-                check(&entry.plan(b)?, &Store::new(root, entry.store_name()))?
+                let (plan, store) = (entry.plan(b)?, Store::new(root, entry.store_name()));
+                revisions.extend(super::revisions(&plan, &store)?);
+                check(&plan, &store)?
             } else {
                 check_without_results(entry, b)
             };
@@ -271,9 +286,29 @@ pub fn check_entries<'a>(entries: &'a [Entry], budgets: &[String], root: &Path) 
                 (b.clone(), rs[k].clone())
             })
             .collect();
-        checked.push(CheckedEntry { entry, results });
+        revisions.sort();
+        revisions.dedup();
+        checked.push(CheckedEntry { entry, results, revisions });
     }
     Ok(checked)
+}
+
+/// Every checked claim as JSON: entry, claim, budget, verdict and its
+/// reason, whether it only indicates, the evidence and the claim's text.
+pub fn json(checked: &[CheckedEntry]) -> serde_json::Value {
+    let claims: Vec<serde_json::Value> = checked
+        .iter()
+        .flat_map(|c| c.results.iter().map(move |(budget, r)| (c.entry, budget, r)))
+        .map(|(entry, budget, r)| {
+            let (verdict, reason) = r.verdict.kind();
+            serde_json::json!({
+                "entry": entry.id, "claim": r.id, "budget": budget, "verdict": verdict, "reason": reason,
+                "indicative": r.indicative, "evidence": r.evidence, "text": r.text,
+            })
+        })
+        .collect();
+    let revisions: serde_json::Map<String, serde_json::Value> = checked.iter().map(|c| (c.entry.id.clone(), c.revisions.clone().into())).collect();
+    serde_json::json!({ "claims": claims, "revisions": revisions, "failed": any_failed(checked) })
 }
 
 /// Whether any claim failed where that fails `check` (not known, not indicative).
@@ -289,7 +324,7 @@ pub fn write_claims(checked: &[CheckedEntry], budgets: &[String], root: &Path, s
     let io = |p: &Path, e: std::io::Error| Error::Results(format!("{}: {e}", p.display()));
     let (mut all, mut written) = (String::new(), vec![]);
     for c in checked {
-        let md = claims_markdown(c.entry, &c.results);
+        let md = claims_markdown(c.entry, &c.results) + &super::revisions_note(&c.revisions);
         if c.entry.status().runnable() {
             let dir = root.join(&c.entry.id);
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;

@@ -201,7 +201,7 @@ fn panels(entry: &Entry, spec: &LearningSpec, reference: &BTreeMap<String, f64>,
 }
 
 /// Env steps as axis text: 0, 5k, 30k, 1.5M.
-fn steps_text(x: f64) -> String {
+pub(super) fn steps_text(x: f64) -> String {
     let trim = |v: f64| {
         let s = format!("{v:.1}");
         s.strip_suffix(".0").map(str::to_string).unwrap_or(s)

@@ -5,10 +5,14 @@
 mod claim_checks;
 pub mod claims;
 pub mod cost;
+pub mod diff;
 pub mod figure;
 pub mod learning_curves;
+pub mod listing;
+pub mod metric_plot;
 pub mod model_error_figure;
 pub mod output;
+pub mod page;
 pub mod status;
 pub mod table;
 
@@ -19,10 +23,41 @@ use crate::catalogue::{Content, Jobs, Plan};
 use crate::results::Store;
 use crate::Error;
 
+/// The git revisions whose stored results a plan's reports combine, sorted.
+pub fn revisions(plan: &Plan, store: &Store) -> Result<Vec<String>, Error> {
+    let mut revs: Vec<String> = match &plan.jobs {
+        Jobs::Evaluation(jobs) => store.load_episodes(jobs)?.into_iter().map(|r| r.git_rev).collect(),
+        Jobs::Training(jobs) => jobs.iter().map(|j| store.curve_revision(j)).collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect(),
+    };
+    revs.sort();
+    revs.dedup();
+    Ok(revs)
+}
+
+/// The line a table, figure or claims report ends with: the revision its
+/// results come from, or a warning where they come from several (a change
+/// between them may have changed the numbers).
+pub fn revisions_note(revs: &[String]) -> String {
+    let list = revs.iter().map(|r| format!("`{r}`")).collect::<Vec<_>>().join(", ");
+    match revs.len() {
+        0 => String::new(),
+        1 => format!("
+Results from revision {list}.
+"),
+        n => format!("
+**Warning: these results combine {n} revisions** ({list}); numbers from different builds may not be comparable (fix: rerun the older jobs, or `mbrl diff` the two).
+"),
+    }
+}
+
 /// An evaluation plan's table, from its stored episodes and failure notes.
 pub fn table(plan: &Plan, store: &Store) -> Result<Table, Error> {
     match &plan.jobs {
-        Jobs::Evaluation(jobs) => table::render(plan, &store.load_episodes(jobs)?, &store.failures(jobs)),
+        Jobs::Evaluation(jobs) => {
+            let mut table = table::render(plan, &store.load_episodes(jobs)?, &store.failures(jobs))?;
+            table.markdown += &revisions_note(&revisions(plan, store)?);
+            Ok(table)
+        }
         Jobs::Training(_) => Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id))),
     }
 }
@@ -30,11 +65,13 @@ pub fn table(plan: &Plan, store: &Store) -> Result<Table, Error> {
 /// A plan's figure: a figure entry's cells against its x axis, or a
 /// learning entry's curves.
 pub fn figure(plan: &Plan, store: &Store) -> Result<Figure, Error> {
-    match (&plan.entry.content, &plan.jobs) {
-        (Content::Figure { .. }, Jobs::Evaluation(jobs)) => figure::render(plan, &store.load_episodes(jobs)?),
-        (Content::Learning(_) | Content::Panels { .. }, _) => learning_curves::render(plan, store),
-        _ => Err(Error::Results(format!("{} is a table: it has no figure (fix: `mbrl table`)", plan.entry.id))),
-    }
+    let mut figure = match (&plan.entry.content, &plan.jobs) {
+        (Content::Figure { .. }, Jobs::Evaluation(jobs)) => figure::render(plan, &store.load_episodes(jobs)?)?,
+        (Content::Learning(_) | Content::Panels { .. }, _) => learning_curves::render(plan, store)?,
+        _ => return Err(Error::Results(format!("{} is a table: it has no figure (fix: `mbrl table`)", plan.entry.id))),
+    };
+    figure.markdown += &revisions_note(&revisions(plan, store)?);
+    Ok(figure)
 }
 
 use std::collections::BTreeMap;

@@ -17,6 +17,11 @@ pub struct Progress {
 }
 
 impl Progress {
+    /// The cell's counts as JSON, under its row (or series) and column.
+    fn json(&self, row: &str, column: &str) -> serde_json::Value {
+        serde_json::json!({"row": row, "column": column, "done": self.done, "started": self.started, "failed": self.failed, "left": self.left})
+    }
+
     pub fn total(&self) -> usize {
         self.done + self.started + self.failed + self.left
     }
@@ -66,4 +71,21 @@ pub fn markdown(plan: &Plan, cells: &[((String, String), Progress)]) -> String {
     out += &format!("| **all** | | {} | {} | {} | {} |\n", all.done, all.started, all.failed, all.left);
     out += "\n`started`: some results stored, not complete (running now, or interrupted: a rerun resumes it).\n";
     out
+}
+
+/// The progress as JSON: the entry, the budget, each cell's counts and the totals.
+pub fn json(plan: &Plan, cells: &[((String, String), Progress)]) -> serde_json::Value {
+    let mut all = Progress::default();
+    for (_, p) in cells {
+        all.done += p.done;
+        all.started += p.started;
+        all.failed += p.failed;
+        all.left += p.left;
+    }
+    serde_json::json!({
+        "entry": plan.entry.id,
+        "budget": plan.budget.name(),
+        "cells": cells.iter().map(|((r, c), p)| p.json(r, c)).collect::<Vec<_>>(),
+        "all": {"done": all.done, "started": all.started, "failed": all.failed, "left": all.left, "jobs": all.total()},
+    })
 }

@@ -41,6 +41,17 @@ impl Store {
     }
 }
 
+impl Store {
+    /// The git revision that wrote a job's stored curve, if one is stored
+    /// (a resumed run rewrites the whole file under its own revision).
+    pub fn curve_revision(&self, job: &TrainSpec) -> Result<Option<String>, Error> {
+        let path = self.curve_path(&job.id());
+        let Some(df) = read_frame(&path)? else { return Ok(None) };
+        let rev = df.column("git_rev").and_then(|c| c.str().map(|s| s.get(0).map(str::to_string))).map_err(|e| io_err(&path, e))?;
+        Ok(rev)
+    }
+}
+
 impl StoredJob for TrainSpec {
     fn stored(&self, store: &Store) -> Result<Stored, Error> {
         let curve = store.load_curve(self)?;
@@ -70,7 +81,7 @@ pub fn complete(job: &TrainSpec, points: &[CurvePoint]) -> bool {
     points.last().is_some_and(|p| p.env_steps >= job.length.env_steps)
 }
 
-fn frame_of(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> PolarsResult<DataFrame> {
+pub(super) fn frame_of(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> PolarsResult<DataFrame> {
     let n = points.len();
     let same = |v: String| vec![v; n];
     let name = |k: &dyn erased::Named| k.serde_name();

@@ -1,16 +1,20 @@
 //! The results store: one folder per catalogue entry, one atomic file per job
 //! and record kind, plus failure notes. Record kinds live in their own files
 //! (`episodes`: one row per finished evaluation episode; `curves`: one row
-//! per evaluation point of a training job); each turns its
+//! per evaluation point of a training job; `run_record`: what each job is
+//! and each time it ran); each turns its
 //! records into a table and back, and leaves files and folders to this module.
 
 pub mod curves;
 pub mod episodes;
+pub mod live_curves;
 pub mod model_error;
+pub mod run_record;
 
 pub use curves::CurvePoint;
 pub use episodes::EpisodeRecord;
 pub use model_error::ModelErrorRecord;
+pub use run_record::{RunEntry, RunRecord};
 
 use std::path::{Path, PathBuf};
 

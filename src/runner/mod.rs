@@ -26,8 +26,8 @@ use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
 use crate::catalogue::{Jobs, Plan};
-use crate::job::{JobKind, JobSpec};
-use crate::results::{EpisodeRecord, Store, StoredJob};
+use crate::job::{Job, JobKind, JobSpec};
+use crate::results::{run_record, EpisodeRecord, RunEntry, RunRecord, Store, StoredJob};
 use crate::Error;
 
 /// The git revision this binary was built from (`-dirty` with uncommitted changes).
@@ -121,8 +121,39 @@ pub struct Ran<O> {
 /// Where a job runs: the store it writes to, and the bar it advances.
 pub struct JobContext<'a> {
     pub store: &'a Store,
-    /// Work units (episodes) of the whole run; a job advances it as it goes.
+    /// Work units (episodes, or a training run's env steps) of the whole
+    /// run; a job advances it as it goes.
     pub units: &'a ProgressBar,
+    /// Print a line per training curve point (progress without a terminal).
+    pub log_lines: bool,
+}
+
+/// Where a training run reports as it goes: the run's env-steps bar (whose
+/// ETA is the run's), and a line per curve point where no terminal shows bars.
+pub struct Watch<'a> {
+    pub bar: &'a ProgressBar,
+    pub lines: bool,
+    /// `entry: series / column / variant / seed`.
+    pub label: String,
+}
+
+impl Watch<'_> {
+    /// Reports a new curve point: its env steps, returns, speed and the job's ETA.
+    pub fn point(&self, job: &crate::job::TrainSpec, p: &crate::results::CurvePoint) {
+        let rate = if p.wall_s > 0.0 { p.env_steps as f64 / p.wall_s } else { 0.0 };
+        let left = job.length.env_steps.saturating_sub(p.env_steps) as f64;
+        let eta = if rate > 0.0 { crate::report::cost::duration(left / rate) } else { "?".into() };
+        let actor = p.actor_return.map_or("-".to_string(), |r| format!("{r:.1}"));
+        let line = format!(
+            "{}: {}/{} env steps, actor return {actor}, policy mean {:.1}, {rate:.0} env steps/s, {} learner steps, eta {eta}",
+            self.label, p.env_steps, job.length.env_steps, p.proposal_return, p.learner_steps
+        );
+        if self.lines {
+            eprintln!("{line}");
+        } else {
+            self.bar.set_message(line);
+        }
+    }
 }
 
 /// A job the runner can run: each kind runs (or resumes) itself.
@@ -140,7 +171,7 @@ pub trait RunJob: StoredJob {
 /// evaluation plan, writes the budget's combined episode file.
 pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, Error> {
     let store = Store::new(&opts.results_root, plan.entry.store_name());
-    let entry = &plan.entry.id;
+    let entry = &RunLabel { entry: plan.entry.id.clone(), budget: plan.budget.name().to_string(), overrides: plan.entry.overrides.iter().map(|o| o.to_string()).collect() };
     match &plan.jobs {
         Jobs::Evaluation(jobs) => {
             let (summary, outputs) = run_all(entry, &opts.select(jobs), &store, opts);
@@ -157,10 +188,36 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, Error> {
     }
 }
 
+/// What plan a run's jobs come from, as their run records name it.
+pub struct RunLabel {
+    pub entry: String,
+    pub budget: String,
+    /// The `--set key=value` overrides the plan was read with.
+    pub overrides: Vec<String>,
+}
+
+/// Adds this run of `job` to its record; a record that cannot be written is
+/// reported, and the job's results stand.
+fn record_run<J: Job>(label: &RunLabel, job: &J, store: &Store, started: (String, Instant), outcome: String) -> Result<(), Error> {
+    let record = RunRecord { id: job.id(), entry: label.entry.clone(), budget: label.budget.clone(), overrides: label.overrides.clone(), config: job.config(), runs: vec![] };
+    let run = RunEntry {
+        started: started.0,
+        finished: run_record::now(),
+        seconds: started.1.elapsed().as_secs_f64(),
+        outcome,
+        host: run_record::host(),
+        threads: rayon::current_num_threads(),
+        command: std::env::args().collect(),
+        build: run_record::Build::current(),
+    };
+    store.append_run(record, run)
+}
+
 /// Runs `jobs` on the rayon pool, each with its panics caught and its
-/// failure noted (a success clears an old note). Bars on a terminal;
-/// without one (CI logs, `| tee`) one line per finished job.
-pub fn run_all<J: RunJob>(entry: &str, jobs: &[J], store: &Store, opts: &RunOptions) -> (RunSummary, Vec<J::Output>) {
+/// failure noted (a success clears an old note), and its run recorded.
+/// Bars on a terminal; without one (CI logs, `| tee`) one line per finished job.
+pub fn run_all<J: RunJob>(label: &RunLabel, jobs: &[J], store: &Store, opts: &RunOptions) -> (RunSummary, Vec<J::Output>) {
+    let (entry, run_label) = (&label.entry, label);
     let terminal = std::io::stderr().is_terminal();
     let log_lines = opts.progress && !terminal;
     let multi = MultiProgress::with_draw_target(if opts.progress && terminal { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() });
@@ -169,17 +226,27 @@ pub fn run_all<J: RunJob>(entry: &str, jobs: &[J], store: &Store, opts: &RunOpti
         .progress_chars("=> ");
     let jobs_bar = multi.add(ProgressBar::new(jobs.len() as u64).with_style(style.clone()).with_prefix("jobs"));
     let total_units: usize = jobs.iter().map(J::units).sum();
-    let units = if total_units > 0 { multi.add(ProgressBar::new(total_units as u64).with_style(style).with_prefix("episodes")) } else { ProgressBar::hidden() };
+    let unit_name = if J::KIND == JobKind::Training { "env steps" } else { "episodes" };
+    let units = if total_units > 0 { multi.add(ProgressBar::new(total_units as u64).with_style(style).with_prefix(unit_name)) } else { ProgressBar::hidden() };
     let finished = AtomicUsize::new(0);
-    let ctx = JobContext { store, units: &units };
+    let ctx = JobContext { store, units: &units, log_lines };
     let outcomes: Vec<Result<Ran<J::Output>, (String, String)>> = jobs
         .par_iter()
         .map(|job| {
-            let (label, started) = (job.label(), Instant::now());
+            let (label, started, started_at) = (job.label(), Instant::now(), run_record::now());
             let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job.run(&ctx))).unwrap_or_else(|panic| {
                 let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()));
                 Err(Error::Job(format!("panicked: {}", msg.unwrap_or_else(|| "panic".into()))))
             });
+            // A job found complete ran nothing: its record stays the runs' that made it.
+            let outcome_text = match &outcome {
+                Ok(ran) if !ran.fresh => None,
+                Ok(_) => Some("complete".to_string()),
+                Err(e) => Some(format!("failed: {e}")),
+            };
+            if let Some(Err(e)) = outcome_text.map(|o| record_run(run_label, job, store, (started_at, started), o)) {
+                multi.suspend(|| eprintln!("could not write the run record of {label}: {e}"));
+            }
             jobs_bar.inc(1);
             let left = jobs.len() - 1 - finished.fetch_add(1, Ordering::SeqCst);
             match &outcome {
@@ -209,7 +276,7 @@ pub fn run_all<J: RunJob>(entry: &str, jobs: &[J], store: &Store, opts: &RunOpti
         match outcome {
             Ok(ran) => {
                 summary.skipped += usize::from(!ran.fresh);
-                summary.episodes_run += ran.units_now;
+                summary.episodes_run += if J::KIND == JobKind::Evaluation { ran.units_now } else { 0 };
                 outputs.push(ran.output);
             }
             Err(failure) => summary.failures.push(failure),

@@ -33,7 +33,11 @@ pub struct Scripts {
 }
 
 fn quote(p: &Path) -> String {
-    format!("'{}'", p.display().to_string().replace('\'', "'\\''"))
+    quote_str(&p.display().to_string())
+}
+
+fn quote_str(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
 }
 
 fn header(name: &str, opts: &SlurmOptions, cpus: usize, log: &Path) -> String {
@@ -63,7 +67,9 @@ pub fn write_scripts(catalogue: &Path, plan: &Plan, opts: &SlurmOptions, results
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).map_err(|e| Error::Results(format!("{}: {e}", logs.display())))?;
     let name = format!("mbrl-{}-{budget}", entry.id);
-    let (bin, cat, res, cwd) = (quote(binary), quote(catalogue), quote(results), quote(workdir));
+    let (bin, res, cwd) = (quote(binary), quote(results), quote(workdir));
+    // The entry and its overrides, as every task and the finishing job read it.
+    let cat = std::iter::once(quote(catalogue)).chain(entry.overrides.iter().map(|o| format!("--set {}", quote_str(&o.to_string())))).collect::<Vec<_>>().join(" ");
     let n = opts.shards;
     let array = format!(
         "{}#SBATCH --array=0-{}\n#SBATCH --requeue\n#SBATCH --open-mode=append\n\

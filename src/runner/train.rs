@@ -18,7 +18,7 @@ mod lockstep;
 pub use super::train_state::{checkpoint_dir, Seeds};
 pub(crate) use super::train_state::net_episode;
 use super::train_state::{measure, save, Accumulator, RunState, Saved};
-use super::{JobContext, Ran, RunJob, GIT_REV};
+use super::{JobContext, Ran, RunJob, Watch, GIT_REV};
 use crate::bodies::Body;
 use crate::env::Env;
 use crate::job::TrainSpec;
@@ -50,14 +50,29 @@ fn nn(e: candle_core::Error) -> Error {
 /// (groups of episodes, for lockstep actors) of this call without saving, as
 /// a kill would (tests of resume).
 pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<Outcome, Error> {
+    train_watched(job, store, stop_after, None)
+}
+
+/// [`train`], reporting each curve point and the env steps done to `watch`.
+pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, watch: Option<&Watch>) -> Result<Outcome, Error> {
     let mut run = TrainingRun::start(job, store)?;
+    run.watch = watch;
+    // The live file starts again from the checkpoint's points.
+    store.restart_live(job, &run.state.curve, GIT_REV)?;
+    if let Some(w) = watch {
+        w.bar.dec_length(run.state.env_steps.min(job.length.env_steps));
+    }
     let mut episodes_now = 0;
     while run.state.env_steps < job.length.env_steps {
         run.measure_if_due()?;
+        let before = run.state.env_steps;
         if run.lockstep() {
             run.lockstep_episodes()?;
         } else {
             run.actor_episode()?;
+        }
+        if let Some(w) = watch {
+            w.bar.inc((run.state.env_steps.min(job.length.env_steps)).saturating_sub(before));
         }
         episodes_now += 1;
         let last = run.state.env_steps >= job.length.env_steps;
@@ -77,7 +92,7 @@ pub fn train(job: &TrainSpec, store: &Store, stop_after: Option<u64>) -> Result<
         // A view of the weights (a clone shares them).
         let policy = run.acting().policy.clone();
         let point = measure(&mut run.env, &policy, run.learner.steps(), &mut run.state, &job.length, &run.seeds, run.started).map_err(nn)?;
-        run.state.curve.push(point);
+        run.push_point(point)?;
         run.checkpoint()?;
     }
     Ok(Outcome { curve: run.state.curve, learner: run.learner, complete: true })
@@ -113,6 +128,8 @@ struct TrainingRun<'a> {
     replay_rng: ChaCha8Rng,
     /// Lockstep actors (`actors: N`, N > 1), made at the first group.
     team: Option<lockstep::Team>,
+    /// Where the run reports its points and progress, if anywhere.
+    watch: Option<&'a Watch<'a>>,
 }
 
 impl<'a> TrainingRun<'a> {
@@ -167,6 +184,7 @@ impl<'a> TrainingRun<'a> {
             actor_rng,
             replay_rng,
             team: None,
+            watch: None,
         };
         run.resume()?;
         if run.lockstep() {
@@ -228,9 +246,20 @@ impl<'a> TrainingRun<'a> {
         if self.state.curve.last().map(|p| p.env_steps) != Some(self.state.env_steps) {
             let policy = self.acting().policy.clone();
             let point = measure(&mut self.env, &policy, self.learner.steps(), &mut self.state, &self.job.length, &self.seeds, self.started).map_err(nn)?;
-            self.state.curve.push(point);
+            self.push_point(point)?;
         }
         self.state.next_eval += self.job.length.eval_every;
+        Ok(())
+    }
+
+    /// A new curve point: into the curve the next checkpoint stores, the
+    /// live file, and the watcher's progress line.
+    fn push_point(&mut self, point: CurvePoint) -> Result<(), Error> {
+        self.store.append_live(self.job, &point, GIT_REV)?;
+        if let Some(w) = self.watch {
+            w.point(self.job, &point);
+        }
+        self.state.curve.push(point);
         Ok(())
     }
 
@@ -377,17 +406,20 @@ pub fn new_model(body: &Arc<dyn Body>, with_kinematics: bool, config: &ModelConf
 impl RunJob for TrainSpec {
     type Output = ();
 
+    /// Env steps: the bar shows the run's progress and its ETA.
     fn units(&self) -> usize {
-        0
+        self.length.env_steps as usize
     }
 
     /// Trains the job unless its stored curve is complete.
     fn run(&self, ctx: &JobContext) -> Result<Ran<()>, Error> {
         let done = ctx.store.load_curve(self).map(|c| curves::complete(self, &c)).unwrap_or(false);
         if done {
+            ctx.units.dec_length(self.length.env_steps);
             return Ok(Ran { output: (), fresh: false, units_now: 0, summary: "already complete".into() });
         }
-        let outcome = train(self, ctx.store, None)?;
+        let watch = Watch { bar: ctx.units, lines: ctx.log_lines, label: format!("{}: {} / {} / {} / seed {}", self.entry, self.series, self.column, self.variant(), self.seed) };
+        let outcome = train_watched(self, ctx.store, None, Some(&watch))?;
         let last = outcome.curve.last().cloned().unwrap_or_default();
         let summary = format!("policy-mean return {:.1} after {} env steps", last.proposal_return, last.env_steps);
         Ok(Ran { output: (), fresh: true, units_now: 0, summary })

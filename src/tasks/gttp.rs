@@ -99,6 +99,8 @@ impl GttpParams {
 pub struct TargetPose {
     /// Index in the pose set.
     pub index: usize,
+    /// The whole configuration (`mbrl render` draws it).
+    pub qpos: Vec<f64>,
     pub joints: Vec<f64>,
     pub root_pos: Vec3,
     pub root_quat: Quat,
@@ -125,6 +127,7 @@ impl TargetPose {
         let root = body.root_body();
         Self {
             index,
+            qpos: qpos.to_vec(),
             joints: body.joint_qpos().iter().map(|&a| qpos[a]).collect(),
             root_pos: data.xpos()[root],
             root_quat: data.xquat()[root],

@@ -1,0 +1,374 @@
+//! The command line's types: every command, and the arguments that name an
+//! entry (`EntryArgs`) and select part of its plan (`SelectArgs`), shared by
+//! every command that takes them.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use mbrl_amortize::bodies::BodyKind;
+use mbrl_amortize::catalogue::{parse_seeds, Override, Selection};
+use mbrl_amortize::nets::ComputeDevice;
+
+/// An entry at a budget, with overrides.
+#[derive(Args, Clone, Debug)]
+pub struct EntryArgs {
+    /// A catalogue entry: its id (`table1`, `fig2`) or its YAML file.
+    pub entry: String,
+    #[arg(long, default_value = "small")]
+    pub budget: String,
+    /// Override a budget or series key, as YAML (repeatable): `--set
+    /// learner.batch=64`, `--set seeds=3`, `--set sweep.samples=[250]`,
+    /// `--set series.mpc_mpo.p_plan=0.2`. Checked as the file is; the
+    /// overridden jobs get their own ids and results.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    pub set: Vec<Override>,
+}
+
+/// Part of a plan (all of it when none is given).
+#[derive(Args, Clone, Debug, Default)]
+pub struct SelectArgs {
+    /// Only these rows (comma-separated ids).
+    #[arg(long, value_delimiter = ',')]
+    pub rows: Option<Vec<String>>,
+    /// Only these columns (comma-separated ids).
+    #[arg(long, value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
+    /// Only these series of a learning entry (comma-separated ids).
+    #[arg(long, value_delimiter = ',')]
+    pub series: Option<Vec<String>>,
+    /// Only these seeds of a learning entry: indices from 0, `0,2` or `0-3`.
+    #[arg(long, value_parser = |s: &str| parse_seeds(s).map(SeedList))]
+    pub seeds: Option<SeedList>,
+}
+
+/// `--seeds`' indices (a type of its own: clap reads an `Option<Vec<_>>` as repeated values).
+#[derive(Clone, Debug, Default)]
+pub struct SeedList(pub Vec<u64>);
+
+impl SelectArgs {
+    pub fn selection(&self) -> Selection {
+        Selection { rows: self.rows.clone(), columns: self.columns.clone(), series: self.series.clone(), seeds: self.seeds.as_ref().map(|s| s.0.clone()) }
+    }
+}
+
+pub fn parse_override(s: &str) -> Result<Override, String> {
+    s.parse()
+}
+
+#[derive(Parser)]
+#[command(name = "mbrl", version, about = "Reproduce Byravan et al. (ICLR 2022): run, tabulate, check")]
+pub struct Cli {
+    /// Folder holding results (one sub-folder per catalogue entry).
+    #[arg(long, global = true, default_value = "results")]
+    pub results: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    /// The catalogue folder, where an entry named by its id is looked up.
+    #[arg(long, global = true, default_value = "experiments")]
+    pub experiments: PathBuf,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Which of the bench's measurements to take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchPart {
+    /// Raw stepping, SMC, CEM and `mujoco.rollout`.
+    Planners,
+    /// Learner steps per second and a training run's env steps per second.
+    Learner,
+    /// The planners through the learned model.
+    LearnedModel,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run every unfinished job of a catalogue entry at a budget.
+    Run {
+        #[command(flatten)]
+        entry: EntryArgs,
+        #[command(flatten)]
+        select: SelectArgs,
+        /// Hide progress bars.
+        #[arg(long)]
+        quiet: bool,
+        /// Run only shard I of N (0-based) of the budget's jobs: those whose
+        /// position in the plan is I modulo N.
+        #[arg(long)]
+        shard: Option<mbrl_amortize::runner::Shard>,
+        /// Run nothing: print each job's env steps, learner steps and planner
+        /// rollouts, and the wall time they take at the rates `make bench`
+        /// stored in the results folder.
+        #[arg(long)]
+        dry_run: bool,
+        /// Where training jobs put their learner (overrides the budget's `device:`).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
+    },
+    /// How far a budget's jobs are: done, started, failed, left per row and column.
+    Status {
+        #[command(flatten)]
+        entry: EntryArgs,
+        #[command(flatten)]
+        select: SelectArgs,
+        /// Print JSON instead of Markdown.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a SLURM job array for a budget (one task per shard, then a
+    /// dependent job that renders and checks); `--submit` submits it.
+    Slurm {
+        #[command(flatten)]
+        entry: EntryArgs,
+        /// Array tasks (shards).
+        #[arg(long)]
+        shards: usize,
+        #[arg(long)]
+        partition: Option<String>,
+        /// Wall time per task (`HH:MM:SS`).
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per task (each task runs that many threads).
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Memory per task (`4G`).
+        #[arg(long)]
+        mem: Option<String>,
+        /// Submit with sbatch and print the job ids.
+        #[arg(long)]
+        submit: bool,
+    },
+    /// Train a learning entry's agents (resuming), then export each column's
+    /// pre-trained proposal and policy with a manifest.
+    Pretrain {
+        /// The learning entry whose agents are exported (id or YAML file).
+        #[arg(default_value = "pretrain")]
+        entry: String,
+        #[arg(long, default_value = "strong")]
+        budget: String,
+        /// Override a budget or series key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+        set: Vec<Override>,
+        #[arg(long, default_value = "assets/pretrained")]
+        out: PathBuf,
+        /// Evaluation episodes recorded in each manifest.
+        #[arg(long, default_value_t = 10)]
+        eval_episodes: usize,
+        /// Only the learned models, from the policies already exported in `out`.
+        #[arg(long)]
+        models_only: bool,
+        /// Where the agents' learners run (overrides the budget's `device:`).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
+    },
+    /// Render the entry's table (Markdown and LaTeX) from stored results.
+    Table {
+        #[command(flatten)]
+        entry: EntryArgs,
+    },
+    /// Render a figure or learning entry (PNG, SVG and its numbers as Markdown) into `figures/`.
+    Figure {
+        #[command(flatten)]
+        entry: EntryArgs,
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+    },
+    /// Draw the learned models' open-loop error against horizon (`make pretrain`'s evaluation) into `figures/model_error.*`.
+    ModelError {
+        #[arg(long, default_value = "pretrain")]
+        entry: String,
+        #[arg(long, default_value = "figures")]
+        out: PathBuf,
+    },
+    /// Check the claims of an entry, or of every entry of a folder (also
+    /// writing `results/claims.md`); exits non-zero when one fails.
+    Check {
+        /// An entry (id or YAML file), or a folder of entries: every entry of
+        /// the catalogue when absent.
+        entry: Option<String>,
+        /// A budget, or a comma-separated list: each claim is reported at the
+        /// first of them that decides it.
+        #[arg(long, default_value = "small")]
+        budget: String,
+        /// Override a budget or series key (repeatable; one entry only).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+        set: Vec<Override>,
+        /// Print JSON instead of Markdown.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List every catalogue entry with its status (runnable now, or what it
+    /// leaves out); with an entry, its budgets: description, jobs and cost.
+    List {
+        /// An entry (id or YAML file), or a folder of entries (the catalogue when absent).
+        entry: Option<String>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Regenerate a body's reference poses for go-to-target-pose (assets/poses/<body>.csv).
+    Poses {
+        #[arg(long)]
+        body: BodyKind,
+        #[arg(long, default_value_t = 200)]
+        count: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output file (default: the asset path the task loads).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Measure speed: raw mj_step, SMC and CEM throughput, actions per second;
+    /// learner steps per second and a training run's env steps per second.
+    Bench {
+        /// CSV output.
+        #[arg(long, default_value = "results/bench.csv")]
+        out: PathBuf,
+        /// Very short measurements (a smoke test, not numbers to report).
+        #[arg(long)]
+        quick: bool,
+        /// Only these measurements (all when absent).
+        #[arg(long, value_enum)]
+        only: Option<BenchPart>,
+        /// A Python with `mujoco` installed: measure `mujoco.rollout` beside
+        /// the planners (`make bench` makes one in .cache/bench-venv).
+        #[arg(long)]
+        rollout_python: Option<PathBuf>,
+        /// Only this body's planner measurements.
+        #[arg(long)]
+        body: Option<BodyKind>,
+        /// `cuda`: the learner steps on the GPU beside the CPU's, into
+        /// bench_learner_cuda.csv (nothing else is measured).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
+    },
+    /// Export one learner step (initial weights, a batch, its E-step noise,
+    /// candle's losses and steps/s) for scripts/bench_torch.py (`make bench-torch`).
+    LearnerExport {
+        #[arg(long, value_enum, default_value = "small")]
+        networks: mbrl_amortize::bench::torch_export::Networks,
+        #[arg(long, default_value_t = 256)]
+        batch: usize,
+        #[arg(long)]
+        out: PathBuf,
+        /// Seconds each of candle's 1- and 2-thread rates is measured over.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// `cuda`: candle's rate on the GPU too (the exported numbers stay the CPU's).
+        #[arg(long, value_enum)]
+        device: Option<ComputeDevice>,
+    },
+    /// Draw any stored metric of a learning entry's runs (a line per seed,
+    /// each series' mean ± s.e.), live while they train, into `figures/<entry>_<metric>.*`.
+    Plot {
+        #[command(flatten)]
+        entry: EntryArgs,
+        #[command(flatten)]
+        select: SelectArgs,
+        /// A curve column: actor_return, proposal_return, critic_loss,
+        /// policy_loss, kl_mean, kl_cov, temperature, alpha_mean, model_loss,
+        /// env_steps_per_s, learner_steps_per_s, …
+        #[arg(long, default_value = "actor_return")]
+        metric: String,
+        #[arg(long, default_value = "figures")]
+        out: std::path::PathBuf,
+    },
+    /// Render one episode of an agent to MP4 (with ffmpeg) or GIF: a table
+    /// or figure row on a column, or a learning entry's checkpoint (series,
+    /// column, seed), through MuJoCo's offscreen renderer on headless EGL.
+    Render {
+        #[command(flatten)]
+        entry: EntryArgs,
+        /// The row whose agent acts (a table or figure entry).
+        #[arg(long)]
+        row: Option<String>,
+        #[arg(long)]
+        column: String,
+        /// The series whose checkpoint acts (a learning entry), with `--seed`.
+        #[arg(long)]
+        series: Option<String>,
+        /// The series' seed index (from 0).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// The job's episode to play (its initial state and random stream).
+        #[arg(long, default_value_t = 0)]
+        episode: usize,
+        /// Simulated seconds to render (the whole episode when absent).
+        #[arg(long)]
+        seconds: Option<f64>,
+        #[arg(long, default_value_t = 480)]
+        width: usize,
+        #[arg(long, default_value_t = 360)]
+        height: usize,
+        /// Frames per simulated second.
+        #[arg(long, default_value_t = 25)]
+        fps: u32,
+        /// The clip (`.mp4` or `.gif`); default `figures/clips/<entry>_<agent>_<column>.mp4`, `.gif` without ffmpeg.
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// Fail unless every frame shows something and the picture changes.
+        #[arg(long)]
+        check: bool,
+    },
+    /// One HTML page of every stored table, figure, claim, clip and run
+    /// record (`make report`: results/index.html).
+    Report {
+        /// The budgets shown, where an entry has results at them; each claim at the first that decides it.
+        #[arg(long, default_value = "small,medium")]
+        budget: String,
+        #[arg(long, default_value = "figures")]
+        figures: std::path::PathBuf,
+        /// The page (default: `index.html` in the results folder).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+    },
+    /// What differs between two sets of results: the cells, curve end points
+    /// and claim verdicts. Each side is a results folder (at `--budget`) or a
+    /// budget (in `--results`): `mbrl diff results-old results`, `mbrl diff small medium`.
+    Diff {
+        a: String,
+        b: String,
+        /// Only this entry (id or YAML file); every entry of the catalogue when absent.
+        #[arg(long)]
+        entry: Option<String>,
+        /// The budget of a side given as a folder.
+        #[arg(long, default_value = "small")]
+        budget: String,
+    },
+    /// List the jobs a budget expands to, and the columns left out.
+    Jobs {
+        #[command(flatten)]
+        entry: EntryArgs,
+        #[command(flatten)]
+        select: SelectArgs,
+    },
+    /// How well a row's learned model ranks the proposal's rollouts against
+    /// the ground truth, at states of one of the row's episodes.
+    ModelAudit {
+        #[command(flatten)]
+        entry: EntryArgs,
+        /// A row that plans with the pre-trained model.
+        #[arg(long)]
+        row: String,
+        #[arg(long)]
+        column: String,
+        /// The job's episode to audit (its seeds, as the runner draws them).
+        #[arg(long, default_value_t = 0)]
+        episode: usize,
+        /// States audited.
+        #[arg(long, default_value_t = 10)]
+        states: usize,
+        /// Environment steps between audited states.
+        #[arg(long, default_value_t = 10)]
+        every: usize,
+        /// Who acts in the audited episode: the proposal alone, or the row's planner.
+        #[arg(long, value_enum, default_value = "proposal")]
+        actor: mbrl_amortize::model_audit::Actor,
+        /// The model the proposal chooses the sequences in (`learned`: as the planner does).
+        #[arg(long, value_enum, default_value = "truth")]
+        generate: mbrl_amortize::model_audit::Generator,
+    },
+}
+

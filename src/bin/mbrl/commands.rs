@@ -1,0 +1,224 @@
+//! The commands' bodies that are more than a call into the library.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+
+use mbrl_amortize::bodies::BodyKind;
+use mbrl_amortize::catalogue::{column_needs, Entry, Plan};
+use mbrl_amortize::report;
+use mbrl_amortize::runner::{self, RunOptions};
+
+use crate::args::{BenchPart, EntryArgs};
+
+/// The comma-separated budgets of `--budget a,b`.
+pub fn budget_list(budget: &str) -> Vec<String> {
+    budget.split(',').map(|b| b.trim().to_string()).filter(|b| !b.is_empty()).collect()
+}
+
+impl EntryArgs {
+    /// The named entry, read with the overrides at its budget.
+    pub fn load(&self, experiments: &Path) -> Result<Entry> {
+        let path = mbrl_amortize::catalogue::resolve(&self.entry, experiments)?;
+        Ok(Entry::load_with(&path, &budget_list(&self.budget), &self.set)?)
+    }
+}
+
+pub fn paths(paths: &[PathBuf]) -> String {
+    paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+}
+
+/// Runs a plan; exits 1 when a job failed.
+pub fn run(plan: &Plan, opts: &RunOptions) -> Result<ExitCode> {
+    let start = std::time::Instant::now();
+    let summary = runner::run(plan, opts)?;
+    let dir = opts.results_root.join(plan.entry.store_name());
+    eprintln!("{}: {summary} in {:.1} s, results in {}", plan.entry.id, start.elapsed().as_secs_f64(), dir.display());
+    for (job, err) in &summary.failures {
+        eprintln!("failed: {job}: {err}");
+    }
+    Ok(if summary.failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+pub fn slurm(catalogue: &Path, plan: &Plan, opts: &runner::slurm::SlurmOptions, results: &Path, submit: bool) -> Result<()> {
+    let cwd = std::env::current_dir()?;
+    let abs = |p: &Path| if p.is_absolute() { p.to_path_buf() } else { cwd.join(p) };
+    let binary = std::env::current_exe().context("locating the mbrl binary")?;
+    let scripts = runner::slurm::write_scripts(&abs(catalogue), plan, opts, &abs(results), &binary, &cwd)?;
+    println!("wrote {} and {} (logs in {})", scripts.array.display(), scripts.finish.display(), scripts.logs.display());
+    if submit {
+        let (array, finish) = runner::slurm::submit(&scripts)?;
+        println!("submitted array job {array} ({} tasks) and job {finish} after it", opts.shards);
+    }
+    Ok(())
+}
+
+/// The entries `check` and `list` work on: one named entry, a folder's, or
+/// the whole catalogue's; and whether they are a folder's (all of them).
+pub fn entries_named(name: Option<&str>, experiments: &Path, budgets: &[String], set: &[mbrl_amortize::catalogue::Override]) -> Result<(Vec<Entry>, bool)> {
+    let dir = match name {
+        None => experiments.to_path_buf(),
+        Some(n) if Path::new(n).is_dir() => PathBuf::from(n),
+        Some(n) => {
+            let path = mbrl_amortize::catalogue::resolve(n, experiments)?;
+            return Ok((vec![Entry::load_with(&path, budgets, set)?], false));
+        }
+    };
+    if !set.is_empty() {
+        anyhow::bail!("--set: overrides apply to one entry; name it (e.g. `mbrl check table1 --set episodes=2`)");
+    }
+    Ok((Entry::load_dir(&dir)?, true))
+}
+
+/// `check`: an entry, or every entry of a folder (then also the combined
+/// `results/claims.md`); `--budget a,b,c` decides each claim at the first
+/// of them that decides it.
+pub fn check(entries: &[Entry], all: bool, budgets: &[String], results: &Path, json: bool) -> Result<ExitCode> {
+    let checked = report::claims::check_entries(entries, budgets, results)?;
+    let (markdown, written) = report::claims::write_claims(&checked, budgets, results, all)?;
+    for path in written {
+        eprintln!("wrote {}", path.display());
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report::claims::json(&checked))?);
+    } else {
+        println!("{markdown}");
+    }
+    if report::claims::any_failed(&checked) {
+        eprintln!("some claims failed");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `list`: every entry with its status, or one entry's budgets.
+pub fn list(entries: &[Entry], all: bool, results: &Path, json: bool) -> Result<()> {
+    if all {
+        let lines = report::listing::entries(entries);
+        if json {
+            println!("{}", serde_json::to_string_pretty(&lines)?);
+        } else {
+            print!("{}", report::listing::entries_text(&lines));
+        }
+        return Ok(());
+    }
+    let entry = &entries[0];
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let budgets = report::listing::budgets(entry, &report::cost::Rates::load(results), cores)?;
+    if json {
+        let lines = report::listing::entries(std::slice::from_ref(entry));
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"entry": lines[0], "cores": cores, "budgets": budgets}))?);
+    } else {
+        print!("{}", report::listing::budgets_text(entry, &budgets, cores));
+    }
+    Ok(())
+}
+
+pub fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: Option<PathBuf>, body: Option<BodyKind>, gpu: Option<&mbrl_amortize::nets::Device>) -> Result<()> {
+    use mbrl_amortize::bench;
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let wants = |part: BenchPart| if gpu.is_some() { part == BenchPart::Learner } else { only.is_none_or(|o| o == part) };
+    if wants(BenchPart::Planners) {
+        let rollout = rollout_python.map(|python| bench::rollout::RolloutBench {
+            python,
+            script: PathBuf::from("scripts/bench_rollout.py"),
+            dir: out.with_file_name("bench_rollout"),
+        });
+        let rows = bench::run(quick, rollout.as_ref(), body)?;
+        std::fs::write(out, bench::csv(&rows))?;
+        println!("{}", bench::markdown(&rows));
+        eprintln!("wrote {}", out.display());
+    }
+    if wants(BenchPart::Learner) {
+        let learner = bench::learner::run(quick, gpu)?;
+        let learner_out = out.with_file_name(if gpu.is_some() { "bench_learner_cuda.csv" } else { "bench_learner.csv" });
+        std::fs::write(&learner_out, bench::learner::csv(&learner))?;
+        println!("{}", bench::learner::markdown(&learner));
+        eprintln!("wrote {}", learner_out.display());
+    }
+    if wants(BenchPart::LearnedModel) {
+        // The pre-trained models' widths (experiments/pretrain.yaml), and the paper budget's.
+        let mut rows = bench::learned_model::run(quick, &[128, 128])?;
+        rows.extend(bench::learned_model::run(quick, &[256, 256])?);
+        let model_out = out.with_file_name("bench_learned_model.csv");
+        std::fs::write(&model_out, bench::learned_model::csv(&rows))?;
+        println!("{}", bench::learned_model::markdown(&rows));
+        eprintln!("wrote {}", model_out.display());
+    }
+    Ok(())
+}
+
+/// `jobs`: every job of the plan, one line each, then the columns it leaves out.
+pub fn jobs(plan: &Plan) {
+    for line in plan.jobs.describe() {
+        println!("{line}");
+    }
+    for col in &plan.entry.columns {
+        if let Some(needs) = column_needs(col) {
+            println!("column {}: leaves out {needs}", col.id);
+        }
+    }
+}
+
+/// Who `render` shows: a row on a column, or a series' seed on a column.
+pub struct RenderAgent {
+    pub row: Option<String>,
+    pub column: String,
+    pub series: Option<String>,
+    pub seed: u64,
+}
+
+/// `render`: the agent's episode as a clip; with `check`, exits 1 unless
+/// every frame shows something and the picture changes.
+pub fn render(plan: &Plan, who: &RenderAgent, options: &mbrl_amortize::render::RenderOptions, out: Option<PathBuf>, check: bool, results: &Path) -> Result<ExitCode> {
+    use mbrl_amortize::catalogue::Selection;
+    use mbrl_amortize::render::{self, Agent};
+    let store = mbrl_amortize::results::Store::new(results, plan.entry.store_name());
+    if who.row.is_some() && who.series.is_some() {
+        anyhow::bail!("--row and --series name two agents: give one");
+    }
+    let (agent, name) = match (&who.row, &who.series, &plan.jobs) {
+        (Some(row), None, mbrl_amortize::catalogue::Jobs::Evaluation(_)) => (Agent::Job(plan.cell_job(row, &who.column)?), row.clone()),
+        (None, Some(series), mbrl_amortize::catalogue::Jobs::Training(_)) => {
+            let selection = Selection { series: Some(vec![series.clone()]), columns: Some(vec![who.column.clone()]), seeds: Some(vec![who.seed]), rows: None };
+            let jobs = plan.clone().select(&selection)?.jobs;
+            let jobs = jobs.training().expect("a learning plan");
+            if jobs.len() > 1 {
+                let variants: Vec<String> = jobs.iter().map(|j| j.variant()).collect();
+                anyhow::bail!("series `{series}` runs {} variants on `{}` ({}): pick one (fix: --set to a single value)", jobs.len(), who.column, variants.join(", "));
+            }
+            let job = jobs[0].clone();
+            let name = format!("{series}_seed{}", who.seed);
+            return finish(render::render(&Agent::Checkpoint { job: &job, store: &store }, options)?, plan, &name, &who.column, out, check);
+        }
+        (Some(_), _, mbrl_amortize::catalogue::Jobs::Training(_)) => anyhow::bail!("{}: a learning entry's agents are its series' checkpoints (fix: --series S --seed K, not --row)", plan.entry.id),
+        (_, Some(_), mbrl_amortize::catalogue::Jobs::Evaluation(_)) => anyhow::bail!("{}: a table's or figure's agents are its rows (fix: --row R, not --series)", plan.entry.id),
+        (None, None, _) => anyhow::bail!("name the agent: --row R (a table or figure) or --series S (a learning entry's checkpoint)"),
+    };
+    finish(render::render(&agent, options)?, plan, &name, &who.column, out, check)
+}
+
+fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, name: &str, column: &str, out: Option<PathBuf>, check: bool) -> Result<ExitCode> {
+    use mbrl_amortize::render;
+    let path = out.unwrap_or_else(|| PathBuf::from("figures/clips").join(format!("{}_{name}_{column}.{}", plan.entry.id, render::encode::Format::available().extension())));
+    render::save(&clip, &path)?;
+    let measured = render::check(&clip);
+    eprintln!(
+        "wrote {}: {} frames at {} fps, {} control steps, return {:.1}; least brightness spread {:.1}, first-to-last difference {:.1}",
+        path.display(),
+        clip.frames.len(),
+        clip.fps,
+        clip.steps,
+        clip.ret,
+        measured.least_spread,
+        measured.first_to_last
+    );
+    if check && !measured.passes() {
+        eprintln!("the clip fails its check: a blank frame (spread ≤ 5) or a picture that does not change (difference ≤ 0.5)");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,135 @@
+//! Frames of a body through MuJoCo's offscreen renderer: a camera that
+//! tracks the body's root, and on go-to-target-pose the target pose drawn
+//! as a translucent green ghost where it stands in the world.
+
+use mujoco_rs::mujoco_c::{mjtCatBit, mjv_addGeoms};
+use mujoco_rs::prelude::*;
+
+use super::egl::GlContext;
+use crate::bodies::Body;
+use crate::sim::{Data, Scene};
+use crate::Error;
+
+/// The floor's checker tiles (m) and how many are drawn around the body.
+const TILE: f64 = 0.5;
+const TILE_SPAN: i64 = 10;
+const TILES: usize = (2 * TILE_SPAN * TILE_SPAN) as usize;
+
+/// One RGB frame, rows top to bottom.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub width: usize,
+    pub height: usize,
+    pub rgb: Vec<u8>,
+}
+
+/// Renders frames of one body's scene.
+pub struct Camera {
+    // Field order is drop order: MuJoCo's GL objects go before the context.
+    scene: MjvScene,
+    context: MjrContext,
+    _gl: GlContext,
+    camera: MjvCamera,
+    option: MjvOption,
+    /// The body's pose copied each frame (rendering writes into its data).
+    pose: Data,
+    /// The target pose's data, for the ghost.
+    ghost: Data,
+    width: usize,
+    height: usize,
+}
+
+impl Camera {
+    /// A camera of `width` × `height` (at most the model's offscreen buffer,
+    /// 640 × 480 unless its XML sets `offwidth`/`offheight`) tracking `body`'s root.
+    pub fn new(body: &dyn Body, width: usize, height: usize) -> Result<Self, Error> {
+        let model: &Scene = body.scene();
+        let global = &model.vis().global;
+        let (max_w, max_h) = (global.offwidth as usize, global.offheight as usize);
+        if width == 0 || height == 0 || width > max_w || height > max_h {
+            return Err(Error::Render(format!("--width {width} --height {height}: the {} model's offscreen buffer is {max_w} × {max_h} (fix: a size within it)", body.kind().name())));
+        }
+        let gl = GlContext::new(width as i32, height as i32)?;
+        // SAFETY: `gl` made an OpenGL context current on this thread just now.
+        let mut context = unsafe { MjrContext::new(model) };
+        context.offscreen();
+        let scene = MjvScene::new(model, 2 * model.ffi().ngeom as usize + TILES + 64);
+        let mut camera = MjvCamera::new_tracking(body.root_body());
+        camera.distance = 3.5 * model.stat().extent.clamp(0.3, 3.0);
+        camera.elevation = -20.0;
+        camera.azimuth = 135.0;
+        Ok(Camera { scene, context, _gl: gl, camera, option: MjvOption::default(), pose: Data::new(model.clone()), ghost: Data::new(model.clone()), width, height })
+    }
+
+    /// Pulls the camera back (GTTP: the target stands up to a few metres away).
+    pub fn set_distance(&mut self, metres: f64) {
+        self.camera.distance = metres;
+    }
+
+    /// A frame of the body in `data`'s pose, with the target configuration
+    /// `target_qpos` drawn as a ghost where one is given.
+    pub fn frame(&mut self, data: &Data, target_qpos: Option<&[f64]>) -> Result<Frame, Error> {
+        self.pose.qpos_mut().copy_from_slice(data.qpos());
+        self.pose.kinematics();
+        self.pose.com_pos();
+        self.scene.update(&mut self.pose, &self.option, &MjvPerturb::default(), &mut self.camera);
+        if let Some(q) = target_qpos {
+            self.add_ghost(q);
+        }
+        self.add_floor_tiles(data.qpos()[0], data.qpos()[1]);
+        self.light_up();
+        let viewport = MjrRectangle::new(0, 0, self.width as i32, self.height as i32);
+        self.scene.render(&viewport, &self.context);
+        let mut rgb = vec![0u8; self.width * self.height * 3];
+        self.context.read_pixels(Some(&mut rgb), None, &viewport).map_err(|e| Error::Render(format!("reading the frame: {e}")))?;
+        // OpenGL reads bottom row first.
+        let row = self.width * 3;
+        let flipped: Vec<u8> = rgb.chunks_exact(row).rev().flatten().copied().collect();
+        Ok(Frame { width: self.width, height: self.height, rgb: flipped })
+    }
+
+    /// A checkerboard of dark tiles on the floor around (`x`, `y`): the
+    /// model's plain floor would show no motion under a tracking camera.
+    fn add_floor_tiles(&mut self, x: f64, y: f64) {
+        let (cx, cy) = ((x / TILE).round() as i64, (y / TILE).round() as i64);
+        for i in -TILE_SPAN..TILE_SPAN {
+            for j in -TILE_SPAN / 2..TILE_SPAN / 2 {
+                let (tx, ty) = (cx + i, cy + 2 * j + (cx + i).rem_euclid(2));
+                let pos = [tx as f64 * TILE, ty as f64 * TILE, 0.0005];
+                // SAFETY: a decoration with no material, texture or model object.
+                let added = unsafe { self.scene.try_create_geom(MjtGeom::mjGEOM_BOX, Some([TILE / 2.0, TILE / 2.0, 0.0005]), Some(pos), None, Some([0.25, 0.2, 0.15, 1.0])) };
+                if added.is_err() {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// A brighter headlight than the models' default, for a software renderer's dim frames.
+    fn light_up(&mut self) {
+        // SAFETY: the lights the scene's update just wrote.
+        let scene = unsafe { self.scene.ffi_mut() };
+        for k in 0..scene.nlight as usize {
+            let light = &mut scene.lights[k];
+            light.ambient = [0.35, 0.35, 0.35];
+            light.diffuse = [0.8, 0.8, 0.8];
+        }
+    }
+
+    /// Adds the target pose's moving geoms to the scene, green and translucent.
+    fn add_ghost(&mut self, qpos: &[f64]) {
+        self.ghost.qpos_mut().copy_from_slice(qpos);
+        self.ghost.kinematics();
+        // SAFETY: the scene was made for this model with room for a second
+        // copy of its geoms; mjv_addGeoms appends at most `maxgeom - ngeom`.
+        unsafe {
+            let scene = self.scene.ffi_mut();
+            let first = scene.ngeom as usize;
+            mjv_addGeoms(self.ghost.model().ffi(), self.ghost.ffi_mut(), &self.option, &MjvPerturb::default(), mjtCatBit::mjCAT_DYNAMIC as i32, scene);
+            for k in first..scene.ngeom as usize {
+                let g = &mut *scene.geoms.add(k);
+                g.rgba = [0.2, 0.85, 0.3, 0.35];
+            }
+        }
+    }
+}

@@ -1,0 +1,172 @@
+//! `mbrl render`: one episode of an agent as a clip. The agent is a table
+//! or figure job (a row on a column: its proposal alone, or MPC over the
+//! simulator or the learned model), or a training checkpoint's policy
+//! acting with its mean action. Frames come from MuJoCo's offscreen
+//! renderer on a headless EGL context (`egl`), through a camera that tracks
+//! the body (`camera`), and go to MP4 or GIF (`encode`).
+//!
+//! The episode is the one the runner plays for that job and index (the same
+//! initial state and the agent's same random stream), cut to `seconds`.
+
+pub mod camera;
+pub mod egl;
+pub mod encode;
+
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+pub use camera::{Camera, Frame};
+
+use crate::env::Env;
+use crate::evaluation_agent::EvaluationAgent;
+use crate::job::{JobSpec, TrainSpec};
+use crate::learning::checkpoint;
+use crate::nets::GaussianNet;
+use crate::results::Store;
+use crate::runner::train::{checkpoint_dir, Seeds};
+use crate::runner::{agent_seed, episode_seed};
+use crate::tasks::{Goal, TaskKind};
+use crate::Error;
+
+/// Who acts in the rendered episode.
+pub enum Agent<'a> {
+    /// A table or figure job's agent.
+    Job(&'a JobSpec),
+    /// A training job's policy from its checkpoint in `store` (its mean action).
+    Checkpoint { job: &'a TrainSpec, store: &'a Store },
+}
+
+/// What to render.
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    /// The job's episode index (its initial state and random stream).
+    pub episode: usize,
+    /// Simulated seconds to render (the whole episode when none).
+    pub seconds: Option<f64>,
+    pub width: usize,
+    pub height: usize,
+    /// Frames per simulated second (a frame every so many control steps).
+    pub fps: u32,
+}
+
+/// A rendered episode.
+pub struct Clip {
+    pub frames: Vec<Frame>,
+    pub fps: u32,
+    pub steps: usize,
+    pub ret: f64,
+}
+
+/// The acting side of an episode: the job's agent, or a checkpoint's policy.
+enum Actor {
+    Planner(Box<EvaluationAgent>, ChaCha8Rng),
+    Policy(GaussianNet, ChaCha8Rng),
+}
+
+impl Actor {
+    fn act(&mut self, env: &Env, action: &mut [f64]) -> Result<(), Error> {
+        match self {
+            Actor::Planner(agent, rng) => {
+                agent.act(env, rng, action);
+            }
+            Actor::Policy(net, rng) => {
+                net.act(env.obs(), env.layout().len(), rng, true, action, None).map_err(|e| Error::Render(format!("policy: {e}")))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The environment, the actor and the episode's initial-state seed of `agent`.
+fn set_up(agent: &Agent, episode: usize) -> Result<(Env, Actor, u64), Error> {
+    match agent {
+        Agent::Job(job) => {
+            let body = job.body.load()?;
+            let env = Env::new(body.clone(), job.task.make(body.as_ref())?);
+            let actor = Actor::Planner(Box::new(EvaluationAgent::for_job(job, &env)?), ChaCha8Rng::seed_from_u64(agent_seed(job, episode)));
+            Ok((env, actor, episode_seed(job, episode)))
+        }
+        Agent::Checkpoint { job, store } => {
+            let dir = checkpoint_dir(store, job);
+            let (tensors, _) = checkpoint::load::<serde_json::Value>(&dir)?
+                .ok_or_else(|| Error::Render(format!("{}: no checkpoint (fix: `mbrl run` the job first; `mbrl status` shows what is stored)", dir.display())))?;
+            let body = job.body.load()?;
+            let env = Env::new(body.clone(), job.task.make(body.as_ref())?);
+            let net = GaussianNet::saved(env.layout().len(), &job.learner.policy_hidden, body.action_len(), "policy", &tensors).map_err(|e| Error::Render(format!("{}: {e}", dir.display())))?;
+            let seeds = Seeds::of(job);
+            Ok((env, Actor::Policy(net, ChaCha8Rng::seed_from_u64(seeds.learner)), seeds.eval_episode(episode as u64)))
+        }
+    }
+}
+
+/// Plays the episode and renders it.
+pub fn render(agent: &Agent, opts: &RenderOptions) -> Result<Clip, Error> {
+    let (mut env, mut actor, seed) = set_up(agent, opts.episode)?;
+    let (length, task) = match agent {
+        Agent::Job(j) => (j.episode_length, j.task),
+        Agent::Checkpoint { job, .. } => (job.length.episode_length, job.task),
+    };
+    let dt = env.body().control_dt();
+    let steps = opts.seconds.map_or(length, |s| ((s / dt).round() as usize).clamp(1, length));
+    let every = ((1.0 / (opts.fps.max(1) as f64 * dt)).round() as usize).max(1);
+    let mut camera = Camera::new(env.body().as_ref(), opts.width, opts.height)?;
+    if task == TaskKind::Gttp {
+        camera.set_distance(6.0);
+    }
+    env.reset(seed);
+    let mut action = vec![0.0; env.body().action_len()];
+    let (mut frames, mut ret, mut done) = (vec![], 0.0, 0);
+    frames.push(camera.frame(env.data(), target_qpos(&env).as_deref())?);
+    while done < steps {
+        actor.act(&env, &mut action)?;
+        let step = env.step(&action);
+        ret += step.reward;
+        done += 1;
+        if done % every == 0 {
+            frames.push(camera.frame(env.data(), target_qpos(&env).as_deref())?);
+        }
+        if step.terminated {
+            break;
+        }
+    }
+    Ok(Clip { frames, fps: (1.0 / (every as f64 * dt)).round() as u32, steps: done, ret })
+}
+
+/// The target configuration of a go-to-target-pose episode, if it is one.
+fn target_qpos(env: &Env) -> Option<Vec<f64>> {
+    match env.goal() {
+        Goal::Pose(t) => Some(t.qpos.clone()),
+        _ => None,
+    }
+}
+
+/// What the clip check measures: the least brightness spread of any frame
+/// (a blank frame has none), and how far the last frame is from the first.
+#[derive(Clone, Copy, Debug)]
+pub struct ClipCheck {
+    pub least_spread: f64,
+    pub first_to_last: f64,
+}
+
+impl ClipCheck {
+    /// Whether every frame shows something and the picture moves.
+    pub fn passes(&self) -> bool {
+        self.least_spread > 5.0 && self.first_to_last > 0.5
+    }
+}
+
+pub fn check(clip: &Clip) -> ClipCheck {
+    let least_spread = clip.frames.iter().map(encode::brightness_spread).fold(f64::INFINITY, f64::min);
+    let first_to_last = match (clip.frames.first(), clip.frames.last()) {
+        (Some(a), Some(b)) => encode::difference(a, b),
+        _ => 0.0,
+    };
+    ClipCheck { least_spread, first_to_last }
+}
+
+/// Writes the clip to `path` (MP4 or GIF by its extension).
+pub fn save(clip: &Clip, path: &Path) -> Result<(), Error> {
+    encode::write(&clip.frames, clip.fps, path)
+}

@@ -1,0 +1,100 @@
+//! Run records: beside each job's results, `runs/<id>.yaml` holds the job's
+//! resolved configuration (the `--set` overrides it was planned with
+//! included) and one entry per time it ran: when, where, on how many
+//! threads, with what command, from which git revision, against which
+//! MuJoCo, candle and rustc. A resumed or retried job lists each run; a record is
+//! written whole to a temporary file and renamed, like every results file.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use super::{io_err, Store};
+use crate::Error;
+
+/// What built this binary: its git revision and the versions it runs on.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Build {
+    pub git_rev: String,
+    pub mujoco: String,
+    pub candle: String,
+    pub rustc: String,
+}
+
+impl Build {
+    /// This binary's.
+    pub fn current() -> Self {
+        // SAFETY: a static NUL-terminated string owned by libmujoco.
+        let mujoco = unsafe { std::ffi::CStr::from_ptr(mujoco_rs::mujoco_c::mj_versionString()) }.to_string_lossy().into_owned();
+        Build { git_rev: crate::runner::GIT_REV.into(), mujoco, candle: env!("MBRL_CANDLE_VERSION").into(), rustc: env!("MBRL_RUSTC_VERSION").into() }
+    }
+}
+
+/// One time a job ran.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunEntry {
+    /// RFC 3339, UTC.
+    pub started: String,
+    pub finished: String,
+    pub seconds: f64,
+    /// `complete`, or `failed: <error>` (a job found complete runs nothing and adds no entry).
+    pub outcome: String,
+    pub host: String,
+    pub threads: usize,
+    pub command: Vec<String>,
+    #[serde(flatten)]
+    pub build: Build,
+}
+
+/// A job's record: what it is, and each time it ran.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    pub id: String,
+    pub entry: String,
+    pub budget: String,
+    /// The command line's `--set key=value` the plan was read with.
+    #[serde(default)]
+    pub overrides: Vec<String>,
+    /// The resolved job, as its configuration hash reads it (plus its
+    /// results version and pre-trained assets).
+    pub config: serde_yaml::Value,
+    pub runs: Vec<RunEntry>,
+}
+
+/// The host's name, from the kernel.
+pub fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname").map(|h| h.trim().to_string()).unwrap_or_else(|_| "unknown".into())
+}
+
+/// Now, RFC 3339 to the second, UTC.
+pub fn now() -> String {
+    humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string()
+}
+
+impl Store {
+    fn record_path(&self, id: &str) -> PathBuf {
+        self.dir().join("runs").join(format!("{id}.yaml"))
+    }
+
+    /// The job's record, if one is stored; an unreadable one is an error
+    /// naming the file (it is never counted as a run).
+    pub fn run_record(&self, id: &str) -> Result<Option<RunRecord>, Error> {
+        let path = self.record_path(id);
+        let Ok(text) = std::fs::read_to_string(&path) else { return Ok(None) };
+        serde_yaml::from_str(&text).map(Some).map_err(|e| io_err(&path, format!("{e} (fix: delete the file; the job's next run writes it anew)")))
+    }
+
+    /// Adds `run` to the job's record (made from `record` where none is
+    /// stored, or where the stored one cannot be read).
+    pub fn append_run(&self, record: RunRecord, run: RunEntry) -> Result<(), Error> {
+        let path = self.record_path(&record.id);
+        let mut stored = self.run_record(&record.id).ok().flatten().unwrap_or(RunRecord { runs: vec![], ..record });
+        stored.runs.push(run);
+        let text = serde_yaml::to_string(&stored).map_err(|e| io_err(&path, e))?;
+        let dir = path.parent().expect("has a folder");
+        std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+        let tmp = path.with_extension(format!("yaml.{}.tmp", std::process::id()));
+        std::fs::write(&tmp, text).map_err(|e| io_err(&tmp, e))?;
+        std::fs::rename(&tmp, &path).map_err(|e| io_err(&path, e))
+    }
+}

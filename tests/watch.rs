@@ -1,0 +1,143 @@
+//! Watching agents and runs: a training job's live curve and `mbrl plot`,
+//! `mbrl render`'s clips (on headless EGL: Mesa's software renderer on a
+//! machine without a GPU, `scripts/system-deps.sh render`), and the report
+//! page, opened in headless Chromium (`scripts/system-deps.sh report`).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mbrl(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mbrl")).current_dir(env!("CARGO_MANIFEST_DIR")).args(args).output().unwrap()
+}
+
+fn ok(out: Output) -> String {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr)
+}
+
+/// fig2's MPO series, two seeds of 600 env steps (points at 0, 300, 600).
+const SHORT_RUN: [&str; 15] = [
+    "fig2", "--series", "mpo", "--seeds", "0-1", "--set", "env_steps=600", "--set", "eval_every=300", "--set", "checkpoint_every=600", "--set", "episode_length=100", "--set", "eval_episodes=1",
+];
+
+#[test]
+fn a_training_job_writes_its_curve_as_it_goes_and_plot_draws_any_metric() {
+    let dir = common::tempdir().unwrap();
+    let res = dir.path().join("results");
+    let res = res.to_str().unwrap();
+    let log = ok(mbrl(&[&["--results", res, "run"], &SHORT_RUN[..]].concat()));
+    // Without a terminal: a line per curve point, with env steps, returns and an ETA.
+    assert!(log.contains("fig2: mpo / ant_gttp / β=0 / seed 1: 300/600 env steps, actor return") && log.contains("eta"), "{log}");
+    let live: Vec<PathBuf> = std::fs::read_dir(Path::new(res).join("fig2/live")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(live.len(), 2);
+    for file in &live {
+        let text = std::fs::read_to_string(file).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        for column in ["env_steps", "actor_return", "critic_loss", "kl_mean", "temperature", "env_steps_per_s", "learner_steps_per_s"] {
+            assert!(header.contains(&column), "{column} missing: {header:?}");
+        }
+        let at = header.iter().position(|h| *h == "env_steps").unwrap();
+        let steps: Vec<u64> = text.lines().skip(1).map(|l| l.split(',').nth(at).unwrap().parse().unwrap()).collect();
+        assert_eq!(steps.len(), 3, "one row per evaluation point: {text}");
+        assert!(steps.windows(2).all(|w| w[0] < w[1]) && steps[2] >= 600, "{steps:?}");
+    }
+    let figures = dir.path().join("figures");
+    let md = ok(mbrl(&[&["--results", res, "plot"], &SHORT_RUN[..], &["--metric", "learner_steps", "--out", figures.to_str().unwrap()]].concat()));
+    assert!(md.contains("| ant_gttp | mpo β=0 | 600 |") && md.contains("0: 3, 1: 3"), "{md}");
+    let png = std::fs::metadata(figures.join("fig2_learner_steps.png")).unwrap();
+    assert!(png.len() > 10_000, "a plot, not an empty canvas ({} bytes)", png.len());
+    let out = mbrl(&[&["--results", res, "plot"], &SHORT_RUN[..], &["--metric", "nope", "--out", figures.to_str().unwrap()]].concat());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("no metric `nope`") && err.contains("policy_loss"), "{err}");
+}
+
+/// Decodes a GIF's frames' count.
+fn gif_frames(path: &Path) -> usize {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    let mut n = 0;
+    while decoder.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn render_writes_a_two_second_clip_whose_frames_show_the_body_moving() {
+    let dir = common::tempdir().unwrap();
+    let clip = dir.path().join("ant.gif");
+    let log = ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_walk_forward", "--seconds", "2", "--out", clip.to_str().unwrap(), "--check"]));
+    assert!(log.contains("51 frames at 25 fps, 100 control steps"), "{log}");
+    assert_eq!(gif_frames(&clip), 51);
+    // GTTP draws the target pose; a fallen OP3 ends its clip early.
+    let gttp = dir.path().join("gttp.gif");
+    ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_gttp", "--seconds", "0.4", "--out", gttp.to_str().unwrap(), "--check"]));
+
+    let out = mbrl(&["render", "table1", "--row", "nope", "--column", "ant_gttp", "--out", gttp.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("gt_smc_pretrained/ant_gttp"), "the valid row/column pairs: {err}");
+    let out = mbrl(&["--results", dir.path().to_str().unwrap(), "render", "fig2", "--series", "mpo", "--column", "ant_gttp", "--out", gttp.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no checkpoint"), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(env!("CARGO_BIN_EXE_mbrl"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("MBRL_EGL_LIBRARY", "/nonexistent/libEGL.so.1")
+        .args(["render", "table1", "--row", "gaussian", "--column", "ant_gttp", "--out", gttp.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("libegl1 libegl-mesa0 libgl1-mesa-dri"), "names the packages: {err}");
+}
+
+/// The `src` and `href` targets of a page's tags, other than anchors.
+fn links(html: &str) -> Vec<String> {
+    let mut out = vec![];
+    for attr in ["src=\"", "href=\""] {
+        for part in html.split(attr).skip(1) {
+            let target = &part[..part.find('"').unwrap()];
+            if !target.starts_with('#') {
+                out.push(target.to_string());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_report_page_shows_tables_claims_figures_and_clips_in_a_browser() {
+    let dir = common::tempdir().unwrap();
+    let (d, res, figures) = (dir.path(), dir.path().join("results"), dir.path().join("figures"));
+    let (res_s, fig_s) = (res.to_str().unwrap(), figures.to_str().unwrap());
+    ok(mbrl(&["--results", res_s, "run", "table1", "--rows", "gaussian", "--columns", "ant_walk_forward", "--quiet"]));
+    ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_walk_forward", "--seconds", "0.5", "--out", figures.join("clips/ant.gif").to_str().unwrap()]));
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("figures/pretrain.png"), figures.join("pretrain.png")).unwrap();
+    let page = res.join("index.html");
+    ok(mbrl(&["--results", res_s, "report", "--budget", "small", "--figures", fig_s]));
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(html.contains("<h2 id=\"table1\">") && html.contains("Claims of the paper") && html.contains("C1-ant"), "tables and claims");
+    assert!(html.contains("(paper 615 ± 7)"), "the paper's numbers beside ours");
+    assert!(html.contains("Run records") && html.contains("1 of 60 jobs"), "the records behind the budget");
+    let targets = links(&html);
+    assert!(targets.iter().any(|t| t.ends_with("clips/ant.gif")) && targets.iter().any(|t| t.ends_with("pretrain.png")), "{targets:?}");
+    for t in &targets {
+        assert!(res.join(t).exists(), "the page links {t}, which does not exist");
+    }
+    let shot = d.join("page.png");
+    let chromium = Command::new("chromium")
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars"])
+        .arg(format!("--user-data-dir={}", d.join("chromium").display()))
+        .args(["--window-size=1280,1600", &format!("--screenshot={}", shot.display()), &format!("file://{}", page.display())])
+        .output()
+        .expect("Debian's chromium (scripts/system-deps.sh report installs it)");
+    assert!(chromium.status.success(), "{}", String::from_utf8_lossy(&chromium.stderr));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let px = &buf[..info.buffer_size()];
+    let dark = px.chunks(info.color_type.samples()).filter(|p| p[..3].iter().all(|c| *c < 128)).count();
+    let share = dark as f64 / (px.len() / info.color_type.samples()) as f64;
+    assert!(share > 0.005 && share < 0.9, "the screenshot is blank or black: {share:.4} of its pixels dark");
+}
