@@ -1,4 +1,5 @@
-//! Watching agents and runs: a training job's live curve and `mbrl plot`,
+//! Watching agents and runs: a training job's live curve (through a kill
+//! and a resume) and `mbrl plot`,
 //! `mbrl render`'s clips (on headless EGL: Mesa's software renderer on a
 //! machine without a GPU, `scripts/system-deps.sh render`), and the report
 //! page, opened in headless Chromium (`scripts/system-deps.sh report`).
@@ -53,6 +54,30 @@ fn a_training_job_writes_its_curve_as_it_goes_and_plot_draws_any_metric() {
     assert!(!out.status.success() && err.contains("no metric `nope`") && err.contains("policy_loss"), "{err}");
 }
 
+#[test]
+fn a_resumed_run_holds_each_live_point_once() {
+    use mbrl_amortize::catalogue::{Entry, Override, Selection};
+    let dir = common::tempdir().unwrap();
+    let sets: Vec<Override> = ["env_steps=700", "eval_every=100", "checkpoint_every=200", "episode_length=100", "eval_episodes=1"].iter().map(|s| s.parse().unwrap()).collect();
+    let entry = Entry::load_with(&Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/fig2.yaml"), &["small".into()], &sets).unwrap();
+    let selection = Selection { series: Some(vec!["mpo".into()]), seeds: Some(vec![0]), ..Selection::default() };
+    let plan = entry.plan("small").unwrap().select(&selection).unwrap();
+    let job = plan.jobs.training().unwrap()[0].clone();
+    let store = mbrl_amortize::results::Store::new(dir.path(), "fig2");
+    // Killed after 5 episodes: the last checkpoint (at 400 steps) holds the
+    // points to 300; the live file had 400 too, which the resumed run measures again.
+    let cut = mbrl_amortize::runner::train::train(&job, &store, Some(5)).unwrap();
+    assert!(!cut.complete);
+    let whole = mbrl_amortize::runner::train::train(&job, &store, None).unwrap();
+    let live = std::fs::read_to_string(store.live_path(&job.id())).unwrap();
+    let header: Vec<&str> = live.lines().next().unwrap().split(',').collect();
+    let at = header.iter().position(|h| *h == "env_steps").unwrap();
+    let steps: Vec<u64> = live.lines().skip(1).map(|l| l.split(',').nth(at).unwrap().parse().unwrap()).collect();
+    let curve: Vec<u64> = whole.curve.iter().map(|p| p.env_steps).collect();
+    assert_eq!(steps, curve, "the live file holds the stored curve's points, each once");
+    assert_eq!(curve.len(), 8, "0, 100, ..., 700: {curve:?}");
+}
+
 /// Decodes a GIF's frames' count.
 fn gif_frames(path: &Path) -> usize {
     let mut options = gif::DecodeOptions::new();
@@ -72,9 +97,14 @@ fn render_writes_a_two_second_clip_whose_frames_show_the_body_moving() {
     let log = ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_walk_forward", "--seconds", "2", "--out", clip.to_str().unwrap(), "--check"]));
     assert!(log.contains("51 frames at 25 fps, 100 control steps"), "{log}");
     assert_eq!(gif_frames(&clip), 51);
-    // GTTP draws the target pose; a fallen OP3 ends its clip early.
+    // GTTP draws the target pose beside the body.
     let gttp = dir.path().join("gttp.gif");
     ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_gttp", "--seconds", "0.4", "--out", gttp.to_str().unwrap(), "--check"]));
+    // The OP3 (a light of its own in its scene) falls under the Gaussian, which ends its clip early.
+    let op3 = dir.path().join("op3.gif");
+    let log = ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "op3_walk_forward", "--seconds", "3", "--out", op3.to_str().unwrap(), "--check"]));
+    let frames = gif_frames(&op3);
+    assert!(frames > 2 && frames < 100, "3 s at 33 fps would be 100 frames; the fall ends it: {frames} ({log})");
 
     let out = mbrl(&["render", "table1", "--row", "nope", "--column", "ant_gttp", "--out", gttp.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);

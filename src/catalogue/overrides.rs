@@ -66,12 +66,28 @@ pub fn describe(overrides: &[Override]) -> String {
 /// A document that draws another entry's runs (`panels_of`) holds no
 /// budgets: its caller applies them to that entry's document.
 pub fn apply(doc: &mut Value, budgets: &[String], overrides: &[Override]) -> Result<(), String> {
+    if overrides.is_empty() {
+        return Ok(());
+    }
+    // `check --budget small,paper` tries each budget the entry has; an
+    // override needs at least one of them.
+    let present: Vec<&String> = budgets.iter().filter(|b| budget_names(doc).contains(b)).collect();
+    let targets: Vec<&String> = if present.is_empty() { budgets.iter().take(1).collect() } else { present };
+    if targets.is_empty() {
+        return Err(format!("{}: name a budget to override (--budget)", describe(overrides)));
+    }
     for o in overrides {
-        for budget in budgets {
+        for budget in &targets {
             apply_one(doc, budget, o).map_err(|e| format!("--set {o}: {e}"))?;
         }
     }
     Ok(())
+}
+
+/// The budgets a document holds (a table's, or a learning entry's).
+fn budget_names(doc: &Value) -> Vec<String> {
+    let budgets = doc.get("learning").and_then(|l| l.get("budgets")).or_else(|| doc.get("budgets"));
+    budgets.and_then(Value::as_mapping).map_or(vec![], |m| m.keys().filter_map(|k| k.as_str().map(str::to_string)).collect())
 }
 
 fn apply_one(doc: &mut Value, budget: &str, o: &Override) -> Result<(), String> {

@@ -86,6 +86,16 @@ pub struct Plan<'a> {
     pub entry: &'a Entry,
     pub budget: Budget<'a>,
     pub jobs: Jobs,
+    /// Whether `--rows`, `--columns`, `--series` or `--seeds` kept only part of the budget's jobs.
+    pub selected: bool,
+}
+
+impl Plan<'_> {
+    /// Whether the plan is the budget as its file gives it: all its jobs, no
+    /// `--set` overrides. Only such a run writes the budget's combined files.
+    pub fn is_whole_budget(&self) -> bool {
+        !self.selected && self.entry.overrides.is_empty()
+    }
 }
 
 impl Plan<'_> {
@@ -129,7 +139,7 @@ impl Entry {
             }
             (None, None) => return Err(self.error("an entry with neither rows nor series has no jobs".into())),
         };
-        Ok(Plan { entry: self, budget, jobs })
+        Ok(Plan { entry: self, budget, jobs, selected: false })
     }
 
     /// Every (row, column, setting) job of an evaluation budget.

@@ -33,7 +33,7 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
         match part.split_once('-') {
             Some((a, b)) => {
                 let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad(part))?, b.trim().parse().map_err(|_| bad(part))?);
-                if a > b {
+                if a > b || b - a > 100_000 {
                     return Err(bad(part));
                 }
                 seeds.extend(a..=b);
@@ -89,6 +89,7 @@ impl<'a> Plan<'a> {
         if self.jobs.is_empty() {
             return Err(err("the selection keeps no job (fix: `mbrl jobs` lists the plan's rows, series and columns)".into()));
         }
+        self.selected = true;
         Ok(self)
     }
 

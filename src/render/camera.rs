@@ -37,6 +37,8 @@ pub struct Camera {
     ghost: Data,
     width: usize,
     height: usize,
+    /// The tracked body (the floor's tiles follow it).
+    root: usize,
 }
 
 impl Camera {
@@ -58,7 +60,8 @@ impl Camera {
         camera.distance = 3.5 * model.stat().extent.clamp(0.3, 3.0);
         camera.elevation = -20.0;
         camera.azimuth = 135.0;
-        Ok(Camera { scene, context, _gl: gl, camera, option: MjvOption::default(), pose: Data::new(model.clone()), ghost: Data::new(model.clone()), width, height })
+        let (pose, ghost) = (Data::new(model.clone()), Data::new(model.clone()));
+        Ok(Camera { scene, context, _gl: gl, camera, option: MjvOption::default(), pose, ghost, width, height, root: body.root_body() })
     }
 
     /// Pulls the camera back (GTTP: the target stands up to a few metres away).
@@ -69,14 +72,17 @@ impl Camera {
     /// A frame of the body in `data`'s pose, with the target configuration
     /// `target_qpos` drawn as a ghost where one is given.
     pub fn frame(&mut self, data: &Data, target_qpos: Option<&[f64]>) -> Result<Frame, Error> {
+        self._gl.make_current()?;
         self.pose.qpos_mut().copy_from_slice(data.qpos());
-        self.pose.kinematics();
-        self.pose.com_pos();
+        // Positions, and the lights and cameras placed from them (the
+        // walker's and humanoid's lights track the body).
+        self.pose.forward();
         self.scene.update(&mut self.pose, &self.option, &MjvPerturb::default(), &mut self.camera);
         if let Some(q) = target_qpos {
             self.add_ghost(q);
         }
-        self.add_floor_tiles(data.qpos()[0], data.qpos()[1]);
+        let root = self.pose.xpos()[self.root];
+        self.add_floor_tiles(root[0], root[1]);
         self.light_up();
         let viewport = MjrRectangle::new(0, 0, self.width as i32, self.height as i32);
         self.scene.render(&viewport, &self.context);

@@ -46,10 +46,18 @@ impl GlContext {
             .choose_first_config(display, &attributes)
             .map_err(|e| no_context(&format!("eglChooseConfig: {e}")))?
             .ok_or_else(|| no_context("no EGL configuration renders desktop OpenGL to a pbuffer"))?;
-        let context = lib.create_context(display, config, None, &[egl::NONE]).map_err(|e| no_context(&format!("eglCreateContext: {e}")))?;
+        let context = match lib.create_context(display, config, None, &[egl::NONE]) {
+            Ok(c) => c,
+            Err(e) => {
+                let _ = lib.terminate(display);
+                return Err(no_context(&format!("eglCreateContext: {e}")));
+            }
+        };
         let surface = lib.create_pbuffer_surface(display, config, &[egl::WIDTH, width, egl::HEIGHT, height, egl::NONE]).ok();
-        lib.make_current(display, surface, surface, Some(context)).map_err(|e| no_context(&format!("eglMakeCurrent: {e}")))?;
-        Ok(GlContext { lib, display, context, surface })
+        // Owned from here: a failure below releases it on drop.
+        let gl = GlContext { lib, display, context, surface };
+        gl.make_current().map_err(|e| no_context(&e.to_string()))?;
+        Ok(gl)
     }
 
     /// The surfaceless platform (Mesa, no window system), else the default display.
@@ -67,6 +75,13 @@ impl GlContext {
             }
         }
         Err(no_context(&last))
+    }
+}
+
+impl GlContext {
+    /// Makes this context current again (another camera's may be).
+    pub fn make_current(&self) -> Result<(), Error> {
+        self.lib.make_current(self.display, self.surface, self.surface, Some(self.context)).map_err(|e| Error::Render(format!("eglMakeCurrent: {e}")))
     }
 }
 

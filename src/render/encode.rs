@@ -61,6 +61,9 @@ pub fn write(frames: &[Frame], fps: u32, path: &Path) -> Result<(), Error> {
 }
 
 fn mp4(frames: &[Frame], fps: u32, first: &Frame, path: &Path) -> Result<(), Error> {
+    if first.width % 2 == 1 || first.height % 2 == 1 {
+        return Err(Error::Render(format!("{}: H.264 in MP4 needs an even width and height, got {} × {} (fix: even --width and --height, or a .gif)", path.display(), first.width, first.height)));
+    }
     let size = format!("{}x{}", first.width, first.height);
     let mut child = Command::new("ffmpeg")
         .args(["-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", &size, "-r", &fps.to_string(), "-i", "-"])
@@ -71,13 +74,13 @@ fn mp4(frames: &[Frame], fps: u32, first: &Frame, path: &Path) -> Result<(), Err
         .spawn()
         .map_err(|e| Error::Render(format!("running ffmpeg: {e} (fix: install ffmpeg, or write a .gif)")))?;
     let mut stdin = child.stdin.take().expect("piped");
-    for f in frames {
-        stdin.write_all(&f.rgb).map_err(|e| Error::Render(format!("ffmpeg: {e}")))?;
-    }
+    // An ffmpeg that stopped early closes the pipe: its own message says why.
+    let written = frames.iter().try_for_each(|f| stdin.write_all(&f.rgb));
     drop(stdin);
     let out = child.wait_with_output().map_err(|e| Error::Render(format!("ffmpeg: {e}")))?;
-    if !out.status.success() {
-        return Err(Error::Render(format!("ffmpeg: {}", String::from_utf8_lossy(&out.stderr).trim())));
+    if !out.status.success() || written.is_err() {
+        let why = String::from_utf8_lossy(&out.stderr).trim().to_string();
+        return Err(Error::Render(format!("ffmpeg: {}", if why.is_empty() { written.err().map_or("failed".into(), |e| e.to_string()) } else { why })));
     }
     Ok(())
 }
@@ -94,7 +97,9 @@ fn gif(frames: &[Frame], fps: u32, first: &Frame, path: &Path) -> Result<(), Err
         frame.delay = delay;
         encoder.write_frame(&frame).map_err(err)?;
     }
-    Ok(())
+    // The trailer and the buffer's last bytes: a full disk is an error here, not a short file.
+    let mut writer = encoder.into_inner().map_err(|e| Error::Render(format!("{}: {e}", path.display())))?;
+    writer.flush().map_err(|e| Error::Render(format!("{}: {e}", path.display())))
 }
 
 /// The spread of a frame's brightness: near 0 for a blank (one-colour) frame.

@@ -145,7 +145,8 @@ where
     for (area, panel) in areas.iter().zip(&chart.panels) {
         let all = panel.lines.iter().flat_map(|l| l.runs.iter().flat_map(|r| r.points.iter().copied()));
         let (x_hi, lo, hi) = all.fold((1.0f64, f64::INFINITY, f64::NEG_INFINITY), |(x, lo, hi), (px, py)| (x.max(px), lo.min(py), hi.max(py)));
-        let (lo, hi) = if hi - lo < 1e-9 { (lo - 0.5, hi + 0.5) } else { (lo, hi) };
+        // A column with no point yet (a live run's) gets a unit axis.
+        let (lo, hi) = if !lo.is_finite() || !hi.is_finite() { (0.0, 1.0) } else if hi - lo < 1e-9 { (lo - 0.5, hi + 0.5) } else { (lo, hi) };
         let pad = (hi - lo) * 0.08;
         let mut c = ChartBuilder::on(area)
             .caption(panel.column.as_str(), ("sans-serif", 15))

@@ -34,6 +34,11 @@ pub struct Page {
     pub clips: Vec<PathBuf>,
 }
 
+/// A report's Markdown inside an entry's section: its headings two levels down.
+fn nested(markdown: &str) -> String {
+    markdown.lines().map(|l| if l.starts_with('#') { format!("##{l}") } else { l.to_string() }).collect::<Vec<_>>().join("\n")
+}
+
 fn html(markdown: &str) -> String {
     let mut out = String::new();
     let parser = pulldown_cmark::Parser::new_ext(markdown, pulldown_cmark::Options::ENABLE_TABLES);
@@ -109,7 +114,9 @@ pub fn write(opts: &PageOptions) -> Result<Page, Error> {
         crate::runner::GIT_REV
     );
     std::fs::create_dir_all(page_dir).map_err(|e| Error::Results(format!("{}: {e}", page_dir.display())))?;
-    std::fs::write(opts.out, text).map_err(|e| Error::Results(format!("{}: {e}", opts.out.display())))?;
+    let tmp = opts.out.with_extension(format!("html.{}.tmp", std::process::id()));
+    std::fs::write(&tmp, text).map_err(|e| Error::Results(format!("{}: {e}", tmp.display())))?;
+    std::fs::rename(&tmp, opts.out).map_err(|e| Error::Results(format!("{}: {e}", opts.out.display())))?;
     Ok(page)
 }
 
@@ -126,7 +133,7 @@ fn entry_section(entry: &Entry, opts: &PageOptions, page_dir: &Path, shown: &mut
         }
         let _ = writeln!(out, "<h3>Budget <code>{}</code></h3>", escape(budget));
         if entry.kind() == EntryKind::Table {
-            out += &html(&super::table(&plan, &store)?.markdown);
+            out += &html(&nested(&super::table(&plan, &store)?.markdown));
         }
         out += &records_line(plan.jobs.len(), &job_ids(&plan), &store, page_dir);
     }
@@ -137,7 +144,7 @@ fn entry_section(entry: &Entry, opts: &PageOptions, page_dir: &Path, shown: &mut
             shown.push(png);
         }
         if let Ok(md) = std::fs::read_to_string(opts.figures.join(format!("{}.md", entry.id))) {
-            out += &html(&md);
+            out += &html(&nested(&md));
         }
     }
     Ok(out)

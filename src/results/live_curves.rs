@@ -57,8 +57,12 @@ impl Store {
     pub fn metric(&self, job: &TrainSpec, metric: &str) -> Result<Vec<(f64, f64)>, Error> {
         let live = self.live_path(&job.id());
         let (df, path) = if live.exists() {
-            let df = CsvReadOptions::default().with_infer_schema_length(None).try_into_reader_with_file_path(Some(live.clone())).and_then(|r| r.finish()).map_err(|e| io_err(&live, e))?;
-            (df, live)
+            let mut text = std::fs::read(&live).map_err(|e| io_err(&live, e))?;
+            // A run killed while appending leaves a cut-off last line: not a point.
+            let whole = text.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+            text.truncate(whole);
+            let reader = CsvReadOptions::default().with_infer_schema_length(None).into_reader_with_file_handle(std::io::Cursor::new(text));
+            (reader.finish().map_err(|e| io_err(&live, e))?, live)
         } else {
             let path = self.curve_path(&job.id());
             match read_frame(&path)? {

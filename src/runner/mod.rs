@@ -175,13 +175,17 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, Error> {
     match &plan.jobs {
         Jobs::Evaluation(jobs) => {
             let (summary, outputs) = run_all(entry, &opts.select(jobs), &store, opts);
-            // The combined file holds every stored episode of the budget: a
-            // shard has run only its own jobs, so it reads the others' from their files.
-            let records: Vec<EpisodeRecord> = match opts.shard {
-                None => outputs.into_iter().flatten().collect(),
-                Some(_) => store.load_episodes(jobs)?,
-            };
-            store.save_combined(&format!("episodes-{}", plan.budget.name()), &records)?;
+            // The combined file holds every stored episode of the budget as
+            // its file gives it: a part of it (`--rows`, `--set`) leaves the
+            // file alone; a shard has run only its own jobs, so it reads the
+            // others' from their files.
+            if plan.is_whole_budget() {
+                let records: Vec<EpisodeRecord> = match opts.shard {
+                    None => outputs.into_iter().flatten().collect(),
+                    Some(_) => store.load_episodes(jobs)?,
+                };
+                store.save_combined(&format!("episodes-{}", plan.budget.name()), &records)?;
+            }
             Ok(summary)
         }
         Jobs::Training(jobs) => Ok(run_all(entry, &opts.select(jobs), &store, opts).0),

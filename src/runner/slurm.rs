@@ -63,7 +63,15 @@ pub fn write_scripts(catalogue: &Path, plan: &Plan, opts: &SlurmOptions, results
     if opts.shards == 0 || opts.cpus_per_task == 0 {
         return Err(Error::Job("--shards and --cpus-per-task must be at least 1".into()));
     }
-    let dir = results.join(entry.store_name()).join("slurm").join(budget);
+    // Scripts of an overridden plan get a folder of their own.
+    let folder = match entry.overrides.is_empty() {
+        true => budget.to_string(),
+        false => {
+            let sets: Vec<String> = entry.overrides.iter().map(|o| o.to_string()).collect();
+            format!("{budget}+{:08x}", crate::runner::derive_seed(&sets.iter().map(String::as_str).collect::<Vec<_>>()) as u32)
+        }
+    };
+    let dir = results.join(entry.store_name()).join("slurm").join(folder);
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).map_err(|e| Error::Results(format!("{}: {e}", logs.display())))?;
     let name = format!("mbrl-{}-{budget}", entry.id);

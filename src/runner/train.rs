@@ -58,7 +58,9 @@ pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, wa
     let mut run = TrainingRun::start(job, store)?;
     run.watch = watch;
     // The live file starts again from the checkpoint's points.
-    store.restart_live(job, &run.state.curve, GIT_REV)?;
+    if let Err(e) = store.restart_live(job, &run.state.curve, GIT_REV) {
+        eprintln!("{}: the live curve was not written: {e}", job.id());
+    }
     if let Some(w) = watch {
         w.bar.dec_length(run.state.env_steps.min(job.length.env_steps));
     }
@@ -255,7 +257,10 @@ impl<'a> TrainingRun<'a> {
     /// A new curve point: into the curve the next checkpoint stores, the
     /// live file, and the watcher's progress line.
     fn push_point(&mut self, point: CurvePoint) -> Result<(), Error> {
-        self.store.append_live(self.job, &point, GIT_REV)?;
+        // The live file is for watching; the checkpointed curve is the record.
+        if let Err(e) = self.store.append_live(self.job, &point, GIT_REV) {
+            eprintln!("{}: the live curve was not written: {e}", self.job.id());
+        }
         if let Some(w) = self.watch {
             w.point(self.job, &point);
         }

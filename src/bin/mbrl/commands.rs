@@ -7,10 +7,27 @@ use anyhow::{Context, Result};
 
 use mbrl_amortize::bodies::BodyKind;
 use mbrl_amortize::catalogue::{column_needs, Entry, Plan};
-use mbrl_amortize::report;
+use mbrl_amortize::nets::ComputeDevice;
+use mbrl_amortize::report::{self, Reports};
 use mbrl_amortize::runner::{self, RunOptions};
 
-use crate::args::{BenchPart, EntryArgs};
+use crate::args::{BenchPart, EntryArgs, SelectArgs};
+
+/// What every command reads: the results folder and the catalogue folder.
+pub struct Ctx {
+    pub results: PathBuf,
+    pub experiments: PathBuf,
+}
+
+impl Ctx {
+    pub fn run_options(&self, progress: bool, shard: Option<runner::Shard>) -> RunOptions {
+        RunOptions { results_root: self.results.clone(), progress, shard }
+    }
+
+    fn store(&self, entry: &Entry) -> mbrl_amortize::results::Store {
+        mbrl_amortize::results::Store::new(&self.results, entry.store_name())
+    }
+}
 
 /// The comma-separated budgets of `--budget a,b`.
 pub fn budget_list(budget: &str) -> Vec<String> {
@@ -29,8 +46,86 @@ pub fn paths(paths: &[PathBuf]) -> String {
     paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
 }
 
+/// `run`: the selected jobs, or with `dry_run` what they cost; exits 1 when a job failed.
+pub fn run(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs, dry_run: bool, device: Option<ComputeDevice>, opts: &RunOptions) -> Result<ExitCode> {
+    let entry = args.load(&ctx.experiments)?;
+    let plan = entry.plan(&args.budget)?.select(&select.selection())?;
+    if dry_run {
+        let costs = report::cost::plan_cost(&plan, &report::cost::Rates::load(&ctx.results))?;
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        println!("# {} at `{}`: what it costs\n\n{}", entry.id, args.budget, report::cost::markdown(&costs, cores));
+        return Ok(ExitCode::SUCCESS);
+    }
+    run_plan(&plan.on_device(device)?, opts)
+}
+
+/// `status`: per cell, as Markdown or JSON.
+pub fn status(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs, json: bool) -> Result<ExitCode> {
+    let entry = args.load(&ctx.experiments)?;
+    let plan = entry.plan(&args.budget)?.select(&select.selection())?;
+    let cells = report::status::progress(&plan, &ctx.store(&entry))?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report::status::json(&plan, &cells))?);
+    } else {
+        println!("{}", report::status::markdown(&plan, &cells));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `table`: Markdown, LaTeX and CSV into the entry's results folder.
+pub fn table(ctx: &Ctx, args: &EntryArgs) -> Result<ExitCode> {
+    let entry = args.load(&ctx.experiments)?;
+    let table = report::table(&entry.plan(&args.budget)?, &ctx.store(&entry))?;
+    let written = Reports::tables(&ctx.results.join(&entry.id)).table(&entry.id, &table)?;
+    println!("{}", table.markdown);
+    eprintln!("wrote {}", paths(&written));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `figure`: PNG, SVG and the numbers into `out`.
+pub fn figure(ctx: &Ctx, args: &EntryArgs, out: &Path) -> Result<ExitCode> {
+    let entry = args.load(&ctx.experiments)?;
+    let figure = report::figure(&entry.plan(&args.budget)?, &ctx.store(&entry))?;
+    let written = Reports::figures(out).figure(&entry.id, &figure)?;
+    println!("{}", figure.markdown);
+    eprintln!("wrote {}", paths(&written));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `plot`: one stored metric of the selected runs into `out`.
+pub fn plot(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs, metric: &str, out: &Path) -> Result<ExitCode> {
+    let entry = args.load(&ctx.experiments)?;
+    let plan = entry.plan(&args.budget)?.select(&select.selection())?;
+    let figure = report::metric_plot::render(&plan, &ctx.store(&entry), metric)?;
+    let written = Reports::figures(out).figure(&format!("{}_{metric}", entry.id), &figure)?;
+    println!("{}", figure.markdown);
+    eprintln!("wrote {}", paths(&written));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `report`: the page of every entry of the catalogue.
+pub fn report_page(ctx: &Ctx, budgets: &[String], figures: &Path, out: Option<PathBuf>) -> Result<ExitCode> {
+    let entries = Entry::load_dir(&ctx.experiments)?;
+    let out = out.unwrap_or_else(|| ctx.results.join("index.html"));
+    let options = report::page::PageOptions { entries: &entries, results: &ctx.results, figures, budgets, out: &out };
+    let page = report::page::write(&options)?;
+    eprintln!("wrote {}: {} entries with results, {} figures, {} clips", out.display(), page.sections, page.images.len(), page.clips.len());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `diff A B`: each side a results folder (at `budget`) or a budget (in the results folder).
+pub fn diff(ctx: &Ctx, a: &str, b: &str, entry: Option<&str>, budget: &str) -> Result<ExitCode> {
+    let side = |s: &str| match Path::new(s).is_dir() {
+        true => report::diff::Side { root: PathBuf::from(s), budget: budget.to_string() },
+        false => report::diff::Side { root: ctx.results.clone(), budget: s.to_string() },
+    };
+    let (entries, _) = entries_named(entry, &ctx.experiments, &[], &[])?;
+    println!("{}", report::diff::diff(&entries, &side(a), &side(b))?);
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Runs a plan; exits 1 when a job failed.
-pub fn run(plan: &Plan, opts: &RunOptions) -> Result<ExitCode> {
+pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<ExitCode> {
     let start = std::time::Instant::now();
     let summary = runner::run(plan, opts)?;
     let dir = opts.results_root.join(plan.entry.store_name());
@@ -41,7 +136,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<ExitCode> {
     Ok(if summary.failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
-pub fn slurm(catalogue: &Path, plan: &Plan, opts: &runner::slurm::SlurmOptions, results: &Path, submit: bool) -> Result<()> {
+pub fn slurm(catalogue: &Path, plan: &Plan, opts: &runner::slurm::SlurmOptions, results: &Path, submit: bool) -> Result<ExitCode> {
     let cwd = std::env::current_dir()?;
     let abs = |p: &Path| if p.is_absolute() { p.to_path_buf() } else { cwd.join(p) };
     let binary = std::env::current_exe().context("locating the mbrl binary")?;
@@ -51,7 +146,7 @@ pub fn slurm(catalogue: &Path, plan: &Plan, opts: &runner::slurm::SlurmOptions, 
         let (array, finish) = runner::slurm::submit(&scripts)?;
         println!("submitted array job {array} ({} tasks) and job {finish} after it", opts.shards);
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
 /// The entries `check` and `list` work on: one named entry, a folder's, or
@@ -93,7 +188,7 @@ pub fn check(entries: &[Entry], all: bool, budgets: &[String], results: &Path, j
 }
 
 /// `list`: every entry with its status, or one entry's budgets.
-pub fn list(entries: &[Entry], all: bool, results: &Path, json: bool) -> Result<()> {
+pub fn list(entries: &[Entry], all: bool, results: &Path, json: bool) -> Result<ExitCode> {
     if all {
         let lines = report::listing::entries(entries);
         if json {
@@ -101,7 +196,7 @@ pub fn list(entries: &[Entry], all: bool, results: &Path, json: bool) -> Result<
         } else {
             print!("{}", report::listing::entries_text(&lines));
         }
-        return Ok(());
+        return Ok(ExitCode::SUCCESS);
     }
     let entry = &entries[0];
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -112,10 +207,10 @@ pub fn list(entries: &[Entry], all: bool, results: &Path, json: bool) -> Result<
     } else {
         print!("{}", report::listing::budgets_text(entry, &budgets, cores));
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
-pub fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: Option<PathBuf>, body: Option<BodyKind>, gpu: Option<&mbrl_amortize::nets::Device>) -> Result<()> {
+pub fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: Option<PathBuf>, body: Option<BodyKind>, gpu: Option<&mbrl_amortize::nets::Device>) -> Result<ExitCode> {
     use mbrl_amortize::bench;
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
@@ -148,7 +243,7 @@ pub fn bench(out: &Path, quick: bool, only: Option<BenchPart>, rollout_python: O
         println!("{}", bench::learned_model::markdown(&rows));
         eprintln!("wrote {}", model_out.display());
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
 /// `jobs`: every job of the plan, one line each, then the columns it leaves out.

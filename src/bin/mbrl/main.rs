@@ -11,12 +11,12 @@ use anyhow::{Context, Result};
 use clap::Parser;
 
 use args::{Cli, Command};
-use commands::{budget_list, paths, RenderAgent};
+use commands::{budget_list, paths, Ctx, RenderAgent};
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::nets::ComputeDevice;
 use mbrl_amortize::report::{self, Reports};
 use mbrl_amortize::results::Store;
-use mbrl_amortize::runner::{self, RunOptions};
+use mbrl_amortize::runner;
 use mbrl_amortize::tasks::poses::{self, PoseSet};
 
 /// mimalloc keeps freed pages for reuse; glibc hands the learner's large
@@ -55,77 +55,44 @@ fn set_up_threads(threads: Option<usize>) -> Result<()> {
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
     set_up_threads(cli.threads)?;
-    let (results, experiments) = (cli.results, cli.experiments);
-    let run_options = |progress: bool, shard| RunOptions { results_root: results.clone(), progress, shard };
+    let ctx = Ctx { results: cli.results, experiments: cli.experiments };
     match cli.command {
-        Command::Run { entry: args, select, quiet, shard, dry_run, device } => {
-            let entry = args.load(&experiments)?;
-            let plan = entry.plan(&args.budget)?.select(&select.selection())?;
-            if dry_run {
-                let costs = report::cost::plan_cost(&plan, &report::cost::Rates::load(&results))?;
-                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-                println!("# {} at `{}`: what it costs\n\n{}", entry.id, args.budget, report::cost::markdown(&costs, cores));
-                return Ok(ExitCode::SUCCESS);
-            }
-            let plan = plan.on_device(device)?;
-            return commands::run(&plan, &run_options(!quiet, shard));
-        }
+        Command::Run { entry, select, quiet, shard, dry_run, device } => commands::run(&ctx, &entry, &select, dry_run, device, &ctx.run_options(!quiet, shard)),
         Command::Pretrain { entry, budget, set, out, eval_episodes, models_only, device } => {
-            let path = mbrl_amortize::catalogue::resolve(&entry, &experiments)?;
+            let path = mbrl_amortize::catalogue::resolve(&entry, &ctx.experiments)?;
             let entry = Entry::load_with(&path, &budget_list(&budget), &set)?;
             let plan = entry.plan(&budget)?.on_device(device)?;
             if !models_only {
-                runner::pretrain::pretrain(&plan, &run_options(true, None), &out, eval_episodes)?;
+                runner::pretrain::pretrain(&plan, &ctx.run_options(true, None), &out, eval_episodes)?;
             }
-            runner::pretrain_model::pretrain_models(&plan, &out, &results)?;
+            runner::pretrain_model::pretrain_models(&plan, &out, &ctx.results)?;
+            Ok(ExitCode::SUCCESS)
         }
-        Command::Status { entry: args, select, json } => {
-            let entry = args.load(&experiments)?;
-            let plan = entry.plan(&args.budget)?.select(&select.selection())?;
-            let cells = report::status::progress(&plan, &Store::new(&results, entry.store_name()))?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report::status::json(&plan, &cells))?);
-            } else {
-                println!("{}", report::status::markdown(&plan, &cells));
-            }
-        }
+        Command::Status { entry, select, json } => commands::status(&ctx, &entry, &select, json),
         Command::Slurm { entry: args, shards, partition, time, cpus_per_task, mem, submit } => {
-            let entry = args.load(&experiments)?;
+            let entry = args.load(&ctx.experiments)?;
             // An unknown budget is refused now, not in every array task.
             let plan = entry.plan(&args.budget)?;
             let opts = runner::slurm::SlurmOptions { shards, partition, time, cpus_per_task, mem };
-            commands::slurm(&entry.source, &plan, &opts, &results, submit)?;
+            commands::slurm(&entry.source, &plan, &opts, &ctx.results, submit)
         }
-        Command::Table { entry: args } => {
-            let entry = args.load(&experiments)?;
-            let plan = entry.plan(&args.budget)?;
-            let table = report::table(&plan, &Store::new(&results, entry.store_name()))?;
-            let written = Reports::tables(&results.join(&entry.id)).table(&entry.id, &table)?;
-            println!("{}", table.markdown);
-            eprintln!("wrote {}", paths(&written));
-        }
-        Command::Figure { entry: args, out } => {
-            let entry = args.load(&experiments)?;
-            let plan = entry.plan(&args.budget)?;
-            let figure = report::figure(&plan, &Store::new(&results, entry.store_name()))?;
-            let written = Reports::figures(&out).figure(&entry.id, &figure)?;
-            println!("{}", figure.markdown);
-            eprintln!("wrote {}", paths(&written));
-        }
+        Command::Table { entry } => commands::table(&ctx, &entry),
+        Command::Figure { entry, out } => commands::figure(&ctx, &entry, &out),
         Command::ModelError { entry, out } => {
-            let figure = report::model_error_figure::render(&Store::new(&results, &entry))?;
+            let figure = report::model_error_figure::render(&Store::new(&ctx.results, &entry))?;
             let written = Reports::figures(&out).figure("model_error", &figure)?;
             println!("{}", figure.markdown);
             eprintln!("wrote {}", paths(&written));
+            Ok(ExitCode::SUCCESS)
         }
         Command::Check { entry, budget, set, json } => {
             let budgets = budget_list(&budget);
-            let (entries, all) = commands::entries_named(entry.as_deref(), &experiments, &budgets, &set)?;
-            return commands::check(&entries, all, &budgets, &results, json);
+            let (entries, all) = commands::entries_named(entry.as_deref(), &ctx.experiments, &budgets, &set)?;
+            commands::check(&entries, all, &budgets, &ctx.results, json)
         }
         Command::List { entry, json } => {
-            let (entries, all) = commands::entries_named(entry.as_deref(), &experiments, &[], &[])?;
-            commands::list(&entries, all, &results, json)?;
+            let (entries, all) = commands::entries_named(entry.as_deref(), &ctx.experiments, &[], &[])?;
+            commands::list(&entries, all, &ctx.results, json)
         }
         Command::Poses { body, count, seed, out } => {
             let b = body.load()?;
@@ -133,62 +100,39 @@ fn real_main() -> Result<ExitCode> {
             let path = out.unwrap_or_else(|| poses::default_path(body.name()));
             poses.save(&path, b.as_ref())?;
             eprintln!("wrote {} poses of the {} to {}", poses.len(), body.name(), path.display());
+            Ok(ExitCode::SUCCESS)
         }
         Command::Bench { out, quick, only, rollout_python, body, device } => {
             // `--device cuda`: the GPU's learner rows beside the CPU's, and nothing else.
             let gpu = device.filter(|d| *d == ComputeDevice::Cuda).map(|d| d.open()).transpose().map_err(anyhow::Error::msg)?;
-            commands::bench(&out, quick, only, rollout_python, body, gpu.as_ref())?
+            commands::bench(&out, quick, only, rollout_python, body, gpu.as_ref())
         }
         Command::LearnerExport { networks, batch, out, seconds, device } => {
             let gpu = device.map(|d| d.open()).transpose().map_err(anyhow::Error::msg)?.filter(|d| !d.is_cpu());
             mbrl_amortize::bench::torch_export::export(networks, batch, &out, seconds, gpu.as_ref())?;
             eprintln!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
         }
-        Command::Plot { entry: args, select, metric, out } => {
-            let entry = args.load(&experiments)?;
-            let plan = entry.plan(&args.budget)?.select(&select.selection())?;
-            let figure = report::metric_plot::render(&plan, &Store::new(&results, entry.store_name()), &metric)?;
-            let written = Reports::figures(&out).figure(&format!("{}_{metric}", entry.id), &figure)?;
-            println!("{}", figure.markdown);
-            eprintln!("wrote {}", paths(&written));
-        }
+        Command::Plot { entry, select, metric, out } => commands::plot(&ctx, &entry, &select, &metric, &out),
         Command::Render { entry: args, row, column, series, seed, episode, seconds, width, height, fps, out, check } => {
-            let entry = args.load(&experiments)?;
+            let entry = args.load(&ctx.experiments)?;
             let plan = entry.plan(&args.budget)?;
             let options = mbrl_amortize::render::RenderOptions { episode, seconds, width, height, fps };
-            let agent = RenderAgent { row, column, series, seed };
-            return commands::render(&plan, &agent, &options, out, check, &results);
+            commands::render(&plan, &RenderAgent { row, column, series, seed }, &options, out, check, &ctx.results)
         }
-        Command::Report { budget, figures, out } => {
-            let entries = Entry::load_dir(&experiments)?;
-            let out = out.unwrap_or_else(|| results.join("index.html"));
-            let options = report::page::PageOptions { entries: &entries, results: &results, figures: &figures, budgets: &budget_list(&budget), out: &out };
-            let page = report::page::write(&options)?;
-            eprintln!("wrote {}: {} entries with results, {} figures, {} clips", out.display(), page.sections, page.images.len(), page.clips.len());
-        }
-        Command::Diff { a, b, entry, budget } => {
-            let side = |s: &str| {
-                let p = std::path::Path::new(s);
-                if p.is_dir() {
-                    report::diff::Side { root: p.to_path_buf(), budget: budget.clone() }
-                } else {
-                    report::diff::Side { root: results.clone(), budget: s.to_string() }
-                }
-            };
-            let (entries, _) = commands::entries_named(entry.as_deref(), &experiments, &[], &[])?;
-            println!("{}", report::diff::diff(&entries, &side(&a), &side(&b))?);
-        }
+        Command::Report { budget, figures, out } => commands::report_page(&ctx, &budget_list(&budget), &figures, out),
+        Command::Diff { a, b, entry, budget } => commands::diff(&ctx, &a, &b, entry.as_deref(), &budget),
         Command::Jobs { entry: args, select } => {
-            let entry = args.load(&experiments)?;
+            let entry = args.load(&ctx.experiments)?;
             commands::jobs(&entry.plan(&args.budget)?.select(&select.selection())?);
+            Ok(ExitCode::SUCCESS)
         }
         Command::ModelAudit { entry: args, row, column, episode, states, every, actor, generate } => {
-            let entry = args.load(&experiments)?;
+            let entry = args.load(&ctx.experiments)?;
             let plan = entry.plan(&args.budget)?;
-            let job = plan.cell_job(&row, &column)?;
             let options = mbrl_amortize::model_audit::AuditOptions { episode, states, every, actor, generator: generate };
-            println!("{}", mbrl_amortize::model_audit::audit(job, options)?.markdown());
+            println!("{}", mbrl_amortize::model_audit::audit(plan.cell_job(&row, &column)?, options)?.markdown());
+            Ok(ExitCode::SUCCESS)
         }
     }
-    Ok(ExitCode::SUCCESS)
 }
