@@ -268,24 +268,26 @@ pub fn check_entries<'a>(entries: &'a [Entry], budgets: &[String], root: &Path) 
     let mut checked = vec![];
     for entry in entries {
         let tried: Vec<&String> = budgets.iter().enumerate().filter(|(i, b)| *i == 0 || entry.has_budget(b)).map(|(_, b)| b).collect();
-        let (mut per_budget, mut revisions) = (vec![], vec![]);
+        // Per budget tried: its verdicts, and the revisions of its results.
+        let mut per_budget: Vec<(String, Vec<ClaimResult>, Vec<String>)> = vec![];
         for b in tried {
-            let results = if entry.has_budget(b) && entry.status().runnable() {
+            let (results, revs) = if entry.has_budget(b) && entry.status().runnable() {
                 let (plan, store) = (entry.plan(b)?, Store::new(root, entry.store_name()));
-                revisions.extend(super::revisions(&plan, &store)?);
-                check(&plan, &store)?
+                (check(&plan, &store)?, super::revisions(&plan, &store)?)
             } else {
-                check_without_results(entry, b)
+                (check_without_results(entry, b), vec![])
             };
-            per_budget.push((b.clone(), results));
+            per_budget.push((b.clone(), results, revs));
         }
-        let results = (0..entry.claims.len())
+        let results: Vec<(String, ClaimResult)> = (0..entry.claims.len())
             .map(|k| {
-                let decided = per_budget.iter().find(|(_, rs)| !matches!(rs[k].verdict, Verdict::NotRunnable(_)));
-                let (b, rs) = decided.unwrap_or(&per_budget[0]);
+                let decided = per_budget.iter().find(|(_, rs, _)| !matches!(rs[k].verdict, Verdict::NotRunnable(_)));
+                let (b, rs, _) = decided.unwrap_or(&per_budget[0]);
                 (b.clone(), rs[k].clone())
             })
             .collect();
+        // The revisions of the budgets that decided a claim, not of every budget tried.
+        let mut revisions: Vec<String> = per_budget.iter().filter(|(b, _, _)| results.iter().any(|(d, _)| d == b)).flat_map(|(_, _, revs)| revs.clone()).collect();
         revisions.sort();
         revisions.dedup();
         checked.push(CheckedEntry { entry, results, revisions });
