@@ -25,13 +25,23 @@ use crate::Error;
 
 /// The git revisions whose stored results a plan's reports combine, sorted.
 pub fn revisions(plan: &Plan, store: &Store) -> Result<Vec<String>, Error> {
-    let mut revs: Vec<String> = match &plan.jobs {
-        Jobs::Evaluation(jobs) => store.load_episodes(jobs)?.into_iter().map(|r| r.git_rev).collect(),
-        Jobs::Training(jobs) => jobs.iter().map(|j| store.curve_revision(j)).collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect(),
-    };
+    match &plan.jobs {
+        Jobs::Evaluation(jobs) => Ok(episode_revisions(&store.load_episodes(jobs)?)),
+        Jobs::Training(jobs) => {
+            let mut revs: Vec<String> = jobs.iter().map(|j| store.curve_revision(j)).collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect();
+            revs.sort();
+            revs.dedup();
+            Ok(revs)
+        }
+    }
+}
+
+/// The revisions of episodes already read, sorted.
+fn episode_revisions(records: &[EpisodeRecord]) -> Vec<String> {
+    let mut revs: Vec<String> = records.iter().map(|r| r.git_rev.clone()).collect();
     revs.sort();
     revs.dedup();
-    Ok(revs)
+    revs
 }
 
 /// The line a table, figure or claims report ends with: the revision its
@@ -54,8 +64,9 @@ Results from revision {list}.
 pub fn table(plan: &Plan, store: &Store) -> Result<Table, Error> {
     match &plan.jobs {
         Jobs::Evaluation(jobs) => {
-            let mut table = table::render(plan, &store.load_episodes(jobs)?, &store.failures(jobs))?;
-            table.markdown += &revisions_note(&revisions(plan, store)?);
+            let records = store.load_episodes(jobs)?;
+            let mut table = table::render(plan, &records, &store.failures(jobs))?;
+            table.markdown += &revisions_note(&episode_revisions(&records));
             Ok(table)
         }
         Jobs::Training(_) => Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id))),
@@ -65,12 +76,15 @@ pub fn table(plan: &Plan, store: &Store) -> Result<Table, Error> {
 /// A plan's figure: a figure entry's cells against its x axis, or a
 /// learning entry's curves.
 pub fn figure(plan: &Plan, store: &Store) -> Result<Figure, Error> {
-    let mut figure = match (&plan.entry.content, &plan.jobs) {
-        (Content::Figure { .. }, Jobs::Evaluation(jobs)) => figure::render(plan, &store.load_episodes(jobs)?)?,
-        (Content::Learning(_) | Content::Panels { .. }, _) => learning_curves::render(plan, store)?,
+    let (mut figure, revs) = match (&plan.entry.content, &plan.jobs) {
+        (Content::Figure { .. }, Jobs::Evaluation(jobs)) => {
+            let records = store.load_episodes(jobs)?;
+            (figure::render(plan, &records)?, episode_revisions(&records))
+        }
+        (Content::Learning(_) | Content::Panels { .. }, _) => (learning_curves::render(plan, store)?, revisions(plan, store)?),
         _ => return Err(Error::Results(format!("{} is a table: it has no figure (fix: `mbrl table`)", plan.entry.id))),
     };
-    figure.markdown += &revisions_note(&revisions(plan, store)?);
+    figure.markdown += &revisions_note(&revs);
     Ok(figure)
 }
 
