@@ -46,7 +46,7 @@ fn a_gpu_learner_matches_the_cpu_learner_where_a_gpu_answers() {
     let config = LearnerConfig { policy_hidden: vec![16], critic_hidden: vec![16], proposal_hidden: vec![16], batch: 4, sequence: 3, action_samples: 5, ..LearnerConfig::default() };
     let (t, b) = (3, 4);
     let u = |n: usize, k: usize| (0..n).map(|i| ((i * 7919 + k * 104_729) % 2000) as f32 / 1000.0 - 1.0).collect::<Vec<f32>>();
-    let batch = Batch { obs: u(b * (t + 1) * 6, 1), actions: u(b * t * 2, 2), rewards: u(b * t, 3), continues: vec![1.0; b * t], behaviour_log_prob: vec![-1.0; b * t] };
+    let batch = Batch::whole(u(b * (t + 1) * 6, 1), u(b * t * 2, 2), u(b * t, 3), vec![1.0; b * t], vec![-1.0; b * t]);
     let mut cpu = Learner::new(config.clone(), dims, 3).unwrap();
     let mut cuda = Learner::on(&gpu, config, dims, 3).unwrap();
     for _ in 0..3 {

@@ -38,7 +38,7 @@ pub(crate) fn synthetic_replay(config: &LearnerConfig, rng: &mut ChaCha8Rng) -> 
     let mut replay = Replay::new(SequenceShape { steps: t, obs: ANT.obs, actions: ANT.actions }, 1000);
     for _ in 0..1000 {
         let mut u = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<f32>>();
-        let seq = Batch { obs: u((t + 1) * ANT.obs), actions: u(t * ANT.actions), rewards: u(t), continues: vec![1.0; t], behaviour_log_prob: u(t) };
+        let seq = Batch::whole(u((t + 1) * ANT.obs), u(t * ANT.actions), u(t), vec![1.0; t], u(t));
         replay.insert(&seq);
     }
     replay
@@ -50,10 +50,10 @@ pub(crate) fn learner_rate(config: &LearnerConfig, device: &Device, seconds: f64
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let replay = synthetic_replay(config, &mut rng);
     let mut learner = Learner::on(device, config.clone(), ANT, 0).map_err(nn)?;
-    learner.step(&replay.sample(config.batch, &mut rng)).map_err(nn)?;
+    learner.step(&replay.sample(config.batch, &mut rng).expect("a filled replay")).map_err(nn)?;
     let (start, mut n) = (Instant::now(), 0);
     while n < 2 || start.elapsed().as_secs_f64() < seconds {
-        let batch = replay.sample(config.batch, &mut rng);
+        let batch = replay.sample(config.batch, &mut rng).expect("a filled replay");
         learner.step(&batch).map_err(nn)?;
         n += 1;
     }

@@ -49,7 +49,7 @@ pub fn export(networks: Networks, batch: usize, dir: &Path, seconds: f64, gpu: O
     let config = networks.config(batch);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let replay = synthetic_replay(&config, &mut rng);
-    let sample = replay.sample(batch, &mut rng);
+    let sample = replay.sample(batch, &mut rng).expect("a filled replay");
     let mut learner = Learner::new(config.clone(), ANT, 0).map_err(nn)?;
     let noise = learner.draw_noise(&sample).map_err(nn)?;
     let losses = learner.losses(&sample, &noise).map_err(nn)?;

@@ -159,6 +159,16 @@ impl Learner {
         let b = batch.rewards.len() / t;
         let (m, n) = (b * (t + 1), c.action_samples);
         let obs = Tensor::from_slice(&batch.obs, (m, o), dev)?;
+        // A short episode's padding (a mask of 0) reaches no loss: the
+        // losses average over the real steps and states alone. A batch with
+        // no padding takes no selection, and so the same arithmetic as before.
+        let select = |x: &Tensor, idx: &Option<Vec<u32>>, dim: usize| -> Result<Tensor> {
+            match idx {
+                None => Ok(x.clone()),
+                Some(i) => x.index_select(&Tensor::from_slice(i, i.len(), dev)?, dim),
+            }
+        };
+        let (real_steps, real_states) = (batch.real_steps(), batch.real_states(t));
         // The first T states of each sequence: those with a logged action.
         let first_t = |x: &Tensor, w: usize| -> Result<Tensor> { x.reshape((b, t + 1, w))?.narrow(1, 0, t)?.reshape((b * t, w)) };
         let obs_t = first_t(&obs, o)?;
@@ -192,6 +202,7 @@ impl Learner {
                 q: &f(q_logged, s * t, t),
                 values: &f(values, s * (t + 1), t + 1),
                 log_ratio: &log_ratio,
+                mask: &f(&batch.mask, s * t, t),
             };
             retrace::targets(&seq, c.discount, c.retrace_lambda, &mut g);
             for &target in &g {
@@ -200,7 +211,14 @@ impl Learner {
         }
         let target_probs = Tensor::from_vec(target_probs, (b * t, c.bins), dev)?;
         let logits = self.critic.logits(&obs_t, &actions)?;
-        let critic_loss = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?.mean_all()?.neg()?;
+        let cross_entropy = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?;
+        let critic_loss = select(&cross_entropy, &real_steps, 0)?.mean_all()?.neg()?;
+
+        // The policy's terms over the real states only.
+        let q_sampled = select(&q_sampled, &real_states, 0)?;
+        let sampled = select(&sampled, &real_states, 1)?;
+        let (t_mean, t_std) = (select(&t_mean, &real_states, 0)?, select(&t_std, &real_states, 0)?);
+        let n_states = real_states.as_ref().map_or(m, Vec::len);
 
         // E-step: weights exp(Q/η) over the N samples; η fitted to ε.
         let eta = mpo::positive(&self.eta)?;
@@ -210,8 +228,9 @@ impl Learner {
         let weights = weights.t()?; // [n, m]
 
         // M-step: decoupled mean and covariance, each under its trust region.
-        let (mean, std) = self.policy.forward(&obs)?;
-        let bcast = |x: &Tensor| x.unsqueeze(0)?.broadcast_as((n, m, a));
+        let (all_mean, all_std) = self.policy.forward(&obs)?;
+        let (mean, std) = (select(&all_mean, &real_states, 0)?, select(&all_std, &real_states, 0)?);
+        let bcast = |x: &Tensor| x.unsqueeze(0)?.broadcast_as((n, n_states, a));
         let lp_mean = diag_gaussian_log_prob(&sampled, &bcast(&mean)?, &bcast(&t_std)?)?;
         let lp_cov = diag_gaussian_log_prob(&sampled, &bcast(&t_mean)?, &bcast(&std)?)?;
         let weighted_ll = (weights * (lp_mean + lp_cov)?)?.sum(0)?.mean_all()?;
@@ -222,9 +241,10 @@ impl Learner {
         let alpha_loss = (alpha_mean.broadcast_mul(&(c.epsilon_mean - kl_mean.detach())?)? + alpha_cov.broadcast_mul(&(c.epsilon_cov - kl_cov.detach())?)?)?.sum_all()?;
 
         // BC on the executed actions (eq. 1, 4), for the policy and the proposal.
-        let bc_loss = diag_gaussian_log_prob(&actions, &first_t(&mean, a)?, &first_t(&std, a)?)?.mean_all()?.neg()?;
+        let bc_ll = diag_gaussian_log_prob(&actions, &first_t(&all_mean, a)?, &first_t(&all_std, a)?)?;
+        let bc_loss = select(&bc_ll, &real_steps, 0)?.mean_all()?.neg()?;
         let (p_mean, p_std) = self.proposal.forward(&obs_t)?;
-        let proposal_bc = diag_gaussian_log_prob(&actions, &p_mean, &p_std)?.mean_all()?.neg()?;
+        let proposal_bc = select(&diag_gaussian_log_prob(&actions, &p_mean, &p_std)?, &real_steps, 0)?.mean_all()?.neg()?;
 
         let total = (((&critic_loss + (&policy_loss * c.mpo_weight)?)? + (&bc_loss * c.bc_weight)?)? + ((&eta_loss + &alpha_loss)? + &proposal_bc)?)?;
         Ok(Losses {
@@ -241,7 +261,10 @@ impl Learner {
             alpha_mean,
             alpha_cov,
             kl_q_rel,
-            q_mean: values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
+            q_mean: match &real_states {
+                None => values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
+                Some(i) => i.iter().map(|&k| values[k as usize] as f64).sum::<f64>() / i.len() as f64,
+            },
         })
     }
 
@@ -370,13 +393,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..20 {
             let mut u = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<f32>>();
-            let seq = Batch {
-                obs: u((t + 1) * dims.obs),
-                actions: u(t * dims.actions),
-                rewards: u(t).iter().map(|x| x + 1.0).collect(),
-                continues: vec![1.0; t],
-                behaviour_log_prob: vec![-1.0; t],
-            };
+            let seq = Batch::whole(u((t + 1) * dims.obs), u(t * dims.actions), u(t).iter().map(|x| x + 1.0).collect(), vec![1.0; t], vec![-1.0; t]);
             replay.insert(&seq);
         }
         replay
@@ -401,7 +418,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut a = Learner::new(tiny_config(), dims, 7).unwrap();
         for _ in 0..3 {
-            a.step(&replay.sample(4, &mut rng)).unwrap();
+            a.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
         }
         let mut map = HashMap::new();
         a.save_into(&mut map).unwrap();
@@ -410,10 +427,40 @@ mod tests {
         b.load_from(&map).unwrap();
         b.restore_state(&state);
         assert_eq!(all_tensors(&a), all_tensors(&b));
-        let batch = replay.sample(4, &mut rng);
+        let batch = replay.sample(4, &mut rng).unwrap();
         let (ma, mb) = (a.step(&batch).unwrap(), b.step(&batch).unwrap());
         assert_eq!(ma, mb);
         assert_eq!(all_tensors(&a), all_tensors(&b));
+    }
+
+    #[test]
+    fn padding_reaches_no_loss() {
+        // Two sequences of T = 3; the second has one real step, then padding.
+        let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+        let replay = filled_replay(dims, 3);
+        let mut batch = replay.sample(2, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+        batch.mask = vec![1.0, 1.0, 1.0, 1.0, 0.0, 0.0];
+        batch.continues[3] = 0.0;
+        let mut l = Learner::new(tiny_config(), dims, 9).unwrap();
+        let noise = l.draw_noise(&batch).unwrap();
+        let scalars = |x: &Losses| -> Vec<f32> {
+            [&x.critic, &x.policy, &x.bc, &x.proposal_bc, &x.eta_loss, &x.kl_mean, &x.kl_cov, &x.kl_q_rel].iter().map(|t| t.sum_all().unwrap().to_scalar::<f32>().unwrap()).collect()
+        };
+        let clean = scalars(&l.losses(&batch, &noise).unwrap());
+        // Garbage in every padded step and the states only padding reached (4 + 2.. of the second).
+        let mut garbage = batch.clone();
+        for k in [4, 5] {
+            garbage.rewards[k] = 1e3;
+            garbage.actions[k * 2..k * 2 + 2].copy_from_slice(&[0.9, -0.9]);
+            garbage.behaviour_log_prob[k] = 50.0;
+        }
+        for v in &mut garbage.obs[(4 + 2) * 6..] {
+            *v = 7.0;
+        }
+        assert_eq!(scalars(&l.losses(&garbage, &noise).unwrap()), clean, "a padded step changed a loss");
+        // Unmasked, the same garbage does change them: the check above can fail.
+        garbage.mask = vec![1.0; 6];
+        assert_ne!(scalars(&l.losses(&garbage, &noise).unwrap()), clean);
     }
 
     #[test]
@@ -424,7 +471,7 @@ mod tests {
         let replay = filled_replay(dims, 3);
         let mut l = Learner::new(tiny_config(), dims, 7).unwrap();
         let before = all_tensors(&l);
-        l.step(&replay.sample(4, &mut ChaCha8Rng::seed_from_u64(1))).unwrap();
+        l.step(&replay.sample(4, &mut ChaCha8Rng::seed_from_u64(1)).unwrap()).unwrap();
         let after = all_tensors(&l);
         let trained = |name: &str| ["policy.", "critic.", "proposal.", "duals."].iter().any(|p| name.starts_with(p));
         let mut checked = 0;
@@ -442,7 +489,7 @@ mod tests {
         let config = LearnerConfig { bc_weight: 1.0, mpo_weight: 0.0, policy_lr: 3e-3, proposal_lr: 3e-3, ..tiny_config() };
         let mut l = Learner::new(config, dims, 5).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let fixed = replay.sample(8, &mut rng);
+        let fixed = replay.sample(8, &mut rng).unwrap();
         let first = l.step(&fixed).unwrap();
         let mut last = first;
         for _ in 0..150 {
@@ -459,7 +506,7 @@ mod tests {
         let mut replay = filled_replay(dims, 3);
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         for _ in 0..100 {
-            let mut seq = replay.sample(1, &mut rng);
+            let mut seq = replay.sample(1, &mut rng).unwrap();
             seq.rewards = vec![1.0; 3];
             replay.insert(&seq);
         }
@@ -467,7 +514,7 @@ mod tests {
         let mut l = Learner::new(config, dims, 5).unwrap();
         let mut m = LearnerMetrics::default();
         for _ in 0..800 {
-            m = l.step(&replay.sample(4, &mut rng)).unwrap();
+            m = l.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
         }
         assert!((m.q_mean - 10.0).abs() < 1.5, "Q = {}", m.q_mean);
     }
@@ -494,11 +541,11 @@ mod speed_probe {
             let mut rng = ChaCha8Rng::seed_from_u64(3);
             for _ in 0..50 {
                 let mut u = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<f32>>();
-                let seq = Batch { obs: u((t + 1) * dims.obs), actions: u(t * dims.actions), rewards: u(t), continues: vec![1.0; t], behaviour_log_prob: vec![-1.0; t] };
+                let seq = Batch::whole(u((t + 1) * dims.obs), u(t * dims.actions), u(t), vec![1.0; t], vec![-1.0; t]);
                 replay.insert(&seq);
             }
             let mut l = Learner::new(cfg.clone(), dims, 1).unwrap();
-            let b = replay.sample(cfg.batch, &mut rng);
+            let b = replay.sample(cfg.batch, &mut rng).unwrap();
             l.step(&b).unwrap();
             let start = Instant::now();
             let mut n = 0;

@@ -309,7 +309,7 @@ mod tests {
     #[test]
     fn replay_sequences_become_proprioception_and_actions() {
         let obs: Vec<f32> = (0..2 * 3 * 3).map(|i| i as f32).collect();
-        let batch = Batch { obs, actions: vec![0.5, 0.25, -0.5, -0.25], rewards: vec![0.0; 4], continues: vec![1.0; 4], behaviour_log_prob: vec![0.0; 4] };
+        let batch = Batch::whole(obs, vec![0.5, 0.25, -0.5, -0.25], vec![0.0; 4], vec![1.0; 4], vec![0.0; 4]);
         let seqs = ProprioSequences::of(&batch, 3, 2, 1);
         let b = seqs.batch();
         assert_eq!(b.steps, 3, "T + 1 states");

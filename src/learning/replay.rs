@@ -1,6 +1,9 @@
 //! Replay of fixed-length sequences (T steps and T + 1 observations), a ring
 //! of `capacity` sequences sampled uniformly with replacement, and the
-//! actor-side writer that cuts episodes into such sequences.
+//! actor-side writer that cuts episodes into such sequences. An episode
+//! shorter than T (a body that fell at once) is padded to T and masked, as
+//! acme's sequence adder pads, rather than dropped: its terminal step must
+//! reach the critic.
 
 use std::collections::HashMap;
 
@@ -29,24 +32,50 @@ pub struct Batch {
     pub continues: Vec<f32>,
     /// log μ(a_t|s_t) of the behaviour policy at acting time.
     pub behaviour_log_prob: Vec<f32>,
+    /// 1 for a step the episode took, 0 for padding after a short episode's
+    /// end (padding only ever follows the real steps).
+    pub mask: Vec<f32>,
 }
 
 impl Batch {
-    fn fields(&self) -> [&Vec<f32>; 5] {
-        [&self.obs, &self.actions, &self.rewards, &self.continues, &self.behaviour_log_prob]
+    fn fields(&self) -> [&Vec<f32>; 6] {
+        [&self.obs, &self.actions, &self.rewards, &self.continues, &self.behaviour_log_prob, &self.mask]
     }
 
-    fn fields_mut(&mut self) -> [&mut Vec<f32>; 5] {
-        [&mut self.obs, &mut self.actions, &mut self.rewards, &mut self.continues, &mut self.behaviour_log_prob]
+    fn fields_mut(&mut self) -> [&mut Vec<f32>; 6] {
+        [&mut self.obs, &mut self.actions, &mut self.rewards, &mut self.continues, &mut self.behaviour_log_prob, &mut self.mask]
+    }
+
+    /// A batch of `b` whole sequences of `t` steps each (no padding), for
+    /// the learner's tests and benchmarks.
+    pub fn whole(obs: Vec<f32>, actions: Vec<f32>, rewards: Vec<f32>, continues: Vec<f32>, behaviour_log_prob: Vec<f32>) -> Self {
+        let mask = vec![1.0; rewards.len()];
+        Self { obs, actions, rewards, continues, behaviour_log_prob, mask }
+    }
+
+    /// The indices, among the batch's `B · T` steps, of the real (unpadded)
+    /// ones; `None` when no step is padding.
+    pub fn real_steps(&self) -> Option<Vec<u32>> {
+        (!self.mask.iter().all(|&m| m == 1.0)).then(|| (0..self.mask.len() as u32).filter(|&i| self.mask[i as usize] == 1.0).collect())
+    }
+
+    /// The indices, among the batch's `B · (T + 1)` states, of the real
+    /// ones: a sequence's first state, and each state a real step reached.
+    /// `None` when no step is padding.
+    pub fn real_states(&self, steps: usize) -> Option<Vec<u32>> {
+        self.real_steps()?;
+        let b = self.mask.len() / steps;
+        let real = |s: usize, k: usize| k == 0 || self.mask[s * steps + k - 1] == 1.0;
+        Some((0..b).flat_map(|s| (0..=steps).filter(move |&k| real(s, k)).map(move |k| (s * (steps + 1) + k) as u32)).collect())
     }
 }
 
-const FIELD_NAMES: [&str; 5] = ["obs", "actions", "rewards", "continues", "behaviour_log_prob"];
+const FIELD_NAMES: [&str; 6] = ["obs", "actions", "rewards", "continues", "behaviour_log_prob", "mask"];
 
 impl SequenceShape {
-    fn field_lens(&self) -> [usize; 5] {
+    fn field_lens(&self) -> [usize; 6] {
         let t = self.steps;
-        [(t + 1) * self.obs, t * self.actions, t, t, t]
+        [(t + 1) * self.obs, t * self.actions, t, t, t, t]
     }
 }
 
@@ -57,15 +86,28 @@ pub struct Replay {
     data: Batch,
     len: usize,
     next: usize,
+    /// How many stored sequences are whole (not padded): those the learned model trains on.
+    whole: usize,
 }
 
 impl Replay {
     pub fn new(shape: SequenceShape, capacity: usize) -> Self {
-        Self { shape, capacity, data: Batch::default(), len: 0, next: 0 }
+        Self { shape, capacity, data: Batch::default(), len: 0, next: 0, whole: 0 }
     }
 
     pub fn len(&self) -> usize {
         self.len
+    }
+
+    /// Stored sequences that are not padded.
+    pub fn whole_len(&self) -> usize {
+        self.whole
+    }
+
+    /// Whether stored sequence `i` is whole: padding only ever ends a sequence.
+    fn is_whole(&self, i: usize) -> bool {
+        let t = self.shape.steps;
+        self.data.mask[i * t + t - 1] == 1.0
     }
 
     pub fn is_empty(&self) -> bool {
@@ -80,6 +122,9 @@ impl Replay {
     pub fn insert(&mut self, seq: &Batch) {
         let lens = self.shape.field_lens();
         let slot = self.next;
+        if slot < self.len && self.is_whole(slot) {
+            self.whole -= 1;
+        }
         for ((dst, src), n) in self.data.fields_mut().into_iter().zip(seq.fields()).zip(lens) {
             debug_assert_eq!(src.len(), n);
             if slot == dst.len() / n {
@@ -88,6 +133,7 @@ impl Replay {
                 dst[slot * n..(slot + 1) * n].copy_from_slice(src);
             }
         }
+        self.whole += usize::from(self.is_whole(slot));
         self.next = (self.next + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
     }
@@ -99,17 +145,36 @@ impl Replay {
         }
     }
 
-    /// The observations of every stored sequence, `(T + 1) · O` numbers each.
-    pub fn observations(&self) -> impl Iterator<Item = &[f32]> {
-        self.data.obs.chunks(self.shape.field_lens()[0]).take(self.len)
+    /// The observations of every stored sequence, `(T + 1) · O` numbers
+    /// each, with its mask (`T` numbers: which steps are real).
+    pub fn observations(&self) -> impl Iterator<Item = (&[f32], &[f32])> {
+        let lens = self.shape.field_lens();
+        self.data.obs.chunks(lens[0]).zip(self.data.mask.chunks(lens[5])).take(self.len)
     }
 
-    /// `b` sequences drawn uniformly with replacement.
-    pub fn sample(&self, b: usize, rng: &mut ChaCha8Rng) -> Batch {
+    /// `b` sequences drawn uniformly with replacement; `None` while replay is empty.
+    pub fn sample(&self, b: usize, rng: &mut ChaCha8Rng) -> Option<Batch> {
+        (self.len > 0).then(|| self.draw(b, rng, |_| true))
+    }
+
+    /// `b` whole (unpadded) sequences drawn uniformly with replacement among
+    /// the whole ones; `None` while there are none. With no padded sequence
+    /// stored it draws exactly as [`Self::sample`] does.
+    pub fn sample_whole(&self, b: usize, rng: &mut ChaCha8Rng) -> Option<Batch> {
+        (self.whole > 0).then(|| self.draw(b, rng, |i| self.is_whole(i)))
+    }
+
+    /// `b` draws of a stored index, each redrawn until `keep` accepts it.
+    fn draw(&self, b: usize, rng: &mut ChaCha8Rng, keep: impl Fn(usize) -> bool) -> Batch {
         let lens = self.shape.field_lens();
         let mut out = Batch::default();
         for _ in 0..b {
-            let i = rng.random_range(0..self.len);
+            let i = loop {
+                let i = rng.random_range(0..self.len);
+                if keep(i) {
+                    break i;
+                }
+            };
             for ((dst, src), n) in out.fields_mut().into_iter().zip(self.data.fields()).zip(lens) {
                 dst.extend_from_slice(&src[i * n..(i + 1) * n]);
             }
@@ -130,10 +195,24 @@ impl Replay {
     pub fn load_from(&mut self, map: &HashMap<String, Tensor>) -> Result<()> {
         let get = |k: &str| map.get(k).ok_or_else(|| candle_core::Error::Msg(format!("checkpoint has no `{k}`")));
         for (name, v) in FIELD_NAMES.iter().zip(self.data.fields_mut()) {
-            *v = get(&format!("replay.{name}"))?.to_vec1::<f32>()?;
+            // Checkpoints from before padding have no mask: every sequence they hold is whole.
+            *v = match (*name, map.get(&format!("replay.{name}"))) {
+                ("mask", None) => vec![],
+                _ => get(&format!("replay.{name}"))?.to_vec1::<f32>()?,
+            };
+        }
+        if self.data.mask.is_empty() {
+            self.data.mask = vec![1.0; self.data.rewards.len()];
         }
         let cursor = get("replay.cursor")?.to_vec1::<u32>()?;
         (self.len, self.next) = (cursor[0] as usize, cursor[1] as usize);
+        let lens = self.shape.field_lens();
+        for ((name, v), n) in FIELD_NAMES.iter().zip(self.data.fields()).zip(lens) {
+            if v.len() < self.len * n || self.next >= self.capacity.max(1) {
+                return Err(candle_core::Error::Msg(format!("checkpoint's `replay.{name}` holds {} numbers, too few for its {} sequences", v.len(), self.len)));
+            }
+        }
+        self.whole = (0..self.len).filter(|&i| self.is_whole(i)).count();
         Ok(())
     }
 }
@@ -150,7 +229,8 @@ pub struct Transition<'a> {
 
 /// Cuts an episode into sequences of T steps, one every T steps; at the
 /// episode's end a last, overlapping sequence covers its final T steps, so
-/// no step (and in particular no terminal step) is left out.
+/// no step (and in particular no terminal step) is left out. An episode of
+/// fewer than T steps gives one sequence, padded after its last step.
 pub struct SequenceWriter {
     shape: SequenceShape,
     episode: Batch,
@@ -173,6 +253,7 @@ impl SequenceWriter {
         self.episode.rewards.push(tr.reward as f32);
         self.episode.continues.push(if tr.terminal { 0.0 } else { 1.0 });
         self.episode.behaviour_log_prob.push(tr.behaviour_log_prob as f32);
+        self.episode.mask.push(1.0);
         self.steps += 1;
         (self.steps - self.emitted_to == self.shape.steps).then(|| {
             self.emitted_to = self.steps;
@@ -181,11 +262,35 @@ impl SequenceWriter {
     }
 
     /// Ends the episode: returns the overlapping last sequence when steps
-    /// after the last emitted one remain, and forgets the episode.
+    /// after the last emitted one remain (padded when the episode was
+    /// shorter than T), and forgets the episode.
     pub fn finish(&mut self) -> Option<Batch> {
-        let last = (self.steps > self.emitted_to && self.steps >= self.shape.steps).then(|| self.window(self.steps - self.shape.steps));
+        let t = self.shape.steps;
+        let last = match self.steps {
+            0 => None,
+            n if n < t => Some(self.padded()),
+            n => (n > self.emitted_to).then(|| self.window(n - t)),
+        };
         *self = Self::new(self.shape);
         last
+    }
+
+    /// The whole short episode, padded to T steps: the last observation
+    /// repeated, zero actions, rewards and log-probabilities, no
+    /// continuation, and a mask of 0 on every padded step.
+    fn padded(&self) -> Batch {
+        let SequenceShape { steps: t, obs: o, actions: a } = self.shape;
+        let mut seq = self.episode.clone();
+        let pad = t - self.steps;
+        let last_obs = seq.obs[self.steps * o..].to_vec();
+        for _ in 0..pad {
+            seq.obs.extend_from_slice(&last_obs);
+        }
+        seq.actions.resize(t * a, 0.0);
+        for v in [&mut seq.rewards, &mut seq.continues, &mut seq.behaviour_log_prob, &mut seq.mask] {
+            v.resize(t, 0.0);
+        }
+        seq
     }
 
     fn window(&self, start: usize) -> Batch {
@@ -197,6 +302,7 @@ impl SequenceWriter {
             rewards: e.rewards[start..start + t].to_vec(),
             continues: e.continues[start..start + t].to_vec(),
             behaviour_log_prob: e.behaviour_log_prob[start..start + t].to_vec(),
+            mask: e.mask[start..start + t].to_vec(),
         }
     }
 }
@@ -236,17 +342,52 @@ mod tests {
         let mut r = Replay::new(shape, 2);
         for i in 0..3 {
             let f = i as f32;
-            r.insert(&Batch { obs: vec![f, f], actions: vec![f], rewards: vec![f], continues: vec![1.0], behaviour_log_prob: vec![0.0] });
+            r.insert(&Batch::whole(vec![f, f], vec![f], vec![f], vec![1.0], vec![0.0]));
         }
         assert_eq!(r.len(), 2);
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let b = r.sample(50, &mut rng);
+        let b = r.sample(50, &mut rng).unwrap();
         assert!(b.rewards.iter().all(|&x| x == 1.0 || x == 2.0), "sequence 0 was evicted");
         let mut map = HashMap::new();
         r.save_into(&mut map).unwrap();
         let mut back = Replay::new(shape, 2);
         back.load_from(&map).unwrap();
         let mut rng2 = ChaCha8Rng::seed_from_u64(0);
-        assert_eq!(back.sample(50, &mut rng2), b);
+        assert_eq!(back.sample(50, &mut rng2).unwrap(), b);
+    }
+
+    #[test]
+    fn a_short_episode_is_padded_and_masked_not_dropped() {
+        let shape = SequenceShape { steps: 4, obs: 1, actions: 1 };
+        let mut w = SequenceWriter::new(shape);
+        for i in 0..2 {
+            let (o, a, r, t, n) = step(i, i == 1);
+            let tr = Transition { obs: &o, action: &a, behaviour_log_prob: -0.5, reward: r, terminal: t, next_obs: &n };
+            assert!(w.push(&tr).is_none());
+        }
+        let seq = w.finish().expect("a short episode gives a sequence");
+        assert_eq!(seq.obs, vec![0.0, 1.0, 2.0, 2.0, 2.0]);
+        assert_eq!(seq.rewards, vec![0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(seq.continues, vec![1.0, 0.0, 0.0, 0.0], "the terminal step is kept");
+        assert_eq!(seq.mask, vec![1.0, 1.0, 0.0, 0.0]);
+        assert_eq!(seq.real_steps(), Some(vec![0, 1]));
+        assert_eq!(seq.real_states(4), Some(vec![0, 1, 2]));
+        let mut r = Replay::new(shape, 3);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        assert!(r.sample(2, &mut rng).is_none(), "an empty replay cannot be sampled");
+        r.insert(&seq);
+        assert_eq!((r.len(), r.whole_len()), (1, 0));
+        assert_eq!(r.sample(2, &mut rng).unwrap().mask, [seq.mask.clone(), seq.mask.clone()].concat());
+        assert!(r.sample_whole(2, &mut rng).is_none(), "the model waits for a whole sequence");
+        let whole = Batch::whole(vec![9.0; 5], vec![0.0; 4], vec![1.0; 4], vec![1.0; 4], vec![0.0; 4]);
+        r.insert(&whole);
+        assert_eq!(r.whole_len(), 1);
+        assert!(r.sample_whole(20, &mut rng).unwrap().obs.iter().all(|&x| x == 9.0));
+        // Evicting it leaves no whole sequence behind.
+        r.insert(&seq);
+        r.insert(&seq);
+        assert_eq!((r.len(), r.whole_len()), (3, 1));
+        r.insert(&seq);
+        assert_eq!((r.len(), r.whole_len()), (3, 0));
     }
 }

@@ -5,7 +5,10 @@
 //! G_t     = r_t + γ d_t ( V'(s_{t+1}) + c_{t+1} (G_{t+1} − Q'(s_{t+1}, a_{t+1})) )
 //! c_t     = λ · min(1, π(a_t|s_t) / μ(a_t|s_t))
 //! ```
-//! `d_t` is 0 when step t ended the episode (the body fell), else 1.
+//! `d_t` is 0 when step t ended the episode (the body fell), else 1. A
+//! padded step (mask 0, after a short episode's end) cuts the trace:
+//! `c_{t+1} = 0` there, so the last real step bootstraps from V'(s_{t+1})
+//! alone, and the padded steps' own targets reach no loss.
 
 /// One sequence of `T` steps: `values` holds V'(s_0..s_T) (`T + 1`), the
 /// others `T` numbers each.
@@ -17,6 +20,8 @@ pub struct Sequence<'a> {
     pub values: &'a [f64],
     /// log π(a_t|s_t) − log μ(a_t|s_t).
     pub log_ratio: &'a [f64],
+    /// 1 for a real step, 0 for padding.
+    pub mask: &'a [f64],
 }
 
 /// The truncated importance weight `c = λ · min(1, π/μ)`.
@@ -31,7 +36,7 @@ pub fn targets(seq: &Sequence<'_>, gamma: f64, lambda: f64, out: &mut [f64]) {
     let last = t_len - 1;
     out[last] = seq.rewards[last] + gamma * seq.continues[last] * seq.values[t_len];
     for t in (0..last).rev() {
-        let c = trace_coefficient(lambda, seq.log_ratio[t + 1]);
+        let c = if seq.mask[t + 1] == 0.0 { 0.0 } else { trace_coefficient(lambda, seq.log_ratio[t + 1]) };
         let next = seq.values[t + 1] + c * (out[t + 1] - seq.q[t + 1]);
         out[t] = seq.rewards[t] + gamma * seq.continues[t] * next;
     }
@@ -48,6 +53,7 @@ mod tests {
             q: &[10.0, 20.0, 30.0],
             values: &[11.0, 21.0, 31.0, 41.0],
             log_ratio: &log_ratio,
+            mask: &[1.0; 3],
         };
         let mut out = [0.0; 3];
         targets(&seq, 0.5, 0.9, &mut out);
@@ -80,10 +86,27 @@ mod tests {
 
     #[test]
     fn a_terminal_step_stops_the_bootstrap() {
-        let seq = Sequence { rewards: &[1.0, 2.0], continues: &[1.0, 0.0], q: &[5.0, 6.0], values: &[5.0, 6.0, 100.0], log_ratio: &[0.0, 0.0] };
+        let seq = Sequence { rewards: &[1.0, 2.0], continues: &[1.0, 0.0], q: &[5.0, 6.0], values: &[5.0, 6.0, 100.0], log_ratio: &[0.0, 0.0], mask: &[1.0; 2] };
         let mut out = [0.0; 2];
         targets(&seq, 0.9, 1.0, &mut out);
         assert_eq!(out[1], 2.0);
         assert!((out[0] - (1.0 + 0.9 * (6.0 + (2.0 - 6.0)))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn padding_cuts_the_trace_and_the_last_real_step_bootstraps() {
+        // Step 1 is real and not terminal (a time limit); steps 2.. are padding.
+        let seq = Sequence {
+            rewards: &[1.0, 2.0, 0.0],
+            continues: &[1.0, 1.0, 0.0],
+            q: &[5.0, 6.0, 99.0],
+            values: &[5.0, 6.0, 7.0, 7.0],
+            log_ratio: &[0.0; 3],
+            mask: &[1.0, 1.0, 0.0],
+        };
+        let mut out = [0.0; 3];
+        targets(&seq, 0.5, 1.0, &mut out);
+        assert_eq!(out[1], 2.0 + 0.5 * 7.0, "V'(s_2) alone, no trace through the padding");
+        assert!((out[0] - (1.0 + 0.5 * (6.0 + (out[1] - 6.0)))).abs() < 1e-12);
     }
 }

@@ -36,6 +36,16 @@ pub const GIT_REV: &str = env!("MBRL_GIT_REV");
 /// Set to a row id, makes every job of that row panic: fault injection for tests.
 pub const INJECT_PANIC_VAR: &str = "MBRL_INJECT_PANIC";
 
+/// Set to N, ends every training episode at its N-th step as a fall (a
+/// terminal step): fault injection for tests of episodes shorter than a
+/// replay sequence.
+pub const INJECT_FALL_VAR: &str = "MBRL_INJECT_FALL_AFTER";
+
+/// The step [`INJECT_FALL_VAR`] names, if set.
+pub(crate) fn injected_fall_after() -> Option<usize> {
+    std::env::var(INJECT_FALL_VAR).ok().and_then(|v| v.parse().ok())
+}
+
 /// A deterministic 64-bit seed from labelled parts.
 pub fn derive_seed(parts: &[&str]) -> u64 {
     let mut h = Sha256::new();

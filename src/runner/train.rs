@@ -274,8 +274,11 @@ impl<'a> TrainingRun<'a> {
         let mut action = vec![0.0; self.dims.actions];
         let mut writer = SequenceWriter::new(self.shape);
         let mut ret = 0.0;
-        for _ in 0..self.job.length.episode_length {
-            while !self.state.limiter.can_insert() {
+        let fall_after = super::injected_fall_after();
+        for k in 0..self.job.length.episode_length {
+            // The learner waits while replay holds nothing to sample (every
+            // episode so far ended before its first sequence was written).
+            while !self.state.limiter.can_insert() && !self.replay.is_empty() {
                 self.learner_step()?;
                 self.state.limiter.sample();
             }
@@ -290,10 +293,11 @@ impl<'a> TrainingRun<'a> {
             let planned = act(self.planner.as_mut(), self.job.p_plan, &self.behaviour, &self.env, &mut self.actor_rng, &mut action, &mut log_prob).map_err(nn)?;
             self.state.acc.planned += u64::from(planned);
             self.state.acc.acted += 1;
-            let step = self.env.step(&action);
+            let mut step = self.env.step(&action);
             if !step.reward.is_finite() || !self.env.obs().iter().all(|v| v.is_finite()) {
                 return Err(Error::Job(format!("simulation diverged at env step {}", self.state.env_steps)));
             }
+            step.terminated |= fall_after.is_some_and(|n| k + 1 >= n);
             let tr = Transition { obs: &obs, action: &action, behaviour_log_prob: log_prob, reward: step.reward, terminal: step.terminated, next_obs: self.env.obs() };
             if let Some(seq) = writer.push(&tr) {
                 self.replay.insert(&seq);
@@ -318,12 +322,17 @@ impl<'a> TrainingRun<'a> {
     }
 
     /// One learner step, and one of the model for a run that plans (making
-    /// the model and the planner at the first).
+    /// the model and the planner at the first). The model trains on whole
+    /// sequences only (a padded one has no dynamics past its end), so it
+    /// waits until replay holds one.
     fn learner_step(&mut self) -> Result<(), Error> {
-        let batch = self.replay.sample(self.job.learner.batch, &mut self.replay_rng);
+        let batch = self.replay.sample(self.job.learner.batch, &mut self.replay_rng).ok_or_else(|| Error::Job("the learner stepped on an empty replay".into()))?;
         let m = self.learner.step(&batch).map_err(nn)?;
         self.state.acc.add_metrics(&m);
         let Some(p) = self.planning else { return Ok(()) };
+        if self.replay.whole_len() == 0 {
+            return Ok(());
+        }
         if self.model.is_none() {
             let m = match self.job.transfer.as_ref().filter(|t| t.model.is_some()) {
                 Some(t) => t.model_learner(&self.body, self.with_kinematics, &self.model_config, self.seeds.learner)?,
@@ -337,7 +346,7 @@ impl<'a> TrainingRun<'a> {
         // A batch of its own: the model's size (the paper's 256) need not be the small learner's;
         // an ensemble's members each their own (bootstrapped: drawn with replacement).
         let sequences: Vec<ProprioSequences> = (0..m.ensemble_size())
-            .map(|_| ProprioSequences::of(&self.replay.sample(self.model_config.batch, &mut self.replay_rng), dims.obs, dims.proprio, dims.actions))
+            .map(|_| ProprioSequences::of(&self.replay.sample_whole(self.model_config.batch, &mut self.replay_rng).expect("replay holds a whole sequence"), dims.obs, dims.proprio, dims.actions))
             .collect();
         let batches: Vec<_> = sequences.iter().map(|s| s.batch()).collect();
         let mm = m.step_ensemble(&batches.iter().collect::<Vec<_>>()).map_err(nn)?;
@@ -398,11 +407,11 @@ pub fn act(
 }
 
 /// A fresh learned model for a run, its input and rate scales fitted on
-/// every transition replay holds now.
+/// every real transition replay holds now (padding left out).
 pub fn new_model(body: &Arc<dyn Body>, with_kinematics: bool, config: &ModelConfig, replay: &Replay, dims: Dims, seed: u64) -> candle_core::Result<ModelLearner> {
     let (o, p) = (dims.obs, dims.proprio);
-    let sequences: Vec<Vec<f64>> = replay.observations().map(|seq| proprio_rows(seq, o, p)).collect();
-    let pairs = sequences.iter().flat_map(|s| (0..s.len() / p - 1).map(move |t| (&s[t * p..(t + 1) * p], &s[(t + 1) * p..(t + 2) * p])));
+    let sequences: Vec<(Vec<f64>, &[f32])> = replay.observations().map(|(seq, mask)| (proprio_rows(seq, o, p), mask)).collect();
+    let pairs = sequences.iter().flat_map(|(s, mask)| (0..s.len() / p - 1).filter(|&t| mask[t] == 1.0).map(move |t| (&s[t * p..(t + 1) * p], &s[(t + 1) * p..(t + 2) * p])));
     let scales = Scales::fit(&DynamicsLayout::of(body.as_ref()), pairs);
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6d6f_6465_6c00);
     ModelLearner::build(body, with_kinematics, scales, config, &mut rng)

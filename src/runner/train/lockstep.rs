@@ -184,7 +184,8 @@ impl TrainingRun<'_> {
             // The learner steps a one-actor run would take before these inserts.
             let mut learner_steps = 0;
             for _ in 0..active {
-                while !self.state.limiter.can_insert() {
+                // The learner waits while replay holds nothing to sample.
+                while !self.state.limiter.can_insert() && !self.replay.is_empty() {
                     learner_steps += 1;
                     self.state.limiter.sample();
                 }
