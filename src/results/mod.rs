@@ -8,11 +8,13 @@
 pub mod curves;
 pub mod episodes;
 pub mod live_curves;
+pub mod lock;
 pub mod model_error;
 pub mod run_record;
 
 pub use curves::CurvePoint;
 pub use episodes::EpisodeRecord;
+pub use lock::{Claim, Lock};
 pub use model_error::ModelErrorRecord;
 pub use run_record::{RunEntry, RunRecord};
 

@@ -27,7 +27,7 @@ use sha2::{Digest, Sha256};
 
 use crate::catalogue::{Jobs, Plan};
 use crate::job::{Job, JobKind, JobSpec};
-use crate::results::{run_record, EpisodeRecord, RunEntry, RunRecord, Store, StoredJob};
+use crate::results::{run_record, Claim, RunEntry, RunRecord, Store, StoredJob};
 use crate::Error;
 
 /// The git revision this binary was built from (`-dirty` with uncommitted changes).
@@ -95,6 +95,8 @@ pub struct RunSummary {
     pub jobs: usize,
     /// Jobs already complete before this run.
     pub skipped: usize,
+    /// Jobs another runner held, left to it.
+    pub held: usize,
     /// Episodes an evaluation run ran now.
     pub episodes_run: usize,
     /// (job label, error) of every job that failed.
@@ -108,7 +110,11 @@ impl std::fmt::Display for RunSummary {
             JobKind::Evaluation => "evaluation",
             JobKind::Training => "training",
         };
-        write!(f, "{} {kind} jobs ({} already complete)", self.jobs, self.skipped)?;
+        write!(f, "{} {kind} jobs ({} already complete", self.jobs, self.skipped)?;
+        if self.held > 0 {
+            write!(f, ", {} held by another runner", self.held)?;
+        }
+        write!(f, ")")?;
         if self.kind == JobKind::Evaluation {
             write!(f, ", {} episodes run", self.episodes_run)?;
         }
@@ -184,17 +190,16 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, Error> {
     let entry = &RunLabel { entry: plan.entry.id.clone(), budget: plan.budget.name().to_string(), overrides: plan.entry.overrides.iter().map(|o| o.to_string()).collect() };
     match &plan.jobs {
         Jobs::Evaluation(jobs) => {
-            let (summary, outputs) = run_all(entry, &opts.select(jobs), &store, opts);
+            let summary = run_all(entry, &opts.select(jobs), &store, opts).0;
             // The combined file holds every stored episode of the budget as
-            // its file gives it: a part of it (`--rows`, `--set`) leaves the
-            // file alone; a shard has run only its own jobs, so it reads the
-            // others' from their files.
+            // the jobs' files give them: a part of it (`--rows`, `--set`)
+            // leaves the file alone. Shards and runners beside this one run
+            // other jobs, so it is merged from every job's file, under a lock:
+            // whichever runner merges last has seen every job finished before.
             if plan.is_whole_budget() {
-                let records: Vec<EpisodeRecord> = match opts.shard {
-                    None => outputs.into_iter().flatten().collect(),
-                    Some(_) => store.load_episodes(jobs)?,
-                };
-                store.save_combined(&format!("episodes-{}", plan.budget.name()), &records)?;
+                let name = format!("episodes-{}", plan.budget.name());
+                let _merging = store.lock_combined(&name)?;
+                store.save_combined(&name, &store.load_episodes(jobs)?)?;
             }
             Ok(summary)
         }
@@ -244,57 +249,85 @@ pub fn run_all<J: RunJob>(label: &RunLabel, jobs: &[J], store: &Store, opts: &Ru
     let units = if total_units > 0 { multi.add(ProgressBar::new(total_units as u64).with_style(style).with_prefix(unit_name)) } else { ProgressBar::hidden() };
     let finished = AtomicUsize::new(0);
     let ctx = JobContext { store, units: &units, log_lines };
-    let outcomes: Vec<Result<Ran<J::Output>, (String, String)>> = jobs
+    let outcomes: Vec<JobOutcome<J::Output>> = jobs
         .par_iter()
         .map(|job| {
-            let (label, started, started_at) = (job.label(), Instant::now(), run_record::now());
-            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job.run(&ctx))).unwrap_or_else(|panic| {
-                let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()));
-                Err(Error::Job(format!("panicked: {}", msg.unwrap_or_else(|| "panic".into()))))
-            });
-            // A job found complete ran nothing: its record stays the runs' that made it.
-            let outcome_text = match &outcome {
-                Ok(ran) if !ran.fresh => None,
-                Ok(_) => Some("complete".to_string()),
-                Err(e) => Some(format!("failed: {e}")),
-            };
-            if let Some(Err(e)) = outcome_text.map(|o| record_run(run_label, job, store, (started_at, started), o)) {
-                multi.suspend(|| eprintln!("could not write the run record of {label}: {e}"));
-            }
+            let (label, started) = (job.label(), Instant::now());
+            let outcome = claim_and_run(run_label, job, &ctx, &multi);
             jobs_bar.inc(1);
             let left = jobs.len() - 1 - finished.fetch_add(1, Ordering::SeqCst);
-            match &outcome {
-                Ok(_) => store.clear_failure(job),
-                Err(e) => {
-                    multi.suspend(|| eprintln!("job {label} failed: {e}"));
-                    if let Err(w) = store.save_failure(job, &e.to_string()) {
-                        multi.suspend(|| eprintln!("could not record the failure: {w}"));
-                    }
-                }
-            }
             if log_lines {
                 let what = match &outcome {
-                    Ok(ran) => ran.summary.clone(),
-                    Err(e) => format!("FAILED: {e}"),
+                    JobOutcome::Ran(ran) => ran.summary.clone(),
+                    JobOutcome::Failed(_, e) => format!("FAILED: {e}"),
+                    JobOutcome::Held(holder) => format!("held by {holder}, left to it"),
                 };
                 eprintln!("{entry}: {label}: {what}, {:.1} s, {left} jobs left", started.elapsed().as_secs_f64());
             }
-            outcome.map_err(|e| (label, e.to_string()))
+            outcome
         })
         .collect();
     jobs_bar.finish();
     units.finish();
-    let mut summary = RunSummary { kind: J::KIND, jobs: jobs.len(), skipped: 0, episodes_run: 0, failures: vec![] };
+    let mut summary = RunSummary { kind: J::KIND, jobs: jobs.len(), skipped: 0, held: 0, episodes_run: 0, failures: vec![] };
     let mut outputs = Vec::with_capacity(jobs.len());
     for outcome in outcomes {
         match outcome {
-            Ok(ran) => {
+            JobOutcome::Ran(ran) => {
                 summary.skipped += usize::from(!ran.fresh);
                 summary.episodes_run += if J::KIND == JobKind::Evaluation { ran.units_now } else { 0 };
                 outputs.push(ran.output);
             }
-            Err(failure) => summary.failures.push(failure),
+            JobOutcome::Failed(label, error) => summary.failures.push((label, error)),
+            JobOutcome::Held(_) => summary.held += 1,
         }
     }
     (summary, outputs)
+}
+
+/// What one job came to in this run.
+enum JobOutcome<O> {
+    Ran(Ran<O>),
+    /// (job label, error).
+    Failed(String, String),
+    /// Another runner holds the job (`pid … on …`).
+    Held(String),
+}
+
+/// Runs `job` under its lock, unless another runner holds it: its panics
+/// caught, its failure noted (a success clears an old note), and its run
+/// recorded.
+fn claim_and_run<J: RunJob>(run_label: &RunLabel, job: &J, ctx: &JobContext, multi: &MultiProgress) -> JobOutcome<J::Output> {
+    let (label, started, started_at, store) = (job.label(), Instant::now(), run_record::now(), ctx.store);
+    let _lock = match store.claim_job(&job.id()) {
+        Ok(Claim::Held(lock)) => lock,
+        Ok(Claim::Busy(holder)) => return JobOutcome::Held(holder),
+        Err(e) => return JobOutcome::Failed(label, e.to_string()),
+    };
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job.run(ctx))).unwrap_or_else(|panic| {
+        let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()));
+        Err(Error::Job(format!("panicked: {}", msg.unwrap_or_else(|| "panic".into()))))
+    });
+    // A job found complete ran nothing: its record stays the runs' that made it.
+    let outcome_text = match &outcome {
+        Ok(ran) if !ran.fresh => None,
+        Ok(_) => Some("complete".to_string()),
+        Err(e) => Some(format!("failed: {e}")),
+    };
+    if let Some(Err(e)) = outcome_text.map(|o| record_run(run_label, job, store, (started_at, started), o)) {
+        multi.suspend(|| eprintln!("could not write the run record of {label}: {e}"));
+    }
+    match outcome {
+        Ok(ran) => {
+            store.clear_failure(job);
+            JobOutcome::Ran(ran)
+        }
+        Err(e) => {
+            multi.suspend(|| eprintln!("job {label} failed: {e}"));
+            if let Err(w) = store.save_failure(job, &e.to_string()) {
+                multi.suspend(|| eprintln!("could not record the failure: {w}"));
+            }
+            JobOutcome::Failed(label, e.to_string())
+        }
+    }
 }
