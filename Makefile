@@ -20,9 +20,11 @@ export CARGO_TARGET_DIR
 export MUJOCO_DYNAMIC_LINK_DIR := $(MUJOCO_LIB)
 BIN := $(CARGO_TARGET_DIR)/release/mbrl
 BUDGET ?= small
+# `CHECK_FLAGS=--strict`: claim checks also fail on results of several builds, or of a dirty one (CI's).
+CHECK_FLAGS ?=
 CARGO ?= cargo
 
-.PHONY: all setup assets build test system-deps render-deps report-deps report clip learning-test build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
+.PHONY: all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -40,6 +42,7 @@ help:
 	@echo "make slurm-test                   a single-node SLURM cluster here: job arrays, cancel and requeue"
 	@echo "make list | claims | bench         catalogue status, every claim (results/claims.md), planner and learner speed"
 	@echo "make test                         build and run the test suite"
+	@echo "make kill-soak                    SIGKILL a training run and a sweep 20 times each; check them bit-identical"
 	@echo "make report                       results/index.html: every table, figure, claim, clip and run record"
 	@echo "make clip                         the README's clip (mbrl render: MP4 with ffmpeg, else GIF)"
 	@echo "make build-cuda                   the CUDA binary (target-cuda/mbrl-cuda, --device cuda; docs/gpu.md)"
@@ -119,6 +122,11 @@ clip: build render-deps
 learning-test: assets
 	$(CARGO) test --release --test training -- --ignored
 
+# A training run and an evaluation sweep each SIGKILLed at 20 seeded moments
+# and resumed, checked bit-identical to one uninterrupted run (tests/kill_soak.rs).
+kill-soak: assets
+	$(CARGO) test --release --test kill_soak -- --ignored --nocapture
+
 # The `cuda` build (`--device cuda`), in its own target folder so the default
 # binary never depends on CUDA. Without a CUDA_HOME holding nvcc, nvcc, the
 # headers and the CUDA 13.0 libraries come from PyPI wheels (scripts/cuda-toolkit.sh).
@@ -165,7 +173,7 @@ table1: build
 	$(BIN) run experiments/table1.yaml --budget $(BUDGET)
 	$(BIN) table experiments/table1.yaml --budget $(BUDGET) > /dev/null
 	@cat results/table1/table1.md
-	$(BIN) check experiments/table1.yaml --budget $(BUDGET)
+	$(BIN) check experiments/table1.yaml --budget $(BUDGET) $(CHECK_FLAGS)
 
 # Fig. 3 transfers `make pretrain`'s models and task-agnostic proposals of
 # its source columns (committed in assets/pretrained/); missing ones are
@@ -180,7 +188,7 @@ $(FIGURES): build
 	$(BIN) run experiments/$@.yaml --budget $(BUDGET)
 	$(BIN) figure experiments/$@.yaml --budget $(BUDGET) > /dev/null
 	@cat figures/$@.md
-	$(BIN) check experiments/$@.yaml --budget $(BUDGET)
+	$(BIN) check experiments/$@.yaml --budget $(BUDGET) $(CHECK_FLAGS)
 
 # A single-node SLURM cluster on this machine (Debian's slurmctld, slurmd and
 # munge, installed when missing): a job array's table must equal a single
@@ -196,7 +204,7 @@ list: build
 # at the first of these budgets that decides it (the summary names which).
 CLAIMS_BUDGETS ?= $(BUDGET),small_short,small_op3,small_all
 claims: build
-	$(BIN) check experiments --budget $(CLAIMS_BUDGETS)
+	$(BIN) check experiments --budget $(CLAIMS_BUDGETS) $(CHECK_FLAGS)
 
 # Planner speed: results/bench.csv and a table on stdout.
 # MuJoCo's own Python `rollout`, from the same wheel, measured beside the planners.

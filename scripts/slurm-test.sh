@@ -115,6 +115,20 @@ check_episodes() {
   [ "$n" = 8 ] || fail "$dir holds $n job files, not 8"
 }
 
+# The combined file holds every job's episodes once, as the single
+# process's does (wall-clock times aside): the last shard to merge, under
+# the merge lock, has seen every other shard's jobs.
+strip_wall() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "wall_s") w = i }
+           { out = ""; for (i = 1; i <= NF; i++) if (i != w) out = out (out == "" ? "" : ",") $i; print out }' "$1"
+}
+check_combined() {
+  local f=$1/$ENTRY/episodes-small.csv
+  [ -f "$f" ] || fail "no combined episode file $f"
+  cmp <(strip_wall "$WORK/single/$ENTRY/episodes-small.csv") <(strip_wall "$f") \
+    || fail "$f differs from the single process's combined file ($(( $(wc -l < "$f") - 1 )) episodes)"
+}
+
 # The reference: one process.
 "$BIN" --results "$WORK/single" run "$CAT" --quiet
 "$BIN" --results "$WORK/single" table "$CAT" > /dev/null
@@ -129,10 +143,11 @@ wait_jobs 600 "$array" "$finish"
 cmp "$WORK/single/$ENTRY/$ENTRY.md" "$WORK/array/$ENTRY/$ENTRY.md" \
   || fail "the array's table differs from the single process's (logs: $WORK/array/$ENTRY/slurm/small/logs)"
 check_episodes "$WORK/array"
+check_combined "$WORK/array"
 grep -q "PASS\|FAIL\|unsupported\|no claims" "$WORK/array/$ENTRY/slurm/small/logs/${finish}_finish.out" 2>/dev/null \
   || [ -s "$WORK/array/$ENTRY/slurm/small/logs/${finish}_finish.out" ] \
   || fail "the finishing job left no log"
-say "array of 4 tasks: table identical to the single process's ($((SECONDS - started)) s so far)"
+say "array of 4 tasks: table and combined episode file identical to the single process's ($((SECONDS - started)) s so far)"
 
 # 2. Cancel a task mid-run, requeue it.
 out=$("$BIN" --results "$WORK/requeue" slurm "$CAT" --shards 4 --cpus-per-task 1 --submit)
@@ -169,6 +184,7 @@ scancel "$finish" 2>/dev/null || true
 cmp "$WORK/single/$ENTRY/$ENTRY.md" "$WORK/requeue/$ENTRY/$ENTRY.md" \
   || fail "after the cancelled task's requeue the table differs from the single process's"
 check_episodes "$WORK/requeue"
+check_combined "$WORK/requeue"
 say "cancelled and requeued task: nothing lost or duplicated, table identical"
 say "PASS in $((SECONDS - started)) s"
 stop_daemons

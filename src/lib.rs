@@ -10,6 +10,7 @@ pub mod bench;
 pub mod bodies;
 pub mod catalogue;
 pub mod env;
+pub mod fault;
 pub mod geometry;
 pub mod job;
 pub mod learning;

@@ -242,3 +242,39 @@ fn a_plans_cost_counts_its_rollouts_and_names_what_has_no_rate() {
     assert!(measured.iter().any(|c| !c.unmeasured.is_empty()), "the learned-model row has no rate");
     assert!(wall_on(&measured, 16) >= smc.seconds, "never below the longest job");
 }
+
+#[test]
+fn check_strict_fails_on_the_results_of_several_builds_or_a_dirty_one() {
+    let dir = common::tempdir().unwrap();
+    let file = dir.path().join("figtest.yaml");
+    std::fs::write(&file, FIG).unwrap();
+    let entry = Entry::parse(FIG, &file).unwrap();
+    let store = mbrl_amortize::results::Store::new(&dir.path().join("results"), &entry.id);
+    // Numbers every claim passes on, stored under the given revision per job.
+    let store_with = |rev_of: &dyn Fn(usize) -> &'static str| {
+        let rising = records(&entry, |s| s.map_or(0.0, |s| (s as f64).log10() * 10.0));
+        for (i, job) in entry.plan("small").unwrap().jobs.evaluation().unwrap().iter().enumerate() {
+            let recs: Vec<EpisodeRecord> = rising.iter().filter(|r| r.job_id == job.id()).map(|r| EpisodeRecord { git_rev: rev_of(i).into(), ..r.clone() }).collect();
+            store.save_job(job, &recs).unwrap();
+        }
+    };
+    let check = |strict: bool| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_mbrl"));
+        cmd.arg("--results").arg(dir.path().join("results")).args(["check", file.to_str().unwrap(), "--budget", "small"]);
+        if strict {
+            cmd.arg("--strict");
+        }
+        let out = cmd.output().unwrap();
+        (out.status.success(), String::from_utf8_lossy(&out.stderr).to_string())
+    };
+    store_with(&|_| "aaaa");
+    let (ok, err) = check(true);
+    assert!(ok, "one clean build passes: {err}");
+    store_with(&|i| if i == 0 { "bbbb" } else { "aaaa" });
+    assert!(check(false).0, "without --strict two builds only warn");
+    let (ok, err) = check(true);
+    assert!(!ok && err.contains("2 builds (`aaaa`, `bbbb`)"), "{err}");
+    store_with(&|_| "aaaa-dirty");
+    let (ok, err) = check(true);
+    assert!(!ok && err.contains("`aaaa-dirty`, a build with uncommitted changes"), "{err}");
+}

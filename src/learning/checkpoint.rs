@@ -47,10 +47,12 @@ pub fn save(dir: &Path, tensors: &HashMap<String, Tensor>, state: &impl Serializ
     candle_core::safetensors::save(tensors, tmp.join(TENSORS)).map_err(|e| io(&tmp, "write tensors", e))?;
     let json = serde_json::to_string_pretty(state).map_err(|e| io(&tmp, "serialise state", e))?;
     std::fs::write(tmp.join(STATE), json).map_err(|e| io(&tmp, "write state", e))?;
+    crate::fault::point(crate::fault::Phase::Checkpoint);
     let _ = std::fs::remove_dir_all(&old);
     if dir.exists() {
         std::fs::rename(dir, &old).map_err(|e| io(dir, "move aside", e))?;
     }
+    crate::fault::point(crate::fault::Phase::Checkpoint);
     std::fs::rename(&tmp, dir).map_err(|e| io(dir, "swap in", e))?;
     let _ = std::fs::remove_dir_all(&old);
     Ok(())

@@ -295,6 +295,20 @@ pub fn check_entries<'a>(entries: &'a [Entry], budgets: &[String], root: &Path) 
     Ok(checked)
 }
 
+/// What `check --strict` refuses in an entry's results, if anything: the
+/// results of several builds, or of a build with uncommitted changes (its
+/// revision names no code one can check out).
+pub fn revision_problem(checked: &CheckedEntry) -> Option<String> {
+    let (id, revs) = (&checked.entry.id, &checked.revisions);
+    let list = revs.iter().map(|r| format!("`{r}`")).collect::<Vec<_>>().join(", ");
+    if revs.len() > 1 {
+        return Some(format!("{id}: the verdicts combine the results of {} builds ({list}); fix: rerun the older jobs with this build (set their files aside), or compare the two with `mbrl diff`", revs.len()));
+    }
+    revs.iter().find(|r| r.ends_with("-dirty")).map(|r| {
+        format!("{id}: the results come from `{r}`, a build with uncommitted changes; fix: commit, rebuild and rerun, so the revision names the code that made them")
+    })
+}
+
 /// Every checked claim as JSON: entry, claim, budget, verdict and its
 /// reason, whether it only indicates, the evidence and the claim's text.
 pub fn json(checked: &[CheckedEntry]) -> serde_json::Value {

@@ -24,6 +24,7 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Evalu
     let mut action = vec![0.0; env.body().action_len()];
     let (mut ret, mut warnings, mut length) = (0.0, 0, 0);
     while length < job.episode_length {
+        crate::fault::point(crate::fault::Phase::Act);
         warnings += agent.act(env, &mut agent_rng, &mut action);
         let step = env.step(&action);
         if !step.reward.is_finite() || !env.obs().iter().all(|v| v.is_finite()) {

@@ -289,6 +289,7 @@ impl<'a> TrainingRun<'a> {
                     p.set_mixture_weight(w);
                 }
             }
+            crate::fault::point(crate::fault::Phase::Act);
             let mut log_prob = 0.0;
             let planned = act(self.planner.as_mut(), self.job.p_plan, &self.behaviour, &self.env, &mut self.actor_rng, &mut action, &mut log_prob).map_err(nn)?;
             self.state.acc.planned += u64::from(planned);
@@ -328,6 +329,7 @@ impl<'a> TrainingRun<'a> {
     fn learner_step(&mut self) -> Result<(), Error> {
         let batch = self.replay.sample(self.job.learner.batch, &mut self.replay_rng).ok_or_else(|| Error::Job("the learner stepped on an empty replay".into()))?;
         let m = self.learner.step(&batch).map_err(nn)?;
+        crate::fault::point(crate::fault::Phase::Learn);
         self.state.acc.add_metrics(&m);
         let Some(p) = self.planning else { return Ok(()) };
         if self.replay.whole_len() == 0 {

@@ -200,6 +200,7 @@ fn evaluate(env: &mut Env, policy: &GaussianNet, length: &RunLength, seeds: &See
     let mut unused = ChaCha8Rng::seed_from_u64(0);
     let (mut total, mut targets) = (0.0, 0.0);
     for k in 0..length.eval_episodes {
+        crate::fault::point(crate::fault::Phase::Evaluate);
         let (ret, reached) = net_episode(env, policy, seeds.eval_episode(k as u64), length.episode_length, &mut unused, false)?;
         total += ret;
         targets += reached as f64;

@@ -198,6 +198,10 @@ pub enum Command {
         /// Print JSON instead of Markdown.
         #[arg(long)]
         json: bool,
+        /// Also fail when an entry's verdicts rest on results of several
+        /// builds, or of a build from a work tree with uncommitted changes.
+        #[arg(long)]
+        strict: bool,
     },
     /// List every catalogue entry with its status (runnable now, or what it
     /// leaves out); with an entry, its budgets: description, jobs and cost.

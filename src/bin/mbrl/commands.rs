@@ -168,8 +168,9 @@ pub fn entries_named(name: Option<&str>, experiments: &Path, budgets: &[String],
 
 /// `check`: an entry, or every entry of a folder (then also the combined
 /// `results/claims.md`); `--budget a,b,c` decides each claim at the first
-/// of them that decides it.
-pub fn check(entries: &[Entry], all: bool, budgets: &[String], results: &Path, json: bool) -> Result<ExitCode> {
+/// of them that decides it. `strict` also fails an entry whose verdicts
+/// rest on several builds' results, or on a dirty build's.
+pub fn check(entries: &[Entry], all: bool, budgets: &[String], results: &Path, json: bool, strict: bool) -> Result<ExitCode> {
     let checked = report::claims::check_entries(entries, budgets, results)?;
     let (markdown, written) = report::claims::write_claims(&checked, budgets, results, all)?;
     for path in written {
@@ -180,11 +181,15 @@ pub fn check(entries: &[Entry], all: bool, budgets: &[String], results: &Path, j
     } else {
         println!("{markdown}");
     }
+    let mixed: Vec<String> = if strict { checked.iter().filter_map(report::claims::revision_problem).collect() } else { vec![] };
+    for problem in &mixed {
+        eprintln!("--strict: {problem}");
+    }
     if report::claims::any_failed(&checked) {
         eprintln!("some claims failed");
         return Ok(ExitCode::from(1));
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(if mixed.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
 /// `list`: every entry with its status, or one entry's budgets.

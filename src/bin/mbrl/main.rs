@@ -85,10 +85,10 @@ fn real_main() -> Result<ExitCode> {
             eprintln!("wrote {}", paths(&written));
             Ok(ExitCode::SUCCESS)
         }
-        Command::Check { entry, budget, set, json } => {
+        Command::Check { entry, budget, set, json, strict } => {
             let budgets = budget_list(&budget);
             let (entries, all) = commands::entries_named(entry.as_deref(), &ctx.experiments, &budgets, &set)?;
-            commands::check(&entries, all, &budgets, &ctx.results, json)
+            commands::check(&entries, all, &budgets, &ctx.results, json, strict)
         }
         Command::List { entry, json } => {
             let (entries, all) = commands::entries_named(entry.as_deref(), &ctx.experiments, &[], &[])?;
