@@ -34,10 +34,40 @@ pub fn identity(column: &str, manifests: &[&str]) -> Option<String> {
     Some(parts.join(","))
 }
 
+/// The fix for a pre-trained file that cannot be used: the committed copy, or a new one.
+pub fn fix(path: &std::path::Path) -> String {
+    format!("fix: restore it with `git checkout -- {}`, or rerun `make pretrain`", path.display())
+}
+
+/// Checks the weights file at `path` against the SHA-256 its manifest's
+/// `sha256` holds under its file name: a flipped byte of a tensor loads,
+/// as another number. Manifests written before they held sums hold none,
+/// and their weights load unchecked.
+pub fn check_weights(path: &std::path::Path, sums: &std::collections::BTreeMap<String, String>) -> Result<(), crate::Error> {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    let Some(expected) = sums.get(name.as_ref()) else { return Ok(()) };
+    let actual = crate::results::integrity::file_sha256(path).map_err(|e| crate::Error::Job(format!("{}: {e} ({})", path.display(), fix(path))))?;
+    if &actual != expected {
+        return Err(crate::Error::Job(format!("{}: damaged: its SHA-256 is not the manifest's `sha256.{name}` ({})", path.display(), fix(path))));
+    }
+    Ok(())
+}
+
+/// The `sha256` a manifest records for the weights files `names` in `dir`.
+pub fn weights_sums(dir: &std::path::Path, names: &[&str]) -> Result<std::collections::BTreeMap<String, String>, crate::Error> {
+    names
+        .iter()
+        .map(|n| {
+            let sum = crate::results::integrity::file_sha256(&dir.join(n)).map_err(|e| crate::Error::Results(format!("{}: {e}", dir.join(n).display())))?;
+            Ok((n.to_string(), sum))
+        })
+        .collect()
+}
+
 /// A manifest `make pretrain` wrote, parsed; a missing or unreadable one is
 /// an error naming the file and the fix.
 pub fn read_manifest<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T, crate::Error> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| crate::Error::Job(format!("{}: {e} (fix: run `make pretrain`, or restore the committed assets/pretrained/)", path.display())))?;
-    serde_json::from_str(&text).map_err(|e| crate::Error::Job(format!("{}: {e} (fix: run `make pretrain` to rewrite it)", path.display())))
+    serde_json::from_str(&text).map_err(|e| crate::Error::Job(format!("{}: {e} ({})", path.display(), fix(path))))
 }

@@ -11,6 +11,7 @@ use candle_core::Tensor;
 use serde::{de::DeserializeOwned, Serialize};
 
 use crate::nets::DEVICE;
+use crate::results::integrity::{file_sha256, set_aside, set_aside_note, sha256_hex, Fault};
 use crate::Error;
 
 /// A counter as a checkpoint tensor: two u32 halves (safetensors through
@@ -28,6 +29,12 @@ pub fn read_u64(map: &HashMap<String, Tensor>, key: &str) -> candle_core::Result
 
 const TENSORS: &str = "tensors.safetensors";
 const STATE: &str = "state.json";
+/// The SHA-256 of the other two files, by name: a flipped byte in a tensor
+/// decodes to another number, and one in state.json can still parse.
+/// Written in the same folder, so the swap that brings in the checkpoint
+/// brings in its checksums. A checkpoint without the file (written before
+/// it existed) is read unchecked.
+const CHECKSUMS: &str = "checksums.json";
 
 fn sibling(dir: &Path, suffix: &str) -> PathBuf {
     let mut name = dir.file_name().unwrap_or_default().to_os_string();
@@ -39,14 +46,15 @@ fn io(dir: &Path, what: &str, e: impl std::fmt::Display) -> Error {
     Error::Results(format!("checkpoint {}: {what}: {e}", dir.display()))
 }
 
+/// Writes the checkpoint beside the old one and swaps it in. A failed write
+/// (a full disk) removes the new folder and leaves the old checkpoint whole.
 pub fn save(dir: &Path, tensors: &HashMap<String, Tensor>, state: &impl Serialize) -> Result<(), Error> {
     let tmp = sibling(dir, ".tmp");
     let old = sibling(dir, ".old");
     let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, "create", e))?;
-    candle_core::safetensors::save(tensors, tmp.join(TENSORS)).map_err(|e| io(&tmp, "write tensors", e))?;
-    let json = serde_json::to_string_pretty(state).map_err(|e| io(&tmp, "serialise state", e))?;
-    std::fs::write(tmp.join(STATE), json).map_err(|e| io(&tmp, "write state", e))?;
+    write_folder(&tmp, tensors, state).inspect_err(|_| {
+        let _ = std::fs::remove_dir_all(&tmp);
+    })?;
     let _ = std::fs::remove_dir_all(&old);
     if dir.exists() {
         std::fs::rename(dir, &old).map_err(|e| io(dir, "move aside", e))?;
@@ -56,18 +64,67 @@ pub fn save(dir: &Path, tensors: &HashMap<String, Tensor>, state: &impl Serializ
     Ok(())
 }
 
+fn write_folder(tmp: &Path, tensors: &HashMap<String, Tensor>, state: &impl Serialize) -> Result<(), Error> {
+    std::fs::create_dir_all(tmp).map_err(|e| io(tmp, "create", e))?;
+    candle_core::safetensors::save(tensors, tmp.join(TENSORS)).map_err(|e| io(tmp, "write tensors", e))?;
+    let json = serde_json::to_string_pretty(state).map_err(|e| io(tmp, "serialise state", e))?;
+    std::fs::write(tmp.join(STATE), &json).map_err(|e| io(tmp, "write state", e))?;
+    // The tensors' sum from the bytes on disk: what the next load reads.
+    let tensors_sum = file_sha256(&tmp.join(TENSORS)).map_err(|e| io(tmp, "read tensors back", e))?;
+    let sums = serde_json::json!({ TENSORS: tensors_sum, STATE: sha256_hex(json.as_bytes()) });
+    std::fs::write(tmp.join(CHECKSUMS), sums.to_string()).map_err(|e| io(tmp, "write checksums", e))
+}
+
 /// The checkpoint at `dir` (or the previous one, if a swap was cut short), if any.
 pub fn load<S: DeserializeOwned>(dir: &Path) -> Result<Option<(HashMap<String, Tensor>, S)>, Error> {
+    let Some(found) = find(dir) else { return Ok(None) };
+    read(&found).map(Some).map_err(|f| f.into_error(&found))
+}
+
+/// [`load`] for a run about to resume: a damaged checkpoint is moved aside
+/// (`<id>.corrupt-<unix time>`, never deleted), said so on stderr, and the
+/// run starts over as if it had none.
+pub fn load_or_set_aside<S: DeserializeOwned>(dir: &Path) -> Result<Option<(HashMap<String, Tensor>, S)>, Error> {
+    let Some(found) = find(dir) else { return Ok(None) };
+    match read(&found) {
+        Ok(checkpoint) => Ok(Some(checkpoint)),
+        Err(Fault::Refused(e)) => Err(e),
+        Err(Fault::Damaged(why)) => {
+            let aside = set_aside(&found)?;
+            eprintln!("{}; the run starts over", set_aside_note(&found, &aside, &why));
+            Ok(None)
+        }
+    }
+}
+
+fn find(dir: &Path) -> Option<PathBuf> {
     let old = sibling(dir, ".old");
-    let dir = if dir.join(STATE).exists() {
-        dir.to_path_buf()
-    } else if old.join(STATE).exists() {
-        old
-    } else {
-        return Ok(None);
+    [dir.to_path_buf(), old].into_iter().find(|d| d.join(STATE).exists())
+}
+
+/// A checkpoint folder's contents, checked against its checksums where it has them.
+fn read<S: DeserializeOwned>(dir: &Path) -> Result<(HashMap<String, Tensor>, S), Fault> {
+    let damaged = |what: &str, e: &dyn std::fmt::Display| Fault::Damaged(format!("{what}: {e}"));
+    let state_bytes = std::fs::read(dir.join(STATE)).map_err(|e| damaged(STATE, &e))?;
+    let checked = match std::fs::read(dir.join(CHECKSUMS)) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+        Err(e) => return Err(damaged(CHECKSUMS, &e)),
+        Ok(text) => {
+            let sums: HashMap<String, String> = serde_json::from_slice(&text).map_err(|e| damaged(CHECKSUMS, &e))?;
+            let tensors_sum = file_sha256(&dir.join(TENSORS)).map_err(|e| damaged(TENSORS, &e))?;
+            for (file, actual) in [(TENSORS, tensors_sum), (STATE, sha256_hex(&state_bytes))] {
+                if sums.get(file) != Some(&actual) {
+                    return Err(Fault::Damaged(format!("{file} does not match its checksum in {CHECKSUMS}")));
+                }
+            }
+            true
+        }
     };
-    let tensors = candle_core::safetensors::load(dir.join(TENSORS), &DEVICE).map_err(|e| io(&dir, "read tensors", e))?;
-    let text = std::fs::read_to_string(dir.join(STATE)).map_err(|e| io(&dir, "read state", e))?;
-    let state = serde_json::from_str(&text).map_err(|e| io(&dir, "parse state.json (delete the folder to start over)", e))?;
-    Ok(Some((tensors, state)))
+    let tensors = candle_core::safetensors::load(dir.join(TENSORS), &DEVICE).map_err(|e| damaged(TENSORS, &e))?;
+    match serde_json::from_slice(&state_bytes) {
+        Ok(state) => Ok((tensors, state)),
+        // Whole, by its checksum, yet not this build's state: another version wrote it.
+        Err(e) if checked => Err(Fault::Refused(io(dir, "parse state.json", format!("{e} (the file is whole: another version of the harness wrote it; fix: resume with that version, or move the folder aside to start the job over)")))),
+        Err(e) => Err(damaged(STATE, &e)),
+    }
 }

@@ -81,6 +81,7 @@ impl TransferSpec {
             )));
         }
         // Its own input width: it reads the proprioceptive prefix only.
+        crate::pretrained::check_weights(&dir.join(PROPOSAL_FILE), &m.sha256)?;
         Ok(NetworkProposal::load(&dir.join(PROPOSAL_FILE), "proposal", m.proprio_len, &m.proposal_hidden, m.action_len, m.proprio_len)?.into_net())
     }
 

@@ -40,6 +40,10 @@ pub struct Manifest {
     pub eval_episode_length: usize,
     pub proposal_return: [f64; 2],
     pub policy_mean_return: [f64; 2],
+    /// SHA-256 of each weights file beside the manifest, by file name
+    /// (none in manifests written before they held them).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub sha256: std::collections::BTreeMap<String, String>,
 }
 
 /// Reads a column's manifest.
@@ -69,12 +73,13 @@ impl NetworkProposal {
                 m.obs_len
             )));
         }
+        crate::pretrained::check_weights(&dir.join(PROPOSAL_FILE), &m.sha256)?;
         Self::load(&dir.join(PROPOSAL_FILE), "proposal", m.proprio_len, &m.proposal_hidden, m.action_len, obs_len)
     }
 
     /// Loads `weights` (safetensors, names `prefix.*`) into a network of `hidden` widths.
     pub fn load(weights: &Path, prefix: &str, inputs: usize, hidden: &[usize], actions: usize, obs_len: usize) -> Result<Self, Error> {
-        let err = |e: candle_core::Error| Error::Job(format!("{}: {e}", weights.display()));
+        let err = |e: candle_core::Error| Error::Job(format!("{}: {e} ({})", weights.display(), crate::pretrained::fix(weights)));
         let tensors = candle_core::safetensors::load(weights, &crate::nets::DEVICE).map_err(err)?;
         let net = GaussianNet::saved(inputs, hidden, actions, prefix, &tensors).map_err(err)?;
         Ok(Self { net, obs_len })

@@ -8,6 +8,7 @@ use polars::prelude::*;
 
 pub use crate::learning::curve::{CurvePoint, Metric};
 
+use super::integrity::{read_checked, Fault};
 use super::{io_err, read_frame, write_frame, Store, Stored, StoredJob};
 use crate::job::TrainSpec;
 use crate::Error;
@@ -30,15 +31,26 @@ impl Store {
     /// first at or past this job's `env_steps` belong to that budget.
     pub fn load_curve(&self, job: &TrainSpec) -> Result<Vec<CurvePoint>, Error> {
         let path = self.curve_path(&job.id());
-        let mut points = match read_frame(&path)? {
-            None => vec![],
-            Some(df) => points_from_frame(&df, &job.id()).map_err(|e| io_err(&path, e))?,
-        };
-        if let Some(end) = points.iter().position(|p| p.env_steps >= job.length.env_steps) {
-            points.truncate(end + 1);
-        }
-        Ok(points)
+        read_curve(&path, job).map_err(|f| f.into_error(&path))
     }
+
+    /// [`Store::load_curve`] for the runner: a damaged file is moved aside
+    /// and the job has no curve stored; the note says what and why.
+    pub fn load_curve_or_set_aside(&self, job: &TrainSpec) -> Result<(Vec<CurvePoint>, Option<String>), Error> {
+        let path = self.curve_path(&job.id());
+        self.read_or_set_aside(&path, || read_curve(&path, job))
+    }
+}
+
+fn read_curve(path: &std::path::Path, job: &TrainSpec) -> Result<Vec<CurvePoint>, Fault> {
+    let mut points = match read_checked(path)? {
+        None => vec![],
+        Some(df) => points_from_frame(&df, &job.id()).map_err(|e| Fault::Damaged(e.to_string()))?,
+    };
+    if let Some(end) = points.iter().position(|p| p.env_steps >= job.length.env_steps) {
+        points.truncate(end + 1);
+    }
+    Ok(points)
 }
 
 impl Store {

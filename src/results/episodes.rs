@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use polars::prelude::*;
 
-use super::{io_err, read_frame, write_frame, Store, Stored, StoredJob};
+use super::integrity::{read_checked, set_aside, set_aside_note, Fault};
+use super::{io_err, write_frame, Store, Stored, StoredJob};
 use crate::job::{FlatParams, JobSpec};
 use crate::Error;
 
@@ -38,13 +39,19 @@ impl Store {
     }
 
     /// The stored episodes of a job; empty when none. An unreadable file, or
-    /// one whose rows belong to another configuration, is an error.
+    /// one whose rows belong to another configuration, is an error naming
+    /// the file and the fix.
     pub fn load_job(&self, job: &JobSpec) -> Result<Vec<EpisodeRecord>, Error> {
         let path = self.job_path(&job.id());
-        match read_frame(&path)? {
-            None => Ok(vec![]),
-            Some(df) => records_from_frame(&df, job).map_err(|e| io_err(&path, e)),
-        }
+        read_job(&path, job).map_err(|f| f.into_error(&path))
+    }
+
+    /// [`Store::load_job`] for the runner: a damaged file is moved aside and
+    /// the job has no episodes (it runs again); the note says what was set
+    /// aside and why.
+    pub fn load_job_or_set_aside(&self, job: &JobSpec) -> Result<(Vec<EpisodeRecord>, Option<String>), Error> {
+        let path = self.job_path(&job.id());
+        self.read_or_set_aside(&path, || read_job(&path, job))
     }
 
     /// Writes a job's episodes atomically (temporary file, then rename), as Parquet and CSV.
@@ -54,8 +61,14 @@ impl Store {
     }
 
     /// Writes every record of a run into `<dir>/<name>.parquet` and `.csv`.
+    /// Nothing reads the file back, so a damaged one is found only here:
+    /// it is set aside (and said so on stderr) rather than overwritten.
     pub fn save_combined(&self, name: &str, records: &[EpisodeRecord]) -> Result<PathBuf, Error> {
         let path = self.dir.join(format!("{name}.parquet"));
+        if let Err(Fault::Damaged(why)) = read_checked(&path) {
+            let aside = set_aside(&path)?;
+            eprintln!("{}; writing it anew", set_aside_note(&path, &aside, &why));
+        }
         write_frame(&path, frame_of(records).map_err(|e| io_err(&path, e))?)?;
         Ok(path)
     }
@@ -123,6 +136,15 @@ fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         Column::new("git_rev".into(), records.iter().map(|r| r.git_rev.clone()).collect::<Vec<_>>()),
     ];
     DataFrame::new(records.len(), cols)
+}
+
+/// The episodes in the job file at `path`; rows that are not the job's, or
+/// not whole, are damage.
+fn read_job(path: &std::path::Path, job: &JobSpec) -> Result<Vec<EpisodeRecord>, Fault> {
+    match read_checked(path)? {
+        None => Ok(vec![]),
+        Some(df) => records_from_frame(&df, job).map_err(|e| Fault::Damaged(e.to_string())),
+    }
 }
 
 /// Rows of a job file, checked to belong to `job` (same id) and to be whole.

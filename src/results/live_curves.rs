@@ -37,10 +37,7 @@ impl Store {
         let dir = path.parent().expect("has a folder");
         std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
         let mut df = live_frame(job, points, git_rev).map_err(|e| io_err(&path, e))?;
-        let tmp = path.with_extension(format!("csv.{}.tmp", std::process::id()));
-        let file = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-        CsvWriter::new(file).n_threads(1).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| io_err(&path, e))
+        super::integrity::write_atomically(&path, |file| CsvWriter::new(file).n_threads(1).finish(&mut df).map_err(|e| e.to_string()))
     }
 
     /// Appends one point to a job's live file (made by [`Store::restart_live`]).
@@ -62,7 +59,10 @@ impl Store {
             let whole = text.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
             text.truncate(whole);
             let reader = CsvReadOptions::default().with_infer_schema_length(None).into_reader_with_file_handle(std::io::Cursor::new(text));
-            (reader.finish().map_err(|e| io_err(&live, e))?, live)
+            // The live file is for watching, the checkpointed curve is the
+            // record: a damaged one is rewritten from it at the job's next start.
+            let fix = |e: PolarsError| io_err(&live, format!("{e} (fix: `mbrl run` rewrites the live file from the checkpointed curve when the job next starts; or move the file aside to plot the curve)"));
+            (reader.finish().map_err(fix)?, live)
         } else {
             let path = self.curve_path(&job.id());
             match read_frame(&path)? {

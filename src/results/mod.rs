@@ -7,6 +7,7 @@
 
 pub mod curves;
 pub mod episodes;
+pub(crate) mod integrity;
 pub mod live_curves;
 pub mod model_error;
 pub mod run_record;
@@ -16,9 +17,12 @@ pub use episodes::EpisodeRecord;
 pub use model_error::ModelErrorRecord;
 pub use run_record::{RunEntry, RunRecord};
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
+
+use integrity::Fault;
 
 use crate::job::Job;
 use crate::Error;
@@ -51,17 +55,26 @@ impl Store {
 
     /// Records why `job` failed: a note naming the job, then the error. The
     /// table marks its cell, `status` counts it, and a rerun retries it.
+    /// Written whole or not at all, like every results file.
     pub fn save_failure<J: Job>(&self, job: &J, error: &str) -> Result<(), Error> {
         let path = self.failure_path(&job.id());
         let dir = path.parent().expect("has a folder");
         std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-        std::fs::write(&path, format!("{}error: {error}\n", job.note_header())).map_err(|e| io_err(&path, e))
+        let text = format!("{}error: {error}\n", job.note_header());
+        integrity::write_atomically(&path, |file| file.write_all(text.as_bytes()).map_err(|e| e.to_string()))
     }
 
-    /// The recorded error of a failed job, if any.
+    /// The recorded error of a failed job, if any. A note that is there but
+    /// holds no error line (cut off, emptied, not text) still marks the job
+    /// failed, with an error naming the note: the job has no results, and
+    /// its next run replaces the note.
     pub fn failure<J: Job>(&self, job: &J) -> Option<String> {
-        let text = std::fs::read_to_string(self.failure_path(&job.id())).ok()?;
-        text.lines().find_map(|l| l.strip_prefix("error: ")).map(str::to_string)
+        let path = self.failure_path(&job.id());
+        let bytes = std::fs::read(&path).ok()?;
+        let error = std::str::from_utf8(&bytes).ok().and_then(|text| text.lines().find_map(|l| l.strip_prefix("error: ")));
+        Some(error.map(str::to_string).unwrap_or_else(|| {
+            format!("the failure note {} is damaged: no `error: ` line (fix: rerun the job, which writes the note anew or clears it)", path.display())
+        }))
     }
 
     pub fn clear_failure<J: Job>(&self, job: &J) {
@@ -100,40 +113,48 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
 }
 
 /// Atomic write of `df` to `path` (Parquet) and its `.csv` sibling: each to a
-/// temporary file first, then renamed, so a killed run leaves the old file or
-/// the new one, never half of one. The temporary file's name is the
-/// writer's own (process id and a counter): shards of one sweep on a
-/// cluster write the same combined file at the same moment, and a shared
-/// temporary name let one shard rename away the other's half-written file.
+/// temporary file of the writer's own, then renamed (see
+/// `integrity::write_atomically`), so a killed run leaves the old file or the
+/// new one, never half of one. The Parquet carries the checksum of its
+/// content. The CSV goes first: readers trust the Parquet, so a kill between
+/// the two renames leaves a CSV one write ahead of the record, never a whole
+/// record beside a stale CSV.
 fn write_frame(path: &Path, mut df: DataFrame) -> Result<(), Error> {
-    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let dir = path.parent().expect("results paths have a folder");
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    for (ext, parquet) in [("parquet", true), ("csv", false)] {
-        let target = path.with_extension(ext);
-        let write = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let tmp = path.with_extension(format!("{ext}.{}-{write}.tmp", std::process::id()));
-        let file = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-        if parquet {
-            // Serially: a write from inside a job would otherwise wait on
-            // polars' own thread pool, and rayon lets the waiting thread take
-            // up another job meanwhile, so a job's file appeared only once
-            // every job stacked on top of it had finished.
-            ParquetWriter::new(file).set_parallel(false).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
-        } else {
-            CsvWriter::new(file).n_threads(1).finish(&mut df).map_err(|e| io_err(&tmp, e))?;
-        }
-        std::fs::rename(&tmp, &target).map_err(|e| io_err(&target, e))?;
-    }
-    Ok(())
+    integrity::sweep_stale_once(dir);
+    let csv = integrity::csv_bytes(&mut df).map_err(|e| io_err(path, e))?;
+    let metadata = integrity::checksum_metadata(&integrity::sha256_hex(&csv));
+    integrity::write_atomically(&path.with_extension("csv"), |file| file.write_all(&csv).map_err(|e| e.to_string()))?;
+    integrity::write_atomically(&path.with_extension("parquet"), |file| {
+        // Serially: a write from inside a job would otherwise wait on
+        // polars' own thread pool, and rayon lets the waiting thread take
+        // up another job meanwhile, so a job's file appeared only once
+        // every job stacked on top of it had finished.
+        let writer = ParquetWriter::new(file).set_parallel(false).with_key_value_metadata(Some(metadata));
+        writer.finish(&mut df).map(|_| ()).map_err(|e| e.to_string())
+    })
 }
 
-/// The table stored at `path`; `None` when there is no file.
+/// The table stored at `path`, checked against its checksum; `None` when
+/// there is no file. A damaged file is an error naming it and the fix.
 fn read_frame(path: &Path) -> Result<Option<DataFrame>, Error> {
-    if !path.exists() {
-        return Ok(None);
+    integrity::read_checked(path).map_err(|f| f.into_error(path))
+}
+
+impl Store {
+    /// Reads the file at `path` with `read`; a damaged one is moved aside
+    /// (never deleted) and reads as `T::default()` (no results: the job
+    /// runs again), with a note saying what was set aside and why. A file
+    /// that cannot be read at all stays, and is an error.
+    fn read_or_set_aside<T: Default>(&self, path: &Path, read: impl FnOnce() -> Result<T, Fault>) -> Result<(T, Option<String>), Error> {
+        match read() {
+            Ok(v) => Ok((v, None)),
+            Err(Fault::Refused(e)) => Err(e),
+            Err(Fault::Damaged(why)) => {
+                let aside = integrity::set_aside(path)?;
+                Ok((T::default(), Some(integrity::set_aside_note(path, &aside, &why))))
+            }
+        }
     }
-    let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
-    let df = ParquetReader::new(file).read_parallel(ParallelStrategy::None).finish().map_err(|e| io_err(path, e))?;
-    Ok(Some(df))
 }

@@ -80,21 +80,33 @@ impl Store {
     /// naming the file (it is never counted as a run).
     pub fn run_record(&self, id: &str) -> Result<Option<RunRecord>, Error> {
         let path = self.record_path(id);
-        let Ok(text) = std::fs::read_to_string(&path) else { return Ok(None) };
-        serde_yaml::from_str(&text).map(Some).map_err(|e| io_err(&path, format!("{e} (fix: delete the file; the job's next run writes it anew)")))
+        let fix = "fix: move it aside; the job's next run sets it aside itself and starts a new record";
+        let text = match std::fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(io_err(&path, format!("{e} ({fix})"))),
+        };
+        serde_yaml::from_str(&text).map(Some).map_err(|e| io_err(&path, format!("{e} ({fix})")))
     }
 
     /// Adds `run` to the job's record (made from `record` where none is
-    /// stored, or where the stored one cannot be read).
+    /// stored). A stored record that cannot be read is set aside, not
+    /// overwritten: the runs it listed stay there to be read by hand.
     pub fn append_run(&self, record: RunRecord, run: RunEntry) -> Result<(), Error> {
         let path = self.record_path(&record.id);
-        let mut stored = self.run_record(&record.id).ok().flatten().unwrap_or(RunRecord { runs: vec![], ..record });
+        let stored = match self.run_record(&record.id) {
+            Ok(stored) => stored,
+            Err(e) => {
+                let aside = super::integrity::set_aside(&path)?;
+                eprintln!("{}; starting the record anew", super::integrity::set_aside_note(&path, &aside, &e.to_string()));
+                None
+            }
+        };
+        let mut stored = stored.unwrap_or(RunRecord { runs: vec![], ..record });
         stored.runs.push(run);
         let text = serde_yaml::to_string(&stored).map_err(|e| io_err(&path, e))?;
         let dir = path.parent().expect("has a folder");
         std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-        let tmp = path.with_extension(format!("yaml.{}.tmp", std::process::id()));
-        std::fs::write(&tmp, text).map_err(|e| io_err(&tmp, e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| io_err(&path, e))
+        super::integrity::write_atomically(&path, |file| std::io::Write::write_all(file, text.as_bytes()).map_err(|e| e.to_string()))
     }
 }

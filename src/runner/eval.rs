@@ -60,10 +60,10 @@ impl RunJob for JobSpec {
     /// Runs the missing episodes, storing the job's file after each.
     fn run(&self, ctx: &JobContext) -> Result<Ran<Vec<EpisodeRecord>>, Error> {
         let (job, id) = (self, self.id());
-        let mut records = ctx.store.load_job(job).unwrap_or_else(|e| {
-            ctx.units.suspend(|| eprintln!("{e}; rerunning job {id}"));
-            vec![]
-        });
+        let (mut records, set_aside) = ctx.store.load_job_or_set_aside(job)?;
+        if let Some(note) = set_aside {
+            ctx.units.suspend(|| eprintln!("{note}; rerunning job {id}"));
+        }
         records.truncate(job.episodes);
         ctx.units.inc(records.len() as u64);
         let done_before = records.len();

@@ -118,6 +118,7 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
         eval_episode_length: length,
         proposal_return,
         policy_mean_return,
+        sha256: crate::pretrained::weights_sums(dir, &[PROPOSAL_FILE, POLICY_FILE])?,
     };
     let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises");
     std::fs::write(dir.join(MANIFEST_FILE), text + "\n").map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;

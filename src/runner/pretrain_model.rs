@@ -132,6 +132,7 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     let mut rng = ChaCha8Rng::seed_from_u64(u64::from_str_radix(&config_hash[..16.min(config_hash.len())], 16).unwrap_or(0));
 
     // 1. Data: the trained policy's samples, with extra action noise by episode.
+    crate::pretrained::check_weights(&dir.join(POLICY_FILE), &policy_manifest.sha256)?;
     let weights = candle_core::safetensors::load(dir.join(POLICY_FILE), &crate::nets::DEVICE).map_err(nn)?;
     let policy = GaussianNet::saved(full.len(), &policy_manifest.policy_hidden, body.action_len(), "policy", &weights).map_err(nn)?;
     let mut episodes = collect_data(&mut env, &policy, cfg, &mut rng).map_err(nn)?;
@@ -191,6 +192,7 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
         hidden: cfg.learner.hidden.clone(),
         kinematics_hidden: (col.task == TaskKind::Gttp).then(|| cfg.learner.kinematics_hidden.clone()),
         eval,
+        sha256: crate::pretrained::weights_sums(dir, &[crate::models::learned::weights::MODEL_FILE])?,
     };
     write_manifest(dir, &manifest)?;
     Ok(manifest)

@@ -214,7 +214,7 @@ impl<'a> TrainingRun<'a> {
     /// Loads the job's checkpoint, if it has one: networks, replay (where
     /// kept), the model and planner (once made), the state and random streams.
     fn resume(&mut self) -> Result<(), Error> {
-        let Some((tensors, saved)) = checkpoint::load::<RunState>(&checkpoint_dir(self.store, self.job))? else { return Ok(()) };
+        let Some((tensors, saved)) = checkpoint::load_or_set_aside::<RunState>(&checkpoint_dir(self.store, self.job))? else { return Ok(()) };
         self.learner.load_from(&tensors).map_err(nn)?;
         if saved.replay_kept {
             self.replay.load_from(&tensors).map_err(nn)?;
@@ -418,13 +418,21 @@ impl RunJob for TrainSpec {
 
     /// Trains the job unless its stored curve is complete.
     fn run(&self, ctx: &JobContext) -> Result<Ran<()>, Error> {
-        let done = ctx.store.load_curve(self).map(|c| curves::complete(self, &c)).unwrap_or(false);
-        if done {
+        let (curve, set_aside) = ctx.store.load_curve_or_set_aside(self)?;
+        if let Some(note) = &set_aside {
+            ctx.units.suspend(|| eprintln!("{note}; rerunning job {}", self.id()));
+        }
+        if curves::complete(self, &curve) {
             ctx.units.dec_length(self.length.env_steps);
             return Ok(Ran { output: (), fresh: false, units_now: 0, summary: "already complete".into() });
         }
         let watch = Watch { bar: ctx.units, lines: ctx.log_lines, label: format!("{}: {} / {} / {} / seed {}", self.entry, self.series, self.column, self.variant(), self.seed) };
         let outcome = train_watched(self, ctx.store, None, Some(&watch))?;
+        // A run resumed from a checkpoint at its end saves nothing more: the
+        // curve set aside is written again from the checkpoint's.
+        if set_aside.is_some() {
+            ctx.store.save_curve(self, &outcome.curve, GIT_REV)?;
+        }
         let last = outcome.curve.last().cloned().unwrap_or_default();
         let summary = format!("policy-mean return {:.1} after {} env steps", last.proposal_return, last.env_steps);
         Ok(Ran { output: (), fresh: true, units_now: 0, summary })

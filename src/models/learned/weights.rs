@@ -57,6 +57,10 @@ pub struct ModelManifest {
     /// Present for go-to-target-pose.
     pub kinematics_hidden: Option<Vec<usize>>,
     pub eval: OpenLoopError,
+    /// SHA-256 of `model.safetensors` under its name (none in manifests
+    /// written before they held it).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub sha256: std::collections::BTreeMap<String, String>,
 }
 
 pub fn load_model_manifest(dir: &Path) -> Result<ModelManifest, Error> {
@@ -80,7 +84,8 @@ pub fn save_model(dir: &Path, dynamics: &DynamicsNet, kinematics: Option<&Kinema
 /// manifest has one.
 pub fn read_nets(dir: &Path, m: &ModelManifest, body: &dyn Body) -> Result<(DynamicsNet, Option<KinematicsNet>), Error> {
     let path = dir.join(MODEL_FILE);
-    let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
+    crate::pretrained::check_weights(&path, &m.sha256)?;
+    let nn = |e: candle_core::Error| Error::Job(format!("{}: {e} ({})", path.display(), crate::pretrained::fix(&path)));
     let map = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(nn)?;
     let dynamics = DynamicsNet::load(DynamicsLayout::of(body), &m.hidden, "dynamics", &map).map_err(nn)?;
     let kinematics = match &m.kinematics_hidden {
