@@ -67,7 +67,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
         let tr = Transition { obs: &obs, action: &action, behaviour_log_prob: log_prob, reward: step.reward, terminal: false, next_obs: env.obs() };
         planned.extend_from(writer.push(&tr));
     }
-    let batch = planned.sample(1, &mut rng);
+    let batch = planned.sample(1, &mut rng).expect("a planned step in replay");
     assert_eq!(batch.actions, executed, "replay holds the executed planner actions");
     assert!(batch.behaviour_log_prob.iter().all(|&l| l == f32::INFINITY), "marked as the planner's (Retrace cuts their traces)");
 
