@@ -321,6 +321,10 @@ impl SeriesSettings {
         if matches!(&self.beta, Some(BcWeights::Sweep(bs)) if bs.is_empty()) {
             return Err("settings.beta: an empty list (fix: a number, or a list of at least one)".into());
         }
+        super::limits::check_weights("settings.beta", &self.bc_weights())?;
+        if !self.alpha.is_finite() {
+            return Err(format!("settings.alpha: must be a finite weight, got {} (fix: e.g. 1)", self.alpha));
+        }
         Ok(())
     }
 }
@@ -329,22 +333,15 @@ impl LearningSpec {
     /// Checks budgets and series; messages name the field.
     pub fn validate(&self, column_ids: &[&str]) -> Result<(), String> {
         let series_ids: Vec<&str> = self.series.iter().map(|s| s.id.as_str()).collect();
+        super::validate::check_unique("learning.series", series_ids.iter().copied())?;
         for s in &self.series {
             s.settings.check().map_err(|e| format!("learning.series `{}`: {e}", s.id))?;
         }
         for (name, b) in &self.budgets {
             let at = format!("learning.budgets.{name}");
-            for (field, v) in [("seeds", b.seeds), ("env_steps", b.env_steps), ("eval_every", b.eval_every), ("checkpoint_every", b.checkpoint_every)] {
-                if v == 0 {
-                    return Err(format!("{at}.{field}: must be at least 1 (fix: a positive number)"));
-                }
-            }
-            if b.episode_length == 0 {
-                return Err(format!("{at}.episode_length: must be at least 1 (fix: a positive number of steps)"));
-            }
-            if b.actors == 0 {
-                return Err(format!("{at}.actors: must be at least 1 (fix: 1 for one actor interleaved with the learner, N for N lockstep actors)"));
-            }
+            b.check_counts(&at)?;
+            super::validate::check_unique(&format!("{at}.columns"), b.columns.iter().flatten().map(String::as_str))?;
+            super::validate::check_unique(&format!("{at}.series"), b.series.iter().flatten().map(String::as_str))?;
             for c in b.columns.iter().flatten() {
                 if !column_ids.contains(&c.as_str()) {
                     return Err(format!("{at}.columns: no column `{c}` (columns: {column_ids:?})"));
@@ -374,12 +371,13 @@ impl LearningSpec {
             }
             learner_config(&b.learner, TaskKind::WalkForward).map_err(|e| format!("{at}.learner: {e}"))?;
             if let Some(m) = &b.learned_model {
-                if m.batch == 0 || m.ensemble == 0 || m.hidden.is_empty() || m.kinematics_hidden.is_empty() || m.hidden.contains(&0) || !(m.learning_rate > 0.0) {
+                if m.batch == 0 || m.ensemble == 0 || m.hidden.is_empty() || m.kinematics_hidden.is_empty() || m.hidden.contains(&0) || !(m.learning_rate > 0.0 && m.learning_rate.is_finite()) {
                     return Err(format!(
                         "{at}.learned_model: batch and ensemble must be at least 1, hidden and kinematics_hidden non-empty lists of positive widths, learning_rate positive (got {m:?})"
                     ));
                 }
             }
+            self.check_job_count(&at, b, column_ids)?;
             for series in &self.series {
                 planning_config(&b.planner, &series.settings.planner(), BodyKind::Ant, TaskKind::WalkForward)
                     .map_err(|e| format!("{at}.planner (with series `{}`): {e}", series.id))?;
@@ -405,8 +403,14 @@ pub fn planning_config(budget: &PlannerOverrides, series: &PlannerOverrides, bod
     let mut config = PlanningConfig::paper(body, task);
     budget.apply(&mut config);
     series.apply(&mut config);
-    if config.samples == 0 || config.horizon == 0 || !(config.temperature > 0.0) {
-        return Err(format!("samples and horizon must be at least 1 and temperature positive, got {config:?}"));
+    use super::limits::{MAX_HORIZON, MAX_SAMPLES};
+    // `value_actions` may be 0 where no value is bootstrapped.
+    let counts = [("samples", config.samples, 1, MAX_SAMPLES), ("horizon", config.horizon, 1, MAX_HORIZON), ("value_actions", config.value_actions, 0, MAX_SAMPLES)];
+    if let Some((key, v, min, max)) = counts.into_iter().find(|(_, v, min, max)| *v < *min || *v as u64 > *max) {
+        return Err(format!("{key}: must be at least {min} and at most {max}, got {v} (fix: a smaller count)"));
+    }
+    if !(config.temperature > 0.0 && config.temperature.is_finite()) {
+        return Err(format!("temperature: must be a positive finite number, got {} (fix: e.g. 0.01)", config.temperature));
     }
     Ok(config)
 }

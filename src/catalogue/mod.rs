@@ -6,7 +6,7 @@
 //! - `sweep`: the hyper-parameter grid and its combinations;
 //! - `claims`: the paper's claims as the catalogue states them;
 //! - `learning`: series, learning budgets and the learner's and planner's settings;
-//! - `validate`: the checks serde cannot make;
+//! - `validate`: the checks serde cannot make, and `limits` the largest counts it accepts;
 //! - `needs`: what the entry uses, and which columns this build leaves out;
 //! - `overrides`: the command line's `--set key=value`, applied to the YAML before it is read;
 //! - `plan`: a budget resolved once, its jobs expanded;
@@ -14,6 +14,7 @@
 
 mod claims;
 mod learning;
+mod limits;
 mod needs;
 pub mod overrides;
 mod plan;
@@ -118,7 +119,13 @@ fn read_file(text: &str, budgets: &[String], overrides: &[Override]) -> Result<E
     }
     let mut doc: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| e.to_string())?;
     overrides::apply(&mut doc, budgets, overrides)?;
-    serde_yaml::from_value(doc).map_err(|e| with_overrides(e.to_string(), overrides))
+    // A `Value` keeps no path of its own, as a file's text does: without
+    // one, a bad value in an override would be named by its type alone.
+    serde_path_to_error::deserialize(doc).map_err(|e| {
+        let at = e.path().to_string();
+        let msg = if at == "." { e.into_inner().to_string() } else { format!("{at}: {}", e.into_inner()) };
+        with_overrides(msg, overrides)
+    })
 }
 
 /// An error about an entry read with overrides names them: the file alone no longer says what was read.

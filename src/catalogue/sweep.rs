@@ -22,6 +22,15 @@ pub struct Sweep {
     pub fall_termination: Option<Vec<bool>>,
 }
 
+/// The most values one sweep list takes, and the most settings one cell's
+/// sweep may make: far past the paper's grids (6 values, 72 settings), and
+/// short of a grid whose combinations would not fit in memory.
+pub const MAX_VALUES: usize = 1_000;
+pub const MAX_SETTINGS: usize = 10_000;
+
+/// Upper bounds of the integer keys: S = 25,600 and H = 30 are the paper's largest.
+const INT_LIMITS: [(&str, i64); 3] = [("horizon", 10_000), ("samples", 1_000_000), ("iterations", 1_000)];
+
 /// Every index tuple of a grid with these axis lengths, the last axis
 /// varying fastest (the order nested loops over the axes give).
 pub fn cartesian(lengths: &[usize]) -> Vec<Vec<usize>> {
@@ -65,12 +74,48 @@ impl Sweep {
         }
     }
 
+    /// The lists `planner` combines, by key (an absent option counts once).
+    fn axes(&self, planner: PlannerKind) -> Vec<(&'static str, usize)> {
+        fn len<T>(v: &Option<Vec<T>>) -> usize {
+            v.as_ref().map_or(1, Vec::len)
+        }
+        let mut axes = vec![("proposal_std", len(&self.proposal_std))];
+        let (h, s, f) = (("horizon", len(&self.horizon)), ("samples", len(&self.samples)), ("fall_termination", len(&self.fall_termination)));
+        match planner {
+            PlannerKind::None => {}
+            PlannerKind::Smc => axes.extend([h, s, ("temperature", len(&self.temperature)), f]),
+            PlannerKind::Cem => axes.extend([
+                h,
+                s,
+                ("elite_fraction", len(&self.elite_fraction)),
+                ("iterations", len(&self.iterations)),
+                ("init_std", len(&self.init_std)),
+                ("warm_start", len(&self.warm_start)),
+                f,
+            ]),
+        }
+        axes
+    }
+
+    /// How many settings [`Sweep::settings`] makes for `planner`, counted
+    /// without making them (saturating), and the key of its longest list.
+    pub fn count(&self, planner: PlannerKind) -> (usize, &'static str) {
+        let axes = self.axes(planner);
+        let longest = axes.iter().max_by_key(|(_, n)| *n).map_or("proposal_std", |(k, _)| *k);
+        (axes.iter().fold(1usize, |n, (_, len)| n.saturating_mul(*len)), longest)
+    }
+
     /// Every combination of the keys `planner` uses, in the grid's order:
     /// σ, then H, S, then the planner's own keys, then its options.
     pub fn settings(&self, planner: PlannerKind) -> Result<Vec<Params>, String> {
         let stds = self.proposal_std.clone().unwrap_or_else(|| vec![1.0]);
         if let Some(key) = self.missing_for(planner).first() {
             return Err(format!("sweep.{key}: missing, and a {planner:?} row needs it"));
+        }
+        // Refused before the combinations are made: they would not fit in memory.
+        let (n, key) = self.count(planner);
+        if n > MAX_SETTINGS {
+            return Err(format!("sweep: {n} settings, more than {MAX_SETTINGS} (fix: fewer values, e.g. in `sweep.{key}`)"));
         }
         let ints = |v: &Option<Vec<i64>>| -> Vec<usize> { v.iter().flatten().map(|x| *x as usize).collect() };
         let floats = |v: &Option<Vec<f64>>| -> Vec<f64> { v.clone().unwrap_or_default() };
@@ -109,13 +154,17 @@ impl Sweep {
     }
 
     /// Checks every list: positive counts, positive finite scales, fractions
-    /// in (0, 1], no empty list. `at` names the sweep in the messages.
+    /// in (0, 1], no empty list, none longer than [`MAX_VALUES`]. `at` names
+    /// the sweep in the messages.
     pub fn check(&self, at: &str) -> Result<(), String> {
-        let ints = [("horizon", &self.horizon), ("samples", &self.samples), ("iterations", &self.iterations)];
-        for (name, vals) in ints {
+        let ints = [&self.horizon, &self.samples, &self.iterations];
+        for ((name, max), vals) in INT_LIMITS.into_iter().zip(ints) {
             for (i, v) in vals.iter().flatten().enumerate() {
                 if *v < 1 {
                     return Err(format!("{at}.{name}[{i}]: must be a positive integer, got {v} (fix: use 1 or more)"));
+                }
+                if *v > max {
+                    return Err(format!("{at}.{name}[{i}]: must be a positive integer at most {max}, got {v} (fix: a smaller value)"));
                 }
             }
         }
@@ -143,6 +192,9 @@ impl Sweep {
             ("warm_start", self.warm_start.as_ref().map(Vec::len)),
             ("fall_termination", self.fall_termination.as_ref().map(Vec::len)),
         ];
+        if let Some((name, Some(len))) = lengths.iter().find(|(_, len)| len.is_some_and(|n| n > MAX_VALUES)) {
+            return Err(format!("{at}.{name}: {len} values, more than {MAX_VALUES} (fix: a shorter list)"));
+        }
         match lengths.iter().find(|(_, len)| *len == Some(0)) {
             Some((name, _)) => Err(format!("{at}.{name}: empty list (fix: give at least one value, or leave the key out)")),
             None => Ok(()),
@@ -184,5 +236,19 @@ mod tests {
         let mut no_temperature = sweep.clone();
         no_temperature.temperature = None;
         assert!(no_temperature.settings(PlannerKind::Smc).unwrap_err().contains("temperature"));
+        assert_eq!(sweep.count(PlannerKind::Cem).0, cem.len());
+        assert_eq!(sweep.count(PlannerKind::Smc).0, smc.len());
+    }
+
+    #[test]
+    fn a_grid_too_large_to_hold_is_refused_before_it_is_made() {
+        let long: Vec<i64> = (1..=1_000).collect();
+        let sweep = Sweep { horizon: Some(long.clone()), samples: Some(long), temperature: Some(vec![0.1]), ..Sweep::default() };
+        assert_eq!(sweep.count(PlannerKind::Smc).0, 1_000_000);
+        assert!(sweep.settings(PlannerKind::Smc).unwrap_err().contains("more than 10000"));
+        let e = Sweep { samples: Some((1..=1_001).collect()), ..Sweep::default() }.check("sweep").unwrap_err();
+        assert!(e.contains("sweep.samples: 1001 values"), "{e}");
+        let e = Sweep { samples: Some(vec![10_000_000]), ..Sweep::default() }.check("sweep").unwrap_err();
+        assert!(e.contains("sweep.samples[0]") && e.contains("at most 1000000"), "{e}");
     }
 }

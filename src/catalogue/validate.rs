@@ -5,11 +5,27 @@ use std::path::Path;
 
 use super::claims::ClaimKind;
 use super::learning::LearningSpec;
-use super::schema::{Content, Entry, EntryFile, EntryKind, Grid, PanelsOf};
+use super::schema::{Content, Entry, EntryFile, EntryKind, EvalBudget, Grid, PanelsOf};
+use super::sweep::{Sweep, MAX_SETTINGS};
+use super::limits::{check_count, MAX_EPISODES, MAX_EPISODE_LENGTH, MAX_JOBS};
+use crate::job::ProposalKind;
+
+/// Each of `ids` once: a column, row, series or claim named twice would run
+/// (or count) twice, and a reference to it is ambiguous.
+pub(super) fn check_unique<'a>(at: &str, ids: impl IntoIterator<Item = &'a str>) -> Result<(), String> {
+    let mut seen = std::collections::BTreeSet::new();
+    match ids.into_iter().find(|id| !seen.insert(*id)) {
+        Some(id) => Err(format!("{at}: `{id}` is named twice (fix: name each once)")),
+        None => Ok(()),
+    }
+}
 
 impl EntryFile {
     /// Every check, in the order a reader meets the fields.
     pub fn validate(&self) -> Result<(), String> {
+        check_unique("columns", self.columns.iter().map(|c| c.id.as_str()))?;
+        check_unique("rows", self.rows.iter().map(|r| r.id.as_str()))?;
+        check_unique("claims", self.claims.iter().map(|c| c.id.as_str()))?;
         self.sweep.check("sweep")?;
         self.check_paper_values()?;
         self.check_budgets()?;
@@ -40,12 +56,9 @@ impl EntryFile {
     fn check_budgets(&self) -> Result<(), String> {
         let column_ids = self.column_ids();
         for (name, b) in &self.budgets {
-            if b.episodes < 1 {
-                return Err(format!("budgets.{name}.episodes: must be at least 1, got {} (fix: a positive count)", b.episodes));
-            }
-            if b.episode_length < 1 {
-                return Err(format!("budgets.{name}.episode_length: must be at least 1, got {} (fix: a positive number of steps)", b.episode_length));
-            }
+            check_count(&format!("budgets.{name}.episodes"), b.episodes, MAX_EPISODES, "a positive count of episodes")?;
+            check_count(&format!("budgets.{name}.episode_length"), b.episode_length, MAX_EPISODE_LENGTH, "a positive number of steps")?;
+            check_unique(&format!("budgets.{name}.columns"), b.columns.iter().flatten().map(String::as_str))?;
             if let Some((j, c)) = b.columns.iter().flatten().enumerate().find(|(_, c)| !column_ids.contains(&c.as_str())) {
                 return Err(format!("budgets.{name}.columns[{j}]: no column `{c}` (columns: {column_ids:?})"));
             }
@@ -61,8 +74,8 @@ impl EntryFile {
                 if !column_ids.contains(&c.as_str()) {
                     return Err(format!("budgets.{name}.per_column.{c}: no such column (columns: {column_ids:?})"));
                 }
-                if let Some(len) = cb.episode_length.filter(|l| *l < 1) {
-                    return Err(format!("budgets.{name}.per_column.{c}.episode_length: must be at least 1, got {len} (fix: a positive number of steps)"));
+                if let Some(len) = cb.episode_length {
+                    check_count(&format!("budgets.{name}.per_column.{c}.episode_length"), len, MAX_EPISODE_LENGTH, "a positive number of steps")?;
                 }
                 cb.sweep.check(&format!("budgets.{name}.per_column.{c}.sweep"))?;
             }
@@ -78,6 +91,36 @@ impl EntryFile {
                     }
                 }
             }
+            self.check_job_count(name, b)?;
+        }
+        Ok(())
+    }
+
+    /// The settings of every cell a budget runs, counted before any is made:
+    /// at most [`MAX_SETTINGS`] a cell and [`MAX_JOBS`] in all.
+    fn check_job_count(&self, name: &str, b: &EvalBudget) -> Result<(), String> {
+        let mut total = 0usize;
+        let columns = self.columns.iter().filter(|c| b.columns.as_ref().is_none_or(|ids| ids.contains(&c.id)));
+        for col in columns {
+            let sweep = b.sweep_for(&self.sweep, &col.id);
+            for row in &self.rows {
+                let mut cell = b.per_row.get(&row.id).map_or_else(|| sweep.clone(), |over| sweep.overridden_by(over));
+                // As the plan makes it: a network proposal has no σ to sweep.
+                if row.proposal == ProposalKind::Pretrained {
+                    cell = Sweep { proposal_std: Some(vec![1.0]), ..cell };
+                }
+                let (n, key) = cell.count(row.planner);
+                if n > MAX_SETTINGS {
+                    return Err(format!(
+                        "budgets.{name}: row `{}` on column `{}` sweeps {n} settings, more than {MAX_SETTINGS} (fix: fewer values, e.g. in its `sweep.{key}`)",
+                        row.id, col.id
+                    ));
+                }
+                total = total.saturating_add(n);
+            }
+        }
+        if total > MAX_JOBS {
+            return Err(format!("budgets.{name}: {total} jobs, more than {MAX_JOBS} (fix: fewer values in its sweep lists, or fewer rows or columns)"));
         }
         Ok(())
     }
@@ -146,7 +189,9 @@ impl EntryFile {
                 return Err(format!("claims[{i}].budgets[{j}]: no budget `{b}` (budgets: {budgets:?})"));
             }
             if let Some(r) = claim.rows_and_baseline().find(|r| !row_ids.contains(r)) {
-                return Err(format!("claims[{i}] ({}): no row `{r}` (rows: {row_ids:?})", claim.id));
+                // A learning entry's claims name its series.
+                let rows = if self.learning.is_some() { "series" } else { "rows" };
+                return Err(format!("claims[{i}] ({}): no row `{r}` ({rows}: {row_ids:?})", claim.id));
             }
             if let Some(c) = claim.columns.iter().find(|c| !column_ids.contains(&c.as_str())) {
                 return Err(format!("claims[{i}] ({}): no column `{c}` (columns: {column_ids:?})", claim.id));
@@ -181,6 +226,7 @@ impl EntryFile {
 /// (running only the panels' columns) and settings, the panels' metrics.
 fn panels_learning(of: &PanelsOf, other: &Entry) -> Result<LearningSpec, String> {
     let mut learning = other.learning().cloned().ok_or_else(|| format!("panels_of.entry: `{}` is not a learning entry", other.id))?;
+    check_unique("panels_of.columns", of.columns.iter().map(String::as_str))?;
     if let Some(id) = of.columns.iter().find(|id| other.column(id).is_none()) {
         let ids: Vec<&str> = other.columns.iter().map(|c| c.id.as_str()).collect();
         return Err(format!("panels_of.columns: `{}` has no column `{id}` (columns: {ids:?})", other.id));
