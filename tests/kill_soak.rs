@@ -13,7 +13,6 @@ mod common;
 use std::collections::HashMap;
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
-use std::process::Command;
 
 use mbrl_amortize::catalogue::Entry;
 use mbrl_amortize::fault::{Phase, KILL_AT_VAR};
@@ -81,8 +80,7 @@ budgets:
 "#;
 
 fn run(file: &Path, results: &Path, kill_at: Option<String>) -> std::process::ExitStatus {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mbrl"));
-    cmd.arg("--results").arg(results).args(["run", file.to_str().unwrap(), "--budget", "tiny", "--quiet"]);
+    let mut cmd = common::mbrl(results, &["run", file.to_str().unwrap(), "--budget", "tiny", "--quiet"]);
     cmd.env("RAYON_NUM_THREADS", "2").stderr(std::process::Stdio::null());
     if let Some(at) = kill_at {
         cmd.env(KILL_AT_VAR, at);
@@ -171,14 +169,7 @@ fn evaluation_files(results: &Path) -> Vec<(String, Vec<String>)> {
     files.push(dir.join("episodes-tiny.csv"));
     files
         .into_iter()
-        .map(|p| {
-            let text = std::fs::read_to_string(&p).unwrap();
-            let mut lines = text.lines();
-            let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-            let wall = header.iter().position(|&h| h == "wall_s").unwrap();
-            let rows = lines.map(|l| l.split(',').enumerate().filter(|&(i, _)| i != wall).map(|(_, v)| v).collect::<Vec<_>>().join(",")).collect();
-            (p.file_name().unwrap().to_string_lossy().to_string(), rows)
-        })
+        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), common::csv_rows_without_wall(&p)))
         .collect()
 }
 

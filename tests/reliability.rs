@@ -11,12 +11,6 @@ use mbrl_amortize::results::Store;
 use mbrl_amortize::runner::train::checkpoint_dir;
 use mbrl_amortize::runner::INJECT_FALL_VAR;
 
-fn mbrl(results: &Path, args: &[&str]) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mbrl"));
-    cmd.arg("--results").arg(results).args(args);
-    cmd
-}
-
 /// An OP3 run that plans through a learned model: 250 env steps, which the
 /// injected falls cut into 50 episodes of 5 steps, half a replay sequence each.
 const SHORT_EPISODES: &str = r#"
@@ -60,7 +54,7 @@ fn episodes_shorter_than_a_sequence_are_padded_and_learned_from() {
     let file = dir.path().join("short.yaml");
     std::fs::write(&file, SHORT_EPISODES).unwrap();
     let results = dir.path().join("results");
-    let out = mbrl(&results, &["run", file.to_str().unwrap(), "--budget", "tiny"]).env(INJECT_FALL_VAR, "5").output().unwrap();
+    let out = common::mbrl(&results, &["run", file.to_str().unwrap(), "--budget", "tiny"]).env(INJECT_FALL_VAR, "5").output().unwrap();
     assert!(out.status.success(), "the run failed: {}", String::from_utf8_lossy(&out.stderr));
     let entry = Entry::parse(SHORT_EPISODES, &file).unwrap();
     let job = entry.plan("tiny").unwrap().jobs.training().unwrap()[0].clone();
@@ -105,11 +99,7 @@ budgets:
 
 /// The combined episode file's CSV rows, without the wall-clock column.
 fn combined_rows(results: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(results.join("two_runners/episodes-tiny.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let wall = header.iter().position(|&h| h == "wall_s").unwrap();
-    lines.map(|l| l.split(',').enumerate().filter(|&(i, _)| i != wall).map(|(_, v)| v).collect::<Vec<_>>().join(",")).collect()
+    common::csv_rows_without_wall(&results.join("two_runners/episodes-tiny.csv"))
 }
 
 /// `N episodes run` from a run's summary line.
@@ -126,7 +116,7 @@ fn two_runners_on_one_entry_split_its_jobs_and_run_none_twice() {
     std::fs::write(&file, SWEEP).unwrap();
     let (single, shared) = (dir.path().join("single"), dir.path().join("shared"));
     let run = |results: &Path| {
-        let mut cmd = mbrl(results, &["run", file.to_str().unwrap(), "--budget", "tiny"]);
+        let mut cmd = common::mbrl(results, &["run", file.to_str().unwrap(), "--budget", "tiny"]);
         // One thread each: both runners start at the first job.
         cmd.env("RAYON_NUM_THREADS", "1").stderr(std::process::Stdio::piped());
         cmd

@@ -117,3 +117,22 @@ learning:
         replay_capacity: 1000
         actor_steps_per_learner_step: 4
 "#;
+
+/// The `mbrl` binary with `--results results` and `args`.
+#[allow(dead_code)]
+pub fn mbrl(results: &Path, args: &[&str]) -> std::process::Command {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_mbrl"));
+    cmd.arg("--results").arg(results).args(args);
+    cmd
+}
+
+/// The rows of a results CSV file without its wall-clock column (`wall_s`),
+/// for comparing two runs of the same jobs.
+#[allow(dead_code)]
+pub fn csv_rows_without_wall(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let wall = header.iter().position(|&h| h == "wall_s").expect("a wall_s column");
+    lines.map(|l| l.split(',').enumerate().filter(|&(i, _)| i != wall).map(|(_, v)| v).collect::<Vec<_>>().join(",")).collect()
+}
