@@ -198,3 +198,31 @@ fn table1_medium_runs_every_row_at_the_papers_episode_lengths() {
         assert!(p.iterations.is_none_or(|i| i == 2), "{p:?}");
     }
 }
+
+#[test]
+fn learner_sizes_the_learner_cannot_run_are_refused_when_the_file_is_read() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/fig2.yaml")).unwrap();
+    let good: serde_yaml::Value = serde_yaml::from_str(&text).unwrap();
+    assert!(Entry::parse(&text, Path::new("experiments/fig2.yaml")).is_ok());
+    // A zero divides by zero in the learner; a huge size aborts the allocator.
+    for (field, bad) in [("batch", "0"), ("sequence", "0"), ("replay_capacity", "0"), ("bins", "1"), ("batch", "100000000000"), ("discount", ".nan"), ("policy_lr", "-1"), ("critic_hidden", "[128, 0]")] {
+        let mut entry = good.clone();
+        entry["learning"]["budgets"]["small"]["learner"][field] = serde_yaml::from_str(bad).unwrap();
+        let e = error_of(&serde_yaml::to_string(&entry).unwrap());
+        assert!(e.contains("experiments/broken.yaml") && e.contains(&format!("learner: {field}")), "{field}: {bad}: {e}");
+    }
+}
+
+#[test]
+fn thresholds_and_reference_lines_that_are_not_numbers_are_refused() {
+    // A comparison with NaN is false: a NaN threshold would decide a claim unseen.
+    let table = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/table1.yaml")).unwrap();
+    assert!(table.contains("min_gap_per_step: 0.1\n"));
+    for bad in [".nan", ".inf", "-.inf"] {
+        let e = error_of(&table.replacen("min_gap_per_step: 0.1\n", &format!("min_gap_per_step: {bad}\n"), 1));
+        assert!(e.contains("experiments/broken.yaml") && e.contains(".min_gap_per_step: must be a finite number"), "{bad}: {e}");
+    }
+    let fig = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/fig7.yaml")).unwrap();
+    let e = error_of(&fig.replacen("best_agent: {ant_gttp: 650}", "best_agent: {ant_gttp: .nan}", 1));
+    assert!(e.contains("figure.best_agent.ant_gttp: must be a finite return"), "{e}");
+}

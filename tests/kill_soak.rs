@@ -136,7 +136,7 @@ fn a_training_run_killed_twenty_times_ends_bit_identical() {
     let start = std::time::Instant::now();
     assert!(run(&file, &once, None).success());
     let uninterrupted = start.elapsed().as_secs_f64();
-    let phases = [(Phase::Act, 60), (Phase::Learn, 15), (Phase::Checkpoint, 3), (Phase::Evaluate, 1)];
+    let phases = [(Phase::Act, 60), (Phase::Learn, 15), (Phase::Checkpoint, 3), (Phase::Evaluate, 1), (Phase::ResultsFile, 6)];
     let kills = soak(&file, &killed, &phases, 1);
     let entry = Entry::parse(TRAINING, &file).unwrap();
     let job = entry.plan("tiny").unwrap().jobs.training().unwrap()[0].clone();
@@ -154,7 +154,7 @@ fn a_training_run_killed_twenty_times_ends_bit_identical() {
     }
     assert_eq!(sa, sb, "the checkpoint states differ");
     println!(
-        "kill soak (training): survived {kills} of {KILLS} kills (act, learn, checkpoint, evaluate); curve ({} points), {} checkpoint tensors (replay included) and state bit-identical to one uninterrupted run ({uninterrupted:.1} s)",
+        "kill soak (training): survived {kills} of {KILLS} kills (act, learn, checkpoint, evaluate, results-file); curve ({} points), {} checkpoint tensors (replay included) and state bit-identical to one uninterrupted run ({uninterrupted:.1} s)",
         ca.len(),
         ta.len()
     );

@@ -79,6 +79,17 @@ impl ClaimKind {
         }
     }
 
+    /// The kind's numbers by field name: each must be finite, since a
+    /// comparison with NaN is false and would pass or fail a claim unseen.
+    pub fn thresholds(&self) -> Vec<(&'static str, f64)> {
+        match *self {
+            ClaimKind::Beats { min_gap_per_step, min_z, .. } | ClaimKind::Increases { min_gap_per_step, min_z } => vec![("min_gap_per_step", min_gap_per_step), ("min_z", min_z)],
+            ClaimKind::BelowNearOptimal { max_fraction, paper_episode_length } => vec![("max_fraction", max_fraction), ("paper_episode_length", paper_episode_length)],
+            ClaimKind::Ratio { min_ratio, max_ratio, .. } => vec![("min_ratio", min_ratio), ("max_ratio", max_ratio)],
+            ClaimKind::ReachedAtMost { max_fraction } => vec![("max_fraction", max_fraction)],
+        }
+    }
+
     /// The row every claimed row is compared with, for kinds that have one.
     pub fn baseline(&self) -> Option<&str> {
         match self {

@@ -394,6 +394,7 @@ pub fn learner_config(overrides: &serde_yaml::Mapping, task: TaskKind) -> Result
     if !overrides.contains_key("actor_steps_per_learner_step") {
         config.actor_steps_per_learner_step = if task == TaskKind::Gttp { 16.0 } else { 8.0 };
     }
+    super::limits::check_learner(&config)?;
     Ok(config)
 }
 
@@ -407,7 +408,7 @@ pub fn planning_config(budget: &PlannerOverrides, series: &PlannerOverrides, bod
     // `value_actions` may be 0 where no value is bootstrapped.
     let counts = [("samples", config.samples, 1, MAX_SAMPLES), ("horizon", config.horizon, 1, MAX_HORIZON), ("value_actions", config.value_actions, 0, MAX_SAMPLES)];
     if let Some((key, v, min, max)) = counts.into_iter().find(|(_, v, min, max)| *v < *min || *v as u64 > *max) {
-        return Err(format!("{key}: must be at least {min} and at most {max}, got {v} (fix: a smaller count)"));
+        return Err(format!("{key}: must be at least {min} and at most {max}, got {v} (fix: a count in that range)"));
     }
     if !(config.temperature > 0.0 && config.temperature.is_finite()) {
         return Err(format!("temperature: must be a positive finite number, got {} (fix: e.g. 0.01)", config.temperature));

@@ -152,6 +152,14 @@ impl EntryFile {
         if self.kind == EntryKind::Table && self.figure.is_some() {
             return Err("figure: a `table` entry has no axes (fix: remove `figure`, or use kind `figure`)".into());
         }
+        if let Some(f) = &self.figure {
+            if let Some((column, v)) = f.best_agent.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(format!("figure.best_agent.{column}: must be a finite return, got {v} (fix: the paper's number, or remove the line)"));
+            }
+            if !(f.paper_episode_length.is_finite() && f.paper_episode_length > 0.0) {
+                return Err(format!("figure.paper_episode_length: must be a positive number of steps, got {} (fix: e.g. 1000)", f.paper_episode_length));
+            }
+        }
         Ok(())
     }
 
@@ -166,6 +174,10 @@ impl EntryFile {
             // The kind's own fields were checked when the file was read (serde).
             if matches!(claim.kind, ClaimKind::Increases { .. }) && self.figure.is_none() {
                 return Err(format!("claims[{i}]: an `increases` claim needs a figure entry (with an x axis)"));
+            }
+            let steps = claim.env_steps.iter().flatten().map(|&v| ("env_steps", v));
+            if let Some((key, v)) = claim.kind.thresholds().into_iter().chain(steps).find(|(_, v)| !v.is_finite()) {
+                return Err(format!("claims[{i}] ({}).{key}: must be a finite number, got {v} (fix: a number, e.g. 0)", claim.id));
             }
             match &claim.control {
                 None if claim.kind.is_negative() => {

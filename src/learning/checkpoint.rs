@@ -56,8 +56,10 @@ pub fn save(dir: &Path, tensors: &HashMap<String, Tensor>, state: &impl Serializ
         let _ = std::fs::remove_dir_all(&tmp);
     })?;
     crate::fault::point(crate::fault::Phase::Checkpoint);
-    let _ = std::fs::remove_dir_all(&old);
+    // `.old` goes only when a whole `dir` replaces it: where an earlier swap
+    // was cut short, `.old` is the only checkpoint until `tmp` is swapped in.
     if dir.exists() {
+        let _ = std::fs::remove_dir_all(&old);
         std::fs::rename(dir, &old).map_err(|e| io(dir, "move aside", e))?;
     }
     crate::fault::point(crate::fault::Phase::Checkpoint);
@@ -74,7 +76,12 @@ fn write_folder(tmp: &Path, tensors: &HashMap<String, Tensor>, state: &impl Seri
     // The tensors' sum from the bytes on disk: what the next load reads.
     let tensors_sum = file_sha256(&tmp.join(TENSORS)).map_err(|e| io(tmp, "read tensors back", e))?;
     let sums = serde_json::json!({ TENSORS: tensors_sum, STATE: sha256_hex(json.as_bytes()) });
-    std::fs::write(tmp.join(CHECKSUMS), sums.to_string()).map_err(|e| io(tmp, "write checksums", e))
+    std::fs::write(tmp.join(CHECKSUMS), sums.to_string()).map_err(|e| io(tmp, "write checksums", e))?;
+    // A full disk that shows only at the flush to the device shows here, before the swap.
+    for name in [TENSORS, STATE, CHECKSUMS] {
+        std::fs::File::open(tmp.join(name)).and_then(|f| f.sync_all()).map_err(|e| io(tmp, &format!("flush {name}"), e))?;
+    }
+    Ok(())
 }
 
 /// The checkpoint at `dir` (or the previous one, if a swap was cut short), if any.

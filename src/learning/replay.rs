@@ -205,11 +205,15 @@ impl Replay {
             self.data.mask = vec![1.0; self.data.rewards.len()];
         }
         let cursor = get("replay.cursor")?.to_vec1::<u32>()?;
-        (self.len, self.next) = (cursor[0] as usize, cursor[1] as usize);
+        let [len, next] = cursor[..] else {
+            return Err(candle_core::Error::Msg(format!("checkpoint's `replay.cursor` holds {} numbers, not 2 (fix: delete the checkpoint folder to start over)", cursor.len())));
+        };
+        (self.len, self.next) = (len as usize, next as usize);
         let lens = self.shape.field_lens();
         for ((name, v), n) in FIELD_NAMES.iter().zip(self.data.fields()).zip(lens) {
-            if v.len() < self.len * n || self.next >= self.capacity.max(1) {
-                return Err(candle_core::Error::Msg(format!("checkpoint's `replay.{name}` holds {} numbers, too few for its {} sequences", v.len(), self.len)));
+            if v.len() < self.len * n || self.len > self.capacity || self.next >= self.capacity {
+                let why = format!("holds {} numbers for {} sequences of {n} (cursor at {} of {})", v.len(), self.len, self.next, self.capacity);
+                return Err(candle_core::Error::Msg(format!("checkpoint's `replay.{name}` {why} (fix: the same replay_capacity and sequence as the run that wrote it, or delete the checkpoint folder)")));
             }
         }
         self.whole = (0..self.len).filter(|&i| self.is_whole(i)).count();

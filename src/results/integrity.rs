@@ -9,7 +9,6 @@
 //! page that still decodes, to other numbers, changes the CSV and is caught.
 
 use std::collections::HashSet;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, SystemTime};
@@ -137,7 +136,9 @@ pub(super) fn write_atomically(target: &Path, write: impl FnOnce(&mut std::fs::F
     let tmp = target.with_extension(format!("{ext}.{}-{n}.tmp", std::process::id()));
     let written = std::fs::File::create(&tmp).map_err(|e| e.to_string()).and_then(|mut file| {
         write(&mut file)?;
-        file.flush().map_err(|e| e.to_string())
+        // Where a full disk shows only at the flush to the device (NFS,
+        // quotas, delayed allocation), it shows here, before the rename.
+        file.sync_all().map_err(|e| e.to_string())
     });
     // A kill here leaves the temporary file whole and the target as it was
     // (between a CSV's rename and its Parquet's: the CSV one write ahead).

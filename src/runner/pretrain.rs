@@ -121,7 +121,9 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
         sha256: crate::pretrained::weights_sums(dir, &[PROPOSAL_FILE, POLICY_FILE])?,
     };
     let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises");
-    std::fs::write(dir.join(MANIFEST_FILE), text + "\n").map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
+    // Written last and whole (a rename): a manifest names complete weights.
+    let tmp = dir.join(format!("{MANIFEST_FILE}.tmp"));
+    std::fs::write(&tmp, text + "\n").and_then(|_| std::fs::rename(&tmp, dir.join(MANIFEST_FILE))).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     Ok(manifest)
 }
 

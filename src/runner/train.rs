@@ -439,11 +439,11 @@ impl RunJob for TrainSpec {
         }
         let watch = Watch { bar: ctx.units, lines: ctx.log_lines, label: format!("{}: {} / {} / {} / seed {}", self.entry, self.series, self.column, self.variant(), self.seed) };
         let outcome = train_watched(self, ctx.store, None, Some(&watch))?;
-        // A run resumed from a checkpoint at its end saves nothing more: the
-        // curve set aside is written again from the checkpoint's.
-        if set_aside.is_some() {
-            ctx.store.save_curve(self, &outcome.curve, GIT_REV)?;
-        }
+        // A run resumed from a checkpoint at its end (killed, or out of disk,
+        // between the checkpoint's swap and the curve's write; or its curve
+        // set aside) trains no more and checkpoints nothing: the curve is
+        // written again here from the checkpoint's.
+        ctx.store.save_curve(self, &outcome.curve, GIT_REV)?;
         let last = outcome.curve.last().cloned().unwrap_or_default();
         let summary = format!("policy-mean return {:.1} after {} env steps", last.proposal_return, last.env_steps);
         Ok(Ran { output: (), fresh: true, units_now: 0, summary })
