@@ -1,0 +1,147 @@
+use super::*;
+use crate::learning::replay::{Replay, SequenceShape};
+use rand::Rng;
+
+fn tiny_config() -> LearnerConfig {
+    LearnerConfig {
+        policy_hidden: vec![16],
+        critic_hidden: vec![16],
+        proposal_hidden: vec![16],
+        batch: 4,
+        sequence: 3,
+        action_samples: 5,
+        ..LearnerConfig::default()
+    }
+}
+
+fn filled_replay(dims: Dims, t: usize) -> Replay {
+    let shape = SequenceShape { steps: t, obs: dims.obs, actions: dims.actions };
+    let mut replay = Replay::new(shape, 100);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..20 {
+        let mut u = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<f32>>();
+        let seq = Batch::whole(u((t + 1) * dims.obs), u(t * dims.actions), u(t).iter().map(|x| x + 1.0).collect(), vec![1.0; t], vec![-1.0; t]);
+        replay.insert(&seq);
+    }
+    replay
+}
+
+fn all_tensors(l: &Learner) -> Vec<(String, Vec<f32>)> {
+    let mut map = HashMap::new();
+    l.save_into(&mut map).unwrap();
+    let mut v: Vec<(String, Vec<f32>)> = map
+        .into_iter()
+        .filter(|(_, t)| t.dtype() == candle_core::DType::F32)
+        .map(|(k, t)| (k, t.flatten_all().unwrap().to_vec1::<f32>().unwrap()))
+        .collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
+#[test]
+fn a_checkpointed_learner_continues_bit_identically() {
+    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+    let replay = filled_replay(dims, 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut a = Learner::new(tiny_config(), dims, 7).unwrap();
+    for _ in 0..3 {
+        a.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
+    }
+    let mut map = HashMap::new();
+    a.save_into(&mut map).unwrap();
+    let state = a.state();
+    let mut b = Learner::new(tiny_config(), dims, 99).unwrap();
+    b.load_from(&map).unwrap();
+    b.restore_state(&state);
+    assert_eq!(all_tensors(&a), all_tensors(&b));
+    let batch = replay.sample(4, &mut rng).unwrap();
+    let (ma, mb) = (a.step(&batch).unwrap(), b.step(&batch).unwrap());
+    assert_eq!(ma, mb);
+    assert_eq!(all_tensors(&a), all_tensors(&b));
+}
+
+#[test]
+fn padding_reaches_no_loss() {
+    // Two sequences of T = 3; the second has one real step, then padding.
+    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+    let replay = filled_replay(dims, 3);
+    let mut batch = replay.sample(2, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
+    batch.mask = vec![1.0, 1.0, 1.0, 1.0, 0.0, 0.0];
+    batch.continues[3] = 0.0;
+    let mut l = Learner::new(tiny_config(), dims, 9).unwrap();
+    let noise = l.draw_noise(&batch).unwrap();
+    let scalars = |x: &Losses| -> Vec<f32> {
+        [&x.critic, &x.policy, &x.bc, &x.proposal_bc, &x.eta_loss, &x.kl_mean, &x.kl_cov, &x.kl_q_rel].iter().map(|t| t.sum_all().unwrap().to_scalar::<f32>().unwrap()).collect()
+    };
+    let clean = scalars(&l.losses(&batch, &noise).unwrap());
+    // Garbage in every padded step and the states only padding reached (4 + 2.. of the second).
+    let mut garbage = batch.clone();
+    for k in [4, 5] {
+        garbage.rewards[k] = 1e3;
+        garbage.actions[k * 2..k * 2 + 2].copy_from_slice(&[0.9, -0.9]);
+        garbage.behaviour_log_prob[k] = 50.0;
+    }
+    for v in &mut garbage.obs[(4 + 2) * 6..] {
+        *v = 7.0;
+    }
+    assert_eq!(scalars(&l.losses(&garbage, &noise).unwrap()), clean, "a padded step changed a loss");
+    // Unmasked, the same garbage does change them: the check above can fail.
+    garbage.mask = vec![1.0; 6];
+    assert_ne!(scalars(&l.losses(&garbage, &noise).unwrap()), clean);
+}
+
+#[test]
+fn one_step_moves_every_trained_parameter() {
+    // The first layer and its layer norm included: candle-nn's fused
+    // layer norm has no backward pass and would leave them at their start.
+    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+    let replay = filled_replay(dims, 3);
+    let mut l = Learner::new(tiny_config(), dims, 7).unwrap();
+    let before = all_tensors(&l);
+    l.step(&replay.sample(4, &mut ChaCha8Rng::seed_from_u64(1)).unwrap()).unwrap();
+    let after = all_tensors(&l);
+    let trained = |name: &str| ["policy.", "critic.", "proposal.", "duals."].iter().any(|p| name.starts_with(p));
+    let mut checked = 0;
+    for ((name, b), (_, a)) in before.iter().zip(&after).filter(|((n, _), _)| trained(n)) {
+        assert_ne!(a, b, "{name} did not move");
+        checked += 1;
+    }
+    assert!(checked >= 20, "only {checked} parameters checked");
+}
+
+#[test]
+fn bc_raises_the_log_likelihood_of_its_data() {
+    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+    let replay = filled_replay(dims, 3);
+    let config = LearnerConfig { bc_weight: 1.0, mpo_weight: 0.0, policy_lr: 3e-3, proposal_lr: 3e-3, ..tiny_config() };
+    let mut l = Learner::new(config, dims, 5).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let fixed = replay.sample(8, &mut rng).unwrap();
+    let first = l.step(&fixed).unwrap();
+    let mut last = first;
+    for _ in 0..150 {
+        last = l.step(&fixed).unwrap();
+    }
+    assert!(last.bc_loss < first.bc_loss - 0.3, "policy BC loss {} → {}", first.bc_loss, last.bc_loss);
+    assert!(last.proposal_bc_loss < first.proposal_bc_loss - 0.3, "proposal BC loss {} → {}", first.proposal_bc_loss, last.proposal_bc_loss);
+}
+
+#[test]
+fn the_critic_learns_the_return_of_a_constant_reward() {
+    // r = 1 everywhere, no termination: Q → 1/(1 − γ) = 10 with γ = 0.9.
+    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+    let mut replay = filled_replay(dims, 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    for _ in 0..100 {
+        let mut seq = replay.sample(1, &mut rng).unwrap();
+        seq.rewards = vec![1.0; 3];
+        replay.insert(&seq);
+    }
+    let config = LearnerConfig { discount: 0.9, critic_lr: 1e-2, target_period: 5, value_range: [0.0, 30.0], ..tiny_config() };
+    let mut l = Learner::new(config, dims, 5).unwrap();
+    let mut m = LearnerMetrics::default();
+    for _ in 0..800 {
+        m = l.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
+    }
+    assert!((m.q_mean - 10.0).abs() < 1.5, "Q = {}", m.q_mean);
+}
