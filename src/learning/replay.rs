@@ -209,11 +209,14 @@ impl Replay {
             return Err(candle_core::Error::Msg(format!("checkpoint's `replay.cursor` holds {} numbers, not 2 (fix: delete the checkpoint folder to start over)", cursor.len())));
         };
         (self.len, self.next) = (len as usize, next as usize);
+        let fix = "(fix: the same replay_capacity and sequence as the run that wrote it, or delete the checkpoint folder)";
+        if self.len > self.capacity || self.next >= self.capacity {
+            return Err(candle_core::Error::Msg(format!("checkpoint's `replay.cursor` holds {} sequences, next at {}, for a replay of {} {fix}", self.len, self.next, self.capacity)));
+        }
         let lens = self.shape.field_lens();
         for ((name, v), n) in FIELD_NAMES.iter().zip(self.data.fields()).zip(lens) {
-            if v.len() < self.len * n || self.len > self.capacity || self.next >= self.capacity {
-                let why = format!("holds {} numbers for {} sequences of {n} (cursor at {} of {})", v.len(), self.len, self.next, self.capacity);
-                return Err(candle_core::Error::Msg(format!("checkpoint's `replay.{name}` {why} (fix: the same replay_capacity and sequence as the run that wrote it, or delete the checkpoint folder)")));
+            if v.len() < self.len * n {
+                return Err(candle_core::Error::Msg(format!("checkpoint's `replay.{name}` holds {} numbers for {} sequences of {n} {fix}", v.len(), self.len)));
             }
         }
         self.whole = (0..self.len).filter(|&i| self.is_whole(i)).count();

@@ -65,6 +65,8 @@ pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, wa
         w.bar.dec_length(run.state.env_steps.min(job.length.env_steps));
     }
     let mut episodes_now = 0;
+    // Whether this call wrote a checkpoint, and with it the curve.
+    let mut checkpointed = false;
     while run.state.env_steps < job.length.env_steps {
         run.measure_if_due()?;
         let before = run.state.env_steps;
@@ -83,6 +85,7 @@ pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, wa
                 run.state.next_checkpoint += job.length.checkpoint_every;
             }
             run.checkpoint()?;
+            checkpointed = true;
         }
         // A kill: whatever came after the last checkpoint is lost.
         if stop_after == Some(episodes_now) && !last {
@@ -96,6 +99,14 @@ pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, wa
         let point = measure(&mut run.env, &policy, run.learner.steps(), &mut run.state, &job.length, &run.seeds, run.started).map_err(nn)?;
         run.push_point(point)?;
         run.checkpoint()?;
+        checkpointed = true;
+    }
+    // A run resumed from a checkpoint at its end (killed, or out of disk,
+    // between the checkpoint's swap and the curve's write; or its curve set
+    // aside) trains no more and checkpoints nothing: its curve is written
+    // again from the checkpoint's.
+    if !checkpointed {
+        store.save_curve(job, &run.state.curve, GIT_REV)?;
     }
     Ok(Outcome { curve: run.state.curve, learner: run.learner, complete: true })
 }
@@ -439,11 +450,6 @@ impl RunJob for TrainSpec {
         }
         let watch = Watch { bar: ctx.units, lines: ctx.log_lines, label: format!("{}: {} / {} / {} / seed {}", self.entry, self.series, self.column, self.variant(), self.seed) };
         let outcome = train_watched(self, ctx.store, None, Some(&watch))?;
-        // A run resumed from a checkpoint at its end (killed, or out of disk,
-        // between the checkpoint's swap and the curve's write; or its curve
-        // set aside) trains no more and checkpoints nothing: the curve is
-        // written again here from the checkpoint's.
-        ctx.store.save_curve(self, &outcome.curve, GIT_REV)?;
         let last = outcome.curve.last().cloned().unwrap_or_default();
         let summary = format!("policy-mean return {:.1} after {} env steps", last.proposal_return, last.env_steps);
         Ok(Ran { output: (), fresh: true, units_now: 0, summary })
