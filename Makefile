@@ -24,7 +24,8 @@ BUDGET ?= small
 CHECK_FLAGS ?=
 CARGO ?= cargo
 
-.PHONY: all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
+PHONY_WORLD := world-suspects cem-sweep paper-ant
+.PHONY: $(PHONY_WORLD) all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -36,6 +37,8 @@ help:
 	@echo "make fig3 [BUDGET=small|small_op3|small_all|paper]  model and proposal transfer, render, check C8"
 	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents and learned models, export assets/pretrained/<column>/"
 	@echo "make model-error                  the learned models' open-loop error, figures/model_error.png|svg|md"
+	@echo "make world-suspects | cem-sweep   the world's parts one at a time; ground-truth CEM's medium sweep (docs/world.md)"
+	@echo "make paper-ant                    Table 1's ground-truth Ant walking rows at the paper's H = 30, S = 2000 (hours)"
 	@echo "make fig17 | fig18 | fig19 [BUDGET=…] deterministic vs PETS-style stochastic models, ensembles (our reconstruction)"
 	@echo "make fig20 [BUDGET=…]             the DM Control Suite walker and humanoid: MPO vs MPC+MPO+BC (our reconstruction)"
 	@echo "make fig14 | fig15 | fig16 [BUDGET=…] Fig. 3's amortised-policy panels (our reading)"
@@ -174,6 +177,37 @@ table1: build
 	$(BIN) table experiments/table1.yaml --budget $(BUDGET) > /dev/null
 	@cat results/table1/table1.md
 	$(BIN) check experiments/table1.yaml --budget $(BUDGET) $(CHECK_FLAGS)
+
+# The world's parts, one at a time, at medium settings on Ant walking
+# (docs/world.md): Table 1's ground-truth rows, 1 episode per job, in the
+# paper's world and on the open plane on both columns, then each part put
+# back to the open plane's alone (the Gaussian rows, Ant forward) and finer
+# substeps (SMC, Ant forward); the proposal-alone rows (5 episodes) in each
+# world. About 2 h on 2 cores; a rerun resumes. `mbrl traces` shows each job
+# along its episode.
+GT_ROWS := gt_cem_gaussian,gt_smc_gaussian,gt_cem_pretrained,gt_smc_pretrained
+WORLD_RUN := nice $(BIN) run experiments/table1.yaml --budget medium_world
+OPEN_PLANE := --set world.walls=none --set world.floor=body --set world.solver=default
+WORLD_PARTS := world.walls=none world.floor=body world.solver=default
+world-suspects: build
+	$(WORLD_RUN) --rows $(GT_ROWS)
+	$(WORLD_RUN) --rows $(GT_ROWS) $(OPEN_PLANE)
+	for s in $(WORLD_PARTS); do $(WORLD_RUN) --rows gt_cem_gaussian,gt_smc_gaussian --columns ant_walk_forward --set $$s || exit 1; done
+	$(WORLD_RUN) --rows gt_smc_gaussian --columns ant_walk_forward --set world.substeps=8
+	$(WORLD_RUN) --rows gaussian,pretrained --set episodes=5
+	$(WORLD_RUN) --rows gaussian,pretrained --set episodes=5 $(OPEN_PLANE)
+	for s in $(WORLD_PARTS); do $(WORLD_RUN) --rows gaussian,pretrained --set episodes=5 --set $$s || exit 1; done
+
+# Ground-truth CEM's medium sweep on Ant walking (the medium budget's CEM setting).
+cem-sweep: build
+	nice $(BIN) run experiments/table1.yaml --budget medium_cem_sweep --rows gt_cem_gaussian
+	$(BIN) traces experiments/table1.yaml --budget medium_cem_sweep --rows gt_cem_gaussian
+
+# The paper's planner settings on Ant walking's ground-truth rows: about 14
+# core-hours; run it in the background, a rerun resumes.
+paper-ant: build
+	nice $(BIN) run experiments/table1.yaml --budget paper_ant --rows $(GT_ROWS)
+	$(BIN) traces experiments/table1.yaml --budget paper_ant --rows $(GT_ROWS)
 
 # Fig. 3 transfers `make pretrain`'s models and task-agnostic proposals of
 # its source columns (committed in assets/pretrained/); missing ones are

@@ -202,10 +202,14 @@ budgets:
       steps, 500 on Ant GTTP; an OP3 episode ends when it falls), H = 10,
       S = 250, 5 episodes, with the strong agents of `make pretrain
       PRETRAIN_BUDGET=strong` as the pre-trained parts. SMC: tau = 0.1 on
-      walking, 0.01 on GTTP; CEM: E = 0.15, I = 2, sigma_init = 1 on Ant
-      walking (the small budget's choice, at I = 2 as its pre-trained-proposal
-      rows run), E = 0.3, I = 2, sigma_init = 0.5 elsewhere. About 2 hours on
-      2 cores, most of it the ground-truth planners.
+      walking, 0.01 on GTTP; CEM: E = 0.15, I = 4, sigma_init = 1 on Ant
+      walking (the best cell of the `medium_cem_sweep` measured: at I = 2
+      CEM stops walking after the first 100 steps; docs/world.md), with the
+      pre-trained proposal at I = 2 as the small budget runs it, E = 0.3, I =
+      2, sigma_init = 0.5 elsewhere. It took 2 h 15 min on 2 cores on the
+      open plane at I = 2; in the paper's world the arena's solver about
+      doubles the ground-truth rows' cost, and I = 4 doubles Ant walking's
+      CEM rows: expect 4-5 hours.
     episodes: 5
     episode_length: 1000
     sweep:
@@ -218,9 +222,9 @@ budgets:
       init_std: [0.5]
     per_column:
       ant_walk_forward:
-        sweep: {elite_fraction: [0.15], init_std: [1.0]}
+        sweep: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
       ant_walk_backward:
-        sweep: {elite_fraction: [0.15], init_std: [1.0]}
+        sweep: {elite_fraction: [0.15], iterations: [4], init_std: [1.0]}
       ant_gttp:
         episode_length: 500
         sweep: {temperature: [0.01]}
@@ -229,6 +233,65 @@ budgets:
     per_row:
       gt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
       pt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+  medium_world:
+    description: >-
+      The medium budget's settings on Ant walking, 1 episode: what each
+      part of the world does to the ground-truth rows (docs/world.md). Run
+      one part at a time with `--set world.walls=none`, `world.floor=body`,
+      `world.solver=default` or `world.substeps=8`; `make world-suspects`
+      runs them all.
+    episodes: 1
+    episode_length: 1000
+    columns: [ant_walk_forward, ant_walk_backward]
+    sweep:
+      horizon: [10]
+      samples: [250]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.15]
+      iterations: [2]
+      init_std: [1.0]
+  medium_cem_sweep:
+    description: >-
+      Ground-truth CEM on Ant walking at the medium budget's H = 10, S = 250
+      and 1000 steps, sweeping E in {0.15, 0.3}, I in {2, 4} and sigma_init in
+      {0.25, 0.5, 1} (12 settings, 1 episode each): the sweep that chooses the
+      medium budget's CEM setting on Ant walking. Table cells take the best
+      setting. Run its CEM rows only (`make cem-sweep`).
+    episodes: 1
+    episode_length: 1000
+    columns: [ant_walk_forward, ant_walk_backward]
+    sweep:
+      horizon: [10]
+      samples: [250]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.15, 0.3]
+      iterations: [2, 4]
+      init_std: [0.25, 0.5, 1.0]
+    per_row:
+      gt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+      pt_cem_gaussian: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+      pt_cem_pretrained: {elite_fraction: [0.15], iterations: [2], init_std: [1.0]}
+  paper_ant:
+    description: >-
+      The paper's planner on Ant walking: H = 30, S = 2000, 1000 steps, tau
+      = 0.1, sigma = 1; CEM at E = 0.15, I = 2, sigma_init = 1. 3 episodes
+      for SMC, 1 for CEM. About an hour per SMC episode per core, two for
+      CEM: run it in the background (`make paper-ant`, the ground-truth rows
+      only); results land job by job, and a killed run resumes.
+    episodes: 3
+    episode_length: 1000
+    columns: [ant_walk_forward, ant_walk_backward]
+    episodes_per_row: {gt_cem_gaussian: 1, gt_cem_pretrained: 1, pt_cem_gaussian: 1, pt_cem_pretrained: 1}
+    sweep:
+      horizon: [30]
+      samples: [2000]
+      proposal_std: [1.0]
+      temperature: [0.1]
+      elite_fraction: [0.15]
+      iterations: [2]
+      init_std: [1.0]
   small_sweep:
     description: >-
       The small budget with CEM sweeping a part of the F.1 grid on Ant
@@ -312,7 +375,7 @@ claims:
     min_gap_per_step: 0.1
     min_z: 3.0
     known_failure:
-      medium: "SMC walks (0.51 per step more than random actions on Ant forward), but CEM at this budget's setting on Ant walking (E = 0.15, I = 2, sigma_init = 1) walks at 0.07-0.10 per step over 1000 steps (91 ± 12 and 85 ± 8), under the 0.1 needed, where at `small` (I = 4, the `small_sweep` budget's best, over 150 steps) it walks at 0.46; whether the iterations or the longer episodes hold it back is not yet measured (CEM at I = 4 at this budget is the next run)"
+      medium: "SMC walks (0.51 per step more than random actions on Ant forward), but CEM at this budget's setting on Ant walking (E = 0.15, I = 2, sigma_init = 1) walks at 0.07-0.10 per step over 1000 steps (91 ± 12 and 85 ± 8), under the 0.1 needed, where at `small` (I = 4, the `small_sweep` budget's best, over 150 steps) it walks at 0.46; measured since on one episode (docs/world.md): it is the iterations, CEM at I = 4 walks at 0.44 per step over 1000 steps on Ant forward in the corridor, so this budget now runs I = 4 there; this reason describes the last run at I = 2, on the open plane, until the table is rerun"
   - id: C1-op3
     text: >-
       With a Gaussian proposal, planning with the ground truth does not help
@@ -342,7 +405,7 @@ claims:
     min_gap_per_step: 0.2
     min_z: 3.0
     known_failure:
-      small: "4 episodes of 150 steps: SMC with the pre-trained proposal adds 0.39-0.48 per step to the proposal alone on Ant walking, but at 1.3-2.3 s.e. (the proposal alone varies from episode to episode, ± 22-36), and CEM at I = 2 falls below the proposal alone (-0.19 per step), which this budget does not resolve against the paper's I and S"
+      small: "4 episodes of 150 steps, in the corridor on the arena's floor with proposals trained on the open plane: SMC with the pre-trained proposal adds 0.69-0.78 per step to the proposal alone on Ant walking (3.5-5.1 s.e.), but CEM at I = 2 adds 0.23-0.29 at 1.6-1.8 s.e. (the proposal alone varies from episode to episode, ± 18-19), which this budget does not resolve against the paper's I and S"
       medium: "over 1000 steps ground-truth SMC with the `strong` proposal earns 829 ± 120 and 688 ± 83 on Ant walking against the proposal alone's 649 ± 60 and 543 ± 180 (the paper: 1064 and 1207 against 615 and 693): 0.14-0.18 per step more, under the 0.2 needed, at 0.7-1.3 s.e. over 5 episodes, with H = 10 and S = 250 where the paper plans with H = 30 and S = 2000. CEM with the proposal earns a third and a quarter of the proposal alone (216, 129): at sigma_init = 1 its candidates spread over the whole action range around one sampled proposal rollout (Alg. 3), and the budget does not sweep sigma_init (the paper's grid reaches 0.1)"
   - id: C2-vs-gaussian-planner
     text: >-
@@ -356,7 +419,7 @@ claims:
     min_gap_per_step: 0.1
     min_z: 3.0
     known_failure:
-      small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant backward 4 episodes leave ± 41 against a gap of 74"
+      small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant backward 4 episodes leave ± 29 against a gap of 73"
       medium: "the pre-trained proposal adds 0.32 and 0.15 per step to ground-truth SMC on Ant walking (829 against 507, 688 against 537; the 0.1 needed is met), but at 2.7 and 1.8 s.e. over 5 episodes (SMC with the proposal varies, ± 83-120); the committed OP3 proposals fall within about 20 steps (0.001 per step more)"
   - id: C3
     text: >-
@@ -375,7 +438,7 @@ claims:
     # Meaningful with a model trained on near-optimal agents' data (`make
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
-      small: "with the `strong` agents' proposals and models, the learned model plans at 0.08-0.32 of the ground truth's return on Ant walking (12-52 against 146-164 per 150 steps). `mbrl model-audit` shows why: on the proposal's own states the model ranks the proposal's sequences well (rank correlation 0.38-0.65, its pick above the average in the simulator), but planning over it steers the Ant into upright states from which the proposal's sequences earn next to nothing, outside the model's data (42 episodes of one policy; the paper's model learns from its agents' whole replay): docs/learned-model.md"
+      small: "with the `strong` agents' proposals and models, the learned model plans at 0.08-0.38 of the ground truth's return on Ant walking (12-53 against 141-158 per 150 steps, in the corridor on the arena's floor; the model was trained on the open plane). `mbrl model-audit` shows why: on the proposal's own states the model ranks the proposal's sequences well (rank correlation 0.38-0.65, its pick above the average in the simulator), but planning over it steers the Ant into upright states from which the proposal's sequences earn next to nothing, outside the model's data (42 episodes of one policy; the paper's model learns from its agents' whole replay): docs/learned-model.md"
       medium: "over 1000 steps the learned model plans at 0.07 and 0.02 of the ground truth on Ant walking (55 ± 9 against 829 ± 120, 13 ± 4 against 688 ± 83), below the proposal alone (649, 543), and at 0.90 on Ant GTTP (210 against 235, where neither planner reaches a target): the mechanism `mbrl model-audit` shows at `small` (planning over the model steers the Ant out of the model's data; docs/learned-model.md)"
   - id: C4
     text: >-
@@ -393,7 +456,7 @@ claims:
     max_ratio: 1.4
     control: C1-ant
     known_failure:
-      medium: "this budget runs CEM on Ant walking at E = 0.15, I = 2, sigma_init = 1, not the `small_sweep` budget's best (I = 4), and over 1000 steps that CEM walks at 0.08-0.09 per step where SMC walks at 0.5 (ratios of 5.6 and 6.3); its control C1-ant fails for the same reason"
+      medium: "this budget runs CEM on Ant walking at E = 0.15, I = 2, sigma_init = 1, not the `small_sweep` budget's best (I = 4), and over 1000 steps that CEM walks at 0.08-0.09 per step where SMC walks at 0.5 (ratios of 5.6 and 6.3); its control C1-ant fails for the same reason (the budget now runs I = 4 on Ant walking: docs/world.md; this reason describes the last run, at I = 2, on the open plane)"
   - id: C4-gttp-gaussian
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and

@@ -7,6 +7,7 @@ use sha2::{Digest, Sha256};
 
 use crate::nets::ComputeDevice;
 
+pub use crate::bodies::world::World;
 pub use crate::bodies::BodyKind;
 pub use crate::learning::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TransferSpec};
 pub use crate::tasks::TaskKind;
@@ -145,6 +146,8 @@ pub struct JobSpec {
     pub params: Params,
     pub episodes: usize,
     pub episode_length: usize,
+    /// Floor, walls, solver and substeps (`None`: the Suite's bodies' own files).
+    pub world: Option<World>,
     pub seed: u64,
     /// The pre-trained assets' identity (`pretrained::identity`) for a job
     /// that plans or acts with them: part of its id, not of its
@@ -168,6 +171,9 @@ struct JobHashed<'a> {
     params: &'a Params,
     episodes: usize,
     episode_length: usize,
+    /// Absent for the open plane, so jobs whose world did not change keep their ids.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    world: Option<World>,
     seed: u64,
 }
 
@@ -185,6 +191,7 @@ impl Serialize for JobSpec {
             params: &self.params,
             episodes: self.episodes,
             episode_length: self.episode_length,
+            world: self.world.filter(|w| !w.is_open_plane()),
             seed: self.seed,
         }
         .serialize(s)
@@ -304,6 +311,11 @@ impl Job for TrainSpec {
     }
 }
 
+/// Whether a training job's world leaves its hash alone.
+pub fn open_plane_or_none(world: &Option<World>) -> bool {
+    world.is_none_or(|w| w.is_open_plane())
+}
+
 fn hex8(bytes: &[u8]) -> String {
     Sha256::digest(bytes)[..8].iter().map(|b| format!("{b:02x}")).collect()
 }
@@ -361,6 +373,10 @@ pub struct TrainSpec {
     pub column: String,
     pub body: BodyKind,
     pub task: TaskKind,
+    /// The world it trains in; in the hash unless it is the open plane (or
+    /// none, the Suite's), so a checkpoint of one world never resumes in another.
+    #[serde(skip_serializing_if = "crate::job::open_plane_or_none")]
+    pub world: Option<World>,
     /// Probability of acting with the planner (Alg. 1); 0 for model-free series.
     pub p_plan: f64,
     pub seed: u64,

@@ -99,7 +99,7 @@ pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
         PlannerParams::Cem(c) => (c.horizon, c.samples),
         PlannerParams::None => return Err(Error::Job(format!("row {}: the audit needs a planning row", job.row))),
     };
-    let body = job.body.load()?;
+    let body = job.body.load_in(job.world.as_ref())?;
     let task = job.task.make(body.as_ref())?;
     let mut env = Env::new(body.clone(), task.clone());
     let proposal = proposal_for(job, &env)?;

@@ -195,7 +195,10 @@ fn table1_medium_runs_every_row_at_the_papers_episode_lengths() {
         assert_eq!(j.episode_length, if j.column == "ant_gttp" { 500 } else { 1000 }, "{}", j.column);
         let p = j.params.flat();
         assert!(p.horizon.is_none_or(|h| h == 10) && p.samples.is_none_or(|s| s == 250), "{p:?}");
-        assert!(p.iterations.is_none_or(|i| i == 2), "{p:?}");
+        // CEM with a Gaussian on Ant walking at I = 4 (at I = 2 it stops walking
+        // after 100 steps: docs/world.md), everywhere else at I = 2.
+        let walking_gaussian_cem = j.column.starts_with("ant_walk") && j.row.ends_with("cem_gaussian");
+        assert!(p.iterations.is_none_or(|i| i == if walking_gaussian_cem { 4 } else { 2 }), "{} {}: {p:?}", j.row, j.column);
     }
 }
 

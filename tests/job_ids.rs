@@ -4,6 +4,11 @@
 //! the same YAML; a change here changes every stored number, so it must be
 //! deliberate (a `RESULTS_VERSION` or `TRAINING_VERSION` bump, results
 //! regenerated).
+//!
+//! The world joined the hash when the corridor and the dm_control arena's
+//! floor were built (docs/world.md): a job hashes its world unless it is the
+//! open plane every job had before, so the open plane's jobs keep the ids
+//! pinned here before, and only the jobs whose world changed have new ones.
 
 use std::path::Path;
 
@@ -22,6 +27,12 @@ sweep: {horizon: [5], samples: [20], proposal_std: [0.5], temperature: [0.1], el
 budgets:
   tiny:
     description: tiny
+    episodes: 2
+    episode_length: 10
+    per_row: {cem: {warm_start: [true], fall_termination: [false]}}
+    per_column: {fwd: {world: {walls: none, floor: body, solver: default}}}
+  tiny_paper_world:
+    description: tiny, in the paper's world
     episodes: 2
     episode_length: 10
     per_row: {cem: {warm_start: [true], fall_termination: [false]}}
@@ -68,6 +79,11 @@ fn evaluation_job_ids_and_hashed_settings_are_the_pinned_ones() {
         r#"0053daa9694009f6 cem gttp {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":null,"elite_fraction":0.25,"iterations":2,"init_std":1.0,"warm_start":true,"fall_termination":false}"#,
     ];
     assert_eq!(lines, want);
+    // The Ant walking in the corridor on the arena's floor: new ids; the OP3's
+    // GTTP world is the open plane, whose ids stay.
+    let paper = entry.plan("tiny_paper_world").unwrap().jobs.describe();
+    let ids: Vec<&str> = paper.iter().map(|l| l.split(' ').next().unwrap()).collect();
+    assert_eq!(ids, ["63e77c4dfb3a278b", "882d177b268c87b2", "63ebf228d6e04dd3", "ce0a7626d4077765", "b9be98dc38889d34", "0053daa9694009f6"]);
 }
 
 #[test]
@@ -75,21 +91,29 @@ fn training_job_ids_are_the_pinned_ones() {
     let entry = Entry::parse(LEARNING, Path::new("pinned_learning.yaml")).unwrap();
     let plan = entry.plan("tiny").unwrap();
     let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
-    assert_eq!(ids, ["23f96411381837dd", "0eba4e7516b49e82"]);
+    // Ant walking trains in the corridor: ids new with the world (were
+    // 23f96411381837dd and 0eba4e7516b49e82 on the open plane).
+    assert_eq!(ids, ["592b483e6143441a", "1f8f74c8d9e6934e"]);
 }
 
 /// The strong pre-training runs' checkpoints and curves are committed under
-/// `results/pretrain/` so that a later run continues them: they resume only
-/// while the budget gives these ids.
+/// `results/pretrain/` so that a later run continues them. They were trained
+/// on the open plane: the OP3 GTTP run, whose world is still the open plane,
+/// keeps its id and resumes; the other five are in a new world (the Ant's
+/// arena floor, the walking corridors), so their ids are new and their
+/// open-plane checkpoints are never resumed into it.
 #[test]
-fn the_strong_pretraining_jobs_keep_the_committed_checkpoints_ids() {
+fn the_strong_pretraining_jobs_resume_only_the_checkpoints_of_their_own_world() {
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pretrain.yaml"));
     let entry = Entry::parse(&std::fs::read_to_string(path).unwrap(), path).unwrap();
     let plan = entry.plan("strong").unwrap();
     let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
-    assert_eq!(ids, ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"]);
-    for id in &ids {
+    assert_eq!(ids, ["c692123e975128e6", "29da5a42b54ab2fc", "9894ea7ee5e1842f", "eef2695078f96f46", "173cdb6bce2cf38b", "e27ea46dc9959c83"]);
+    let committed = ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"];
+    for id in committed {
         let ckpt = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/pretrain/checkpoints").join(id);
         assert!(ckpt.join("state.json").is_file() && ckpt.join("tensors.safetensors").is_file(), "{} is not committed", ckpt.display());
     }
+    let resumed: Vec<&String> = ids.iter().filter(|id| committed.contains(&id.as_str())).collect();
+    assert_eq!(resumed, ["e27ea46dc9959c83"], "only the open plane's run resumes its committed checkpoint");
 }

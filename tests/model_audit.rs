@@ -25,7 +25,7 @@ fn the_audited_episode_is_the_jobs_episode() {
     let states = job.episode_length / every;
     let audited = audit(&job, AuditOptions { episode, states, every, actor: Actor::Planner, generator: Generator::Truth }).unwrap();
     let audited_return: f64 = audited.states.iter().map(|s| s.segment_return).sum();
-    let body = job.body.load().expect("run `make assets` first");
+    let body = job.body.load_in(job.world.as_ref()).expect("run `make assets` first");
     let task = job.task.make(body.as_ref()).unwrap();
     let mut env = Env::new(body, task);
     let mut agent = EvaluationAgent::for_job(&job, &env).unwrap();

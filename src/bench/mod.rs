@@ -216,12 +216,18 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
     let (raw_seconds, rounds) = if quick { (0.05, 1) } else { (0.6, ROUNDS) };
     let sizes: &[(usize, usize)] = if quick { &[(16, 4)] } else { &[(250, 10), (2000, 30)] };
     for kind in [BodyKind::Ant, BodyKind::Op3].into_iter().filter(|k| only.is_none_or(|o| o == *k)) {
-        let (name, body) = (kind.name(), kind.load()?);
-        // The planners' task, and what observed stepping observes.
+        // The planners' task in its world (the corridor; on the Ant, the arena's
+        // floor and solver), and what observed stepping observes.
+        let (name, body) = (kind.name(), kind.load_in(TaskKind::WalkForward.paper_world(kind).as_ref())?);
         let task = TaskKind::WalkForward.make(body.as_ref())?;
+        // The same body on the open plane in its file's own solver settings:
+        // what the world's solver costs.
+        let open = kind.load()?;
         for threads in [1, 2] {
             let free: Vec<f64> = (0..rounds).map(|_| raw_rate(body.as_ref(), task.as_ref(), threads, Stepping::FreeRun, raw_seconds)).collect();
             rows.push(row(name, "mj_step (free run)", threads, 0, 0, &free, &[], &Baselines { raw: &free, rollout: None, observed: None }));
+            let plane: Vec<f64> = (0..rounds).map(|_| raw_rate(open.as_ref(), task.as_ref(), threads, Stepping::FreeRun, raw_seconds)).collect();
+            rows.push(row(name, "mj_step (free run, open plane)", threads, 0, 0, &plane, &[], &Baselines { raw: &free, rollout: None, observed: None }));
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
             for &(samples, horizon) in sizes {
                 let plans = if quick { 1 } else if samples * horizon > 10_000 { 1 } else { 3 };

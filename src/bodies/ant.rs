@@ -1,4 +1,4 @@
-//! The 8-DoF Ant of dm_control, on a floor, with its 37-d egocentric proprioception.
+//! The 8-DoF Ant of dm_control in a world (floor, walls: `world.rs`), with its 37-d egocentric proprioception.
 
 use std::path::{Path, PathBuf};
 
@@ -6,12 +6,15 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::world::{Floor, Solver, World};
 use super::{egocentric_proprio, Body, BodyKind, Rig};
 use crate::geometry::Vec3;
 use crate::sim::{self, Data};
 use crate::Error;
 
-/// Physics timestep (s). Four substeps give the paper's 0.02 s control step.
+/// The paper's control step (s; App. E's dt for the Ant).
+pub const CONTROL_DT: f64 = 0.02;
+/// Physics timestep (s) in the body's own world: four substeps per control step.
 pub const PHYSICS_DT: f64 = 0.005;
 pub const SUBSTEPS: usize = 4;
 /// Half-width of the uniform noise added to each joint angle at reset (rad).
@@ -24,9 +27,16 @@ pub fn default_xml_path() -> PathBuf {
     crate::asset_dir().join("third_party/ant.xml")
 }
 
-/// The Ant with a free root joint and a floor added, sensors removed (unused
-/// here, and the rangefinders' ray casts cost time in every planner step).
-pub fn scene_xml(ant_xml: &str) -> Result<String, String> {
+/// MuJoCo's global geom defaults, which a dm_control arena's geoms take
+/// (an attached body's default classes stay the body's own).
+const ARENA_CLASS: &str = "\n    <default class=\"arena\"><geom friction=\"1 0.005 0.0001\" solref=\"0.02 1\" solimp=\"0.9 0.95 0.001 0.5 2\" material=\"arena\"/></default>";
+/// composer's base arena (`dm_control/composer/arena.xml`).
+const ARENA_SOLVER: &str = " cone=\"elliptic\" noslip_iterations=\"5\" noslip_tolerance=\"0\"";
+
+/// The Ant with a free root joint and `world`'s floor and walls added,
+/// sensors removed (unused here, and the rangefinders' ray casts cost time
+/// in every planner step).
+pub fn scene_xml(ant_xml: &str, world: &World) -> Result<String, String> {
     let mut xml = ant_xml.to_string();
     let insert_after = |xml: &mut String, anchor: &str, text: &str| -> Result<(), String> {
         let start = xml.find(anchor).ok_or_else(|| format!("no `{anchor}` in the Ant XML"))?;
@@ -34,13 +44,18 @@ pub fn scene_xml(ant_xml: &str) -> Result<String, String> {
         xml.insert_str(end, text);
         Ok(())
     };
-    insert_after(&mut xml, "<compiler", &format!("\n  <option timestep=\"{PHYSICS_DT}\"/>"))?;
+    let (timestep, _) = world.timing(CONTROL_DT, SUBSTEPS);
+    let solver = if world.solver == Solver::Arena { ARENA_SOLVER } else { "" };
+    insert_after(&mut xml, "<compiler", &format!("\n  <option timestep=\"{timestep}\"{solver}/>"))?;
+    let class = (world.floor == Floor::Arena).then_some("arena");
+    if class.is_some() {
+        insert_after(&mut xml, "<default>", ARENA_CLASS)?;
+        insert_after(&mut xml, "<asset>", "\n    <material name=\"arena\" rgba=\".5 .5 .5 1\"/>")?;
+    }
     insert_after(&mut xml, "<body name=\"torso\"", "\n      <freejoint name=\"root\"/>")?;
-    insert_after(
-        &mut xml,
-        "<worldbody",
-        "\n    <geom name=\"floor\" type=\"plane\" size=\"0 0 0.1\" pos=\"0 0 0\"/>",
-    )?;
+    let class_attr = class.map_or(String::new(), |c| format!(" class=\"{c}\""));
+    let world_geoms = format!("\n    <geom name=\"floor\" type=\"plane\" size=\"0 0 0.1\" pos=\"0 0 0\"{class_attr}/>{}", world.wall_geoms(class, ""));
+    insert_after(&mut xml, "<worldbody", &world_geoms)?;
     if let (Some(a), Some(b)) = (xml.find("<sensor>"), xml.find("</sensor>")) {
         xml.replace_range(a..b + "</sensor>".len(), "");
     }
@@ -62,12 +77,18 @@ pub struct Ant {
 }
 
 impl Ant {
-    /// Loads the Ant from the default asset path.
+    /// Loads the Ant from the default asset path onto an open plane with
+    /// the file's own contact settings ([`World::OPEN_PLANE`]).
     pub fn load() -> Result<Self, Error> {
-        Self::from_file(&default_xml_path())
+        Self::load_in(&World::OPEN_PLANE)
     }
 
-    pub fn from_file(path: &Path) -> Result<Self, Error> {
+    /// Loads the Ant from the default asset path into `world`.
+    pub fn load_in(world: &World) -> Result<Self, Error> {
+        Self::from_file(&default_xml_path(), world)
+    }
+
+    pub fn from_file(path: &Path, world: &World) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             Error::Scene(format!(
                 "{}: {e} (run `make assets` to fetch the Ant model)",
@@ -75,11 +96,12 @@ impl Ant {
             ))
         })?;
         let origin = path.display().to_string();
-        let xml = scene_xml(&text).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
+        let xml = scene_xml(&text, world).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
         let scene = sim::compile(&xml, &origin)?;
         let joints: Vec<String> = LEGS.iter().flat_map(|leg| ["hip", "ankle"].map(|p| format!("{leg}_{p}"))).collect();
         let joints: Vec<&str> = joints.iter().map(String::as_str).collect();
-        let rig = Rig::new(BodyKind::Ant, scene, SUBSTEPS, &joints, LEGS.len(), &origin)?;
+        let (_, substeps) = world.timing(CONTROL_DT, SUBSTEPS);
+        let rig = Rig::new(BodyKind::Ant, scene, substeps, &joints, LEGS.len(), &origin)?;
         let foot_bodies = LEGS
             .iter()
             .map(|leg| rig.id(MjtObjBase::mjOBJ_BODY, &format!("{leg}_foot"), &origin))

@@ -5,6 +5,7 @@ pub mod humanoid;
 pub mod op3;
 pub mod suite;
 pub mod walker;
+pub mod world;
 
 use std::str::FromStr;
 use std::sync::Arc;
@@ -43,11 +44,22 @@ impl BodyKind {
         }
     }
 
-    /// Compiles the body's scene.
+    /// Compiles the body's scene in its file's own world: an open plane
+    /// for the Ant and the OP3 ([`world::World::OPEN_PLANE`]).
     pub fn load(self) -> Result<Arc<dyn Body>, Error> {
+        self.load_in(None)
+    }
+
+    /// Compiles the body's scene in `world` (`None`: the file's own world;
+    /// the Suite's bodies have no other).
+    pub fn load_in(self, world: Option<&world::World>) -> Result<Arc<dyn Body>, Error> {
+        let world = world.unwrap_or(&world::World::OPEN_PLANE);
+        if matches!(self, BodyKind::Walker | BodyKind::Humanoid) && !world.is_open_plane() {
+            return Err(Error::Scene(format!("the {} is the DM Control Suite's: its file is its world, and no other is built for it", self.name())));
+        }
         match self {
-            BodyKind::Ant => Ok(Arc::new(ant::Ant::load()?)),
-            BodyKind::Op3 => Ok(Arc::new(op3::Op3::load()?)),
+            BodyKind::Ant => Ok(Arc::new(ant::Ant::load_in(world)?)),
+            BodyKind::Op3 => Ok(Arc::new(op3::Op3::load_in(world)?)),
             BodyKind::Walker => Ok(Arc::new(walker::Walker::load()?)),
             BodyKind::Humanoid => Ok(Arc::new(humanoid::Humanoid::load()?)),
         }

@@ -8,11 +8,14 @@ use mujoco_rs::prelude::*;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::world::World;
 use super::{egocentric_proprio, Body, BodyKind, Rig};
 use crate::geometry::{quat_to_mat, Vec3};
 use crate::sim::{self, Data};
 use crate::Error;
 
+/// The paper's OP3 control step (s).
+pub const CONTROL_DT: f64 = 0.03;
 /// Six 0.005 s physics steps per 0.03 s control step (the paper's OP3 dt).
 pub const SUBSTEPS: usize = 6;
 /// Half-width of the uniform noise added to each joint of the standing pose at reset (rad).
@@ -49,16 +52,35 @@ pub struct Op3 {
 }
 
 impl Op3 {
+    /// The OP3 on its file's own open plane ([`World::OPEN_PLANE`]).
     pub fn load() -> Result<Self, Error> {
-        Self::from_file(&default_xml_path())
+        Self::load_in(&World::OPEN_PLANE)
     }
 
-    pub fn from_file(path: &Path) -> Result<Self, Error> {
+    pub fn load_in(world: &World) -> Result<Self, Error> {
+        Self::from_file(&default_xml_path(), world)
+    }
+
+    /// The OP3 of `path` in `world`: its walls take the floor's contact bits
+    /// (contype 1, conaffinity 0), so the robot's geoms touch them as they do the floor.
+    pub fn from_file(path: &Path, world: &World) -> Result<Self, Error> {
         let origin = path.display().to_string();
-        let xml = std::fs::read_to_string(path).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
+        world.check(BodyKind::Op3).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
+        let mut xml = std::fs::read_to_string(path).map_err(|e| Error::Scene(format!("{origin}: {e}")))?;
+        let (timestep, substeps) = world.timing(CONTROL_DT, SUBSTEPS);
+        let walls = world.wall_geoms(None, " contype=\"1\" conaffinity=\"0\"");
+        let floor = xml.find("<geom name=\"floor\"").ok_or_else(|| Error::Scene(format!("{origin}: no floor geom")))?;
+        xml.insert_str(floor, &format!("{}\n    ", walls.trim_start()));
+        if world.substeps.is_some() {
+            let own = "<option timestep=\"0.005\"/>";
+            if !xml.contains(own) {
+                return Err(Error::Scene(format!("{origin}: no `{own}` to set world.substeps in")));
+            }
+            xml = xml.replacen(own, &format!("<option timestep=\"{timestep}\"/>"), 1);
+        }
         let scene = sim::compile(&xml, &origin)?;
         // The model's joints are unlimited: the position targets bound them.
-        let rig = Rig::new(BodyKind::Op3, scene, SUBSTEPS, &JOINTS, END_EFFECTORS.len(), &origin)?;
+        let rig = Rig::new(BodyKind::Op3, scene, substeps, &JOINTS, END_EFFECTORS.len(), &origin)?;
         let sites = END_EFFECTORS.iter().map(|s| rig.id(MjtObjBase::mjOBJ_SITE, s, &origin)).collect::<Result<Vec<_>, _>>()?;
         let stand_key = rig.id(MjtObjBase::mjOBJ_KEY, "stand", &origin)?;
         let nq = rig.scene.ffi().nq as usize;

@@ -175,6 +175,7 @@ impl Entry {
         // Read once per cell, not once per setting.
         let assets = crate::pretrained::identity(&col.id, &manifests);
         let settings = sweep.settings(row.planner).map_err(|e| self.error(format!("{e} (row `{}`, column `{}`)", row.id, col.id)))?;
+        let world = budget.world_for(col).map_err(|e| self.error(format!("{e} (column `{}`)", col.id)))?;
         Ok(settings
             .into_iter()
             .map(|params| JobSpec {
@@ -187,8 +188,9 @@ impl Entry {
                 model: row.model,
                 proposal: row.proposal,
                 params,
-                episodes: budget.episodes as usize,
+                episodes: budget.episodes_for(&row.id),
                 episode_length: budget.episode_length_for(&col.id),
+                world,
                 seed: self.seed,
                 assets: assets.clone(),
             })
@@ -259,6 +261,7 @@ impl Entry {
                         column: col.id.clone(),
                         body: col.body,
                         task: col.task,
+                        world: col.task.paper_world(col.body),
                         p_plan: s.p_plan,
                         seed: self.seed.wrapping_add(seed),
                         learner: LearnerConfig { mpo_weight: s.alpha, bc_weight, ..learner.clone() },

@@ -11,6 +11,7 @@ use super::claims::Claim;
 use super::learning::{LearningBudget, LearningSpec};
 use super::needs::Capability;
 use super::sweep::Sweep;
+use crate::bodies::world::{World, WorldPatch};
 use crate::job::{BodyKind, ModelKind, PlannerKind, ProposalKind, TaskKind};
 
 /// One table or figure of the paper, as its YAML file declares it (see `experiments/`).
@@ -222,6 +223,9 @@ pub struct ColumnBudget {
     /// Keys given here replace the budget's (and the entry's) sweep lists for this column.
     #[serde(default)]
     pub sweep: Sweep,
+    /// Keys of the world that replace the budget's for this column.
+    #[serde(default)]
+    pub world: WorldPatch,
 }
 
 /// A named budget of a table or figure: episode count and length, column
@@ -237,13 +241,20 @@ pub struct EvalBudget {
     /// Keys given here replace the entry's sweep lists.
     #[serde(default)]
     pub sweep: Sweep,
-    /// Per column id: a different episode length or sweep (e.g. the GTTP temperature).
+    /// Keys of the world that replace the paper's (`bodies::world`), e.g.
+    /// `walls: none` to measure what the corridor does.
+    #[serde(default)]
+    pub world: WorldPatch,
+    /// Per column id: a different episode length, sweep or world (e.g. the GTTP temperature).
     #[serde(default)]
     pub per_column: BTreeMap<String, ColumnBudget>,
     /// Per row id: sweep keys that replace the column's for that row (e.g. one
     /// CEM setting where another row sweeps the grid).
     #[serde(default)]
     pub per_row: BTreeMap<String, Sweep>,
+    /// Per row id: a different episode count (e.g. one CEM episode where SMC runs three).
+    #[serde(default)]
+    pub episodes_per_row: BTreeMap<String, i64>,
 }
 
 impl EvalBudget {
@@ -254,6 +265,25 @@ impl EvalBudget {
             Some(c) => s.overridden_by(&c.sweep),
             None => s,
         }
+    }
+
+    /// The world of column `col`: the paper's for its body and task, with the
+    /// budget's keys, then the column's; `None` for the Suite's bodies.
+    pub fn world_for(&self, col: &Column) -> Result<Option<World>, String> {
+        let patch = match self.per_column.get(&col.id) {
+            Some(c) => self.world.then(&c.world),
+            None => self.world,
+        };
+        match col.task.paper_world(col.body) {
+            Some(w) => w.patched(&patch, col.body).map(Some),
+            None if patch == WorldPatch::default() => Ok(None),
+            None => Err(format!("world: the {} is the DM Control Suite's, whose file is its world (fix: leave `world` out for column `{}`)", col.body.name(), col.id)),
+        }
+    }
+
+    /// The episode count of row `row`.
+    pub fn episodes_for(&self, row: &str) -> usize {
+        self.episodes_per_row.get(row).copied().unwrap_or(self.episodes) as usize
     }
 
     /// The episode length of column `col`.

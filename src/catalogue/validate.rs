@@ -79,6 +79,16 @@ impl EntryFile {
                 }
                 cb.sweep.check(&format!("budgets.{name}.per_column.{c}.sweep"))?;
             }
+            for (r, n) in &b.episodes_per_row {
+                if !self.rows.iter().any(|row| &row.id == r) {
+                    let ids: Vec<&str> = self.rows.iter().map(|r| r.id.as_str()).collect();
+                    return Err(format!("budgets.{name}.episodes_per_row.{r}: no such row (rows: {ids:?})"));
+                }
+                check_count(&format!("budgets.{name}.episodes_per_row.{r}"), *n, MAX_EPISODES, "a positive count of episodes")?;
+            }
+            for col in &self.columns {
+                b.world_for(col).map_err(|e| format!("budgets.{name} (column `{}`): {e}", col.id))?;
+            }
             for col in &self.columns {
                 let effective = b.sweep_for(&self.sweep, &col.id);
                 for row in &self.rows {

@@ -83,7 +83,7 @@ impl Actor {
 fn set_up(agent: &Agent, episode: usize) -> Result<(Env, Actor, u64), Error> {
     match agent {
         Agent::Job(job) => {
-            let body = job.body.load()?;
+            let body = job.body.load_in(job.world.as_ref())?;
             let env = Env::new(body.clone(), job.task.make(body.as_ref())?);
             let actor = Actor::Planner(Box::new(EvaluationAgent::for_job(job, &env)?), ChaCha8Rng::seed_from_u64(agent_seed(job, episode)));
             Ok((env, actor, episode_seed(job, episode)))
@@ -92,7 +92,7 @@ fn set_up(agent: &Agent, episode: usize) -> Result<(Env, Actor, u64), Error> {
             let dir = checkpoint_dir(store, job);
             let (tensors, _) = checkpoint::load::<serde_json::Value>(&dir)?
                 .ok_or_else(|| Error::Render(format!("{}: no checkpoint (fix: `mbrl run` the job first; `mbrl status` shows what is stored)", dir.display())))?;
-            let body = job.body.load()?;
+            let body = job.body.load_in(job.world.as_ref())?;
             let env = Env::new(body.clone(), job.task.make(body.as_ref())?);
             let net = GaussianNet::saved(env.layout().len(), &job.learner.policy_hidden, body.action_len(), "policy", &tensors).map_err(|e| Error::Render(format!("{}: {e}", dir.display())))?;
             let seeds = Seeds::of(job);

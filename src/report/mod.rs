@@ -15,6 +15,7 @@ pub mod output;
 pub mod page;
 pub mod status;
 pub mod table;
+pub mod traces;
 
 pub use claims::{check, check_curves, check_episodes, check_without_results, claims_markdown, claims_summary, ClaimResult, Verdict};
 pub use output::{Chart, Figure, Report, Reports, Table};

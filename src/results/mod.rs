@@ -12,6 +12,7 @@ pub mod live_curves;
 pub mod lock;
 pub mod model_error;
 pub mod run_record;
+pub mod traces;
 
 pub use curves::CurvePoint;
 pub use episodes::EpisodeRecord;

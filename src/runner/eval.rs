@@ -10,13 +10,21 @@ use super::{agent_seed, episode_seed, JobContext, Ran, RunJob, GIT_REV, INJECT_P
 use crate::evaluation_agent::EvaluationAgent;
 use crate::env::Env;
 use crate::job::JobSpec;
+use crate::results::traces::TraceStep;
 use crate::results::EpisodeRecord;
 use crate::Error;
 
 /// Runs episode `k` of `job`; a simulation that diverges (non-finite reward
 /// or observation) is an error, not a result.
 pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<EpisodeRecord, Error> {
+    run_episode_traced(job, job_id, env, agent, k).map(|(record, _)| record)
+}
+
+/// [`run_episode`], with the episode's per-step trace.
+pub fn run_episode_traced(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<(EpisodeRecord, Vec<TraceStep>), Error> {
     let start = Instant::now();
+    let upright_at = env.layout().groups().iter().find(|g| g.name == "world_z_axis").map(|g| g.offset + 2);
+    let mut trace = Vec::with_capacity(job.episode_length);
     let seed = episode_seed(job, k);
     let mut agent_rng = ChaCha8Rng::seed_from_u64(agent_seed(job, k));
     env.reset(seed);
@@ -33,11 +41,16 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Evalu
         ret += step.reward;
         warnings += step.warnings;
         length += 1;
+        // Body 1 is the root body of every scene here (the world is body 0).
+        let root = env.data().xpos()[1];
+        let upright = upright_at.map_or(f64::NAN, |i| env.obs()[i]);
+        let action_rms = (action.iter().map(|a| a.clamp(-1.0, 1.0).powi(2)).sum::<f64>() / action.len().max(1) as f64).sqrt();
+        trace.push(TraceStep { reward: step.reward, upright, x: root[0], y: root[1], z: root[2], action_rms });
         if step.terminated {
             break;
         }
     }
-    Ok(EpisodeRecord {
+    let record = EpisodeRecord {
         job_id: job_id.to_string(),
         job: job.clone(),
         episode: k,
@@ -48,7 +61,8 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Evalu
         warnings,
         wall_s: start.elapsed().as_secs_f64(),
         git_rev: GIT_REV.to_string(),
-    })
+    };
+    Ok((record, trace))
 }
 
 impl RunJob for JobSpec {
@@ -75,12 +89,14 @@ impl RunJob for JobSpec {
         if std::env::var(INJECT_PANIC_VAR).is_ok_and(|row| row == job.row) {
             panic!("injected fault ({INJECT_PANIC_VAR}={})", job.row);
         }
-        let body = job.body.load()?;
+        let body = job.body.load_in(job.world.as_ref())?;
         let task = job.task.make(body.as_ref())?;
         let mut env = Env::new(body, task);
         let mut agent = EvaluationAgent::for_job(job, &env)?;
         for k in done_before..job.episodes {
-            records.push(run_episode(job, &id, &mut env, &mut agent, k)?);
+            let (record, trace) = run_episode_traced(job, &id, &mut env, &mut agent, k)?;
+            ctx.store.save_trace(&id, k, &trace)?;
+            records.push(record);
             ctx.store.save_job(job, &records)?;
             ctx.units.inc(1);
         }

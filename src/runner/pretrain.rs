@@ -68,7 +68,7 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
     let (tensors, state) = checkpoint::load::<serde_json::Value>(&ckpt)?
         .ok_or_else(|| Error::Job(format!("{}: no checkpoint to export", ckpt.display())))?;
     let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", ckpt.display()));
-    let body = job.body.load()?;
+    let body = job.body.load_in(job.world.as_ref())?;
     let task = job.task.make(body.as_ref())?;
     let mut env = Env::new(body.clone(), task);
     let (obs_len, proprio_len, action_len) = (env.layout().len(), body.proprio_layout().len(), body.action_len());

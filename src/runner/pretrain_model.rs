@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::GIT_REV;
+use crate::bodies::world::World;
 use crate::bodies::{clip_unit, BodyKind};
 use crate::catalogue::ModelPretraining;
 use crate::catalogue::{Budget, Column, Plan};
@@ -56,6 +57,9 @@ struct HashedConfig<'a> {
     version: u32,
     body: BodyKind,
     task: TaskKind,
+    /// Absent for the open plane, where every model before worlds was trained.
+    #[serde(skip_serializing_if = "crate::job::open_plane_or_none")]
+    world: Option<World>,
     config: &'a ModelPretraining,
     data_policy_job: &'a str,
 }
@@ -121,11 +125,12 @@ fn validate(cfg: &ModelPretraining) -> Result<(), String> {
 
 fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Column, dir: &Path) -> Result<ModelManifest, Error> {
     let policy_manifest = load_manifest(dir)?;
-    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, config: cfg, data_policy_job: &policy_manifest.job_id };
+    let world = col.task.paper_world(col.body);
+    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: &policy_manifest.job_id };
     let config_hash = crate::job::hash_of(&hashed);
     let done = load_model_manifest(dir).ok().filter(|m| m.config_hash == config_hash);
     let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", col.id));
-    let body = col.body.load()?;
+    let body = col.body.load_in(world.as_ref())?;
     let task = col.task.make(body.as_ref())?;
     let mut env = Env::new(body.clone(), task);
     let full = env.layout().clone();

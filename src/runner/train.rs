@@ -149,7 +149,7 @@ impl<'a> TrainingRun<'a> {
     /// A fresh run, or the one its checkpoint holds.
     fn start(job: &'a TrainSpec, store: &'a Store) -> Result<Self, Error> {
         let (config, seeds) = (&job.learner, Seeds::of(job));
-        let body = job.body.load()?;
+        let body = job.body.load_in(job.world.as_ref())?;
         let task = job.task.make(body.as_ref())?;
         let env = Env::new(body.clone(), task);
         let dims = Dims { obs: env.layout().len(), proprio: body.proprio_layout().len(), actions: body.action_len() };

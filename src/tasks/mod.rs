@@ -10,6 +10,7 @@ use std::sync::Arc;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::bodies::world::{Walls, World};
 use crate::bodies::{Body, BodyKind};
 use crate::obs::ObsLayout;
 use crate::sim::Data;
@@ -122,6 +123,14 @@ impl TaskKind {
             }
             _ => None,
         }
+    }
+
+    /// The paper's world for this task on `body`: walking "in the direction
+    /// of a narrow corridor" (App. A.1), GTTP "on a plane" (App. A.2);
+    /// `None` for the Suite's bodies ([`World::paper`]).
+    pub fn paper_world(self, body: BodyKind) -> Option<World> {
+        let walls = if matches!(self, TaskKind::WalkForward | TaskKind::WalkBackward) { Walls::Corridor } else { Walls::None };
+        World::paper(body, walls)
     }
 
     /// Builds the task for `body`.

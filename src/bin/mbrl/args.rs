@@ -341,6 +341,14 @@ pub enum Command {
         #[arg(long, default_value = "small")]
         budget: String,
     },
+    /// Along each stored episode of a table's jobs: reward per step by
+    /// tenth of the episode, uprightness, flips and sideways drift.
+    Traces {
+        #[command(flatten)]
+        entry: EntryArgs,
+        #[command(flatten)]
+        select: SelectArgs,
+    },
     /// List the jobs a budget expands to, and the columns left out.
     Jobs {
         #[command(flatten)]

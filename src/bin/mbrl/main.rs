@@ -122,6 +122,19 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Report { budget, figures, out } => commands::report_page(&ctx, &budget_list(&budget), &figures, out),
         Command::Diff { a, b, entry, budget } => commands::diff(&ctx, &a, &b, entry.as_deref(), &budget),
+        Command::Traces { entry: args, select } => {
+            let entry = args.load(&ctx.experiments)?;
+            let plan = entry.plan(&args.budget)?.select(&select.selection())?;
+            let jobs = plan.jobs.evaluation().ok_or_else(|| mbrl_amortize::Error::NotBuilt(format!("{}: traces are kept for a table's or a figure's episodes, not for training runs", entry.id)))?;
+            let store = Store::new(&ctx.results, entry.store_name());
+            let rows = report::traces::summaries(&store, jobs)?;
+            if rows.is_empty() {
+                eprintln!("{}: no traces stored at budget `{}` (fix: `mbrl run {} --budget {}` first; runs of earlier builds kept none)", entry.id, args.budget, entry.id, args.budget);
+                return Ok(ExitCode::FAILURE);
+            }
+            print!("{}", report::traces::markdown(&rows));
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Jobs { entry: args, select } => {
             let entry = args.load(&ctx.experiments)?;
             commands::jobs(&entry.plan(&args.budget)?.select(&select.selection())?);
