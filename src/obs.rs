@@ -51,12 +51,13 @@ impl ObsLayout {
     /// The index range of group `name`. Panics on an unknown name: layouts
     /// are fixed by the code, so a miss is a programming error.
     pub fn range(&self, name: &str) -> Range<usize> {
-        let g = self
-            .groups
-            .iter()
-            .find(|g| g.name == name)
-            .unwrap_or_else(|| panic!("no observation group `{name}` in {:?}", self.names()));
-        g.offset..g.offset + g.len
+        self.find(name).unwrap_or_else(|| panic!("no observation group `{name}` in {:?}", self.names()))
+    }
+
+    /// The index range of group `name`, if the layout has it (a body
+    /// without that group, such as the Suite's, is not an error).
+    pub fn find(&self, name: &str) -> Option<Range<usize>> {
+        self.groups.iter().find(|g| g.name == name).map(|g| g.offset..g.offset + g.len)
     }
 
     pub fn names(&self) -> Vec<&'static str> {

@@ -23,7 +23,7 @@ pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut Evalu
 /// [`run_episode`], with the episode's per-step trace.
 pub fn run_episode_traced(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<(EpisodeRecord, Vec<TraceStep>), Error> {
     let start = Instant::now();
-    let upright_at = env.layout().groups().iter().find(|g| g.name == "world_z_axis").map(|g| g.offset + 2);
+    let upright_at = env.layout().find("world_z_axis").map(|r| r.start + 2);
     let mut trace = Vec::with_capacity(job.episode_length);
     let seed = episode_seed(job, k);
     let mut agent_rng = ChaCha8Rng::seed_from_u64(agent_seed(job, k));
