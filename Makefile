@@ -50,7 +50,7 @@ help:
 	@echo "make clip                         the README's clip (mbrl render: MP4 with ffmpeg, else GIF)"
 	@echo "make build-cuda                   the CUDA binary (target-cuda/mbrl-cuda, --device cuda; docs/gpu.md)"
 	@echo "make learning-test-cuda           the learning tests through the CUDA build, on the CPU"
-	@echo "make bench-torch                  the learner step in PyTorch beside candle's (about 3 GB of wheels)"
+	@echo "make bench-torch                  the learner and model learner steps in PyTorch beside candle's (3 GB of wheels)"
 	@echo "make assets                       fetch MuJoCo $(MUJOCO_VERSION), the Ant and the Suite's walker and humanoid"
 
 define need_pip
@@ -259,6 +259,8 @@ $(TORCH_VENV)/bin/python: scripts/bench_torch.requirements.txt
 bench-torch: build $(TORCH_VENV)/bin/python
 	for n in small paper; do $(BIN) learner-export --networks $$n --batch 256 --out $(CACHE)/learner-export/$$n || exit 1; done
 	$(TORCH_VENV)/bin/python scripts/bench_torch.py --export $(CACHE)/learner-export/small $(CACHE)/learner-export/paper --threads 1 2 --out results/bench_torch.csv
+	for h in 128,128 256,256; do $(BIN) model-export --hidden $$h --batch 256 --out $(CACHE)/model-export/$$h || exit 1; done
+	$(TORCH_VENV)/bin/python scripts/bench_torch_model.py --export $(CACHE)/model-export/128,128 $(CACHE)/model-export/256,256 --threads 1 2 --out results/bench_torch_model.csv
 
 bench: build $(BENCH_VENV)/bin/python
 	$(BIN) bench --out results/bench.csv --rollout-python $(BENCH_VENV)/bin/python

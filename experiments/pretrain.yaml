@@ -101,7 +101,30 @@ learning:
         batch: 128
         action_samples: 10
         replay_capacity: 100000
-      model: *model
+      # The pre-trained learned model, as the paper's: trained by the agent's
+      # learner in tandem with the policy and critic, one model step (batch
+      # 256, T = 10) per learner step, on the agent's own replay over the
+      # whole run (replay holds 1M steps, more than a run makes). 128-128,
+      # not the paper's 256-256: a 256-256 step takes 2.4x as long, and the
+      # model step would then be most of a run's time (docs/pretraining.md).
+      model_in_tandem: true
+      learned_model: {hidden: [128, 128], kinematics_hidden: [128, 128], learning_rate: 1.0e-4, batch: 256, sequence: 10}
+      # `make pretrain` exports that model from the run's checkpoint and
+      # measures its open-loop error on `held_out` fresh episodes of the
+      # exported policy (with the action noise in turn); it trains no
+      # further (`steps: 0`).
+      model:
+        data: agent_replay
+        episodes: 48
+        held_out: 6
+        episode_length: 250
+        action_noise: [0.0, 0.5, 1.0]
+        steps: 0
+        eval_horizon: 20
+        per_column:
+          op3_walk_forward: *op3_model
+          op3_walk_backward: *op3_model
+          op3_gttp: *op3_model
     ci:
       description: "A smoke test of `mbrl pretrain`, minutes: Ant forward walking only, 6k steps."
       seeds: 1

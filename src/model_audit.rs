@@ -20,6 +20,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::env::Env;
 use crate::evaluation_agent::{proposal_for, EvaluationAgent};
 use crate::job::{JobSpec, ModelKind, PlannerParams};
+use crate::models::learned::open_loop::{open_loop_error, Episode};
+use crate::models::learned::weights::OpenLoopError;
 use crate::models::learned::ProprioIndex;
 use crate::models::{GroundTruth, LearnedModel, Model, RootView};
 use crate::runner::{agent_seed, derive_seed, episode_seed};
@@ -58,6 +60,9 @@ pub enum Actor {
     Proposal,
     /// The job's own agent: its planner over the learned model.
     Planner,
+    /// The job's planner, with its settings and proposal, over the ground
+    /// truth: the states where a planner that sees the true outcome goes.
+    TruthPlanner,
 }
 
 /// Which model the proposal chooses the sequences in, closed loop.
@@ -75,6 +80,11 @@ pub struct Audit {
     pub horizon: usize,
     pub samples: usize,
     pub states: Vec<StateAudit>,
+    /// The model's open-loop error along the audited episode itself (its
+    /// states and the actions taken, windows of H steps), in units of each
+    /// number's standard deviation over that episode; none where the
+    /// episode holds no such window.
+    pub open_loop: Option<OpenLoopError>,
 }
 
 /// Which episode of the job, and how its states are audited.
@@ -115,7 +125,9 @@ pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
     let mut agent = match actor {
         Actor::Proposal => None,
         Actor::Planner => Some(EvaluationAgent::for_job(job, &env)?),
+        Actor::TruthPlanner => Some(EvaluationAgent::for_job(&JobSpec { model: ModelKind::GroundTruth, ..job.clone() }, &env)?),
     };
+    let mut episode_data = Episode { obs: env.obs().to_vec(), proprio: vec![], actions: vec![], achieved: vec![] };
     let mut action = vec![0.0; body.action_len()];
     let parts = Parts { proposal: proposal.as_ref(), reward: reward.as_ref(), horizon, samples, generator };
     let mut out: Vec<StateAudit> = Vec::with_capacity(states);
@@ -136,11 +148,15 @@ pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
         if let Some(last) = out.last_mut() {
             last.segment_return += stepped.reward;
         }
+        episode_data.actions.extend_from_slice(&action);
+        episode_data.achieved.push(stepped.achieved);
+        episode_data.obs.extend_from_slice(env.obs());
         if stepped.terminated {
             break;
         }
     }
-    Ok(Audit { actor, generator, horizon, samples, states: out })
+    let open_loop = open_loop_error(&mut learned, env.layout(), std::slice::from_ref(&episode_data), horizon).ok();
+    Ok(Audit { actor, generator, horizon, samples, states: out, open_loop })
 }
 
 struct Parts<'a> {
@@ -274,6 +290,7 @@ impl Audit {
         let acting = match self.actor {
             Actor::Proposal => "the proposal alone",
             Actor::Planner => "the job's planner",
+            Actor::TruthPlanner => "the job's planner over the ground truth",
         };
         let mut s = format!("States of an episode of {acting}; H = {}, S = {} sequences of the proposal per state, chosen closed loop through {through}\n\n", self.horizon, self.samples);
         s += "| step | upright | episode reward to the next | rank corr. | true mean | predicted mean | model's pick: true | model's pick: predicted | true best |\n|---|---|---|---|---|---|---|---|---|\n";
@@ -288,6 +305,18 @@ impl Audit {
         s += "\n| horizon step | reward bias (predicted − true) | reward rms error |\n|---|---|---|\n";
         for t in 0..self.horizon {
             s += &format!("| {} | {:+.3} | {:.3} |\n", t + 1, m.reward_bias[t], m.reward_rms[t]);
+        }
+        match &self.open_loop {
+            Some(e) => {
+                s += &format!(
+                    "\nOpen loop along the episode itself ({} windows of H steps, its own actions; mean squared error per number in units of its std over the episode; in brackets, holding still)\n\n| horizon step | learned | hold still |\n|---|---|---|\n",
+                    e.windows
+                );
+                for (k, h) in e.horizons.iter().enumerate() {
+                    s += &format!("| {h} | {:.3} | ({:.3}) |\n", e.learned[k], e.hold_still[k]);
+                }
+            }
+            None => s += "\nOpen loop along the episode: no window of H steps (the episode is shorter, or reaches a target in every window)\n",
         }
         s
     }

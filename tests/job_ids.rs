@@ -97,23 +97,25 @@ fn training_job_ids_are_the_pinned_ones() {
 }
 
 /// The strong pre-training runs' checkpoints and curves are committed under
-/// `results/pretrain/` so that a later run continues them. They were trained
-/// on the open plane: the OP3 GTTP run, whose world is still the open plane,
-/// keeps its id and resumes; the other five are in a new world (the Ant's
-/// arena floor, the walking corridors), so their ids are new and their
-/// open-plane checkpoints are never resumed into it.
+/// `results/pretrain/` so that a later run continues them. The first six
+/// were trained on the open plane without a learned model; the strong runs
+/// now train their model in tandem (`model_in_tandem`), and five of the six
+/// are in a new world (the Ant's arena floor, the walking corridors), so
+/// every id is new and no old checkpoint is resumed into a run it is not.
+/// The Ant walking runs of the new ids are committed as they go.
 #[test]
-fn the_strong_pretraining_jobs_resume_only_the_checkpoints_of_their_own_world() {
+fn the_strong_pretraining_jobs_resume_only_the_checkpoints_of_their_own_runs() {
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pretrain.yaml"));
     let entry = Entry::parse(&std::fs::read_to_string(path).unwrap(), path).unwrap();
     let plan = entry.plan("strong").unwrap();
-    let ids: Vec<String> = plan.jobs.training().unwrap().iter().map(Job::id).collect();
-    assert_eq!(ids, ["c692123e975128e6", "29da5a42b54ab2fc", "9894ea7ee5e1842f", "eef2695078f96f46", "173cdb6bce2cf38b", "e27ea46dc9959c83"]);
-    let committed = ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"];
-    for id in committed {
+    let jobs = plan.jobs.training().unwrap();
+    let ids: Vec<String> = jobs.iter().map(Job::id).collect();
+    assert_eq!(ids, ["76417d372445878b", "80acd13c8c628ac8", "9372eb7642983327", "ff45344a685474ad", "1f638fbcc9eeae97", "e2cb4e188327aee6"]);
+    assert!(jobs.iter().all(|j| j.model.is_some() && j.planning.is_none()), "every strong run learns its model in tandem, and none plans");
+    let open_plane = ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"];
+    for id in open_plane {
         let ckpt = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/pretrain/checkpoints").join(id);
         assert!(ckpt.join("state.json").is_file() && ckpt.join("tensors.safetensors").is_file(), "{} is not committed", ckpt.display());
     }
-    let resumed: Vec<&String> = ids.iter().filter(|id| committed.contains(&id.as_str())).collect();
-    assert_eq!(resumed, ["e27ea46dc9959c83"], "only the open plane's run resumes its committed checkpoint");
+    assert!(ids.iter().all(|id| !open_plane.contains(&id.as_str())), "no open-plane, model-free checkpoint resumes a tandem run");
 }

@@ -117,13 +117,15 @@ fn without_wall(v: serde_json::Value) -> serde_json::Value {
 }
 
 /// Every tensor of a checkpoint as the bits of its numbers (each exact in
-/// f64), and its state without wall-clock times.
-fn checkpoint(dir: &Path) -> (HashMap<String, Vec<u64>>, serde_json::Value) {
+/// f64), its state without wall-clock times, and the env steps it resumed at
+/// (the record of its own resumes: only a killed run has any).
+fn checkpoint(dir: &Path) -> (HashMap<String, Vec<u64>>, serde_json::Value, Vec<u64>) {
     let tensors = candle_core::safetensors::load(dir.join("tensors.safetensors"), &candle_core::Device::Cpu).unwrap();
     let bits = |t: &candle_core::Tensor| t.flatten_all().unwrap().to_dtype(candle_core::DType::F64).unwrap().to_vec1::<f64>().unwrap().into_iter().map(f64::to_bits).collect();
     let bytes = tensors.iter().map(|(k, t)| (k.clone(), bits(t))).collect();
-    let state = serde_json::from_str(&std::fs::read_to_string(dir.join("state.json")).unwrap()).unwrap();
-    (bytes, without_wall(state))
+    let mut state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("state.json")).unwrap()).unwrap();
+    let resumed_at = state.as_object_mut().and_then(|m| m.remove("resumed_at")).map(|v| serde_json::from_value(v).unwrap()).unwrap_or_default();
+    (bytes, without_wall(state), resumed_at)
 }
 
 #[test]
@@ -144,7 +146,8 @@ fn a_training_run_killed_twenty_times_ends_bit_identical() {
     let (ca, cb) = (a.load_curve(&job).unwrap(), b.load_curve(&job).unwrap());
     assert_eq!(ca.last().unwrap().env_steps, 1500);
     assert_eq!(common::without_wall(&ca), common::without_wall(&cb), "the curves differ");
-    let ((ta, sa), (tb, sb)) = (checkpoint(&checkpoint_dir(&a, &job)), checkpoint(&checkpoint_dir(&b, &job)));
+    let ((ta, sa, ra), (tb, sb, rb)) = (checkpoint(&checkpoint_dir(&a, &job)), checkpoint(&checkpoint_dir(&b, &job)));
+    assert!(ra.is_empty() && !rb.is_empty(), "only the killed run records resumes: {ra:?}, {rb:?}");
     assert!(ta.contains_key("replay.obs") && ta.contains_key("model.steps"), "the checkpoint holds replay and the model");
     let mut keys: Vec<_> = ta.keys().collect();
     keys.sort();

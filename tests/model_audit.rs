@@ -46,3 +46,17 @@ fn the_ant_forward_model_ranks_the_proposals_sequences() {
     assert!(mean.rank_correlation > 0.2, "on the proposal's own states the model ranks its sequences at a rank correlation of {:.2} with the simulator", mean.rank_correlation);
     assert!(mean.pick_true >= mean.true_mean, "the model's pick earns {:.3} in the simulator, below the sequences' mean {:.3}", mean.pick_true, mean.true_mean);
 }
+
+/// Where a planner that sees the true outcome goes, the audit measures the
+/// model open loop along that episode's own states and actions: finite, and
+/// one step ahead better than holding still.
+#[test]
+fn the_audit_follows_the_ground_truth_planner_and_measures_the_model_open_loop_there() {
+    let job = job("pt_smc_pretrained", "ant_walk_forward");
+    let audited = audit(&job, AuditOptions { episode: 0, states: 4, every: 15, actor: Actor::TruthPlanner, generator: Generator::Truth }).unwrap();
+    assert_eq!(audited.states.len(), 4);
+    let e = audited.open_loop.as_ref().expect("a 60-step episode holds windows of H = 10");
+    assert!(e.windows >= 5 && e.learned.len() == 10 && e.learned.iter().all(|x| x.is_finite()), "{e:?}");
+    assert!(e.learned[0] < e.hold_still[0], "one step ahead, {:.3} against holding still {:.3}", e.learned[0], e.hold_still[0]);
+    assert!(audited.markdown().contains("Open loop along the episode itself"));
+}

@@ -83,20 +83,43 @@ fn training_rate(entry: &str, series: &str, env_steps: u64, actors: usize) -> Re
 
 /// Model learner steps per second (the multi-step loss of the dynamics
 /// network, and the FK network's for GTTP) on random sequences of the Ant.
-fn model_learner_rate(hidden: &[usize], gttp: bool, batch: usize, seconds: f64) -> Result<f64, Error> {
-    use crate::learning::{ModelConfig, ModelLearner};
-    use crate::models::learned::{DynamicsLayout, Scales};
+/// The model learner the bench steps: the Ant's, fresh from seed 0, unit
+/// scales, with one synthetic batch of `batch` sequences of T + 1 states
+/// uniform in ±0.5 (and their T actions).
+pub(super) struct ModelBench {
+    pub learner: crate::learning::ModelLearner,
+    pub states: Vec<Vec<f64>>,
+    pub actions: Vec<Vec<f64>>,
+    pub steps: usize,
+}
+
+impl ModelBench {
+    pub fn new(hidden: &[usize], gttp: bool, batch: usize) -> Result<Self, Error> {
+        use crate::learning::{ModelConfig, ModelLearner};
+        use crate::models::learned::{DynamicsLayout, Scales};
+        let nn = |e: candle_core::Error| Error::Job(format!("model learner bench: {e}"));
+        let body = crate::bodies::BodyKind::Ant.load()?;
+        let config = ModelConfig { hidden: hidden.to_vec(), kinematics_hidden: hidden.to_vec(), batch, ..ModelConfig::default() };
+        let layout = DynamicsLayout::of(body.as_ref());
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let learner = ModelLearner::build(&body, gttp, Scales::unit(layout.proprio_len), &config, &mut rng).map_err(nn)?;
+        let (p, a, t) = (layout.proprio_len, layout.action_len, config.sequence);
+        let mut u = |n: usize| (0..n).map(|_| rng.random_range(-0.5..0.5)).collect::<Vec<f64>>();
+        let states: Vec<Vec<f64>> = (0..batch).map(|_| u((t + 1) * p)).collect();
+        let actions: Vec<Vec<f64>> = (0..batch).map(|_| u(t * a)).collect();
+        Ok(Self { learner, states, actions, steps: t + 1 })
+    }
+
+    pub fn batch<'a>(states: &'a [Vec<f64>], actions: &'a [Vec<f64>], steps: usize) -> crate::learning::model_learner::ModelBatch<'a> {
+        crate::learning::model_learner::ModelBatch { states: states.iter().map(Vec::as_slice).collect(), actions: actions.iter().map(Vec::as_slice).collect(), steps }
+    }
+}
+
+/// Model learner steps per second on that batch (after one warm-up step).
+pub(super) fn model_learner_rate(hidden: &[usize], gttp: bool, batch: usize, seconds: f64) -> Result<f64, Error> {
     let nn = |e: candle_core::Error| Error::Job(format!("model learner bench: {e}"));
-    let body = crate::bodies::BodyKind::Ant.load()?;
-    let config = ModelConfig { hidden: hidden.to_vec(), kinematics_hidden: hidden.to_vec(), batch, ..ModelConfig::default() };
-    let layout = DynamicsLayout::of(body.as_ref());
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut learner = ModelLearner::build(&body, gttp, Scales::unit(layout.proprio_len), &config, &mut rng).map_err(nn)?;
-    let (p, a, t) = (layout.proprio_len, layout.action_len, config.sequence);
-    let mut u = |n: usize| (0..n).map(|_| rng.random_range(-0.5..0.5)).collect::<Vec<f64>>();
-    let states: Vec<Vec<f64>> = (0..batch).map(|_| u((t + 1) * p)).collect();
-    let actions: Vec<Vec<f64>> = (0..batch).map(|_| u(t * a)).collect();
-    let sequences = crate::learning::model_learner::ModelBatch { states: states.iter().map(Vec::as_slice).collect(), actions: actions.iter().map(Vec::as_slice).collect(), steps: t + 1 };
+    let ModelBench { mut learner, states, actions, steps } = ModelBench::new(hidden, gttp, batch)?;
+    let sequences = ModelBench::batch(&states, &actions, steps);
     learner.step(&sequences).map_err(nn)?;
     let (start, mut n) = (Instant::now(), 0);
     while n < 2 || start.elapsed().as_secs_f64() < seconds {

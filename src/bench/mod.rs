@@ -4,6 +4,7 @@
 
 pub mod learned_model;
 pub mod learner;
+pub mod model_export;
 pub mod rollout;
 pub mod torch_export;
 

@@ -9,6 +9,7 @@ use crate::bodies::BodyKind;
 use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TaskKind};
 use crate::learning::curve::Metric;
 use crate::nets::ComputeDevice;
+use crate::models::learned::weights::ModelData;
 
 /// Series, axes and settings of a learning-curve entry, as the paper gives them.
 #[derive(Clone, Debug, Deserialize)]
@@ -117,6 +118,11 @@ pub struct LearningBudget {
     /// learner's; its sequence length is replay's T).
     #[serde(default)]
     pub learned_model: Option<ModelConfig>,
+    /// Train that model alongside every series' learner, whether it plans
+    /// or not (the paper's pre-trained model: "trained on data from a
+    /// successful agent", updated by the agent's learner in tandem, App. E).
+    #[serde(default)]
+    pub model_in_tandem: bool,
     /// The paper's reference lines at this budget's episode lengths,
     /// replacing the entry's `reference`.
     #[serde(default)]
@@ -133,7 +139,12 @@ pub struct LearningBudget {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelPretraining {
-    /// Episodes of data per column, of which `held_out` are kept for evaluation.
+    /// Where the model's data comes from; the default, the exported policy's
+    /// fresh episodes, is absent from the hash so those models keep theirs.
+    #[serde(default, skip_serializing_if = "ModelData::is_policy_episodes")]
+    pub data: ModelData,
+    /// Episodes of data per column, of which `held_out` are kept for
+    /// evaluation (with `data: agent_replay`, only the held-out ones are drawn).
     pub episodes: usize,
     pub held_out: usize,
     pub episode_length: usize,
@@ -376,6 +387,11 @@ impl LearningSpec {
                         "{at}.learned_model: batch and ensemble must be at least 1, hidden and kinematics_hidden non-empty lists of positive widths, learning_rate positive (got {m:?})"
                     ));
                 }
+            }
+            if b.model.as_ref().is_some_and(|m| m.data == ModelData::AgentReplay) && !b.model_in_tandem {
+                return Err(format!(
+                    "{at}.model.data: `agent_replay` takes the model the agent's learner trained in tandem, and this budget trains none (fix: `model_in_tandem: true`, or `data: policy_episodes`)"
+                ));
             }
             self.check_job_count(&at, b, column_ids)?;
             for series in &self.series {

@@ -219,7 +219,7 @@ impl Entry {
         } else {
             None
         };
-        let model = planning.as_ref().map(|_| {
+        let model = (planning.is_some() || budget.model_in_tandem).then(|| {
             let mut m: ModelConfig = budget.learned_model.clone().unwrap_or_default();
             m.stochastic = s.stochastic_model.unwrap_or(m.stochastic);
             m.ensemble = s.ensemble.unwrap_or(m.ensemble);

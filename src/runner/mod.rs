@@ -7,6 +7,7 @@
 mod eval;
 pub mod pretrain;
 pub mod pretrain_model;
+pub mod tandem_model;
 pub mod shard;
 pub mod slurm;
 pub mod train;

@@ -24,11 +24,11 @@ use crate::catalogue::ModelPretraining;
 use crate::catalogue::{Budget, Column, Plan};
 use crate::env::Env;
 use crate::learning::{ModelBatch, ModelLearner};
-use crate::models::learned::weights::{load_model_manifest, save_model, GroupError, ModelManifest, OpenLoopError, MODEL_MANIFEST_FILE};
+use crate::models::learned::open_loop::{open_loop_error, Episode};
+use crate::models::learned::weights::{load_model_manifest, save_model, ModelData, ModelManifest, MODEL_MANIFEST_FILE};
 use crate::models::learned::{DynamicsLayout, LearnedModel, Scales};
-use crate::models::Model;
 use crate::nets::GaussianNet;
-use crate::proposals::network::{load_manifest, POLICY_FILE};
+use crate::proposals::network::{load_manifest, Manifest, POLICY_FILE};
 use crate::results::model_error::ALL_GROUPS;
 use crate::results::{ModelErrorRecord, Store};
 use crate::tasks::TaskKind;
@@ -37,31 +37,21 @@ use crate::Error;
 /// Bumped whenever a change makes earlier pre-trained models stale.
 pub const MODEL_VERSION: u32 = 2;
 
-/// One episode of data: `steps + 1` observation rows, `steps` actions, and
-/// whether each step achieved a goal (the task observation jumps to a new target then).
-struct Episode {
-    obs: Vec<f64>,
-    proprio: Vec<f64>,
-    actions: Vec<f64>,
-    achieved: Vec<bool>,
-}
-
-impl Episode {
-    fn steps(&self) -> usize {
-        self.achieved.len()
-    }
-}
-
+/// What a pre-trained model's configuration hash reads.
 #[derive(Serialize)]
-struct HashedConfig<'a> {
-    version: u32,
-    body: BodyKind,
-    task: TaskKind,
+pub(super) struct HashedConfig<'a> {
+    pub version: u32,
+    pub body: BodyKind,
+    pub task: TaskKind,
     /// Absent for the open plane, where every model before worlds was trained.
     #[serde(skip_serializing_if = "crate::job::open_plane_or_none")]
-    world: Option<World>,
-    config: &'a ModelPretraining,
-    data_policy_job: &'a str,
+    pub world: Option<World>,
+    pub config: &'a ModelPretraining,
+    pub data_policy_job: &'a str,
+    /// A tandem model's: the checkpoint's env steps it was taken at (absent
+    /// for a model trained on the policy's episodes, which keep their hashes).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub run_env_steps: Option<u64>,
 }
 
 /// Trains (or finds done) every column's model of `budget` into
@@ -80,8 +70,18 @@ pub fn pretrain_models(plan: &Plan, out: &Path, results_root: &Path) -> Result<V
     if let Some((col, msg)) = bad {
         return Err(Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg} (column {col})") });
     }
-    let manifests: Vec<ModelManifest> =
-        columns.par_iter().map(|col| pretrain_column(&entry.id, budget, &cfg.for_column(&col.id), col, &out.join(&col.id))).collect::<Result<_, _>>()?;
+    let checkpoints = Store::new(results_root, entry.store_name()).dir().join("checkpoints");
+    let tandem = b.learned_model.clone().unwrap_or_default();
+    let manifests: Vec<ModelManifest> = columns
+        .par_iter()
+        .map(|col| {
+            let (cfg, dir) = (cfg.for_column(&col.id), out.join(&col.id));
+            match cfg.data {
+                ModelData::PolicyEpisodes => pretrain_column(&entry.id, budget, &cfg, col, &dir),
+                ModelData::AgentReplay => super::tandem_model::export_column(&entry.id, budget, &cfg, &tandem, col, &dir, &checkpoints),
+            }
+        })
+        .collect::<Result<_, _>>()?;
     let mut records = vec![];
     for (m, col) in manifests.iter().zip(&columns) {
         let e = &m.eval;
@@ -126,7 +126,7 @@ fn validate(cfg: &ModelPretraining) -> Result<(), String> {
 fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Column, dir: &Path) -> Result<ModelManifest, Error> {
     let policy_manifest = load_manifest(dir)?;
     let world = col.task.paper_world(col.body);
-    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: &policy_manifest.job_id };
+    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: &policy_manifest.job_id, run_env_steps: None };
     let config_hash = crate::job::hash_of(&hashed);
     let done = load_model_manifest(dir).ok().filter(|m| m.config_hash == config_hash);
     let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", col.id));
@@ -137,9 +137,7 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
     let mut rng = ChaCha8Rng::seed_from_u64(u64::from_str_radix(&config_hash[..16.min(config_hash.len())], 16).unwrap_or(0));
 
     // 1. Data: the trained policy's samples, with extra action noise by episode.
-    crate::pretrained::check_weights(&dir.join(POLICY_FILE), &policy_manifest.sha256)?;
-    let weights = candle_core::safetensors::load(dir.join(POLICY_FILE), &crate::nets::DEVICE).map_err(nn)?;
-    let policy = GaussianNet::saved(full.len(), &policy_manifest.policy_hidden, body.action_len(), "policy", &weights).map_err(nn)?;
+    let policy = exported_policy(dir, &policy_manifest, full.len(), body.action_len())?;
     let mut episodes = collect_data(&mut env, &policy, cfg, &mut rng).map_err(nn)?;
     let held_out = cfg.held_out.min(episodes.len().saturating_sub(1));
     let test = episodes.split_off(episodes.len() - held_out);
@@ -198,15 +196,25 @@ fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Colu
         kinematics_hidden: (col.task == TaskKind::Gttp).then(|| cfg.learner.kinematics_hidden.clone()),
         eval,
         sha256: crate::pretrained::weights_sums(dir, &[crate::models::learned::weights::MODEL_FILE])?,
+        data: None,
     };
     write_manifest(dir, &manifest)?;
     Ok(manifest)
 }
 
+/// The policy `make pretrain`'s first half exported into `dir`, its weights checked.
+pub(super) fn exported_policy(dir: &Path, manifest: &Manifest, obs_len: usize, action_len: usize) -> Result<GaussianNet, Error> {
+    let path = dir.join(POLICY_FILE);
+    crate::pretrained::check_weights(&path, &manifest.sha256)?;
+    let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", path.display()));
+    let weights = candle_core::safetensors::load(&path, &crate::nets::DEVICE).map_err(nn)?;
+    GaussianNet::saved(obs_len, &manifest.policy_hidden, action_len, "policy", &weights).map_err(nn)
+}
+
 /// The trained policy's episodes, with extra action noise by episode:
 /// `episodes` of them, and with `min_steps`, more until the ones before the
 /// held-out tail hold that many steps (at most 100 times as many).
-fn collect_data(env: &mut Env, policy: &GaussianNet, cfg: &ModelPretraining, rng: &mut ChaCha8Rng) -> candle_core::Result<Vec<Episode>> {
+pub(super) fn collect_data(env: &mut Env, policy: &GaussianNet, cfg: &ModelPretraining, rng: &mut ChaCha8Rng) -> candle_core::Result<Vec<Episode>> {
     let mut episodes: Vec<Episode> = vec![];
     let enough = |eps: &[Episode]| {
         let train: usize = eps.iter().rev().skip(cfg.held_out).map(Episode::steps).sum();
@@ -255,7 +263,7 @@ fn train_model(learner: &mut ModelLearner, cfg: &ModelPretraining, train: &[Epis
 
 /// Written last: a model.json with this hash means the weights beside it
 /// are complete. Says the model's error at 10 steps (or its longest).
-fn write_manifest(dir: &Path, manifest: &ModelManifest) -> Result<(), Error> {
+pub(super) fn write_manifest(dir: &Path, manifest: &ModelManifest) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(manifest).expect("a manifest serialises");
     let tmp = dir.join(format!("{MODEL_MANIFEST_FILE}.tmp"));
     std::fs::write(&tmp, text + "\n").and_then(|_| std::fs::rename(&tmp, dir.join(MODEL_MANIFEST_FILE))).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
@@ -294,77 +302,3 @@ fn collect(env: &mut Env, policy: &GaussianNet, seed: u64, length: usize, noise:
     Ok(e)
 }
 
-/// Below this a held-out number's standard deviation is taken as this.
-const MIN_STD: f64 = 1e-3;
-
-/// Mean squared error against horizon, per number in units of its held-out
-/// standard deviation, from every window of `horizon` steps of the held-out
-/// episodes that achieves no goal on the way (the target jumps then).
-fn open_loop_error(model: &mut LearnedModel, full: &crate::obs::ObsLayout, test: &[Episode], horizon: usize) -> Result<OpenLoopError, String> {
-    let (ol, al) = (full.len(), model.action_len());
-    let mut sum = vec![0.0; ol];
-    let mut sq = vec![0.0; ol];
-    let mut n = 0.0;
-    for e in test {
-        for row in e.obs.chunks(ol) {
-            for i in 0..ol {
-                sum[i] += row[i];
-                sq[i] += row[i] * row[i];
-            }
-            n += 1.0;
-        }
-    }
-    let std: Vec<f64> = (0..ol).map(|i| ((sq[i] / n - (sum[i] / n).powi(2)).max(0.0)).sqrt().max(MIN_STD)).collect();
-    let starts: Vec<(usize, usize)> = test
-        .iter()
-        .enumerate()
-        .flat_map(|(i, e)| (0..(e.steps() + 1).saturating_sub(horizon)).step_by(5).map(move |s| (i, s)))
-        .filter(|&(i, s)| !test[i].achieved[s..s + horizon].iter().any(|&x| x))
-        .collect();
-    let quaternions = if full.names().contains(&"relative_body_orientations") { full.range("relative_body_orientations") } else { 0..0 };
-    let rows = starts.len();
-    if rows == 0 {
-        return Err(format!("no held-out window of {horizon} steps (the held-out episodes are shorter, or reach a target within every window): raise `held_out` or lower `eval_horizon`"));
-    }
-    let mut states: Vec<f64> = starts.iter().flat_map(|&(i, s)| test[i].obs[s * ol..(s + 1) * ol].iter().copied()).collect();
-    let start = states.clone();
-    let mut next = vec![0.0; states.len()];
-    // Per horizon and number: squared errors summed over windows.
-    let (mut learned, mut still) = (vec![vec![0.0; ol]; horizon], vec![vec![0.0; ol]; horizon]);
-    for h in 0..horizon {
-        let actions: Vec<f64> = starts.iter().flat_map(|&(i, s)| test[i].actions[(s + h) * al..(s + h + 1) * al].iter().copied()).collect();
-        model.step(&mut states, &actions, &mut next);
-        for (w, &(i, s)) in starts.iter().enumerate() {
-            let truth = &test[i].obs[(s + h + 1) * ol..(s + h + 2) * ol];
-            let (mut pred, mut held) = (next[w * ol..(w + 1) * ol].to_vec(), start[w * ol..(w + 1) * ol].to_vec());
-            // A quaternion and its negative are one rotation: score each on the truth's side.
-            for q in quaternions.clone().step_by(4) {
-                for row in [&mut pred, &mut held] {
-                    if (0..4).map(|j| row[q + j] * truth[q + j]).sum::<f64>() < 0.0 {
-                        row[q..q + 4].iter_mut().for_each(|x| *x = -*x);
-                    }
-                }
-            }
-            for k in 0..ol {
-                learned[h][k] += ((pred[k] - truth[k]) / std[k]).powi(2);
-                still[h][k] += ((held[k] - truth[k]) / std[k]).powi(2);
-            }
-        }
-    }
-    let mean = |per: &[f64], range: std::ops::Range<usize>| per[range.clone()].iter().sum::<f64>() / (range.len() * rows) as f64;
-    Ok(OpenLoopError {
-        horizons: (1..=horizon).collect(),
-        learned: learned.iter().map(|per| mean(per, 0..ol)).collect(),
-        hold_still: still.iter().map(|per| mean(per, 0..ol)).collect(),
-        groups: full
-            .groups()
-            .iter()
-            .map(|g| GroupError {
-                name: g.name.to_string(),
-                learned: learned.iter().map(|per| mean(per, g.offset..g.offset + g.len)).collect(),
-                hold_still: still.iter().map(|per| mean(per, g.offset..g.offset + g.len)).collect(),
-            })
-            .collect(),
-        windows: rows,
-    })
-}

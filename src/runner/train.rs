@@ -174,6 +174,8 @@ impl<'a> TrainingRun<'a> {
             curve: vec![],
             replay_kept: job.length.checkpoint_replay,
             actor_rngs: vec![],
+            model_since: None,
+            resumed_at: vec![],
         };
         let (actor_rng, replay_rng) = (state.actor_rng.restore(), state.replay_rng.restore());
         let mut run = TrainingRun {
@@ -231,16 +233,19 @@ impl<'a> TrainingRun<'a> {
             self.replay.load_from(&tensors).map_err(nn)?;
         }
         self.learner.restore_state(&saved.learner);
-        if let (Some(p), true) = (self.planning, tensors.contains_key("model.steps")) {
+        if self.job.model.is_some() && tensors.contains_key("model.steps") {
             let mut m = ModelLearner::load(&self.body, self.with_kinematics, &self.model_config, "model", &tensors).map_err(nn)?;
             if let Some(t) = &self.job.transfer {
                 t.freeze(&mut m);
             }
-            self.planner = Some(PlanningActor::new(p, &self.learner, &m, &self.env, &self.behaviour)?);
+            if let Some(p) = self.planning {
+                self.planner = Some(PlanningActor::new(p, &self.learner, &m, &self.env, &self.behaviour)?);
+            }
             self.model = Some(m);
         }
         let replay_kept = saved.replay_kept;
         self.state = saved;
+        self.state.resumed_at.push(self.state.env_steps);
         if !replay_kept {
             // Replay starts empty again: warm it up before the learner resumes
             // (so such a resume is not bit-identical to an uninterrupted run).
@@ -333,17 +338,17 @@ impl<'a> TrainingRun<'a> {
         Ok(())
     }
 
-    /// One learner step, and one of the model for a run that plans (making
-    /// the model and the planner at the first). The model trains on whole
-    /// sequences only (a padded one has no dynamics past its end), so it
-    /// waits until replay holds one.
+    /// One learner step, and one of the model for a run that learns one (a
+    /// run that plans, or one whose model trains in tandem), making the
+    /// model, and for a run that plans the planner, at the first. The model
+    /// trains on whole sequences only (a padded one has no dynamics past its
+    /// end), so it waits until replay holds one.
     fn learner_step(&mut self) -> Result<(), Error> {
         let batch = self.replay.sample(self.job.learner.batch, &mut self.replay_rng).ok_or_else(|| Error::Job("the learner stepped on an empty replay".into()))?;
         let m = self.learner.step(&batch).map_err(nn)?;
         crate::fault::point(crate::fault::Phase::Learn);
         self.state.acc.add_metrics(&m);
-        let Some(p) = self.planning else { return Ok(()) };
-        if self.replay.whole_len() == 0 {
+        if self.job.model.is_none() || self.replay.whole_len() == 0 {
             return Ok(());
         }
         if self.model.is_none() {
@@ -351,8 +356,11 @@ impl<'a> TrainingRun<'a> {
                 Some(t) => t.model_learner(&self.body, self.with_kinematics, &self.model_config, self.seeds.learner)?,
                 None => new_model(&self.body, self.with_kinematics, &self.model_config, &self.replay, self.dims, self.seeds.learner).map_err(nn)?,
             };
-            self.planner = Some(PlanningActor::new(p, &self.learner, &m, &self.env, &self.behaviour)?);
+            if let Some(p) = self.planning {
+                self.planner = Some(PlanningActor::new(p, &self.learner, &m, &self.env, &self.behaviour)?);
+            }
             self.model = Some(m);
+            self.state.model_since = Some(self.state.env_steps);
         }
         let m = self.model.as_mut().expect("made above");
         let dims = self.dims;

@@ -91,6 +91,14 @@ pub(super) struct RunState {
     /// Each lockstep actor's random stream (none for a one-actor run).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub actor_rngs: Vec<RngState>,
+    /// The env step at which the learned model was made (its data starts
+    /// there), for a run that learns one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_since: Option<u64>,
+    /// The env steps at which the run resumed from a checkpoint: where
+    /// replay was left out, it held only the steps since the last of them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed_at: Vec<u64>,
 }
 
 /// The seeds of a run, derived from its configuration hash.

@@ -264,6 +264,21 @@ pub enum Command {
         #[arg(long, value_enum)]
         device: Option<ComputeDevice>,
     },
+    /// Export the model learner's step (the Ant walking dynamics network, one
+    /// synthetic batch, candle's losses and steps/s) for
+    /// scripts/bench_torch_model.py's side-by-side with PyTorch.
+    ModelExport {
+        /// The group MLPs' hidden widths, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [128, 128])]
+        hidden: Vec<usize>,
+        #[arg(long, default_value_t = 256)]
+        batch: usize,
+        #[arg(long)]
+        out: PathBuf,
+        /// Seconds each of candle's 1- and 2-thread rates is measured over.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+    },
     /// Draw any stored metric of a learning entry's runs (a line per seed,
     /// each series' mean ± s.e.), live while they train, into `figures/<entry>_<metric>.*`.
     Plot {
@@ -375,7 +390,7 @@ pub enum Command {
         /// Environment steps between audited states.
         #[arg(long, default_value_t = 10)]
         every: usize,
-        /// Who acts in the audited episode: the proposal alone, or the row's planner.
+        /// Who acts in the audited episode: the proposal alone, the row's planner, or the row's planner over the ground truth.
         #[arg(long, value_enum, default_value = "proposal")]
         actor: mbrl_amortize::model_audit::Actor,
         /// The model the proposal chooses the sequences in (`learned`: as the planner does).

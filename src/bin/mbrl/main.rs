@@ -113,6 +113,11 @@ fn real_main() -> Result<ExitCode> {
             eprintln!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
+        Command::ModelExport { hidden, batch, out, seconds } => {
+            mbrl_amortize::bench::model_export::export(&hidden, batch, &out, seconds)?;
+            eprintln!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Plot { entry, select, metric, out } => commands::plot(&ctx, &entry, &select, &metric, &out),
         Command::Render { entry: args, row, column, series, seed, episode, seconds, width, height, fps, out, check } => {
             let entry = args.load(&ctx.experiments)?;

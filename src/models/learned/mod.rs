@@ -7,6 +7,7 @@
 pub mod closed_form;
 pub mod dynamics;
 pub mod kinematics;
+pub mod open_loop;
 pub mod weights;
 
 use candle_core::Tensor;

@@ -61,6 +61,48 @@ pub struct ModelManifest {
     /// written before they held it).
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub sha256: std::collections::BTreeMap<String, String>,
+    /// The data's record (absent in manifests written before it was kept:
+    /// those models learned from `data_episodes` of the exported policy).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data: Option<ModelDataRecord>,
+}
+
+/// What a pre-trained model learns from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelData {
+    /// Episodes of the exported policy, with extra action noise, after its
+    /// run; the model trains for `steps` on them.
+    #[default]
+    PolicyEpisodes,
+    /// The agent's own replay over its whole run: the model its learner
+    /// trained in tandem (the budget's `model_in_tandem`), taken from the
+    /// run's checkpoint as it stands.
+    AgentReplay,
+}
+
+impl ModelData {
+    pub fn is_policy_episodes(&self) -> bool {
+        *self == ModelData::PolicyEpisodes
+    }
+}
+
+/// Where a pre-trained model's data came from, as its manifest records it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelDataRecord {
+    pub source: ModelData,
+    /// The agent's training job whose replay (or whose exported policy) gave the data.
+    pub run_job: String,
+    /// The env steps of that run the model's batches were drawn from: from
+    /// the step the model was made to the checkpoint's last.
+    pub env_steps: [u64; 2],
+    /// Where the run resumed from a checkpoint that left replay out: replay
+    /// held only the steps since the last such resume.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed_at: Vec<u64>,
+    /// Sequences per model step, and steps per sequence (T).
+    pub batch: usize,
+    pub sequence: usize,
 }
 
 pub fn load_model_manifest(dir: &Path) -> Result<ModelManifest, Error> {

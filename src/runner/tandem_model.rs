@@ -1,0 +1,115 @@
+//! `make pretrain`, second half, for `model.data: agent_replay`: the learned
+//! model a column's agent trained in tandem with its policy and critic, on
+//! its own replay over the whole run (the paper's pre-trained model, App.
+//! E), taken from the run's checkpoint as it stands. Read top to bottom:
+//! load the model from the checkpoint, measure its open-loop error on fresh
+//! episodes of the exported policy, save it with the record of its data.
+//!
+//! A column whose `model.json` has this configuration's hash (which holds
+//! the checkpoint's env steps) is only evaluated again, so a run continued
+//! past its export gives a new model.
+
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::pretrain_model::{collect_data, exported_policy, write_manifest, HashedConfig, MODEL_VERSION};
+use super::GIT_REV;
+use crate::catalogue::{Column, ModelPretraining};
+use crate::env::Env;
+use crate::learning::{checkpoint, ModelConfig, ModelLearner};
+use crate::models::learned::weights::{load_model_manifest, save_model, ModelData, ModelDataRecord, ModelManifest, MODEL_FILE, MODEL_MANIFEST_FILE};
+use crate::models::learned::open_loop::open_loop_error;
+use crate::models::learned::LearnedModel;
+use crate::proposals::network::load_manifest;
+use crate::tasks::TaskKind;
+use crate::Error;
+
+/// The parts of a training checkpoint's state this export reads.
+#[derive(serde::Deserialize)]
+struct RunCounters {
+    env_steps: u64,
+    episodes: u64,
+    #[serde(default)]
+    model_since: Option<u64>,
+    #[serde(default)]
+    resumed_at: Vec<u64>,
+    #[serde(default)]
+    curve: Vec<crate::learning::curve::CurvePoint>,
+}
+
+/// Exports column `col`'s tandem model into `dir` (which holds the exported
+/// policy and its manifest), from the run's checkpoint under `checkpoints`.
+pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, tandem: &ModelConfig, col: &Column, dir: &Path, checkpoints: &Path) -> Result<ModelManifest, Error> {
+    let policy_manifest = load_manifest(dir)?;
+    let run = &policy_manifest.job_id;
+    let ckpt = checkpoints.join(run);
+    let (tensors, state) = checkpoint::load::<RunCounters>(&ckpt)?
+        .ok_or_else(|| Error::Job(format!("{}: no checkpoint of the agent's run {run} (fix: `make pretrain` trains it first)", ckpt.display())))?;
+    if !tensors.contains_key("model.steps") {
+        return Err(Error::Job(format!(
+            "{}: the agent's run trained no model in tandem (fix: `model_in_tandem: true` in its budget, then rerun the agent; or `model.data: policy_episodes`)",
+            ckpt.display()
+        )));
+    }
+    let world = col.task.paper_world(col.body);
+    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: run, run_env_steps: Some(state.env_steps) };
+    let config_hash = crate::job::hash_of(&hashed);
+    let done = load_model_manifest(dir).ok().filter(|m| m.config_hash == config_hash);
+    let failed = |e: String| Error::Job(format!("{}: {e}", col.id));
+    let nn = |e: candle_core::Error| failed(e.to_string());
+    let body = col.body.load_in(world.as_ref())?;
+    let mut env = Env::new(body.clone(), col.task.make(body.as_ref())?);
+    let full = env.layout().clone();
+
+    // Fresh episodes of the exported policy (seeded by the hash): the
+    // open-loop error's data, as the policy-episode models are measured.
+    let policy = exported_policy(dir, &policy_manifest, full.len(), body.action_len())?;
+    let mut rng = ChaCha8Rng::seed_from_u64(u64::from_str_radix(&config_hash[..16.min(config_hash.len())], 16).unwrap_or(0));
+    let fresh = ModelPretraining { episodes: cfg.held_out, held_out: 0, min_steps: None, ..cfg.clone() };
+    let test = collect_data(&mut env, &policy, &fresh, &mut rng).map_err(nn)?;
+    if let Some(mut m) = done {
+        eprintln!("{}: tandem model already exported ({}); evaluating it", col.id, dir.join(MODEL_MANIFEST_FILE).display());
+        let mut model = LearnedModel::pretrained(dir, body.as_ref(), &full)?;
+        m.eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon).map_err(failed)?;
+        return Ok(m);
+    }
+
+    let learner = ModelLearner::load(&body, col.task == TaskKind::Gttp, tandem, "model", &tensors).map_err(nn)?;
+    let steps = learner.steps;
+    let (dynamics, kinematics) = learner.into_nets();
+    let mut model = LearnedModel::new(dynamics, kinematics, body.as_ref(), &full).map_err(|e| failed(e.to_string()))?;
+    let eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon).map_err(failed)?;
+    save_model(dir, model.dynamics(), model.kinematics())?;
+    let since = state.model_since.unwrap_or(0);
+    let manifest = ModelManifest {
+        entry: entry.to_string(),
+        budget: budget.to_string(),
+        column: col.id.clone(),
+        config_hash,
+        git_rev: GIT_REV.to_string(),
+        data_policy_job: run.clone(),
+        data_episodes: state.episodes as usize,
+        data_steps: (state.env_steps - since) as usize,
+        learner_steps: steps,
+        final_loss: state.curve.iter().rev().find_map(|p| p.model_loss).unwrap_or(f64::NAN),
+        obs_len: full.len(),
+        proprio_len: body.proprio_layout().len(),
+        action_len: body.action_len(),
+        hidden: tandem.hidden.clone(),
+        kinematics_hidden: (col.task == TaskKind::Gttp).then(|| tandem.kinematics_hidden.clone()),
+        eval,
+        sha256: crate::pretrained::weights_sums(dir, &[MODEL_FILE])?,
+        data: Some(ModelDataRecord {
+            source: ModelData::AgentReplay,
+            run_job: run.clone(),
+            env_steps: [since, state.env_steps],
+            resumed_at: state.resumed_at.clone(),
+            batch: tandem.batch,
+            sequence: tandem.sequence,
+        }),
+    };
+    write_manifest(dir, &manifest)?;
+    Ok(manifest)
+}
