@@ -3,14 +3,33 @@
 //!
 //! Data flows one way: catalogue → plan of typed jobs → runner (env + agent)
 //! → results store → report (tables, figures, claims). `job` holds the
-//! typed jobs and the `Job` trait all of them share.
+//! typed jobs, their settings and the `Job` trait all of them share.
+//!
+//! The modules in layers, lowest first: each imports only the modules
+//! before it, on its line and the lines above (`tests/layers.rs` reads this
+//! list and every `crate::` path of `src/`, and fails on an upward import
+//! or a cycle between the files of a module).
+//!
+//! ```text
+//! build_info files text
+//! fault geometry nets obs
+//! sim bodies tasks env
+//! pretrained models proposals planners
+//! job learning evaluation_agent
+//! results
+//! catalogue runner
+//! model_audit render report
+//! bench
+//! ```
 
 pub mod evaluation_agent;
 pub mod bench;
 pub mod bodies;
+pub mod build_info;
 pub mod catalogue;
 pub mod env;
 pub mod fault;
+pub mod files;
 pub mod geometry;
 pub mod job;
 pub mod learning;
@@ -27,6 +46,7 @@ pub mod results;
 pub mod runner;
 pub mod sim;
 pub mod tasks;
+pub mod text;
 
 use std::path::PathBuf;
 

@@ -46,7 +46,7 @@ pub fn fix(path: &std::path::Path) -> String {
 pub fn check_weights(path: &std::path::Path, sums: &std::collections::BTreeMap<String, String>) -> Result<(), crate::Error> {
     let name = path.file_name().unwrap_or_default().to_string_lossy();
     let Some(expected) = sums.get(name.as_ref()) else { return Ok(()) };
-    let actual = crate::results::integrity::file_sha256(path).map_err(|e| crate::Error::Job(format!("{}: {e} ({})", path.display(), fix(path))))?;
+    let actual = crate::files::file_sha256(path).map_err(|e| crate::Error::Job(format!("{}: {e} ({})", path.display(), fix(path))))?;
     if &actual != expected {
         return Err(crate::Error::Job(format!("{}: damaged: its SHA-256 is not the manifest's `sha256.{name}` ({})", path.display(), fix(path))));
     }
@@ -58,7 +58,7 @@ pub fn weights_sums(dir: &std::path::Path, names: &[&str]) -> Result<std::collec
     names
         .iter()
         .map(|n| {
-            let sum = crate::results::integrity::file_sha256(&dir.join(n)).map_err(|e| crate::Error::Results(format!("{}: {e}", dir.join(n).display())))?;
+            let sum = crate::files::file_sha256(&dir.join(n)).map_err(|e| crate::Error::Results(format!("{}: {e}", dir.join(n).display())))?;
             Ok((n.to_string(), sum))
         })
         .collect()

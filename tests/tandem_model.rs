@@ -116,7 +116,7 @@ fn make_pretrain_exports_the_tandem_model_with_the_record_of_its_data() {
     let (results, out) = (dir.path().join("results"), dir.path().join("assets"));
     let opts = RunOptions { results_root: results.clone(), progress: false, shard: None };
     runner::pretrain::pretrain(&plan, &opts, &out, 1).unwrap();
-    let manifests = runner::pretrain_model::pretrain_models(&plan, &out, &results).unwrap();
+    let manifests = runner::pretrain::pretrain_models(&plan, &out, &results).unwrap();
     let job = &plan.jobs.training().unwrap()[0];
     let (tensors, state) = saved(&Store::new(&results, &job.entry), job);
     let m = load_model_manifest(&out.join("ant_walk_forward")).unwrap();
@@ -129,7 +129,7 @@ fn make_pretrain_exports_the_tandem_model_with_the_record_of_its_data() {
     assert_eq!((data.batch, data.sequence, m.hidden.as_slice()), (4, 10, &[16][..]));
     assert!(m.eval.windows > 0 && m.eval.learned.iter().all(|x| x.is_finite()));
     // Exported again unchanged, it is only evaluated: the same manifest.
-    let again = runner::pretrain_model::pretrain_models(&plan, &out, &results).unwrap();
+    let again = runner::pretrain::pretrain_models(&plan, &out, &results).unwrap();
     assert_eq!(again[0].config_hash, m.config_hash);
 }
 

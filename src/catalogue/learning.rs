@@ -344,15 +344,15 @@ impl LearningSpec {
     /// Checks budgets and series; messages name the field.
     pub fn validate(&self, column_ids: &[&str]) -> Result<(), String> {
         let series_ids: Vec<&str> = self.series.iter().map(|s| s.id.as_str()).collect();
-        super::validate::check_unique("learning.series", series_ids.iter().copied())?;
+        super::limits::check_unique("learning.series", series_ids.iter().copied())?;
         for s in &self.series {
             s.settings.check().map_err(|e| format!("learning.series `{}`: {e}", s.id))?;
         }
         for (name, b) in &self.budgets {
             let at = format!("learning.budgets.{name}");
             b.check_counts(&at)?;
-            super::validate::check_unique(&format!("{at}.columns"), b.columns.iter().flatten().map(String::as_str))?;
-            super::validate::check_unique(&format!("{at}.series"), b.series.iter().flatten().map(String::as_str))?;
+            super::limits::check_unique(&format!("{at}.columns"), b.columns.iter().flatten().map(String::as_str))?;
+            super::limits::check_unique(&format!("{at}.series"), b.series.iter().flatten().map(String::as_str))?;
             for c in b.columns.iter().flatten() {
                 if !column_ids.contains(&c.as_str()) {
                     return Err(format!("{at}.columns: no column `{c}` (columns: {column_ids:?})"));

@@ -16,6 +16,8 @@ mod claims;
 mod learning;
 mod limits;
 mod needs;
+mod learning_limits;
+mod status;
 pub mod overrides;
 mod plan;
 mod schema;
@@ -28,7 +30,8 @@ pub use learning::{
     learner_config, planning_config, BcWeights, LearningBudget, LearningSeries, LearningSpec, ModelColumnSettings, ModelPretraining, PlannerOverrides, ProposalTransfer,
     SeriesSettings,
 };
-pub use needs::{column_needs, Capability, Status};
+pub use needs::Capability;
+pub use status::{column_needs, Status};
 pub use overrides::Override;
 pub use plan::{Budget, Jobs, Plan};
 pub use selection::{parse_seeds, Selection};

@@ -4,7 +4,7 @@
 //! `check`, `slurm`) works from one.
 
 use super::learning::{learner_config, planning_config, LearningBudget, LearningSeries, LearningSpec};
-use super::needs::{column_needs, Status};
+use super::status::{column_needs, Status};
 use super::schema::{Column, Entry, EvalBudget, Grid, Row};
 use super::sweep::Sweep;
 use crate::job::{Job, LearnerConfig, ModelConfig, ModelKind, ProposalKind, RunLength, TaskKind, TrainSpec, TransferSpec, JobSpec, RESULTS_VERSION, TRAINING_VERSION};

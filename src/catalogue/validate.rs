@@ -7,18 +7,8 @@ use super::claims::ClaimKind;
 use super::learning::LearningSpec;
 use super::schema::{Content, Entry, EntryFile, EntryKind, EvalBudget, Grid, PanelsOf};
 use super::sweep::{Sweep, MAX_SETTINGS};
-use super::limits::{check_count, MAX_EPISODES, MAX_EPISODE_LENGTH, MAX_JOBS};
+use super::limits::{check_count, check_unique, MAX_EPISODES, MAX_EPISODE_LENGTH, MAX_JOBS};
 use crate::job::ProposalKind;
-
-/// Each of `ids` once: a column, row, series or claim named twice would run
-/// (or count) twice, and a reference to it is ambiguous.
-pub(super) fn check_unique<'a>(at: &str, ids: impl IntoIterator<Item = &'a str>) -> Result<(), String> {
-    let mut seen = std::collections::BTreeSet::new();
-    match ids.into_iter().find(|id| !seen.insert(*id)) {
-        Some(id) => Err(format!("{at}: `{id}` is named twice (fix: name each once)")),
-        None => Ok(()),
-    }
-}
 
 impl EntryFile {
     /// Every check, in the order a reader meets the fields.

@@ -7,49 +7,18 @@
 use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use super::learner::Learner;
 use super::model_learner::ModelLearner;
-use crate::bodies::{Body, BodyKind};
+use crate::bodies::Body;
 use crate::env::Env;
 use crate::models::{LearnedModel, Model, RootView};
 use crate::nets::{rows_to_tensor, DistributionalCritic, GaussianNet};
 use crate::planners::{Planner, PlanningParts, Smc, SmcConfig, Value};
 use crate::proposals::mixture::Mixture;
-use crate::tasks::{Reward, TaskKind};
+use crate::tasks::Reward;
 use crate::Error;
-
-/// The planner inside the actor loop (SMC, App. F.2's settings as defaults).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlanningConfig {
-    /// Particles S and horizon H.
-    pub samples: usize,
-    pub horizon: usize,
-    /// SMC's temperature τ.
-    pub temperature: f64,
-    /// Add the critic's `V(s)` to SMC's advantages.
-    pub value_bootstrap: bool,
-    /// Policy actions per state whose mean Q is `V(s)`.
-    pub value_actions: usize,
-}
-
-impl PlanningConfig {
-    /// The paper's settings for a column (App. F.2): S = 250, H = 10; τ = 0.1
-    /// on Ant walking and 0.01 elsewhere; value bootstrapping on walking, not
-    /// on go-to-target-pose; V from 10 policy actions.
-    pub fn paper(body: BodyKind, task: TaskKind) -> Self {
-        let walking = task != TaskKind::Gttp;
-        Self {
-            samples: 250,
-            horizon: 10,
-            temperature: if walking && body == BodyKind::Ant { 0.1 } else { 0.01 },
-            value_bootstrap: walking,
-            value_actions: 10,
-        }
-    }
-}
+pub use crate::job::PlanningConfig;
 
 /// `V(s)`: the critic's mean Q over `actions` samples of the policy (App. F.2).
 pub struct PolicyValue {

@@ -11,7 +11,7 @@ use candle_core::Tensor;
 use serde::{de::DeserializeOwned, Serialize};
 
 use crate::nets::DEVICE;
-use crate::results::integrity::{file_sha256, set_aside, set_aside_note, sha256_hex, Fault};
+use crate::files::{file_sha256, set_aside, set_aside_note, sha256_hex, Fault};
 use crate::Error;
 
 /// A counter as a checkpoint tensor: two u32 halves (safetensors through

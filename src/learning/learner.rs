@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 pub use super::metrics::LearnerMetrics;
 
-use super::config::LearnerConfig;
+use crate::job::LearnerConfig;
 use super::mpo;
 use super::optim::Adam;
 use super::replay::Batch;

@@ -5,7 +5,6 @@
 
 pub mod acting;
 pub mod checkpoint;
-pub mod config;
 pub mod curve;
 pub mod learner;
 pub mod metrics;
@@ -20,9 +19,9 @@ pub mod transfer;
 pub mod two_hot;
 
 pub use acting::{PlanningActor, PlanningConfig, PLANNED_LOG_PROB};
-pub use config::LearnerConfig;
+pub use crate::job::LearnerConfig;
 pub use learner::{Dims, Learner, LearnerMetrics, Losses};
 pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics, ProprioSequences, proprio_rows};
 pub use rate_limiter::RateLimiter;
-pub use transfer::{ModelTransfer, TransferSpec};
+pub use crate::job::{ModelTransfer, TransferSpec};
 pub use replay::{Batch, Replay, SequenceShape, SequenceWriter, Transition};

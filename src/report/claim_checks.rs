@@ -5,13 +5,49 @@
 
 use std::collections::BTreeMap;
 
-use super::claims::Verdict;
 use super::{best_cells_by, mean_se, Cell, CellKey};
 use crate::catalogue::{Claim, ClaimKind, Entry};
 use crate::job::TrainSpec;
 use crate::learning::curve::Metric;
 use crate::results::curves::{self, CurvePoint};
 use crate::results::EpisodeRecord;
+
+/// What a claim check decides.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    Pass,
+    Fail,
+    /// A claim that passed on its own numbers, but whose positive control
+    /// did not pass: a broken agent would have passed it too.
+    Unsupported(String),
+    NotRunnable(String),
+    /// A failure the catalogue declares known at this budget, with its reason:
+    /// reported as FAIL, but `check` does not exit non-zero for it.
+    KnownFail(String),
+}
+
+impl Verdict {
+    /// The verdict's kind, as JSON names it, and its reason where it has one.
+    pub fn kind(&self) -> (&'static str, Option<&str>) {
+        match self {
+            Verdict::Pass => ("pass", None),
+            Verdict::Fail => ("fail", None),
+            Verdict::Unsupported(why) => ("unsupported", Some(why)),
+            Verdict::NotRunnable(why) => ("not_runnable", Some(why)),
+            Verdict::KnownFail(why) => ("known_fail", Some(why)),
+        }
+    }
+
+    pub fn label(&self) -> String {
+        match self {
+            Verdict::Pass => "PASS".into(),
+            Verdict::Fail => "FAIL".into(),
+            Verdict::Unsupported(why) => format!("unsupported: {why}"),
+            Verdict::NotRunnable(why) => format!("not runnable yet: {why}"),
+            Verdict::KnownFail(why) => format!("FAIL (known at this budget: {why})"),
+        }
+    }
+}
 
 /// The best cell of each (row, column).
 pub(super) type BestCells = BTreeMap<(String, String), Cell>;

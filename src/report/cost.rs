@@ -12,6 +12,7 @@ use crate::catalogue::{Jobs, Plan};
 use crate::job::{JobSpec, Job, ModelKind, PlannerParams, TrainSpec};
 use crate::learning::LearnerConfig;
 use crate::tasks::TaskKind;
+use crate::text::duration;
 use crate::Error;
 
 /// The rates `make bench` measured on one thread, as its CSV files hold them.
@@ -244,16 +245,6 @@ fn training_cost(job: &TrainSpec, substeps: f64, rates: &Rates) -> JobCost {
         cost.add((learner_steps * m.ensemble.max(1) as u64) as f64, model_rate, || format!("the model learner ({:?}, batch {})", m.hidden, m.batch));
     }
     cost
-}
-
-/// Seconds as the largest sensible unit.
-pub fn duration(seconds: f64) -> String {
-    match seconds {
-        s if s < 120.0 => format!("{s:.0} s"),
-        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
-        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
-        s => format!("{:.1} days", s / 86_400.0),
-    }
 }
 
 /// An estimate as text: `≥ ` where parts had no rate, `not measured` where none had.

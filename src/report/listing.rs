@@ -86,8 +86,8 @@ pub fn budgets(entry: &Entry, rates: &Rates, cores: usize) -> Result<Vec<BudgetL
 pub fn budgets_text(entry: &Entry, lines: &[BudgetLine], cores: usize) -> String {
     let cost = |s: f64, full: bool| match (s > 0.0, full) {
         (false, _) => "not measured".to_string(),
-        (true, true) => super::cost::duration(s),
-        (true, false) => format!("≥ {}", super::cost::duration(s)),
+        (true, true) => crate::text::duration(s),
+        (true, false) => format!("≥ {}", crate::text::duration(s)),
     };
     let mut out = format!("# {}: {}\n\nFile: {}\n\n| budget | jobs | env steps | learner steps | est. here ({cores} cores) | est. 16 cores |\n|---|---|---|---|---|---|\n", entry.id, entry.title, entry.source.display());
     for l in lines {

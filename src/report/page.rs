@@ -111,7 +111,7 @@ pub fn write(opts: &PageOptions) -> Result<Page, Error> {
          <h1>mbrl-amortize: results</h1>\n<p>Reproducing Byravan et al. (ICLR 2022). Budgets shown: {}. Page written {} by revision <code>{}</code>.</p>\n{body}</body></html>\n",
         escape(&opts.budgets.join(", ")),
         crate::results::run_record::now(),
-        crate::runner::GIT_REV
+        crate::build_info::GIT_REV
     );
     std::fs::create_dir_all(page_dir).map_err(|e| Error::Results(format!("{}: {e}", page_dir.display())))?;
     let tmp = opts.out.with_extension(format!("html.{}.tmp", std::process::id()));

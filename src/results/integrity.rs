@@ -11,11 +11,11 @@
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::time::{Duration, SystemTime};
+use std::time::Duration;
 
 use polars::prelude::*;
-use sha2::{Digest, Sha256};
 
+pub(crate) use crate::files::{set_aside, set_aside_note, sha256_hex, Fault};
 use crate::Error;
 
 /// Key-value metadata keys. Two, so that one damaged byte cannot make a
@@ -23,37 +23,6 @@ use crate::Error;
 const SUM_KEY: &str = "mbrl.content_sha256";
 const SCHEME_KEY: &str = "mbrl.checksum";
 const SCHEME: &str = "sha256 of the table as CSV";
-
-/// Why a stored file could not be used.
-pub(crate) enum Fault {
-    /// The file could not be read (permissions, a failing disk), or is whole
-    /// but not this build's to read: an error, and the file stays where it is.
-    Refused(Error),
-    /// The file was read and is not what its writer wrote: it is set aside.
-    Damaged(String),
-}
-
-impl Fault {
-    /// The error a reader that does not set files aside reports.
-    pub(crate) fn into_error(self, path: &Path) -> Error {
-        match self {
-            Fault::Refused(e) => e,
-            Fault::Damaged(why) => Error::Results(format!(
-                "{}: damaged: {why} (fix: `mbrl run` on its entry moves the file aside and reruns its job; or move it aside yourself and rerun what wrote it)",
-                path.display()
-            )),
-        }
-    }
-}
-
-pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// The SHA-256 of the file at `path`.
-pub(crate) fn file_sha256(path: &Path) -> std::io::Result<String> {
-    Ok(sha256_hex(&std::fs::read(path)?))
-}
 
 /// The table as the CSV sibling holds it: the checksummed bytes.
 pub(super) fn csv_bytes(df: &mut DataFrame) -> PolarsResult<Vec<u8>> {
@@ -100,30 +69,6 @@ pub(super) fn read_checked(path: &Path) -> Result<Option<DataFrame>, Fault> {
         }
         _ => Err(Fault::Damaged(format!("its metadata has one of `{SUM_KEY}` and `{SCHEME_KEY}` but not the other"))),
     }
-}
-
-/// Moves a bad file or folder aside, beside itself as
-/// `<name>.corrupt-<unix time>`: kept for a look, out of the readers' way.
-/// Returns the new path.
-pub(crate) fn set_aside(path: &Path) -> Result<PathBuf, Error> {
-    let secs = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs());
-    let name = path.file_name().unwrap_or_default().to_string_lossy().to_string();
-    let mut aside = path.with_file_name(format!("{name}.corrupt-{secs}"));
-    for n in 1.. {
-        if !aside.exists() {
-            break;
-        }
-        aside = path.with_file_name(format!("{name}.corrupt-{secs}-{n}"));
-    }
-    std::fs::rename(path, &aside).map_err(|e| {
-        Error::Results(format!("{}: could not set the damaged file aside as {}: {e} (fix: move it away by hand)", path.display(), aside.display()))
-    })?;
-    Ok(aside)
-}
-
-/// What a reader says of a file it set aside.
-pub(crate) fn set_aside_note(path: &Path, aside: &Path, why: &str) -> String {
-    format!("set aside {} as {} ({why})", path.display(), aside.file_name().unwrap_or_default().to_string_lossy())
 }
 
 /// Writes `target` through a temporary file of this writer's own

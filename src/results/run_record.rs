@@ -26,7 +26,7 @@ impl Build {
     pub fn current() -> Self {
         // SAFETY: a static NUL-terminated string owned by libmujoco.
         let mujoco = unsafe { std::ffi::CStr::from_ptr(mujoco_rs::mujoco_c::mj_versionString()) }.to_string_lossy().into_owned();
-        Build { git_rev: crate::runner::GIT_REV.into(), mujoco, candle: env!("MBRL_CANDLE_VERSION").into(), rustc: env!("MBRL_RUSTC_VERSION").into() }
+        Build { git_rev: crate::build_info::GIT_REV.into(), mujoco, candle: env!("MBRL_CANDLE_VERSION").into(), rustc: env!("MBRL_RUSTC_VERSION").into() }
     }
 }
 

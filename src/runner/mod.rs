@@ -31,8 +31,7 @@ use crate::job::{Job, JobKind, JobSpec};
 use crate::results::{run_record, Claim, RunEntry, RunRecord, Store, StoredJob};
 use crate::Error;
 
-/// The git revision this binary was built from (`-dirty` with uncommitted changes).
-pub const GIT_REV: &str = env!("MBRL_GIT_REV");
+pub use crate::build_info::GIT_REV;
 
 /// Set to a row id, makes every job of that row panic: fault injection for tests.
 pub const INJECT_PANIC_VAR: &str = "MBRL_INJECT_PANIC";
@@ -159,7 +158,7 @@ impl Watch<'_> {
     pub fn point(&self, job: &crate::job::TrainSpec, p: &crate::results::CurvePoint) {
         let rate = if p.wall_s > 0.0 { p.env_steps as f64 / p.wall_s } else { 0.0 };
         let left = job.length.env_steps.saturating_sub(p.env_steps) as f64;
-        let eta = if rate > 0.0 { crate::report::cost::duration(left / rate) } else { "?".into() };
+        let eta = if rate > 0.0 { crate::text::duration(left / rate) } else { "?".into() };
         let actor = p.actor_return.map_or("-".to_string(), |r| format!("{r:.1}"));
         let line = format!(
             "{}: {}/{} env steps, actor return {actor}, policy mean {:.1}, {rate:.0} env steps/s, {} learner steps, eta {eta}",

@@ -1,22 +1,28 @@
 //! `make pretrain`: trains a learning entry's agents (one per column), then
 //! exports each column's task-agnostic proposal (proprioception → Gaussian,
 //! distilled by BC alongside the agent) and policy with a manifest, under
-//! `assets/pretrained/<column>/`, for Table 1's "pre-trained proposal" rows.
+//! `assets/pretrained/<column>/`, for Table 1's "pre-trained proposal" rows;
+//! then each column's learned model (`pretrain_models`): trained on the
+//! exported policy's episodes (`pretrain_model`) or taken from the agent's
+//! run, which trained it in tandem (`tandem_model`).
 
 use std::path::Path;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::train::{checkpoint_dir, net_episode, Seeds};
 use super::{RunOptions, GIT_REV};
-use crate::catalogue::{Jobs, Plan};
+use crate::catalogue::{Budget, Column, Jobs, Plan};
 use crate::env::Env;
 use crate::job::TrainSpec;
 use crate::learning::checkpoint;
 use crate::nets::GaussianNet;
 use crate::proposals::network::{Manifest, MANIFEST_FILE, POLICY_FILE, PROPOSAL_FILE};
-use crate::results::{curves, Store};
+use crate::models::learned::weights::{ModelData, ModelManifest};
+use crate::results::model_error::ALL_GROUPS;
+use crate::results::{curves, ModelErrorRecord, Store};
 use crate::Error;
 
 /// Trains (or resumes) every job of `budget`, then exports, per column, the
@@ -125,6 +131,58 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
     let tmp = dir.join(format!("{MANIFEST_FILE}.tmp"));
     std::fs::write(&tmp, text + "\n").and_then(|_| std::fs::rename(&tmp, dir.join(MANIFEST_FILE))).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     Ok(manifest)
+}
+
+/// Trains (or finds done) every column's model of `budget` into
+/// `out/<column>/`, and stores their open-loop errors in the results store
+/// (`<results>/<entry>/model_error.*`, what `mbrl model-error` draws).
+pub fn pretrain_models(plan: &Plan, out: &Path, results_root: &Path) -> Result<Vec<ModelManifest>, Error> {
+    let (entry, budget) = (plan.entry, plan.budget.name());
+    let Budget::Learning { spec: b, .. } = plan.budget else {
+        return Err(entry.error("pre-training needs a learning entry (fix: experiments/pretrain.yaml)".into()));
+    };
+    let Some(cfg) = &b.model else {
+        return Ok(vec![]);
+    };
+    let columns: Vec<&Column> = entry.columns.iter().filter(|c| b.columns.as_ref().is_none_or(|ids| ids.contains(&c.id))).collect();
+    let bad = columns.iter().find_map(|c| super::pretrain_model::validate(&cfg.for_column(&c.id)).err().map(|e| (c.id.clone(), e)));
+    if let Some((col, msg)) = bad {
+        return Err(Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg} (column {col})") });
+    }
+    let checkpoints = Store::new(results_root, entry.store_name()).dir().join("checkpoints");
+    let tandem = b.learned_model.clone().unwrap_or_default();
+    let manifests: Vec<ModelManifest> = columns
+        .par_iter()
+        .map(|col| {
+            let (cfg, dir) = (cfg.for_column(&col.id), out.join(&col.id));
+            match cfg.data {
+                ModelData::PolicyEpisodes => super::pretrain_model::pretrain_column(&entry.id, budget, &cfg, col, &dir),
+                ModelData::AgentReplay => super::tandem_model::export_column(&entry.id, budget, &cfg, &tandem, col, &dir, &checkpoints),
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    let mut records = vec![];
+    for (m, col) in manifests.iter().zip(&columns) {
+        let e = &m.eval;
+        let all = std::iter::once((ALL_GROUPS, &e.learned, &e.hold_still)).chain(e.groups.iter().map(|g| (g.name.as_str(), &g.learned, &g.hold_still)));
+        for (group, learned, still) in all {
+            for (k, &h) in e.horizons.iter().enumerate() {
+                records.push(ModelErrorRecord {
+                    column: col.id.clone(),
+                    body: col.body.name().to_string(),
+                    task: col.task.name().to_string(),
+                    group: group.to_string(),
+                    horizon: h as u64,
+                    learned: learned[k],
+                    hold_still: still[k],
+                    windows: e.windows as u64,
+                    git_rev: m.git_rev.clone(),
+                });
+            }
+        }
+    }
+    Store::new(results_root, entry.store_name()).save_model_error(&records)?;
+    Ok(manifests)
 }
 
 /// Mean and standard error (0 for a single value).

@@ -14,23 +14,20 @@ use std::path::Path;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use rayon::prelude::*;
 use serde::Serialize;
 
 use super::GIT_REV;
 use crate::bodies::world::World;
 use crate::bodies::{clip_unit, BodyKind};
 use crate::catalogue::ModelPretraining;
-use crate::catalogue::{Budget, Column, Plan};
+use crate::catalogue::Column;
 use crate::env::Env;
 use crate::learning::{ModelBatch, ModelLearner};
 use crate::models::learned::open_loop::{open_loop_error, Episode};
-use crate::models::learned::weights::{load_model_manifest, save_model, ModelData, ModelManifest, MODEL_MANIFEST_FILE};
+use crate::models::learned::weights::{load_model_manifest, save_model, ModelManifest, MODEL_MANIFEST_FILE};
 use crate::models::learned::{DynamicsLayout, LearnedModel, Scales};
 use crate::nets::GaussianNet;
 use crate::proposals::network::{load_manifest, Manifest, POLICY_FILE};
-use crate::results::model_error::ALL_GROUPS;
-use crate::results::{ModelErrorRecord, Store};
 use crate::tasks::TaskKind;
 use crate::Error;
 
@@ -54,60 +51,8 @@ pub(super) struct HashedConfig<'a> {
     pub run_env_steps: Option<u64>,
 }
 
-/// Trains (or finds done) every column's model of `budget` into
-/// `out/<column>/`, and stores their open-loop errors in the results store
-/// (`<results>/<entry>/model_error.*`, what `mbrl model-error` draws).
-pub fn pretrain_models(plan: &Plan, out: &Path, results_root: &Path) -> Result<Vec<ModelManifest>, Error> {
-    let (entry, budget) = (plan.entry, plan.budget.name());
-    let Budget::Learning { spec: b, .. } = plan.budget else {
-        return Err(entry.error("pre-training needs a learning entry (fix: experiments/pretrain.yaml)".into()));
-    };
-    let Some(cfg) = &b.model else {
-        return Ok(vec![]);
-    };
-    let columns: Vec<&Column> = entry.columns.iter().filter(|c| b.columns.as_ref().is_none_or(|ids| ids.contains(&c.id))).collect();
-    let bad = columns.iter().find_map(|c| validate(&cfg.for_column(&c.id)).err().map(|e| (c.id.clone(), e)));
-    if let Some((col, msg)) = bad {
-        return Err(Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg} (column {col})") });
-    }
-    let checkpoints = Store::new(results_root, entry.store_name()).dir().join("checkpoints");
-    let tandem = b.learned_model.clone().unwrap_or_default();
-    let manifests: Vec<ModelManifest> = columns
-        .par_iter()
-        .map(|col| {
-            let (cfg, dir) = (cfg.for_column(&col.id), out.join(&col.id));
-            match cfg.data {
-                ModelData::PolicyEpisodes => pretrain_column(&entry.id, budget, &cfg, col, &dir),
-                ModelData::AgentReplay => super::tandem_model::export_column(&entry.id, budget, &cfg, &tandem, col, &dir, &checkpoints),
-            }
-        })
-        .collect::<Result<_, _>>()?;
-    let mut records = vec![];
-    for (m, col) in manifests.iter().zip(&columns) {
-        let e = &m.eval;
-        let all = std::iter::once((ALL_GROUPS, &e.learned, &e.hold_still)).chain(e.groups.iter().map(|g| (g.name.as_str(), &g.learned, &g.hold_still)));
-        for (group, learned, still) in all {
-            for (k, &h) in e.horizons.iter().enumerate() {
-                records.push(ModelErrorRecord {
-                    column: col.id.clone(),
-                    body: col.body.name().to_string(),
-                    task: col.task.name().to_string(),
-                    group: group.to_string(),
-                    horizon: h as u64,
-                    learned: learned[k],
-                    hold_still: still[k],
-                    windows: e.windows as u64,
-                    git_rev: m.git_rev.clone(),
-                });
-            }
-        }
-    }
-    Store::new(results_root, entry.store_name()).save_model_error(&records)?;
-    Ok(manifests)
-}
-
 /// The settings `pretrain_column` cannot run with, named with the fix.
-fn validate(cfg: &ModelPretraining) -> Result<(), String> {
+pub(super) fn validate(cfg: &ModelPretraining) -> Result<(), String> {
     let l = &cfg.learner;
     let checks = [
         (l.sequence >= 2, "learner.sequence: a window needs at least 2 states (the paper: 10)"),
@@ -123,7 +68,7 @@ fn validate(cfg: &ModelPretraining) -> Result<(), String> {
     }
 }
 
-fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Column, dir: &Path) -> Result<ModelManifest, Error> {
+pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Column, dir: &Path) -> Result<ModelManifest, Error> {
     let policy_manifest = load_manifest(dir)?;
     let world = col.task.paper_world(col.body);
     let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: &policy_manifest.job_id, run_env_steps: None };

@@ -65,7 +65,7 @@ fn real_main() -> Result<ExitCode> {
             if !models_only {
                 runner::pretrain::pretrain(&plan, &ctx.run_options(true, None), &out, eval_episodes)?;
             }
-            runner::pretrain_model::pretrain_models(&plan, &out, &ctx.results)?;
+            runner::pretrain::pretrain_models(&plan, &out, &ctx.results)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Status { entry, select, json } => commands::status(&ctx, &entry, &select, json),

@@ -9,7 +9,15 @@ use crate::nets::ComputeDevice;
 
 pub use crate::bodies::world::World;
 pub use crate::bodies::BodyKind;
-pub use crate::learning::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TransferSpec};
+pub mod learner_config;
+pub mod model_config;
+pub mod planning_config;
+pub mod transfer_spec;
+
+pub use learner_config::LearnerConfig;
+pub use model_config::ModelConfig;
+pub use planning_config::PlanningConfig;
+pub use transfer_spec::{ModelTransfer, TransferSpec};
 pub use crate::tasks::TaskKind;
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -357,7 +365,7 @@ pub struct RunLength {
     /// Actors stepping in lockstep, each with its own environment and random
     /// stream. Part of the hash only when it is not 1, so one-actor jobs keep
     /// their ids; a checkpoint of one N never resumes a run of another.
-    #[serde(skip_serializing_if = "crate::learning::model_learner::is_one")]
+    #[serde(skip_serializing_if = "crate::job::model_config::is_one")]
     pub actors: usize,
 }
 
