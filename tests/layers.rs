@@ -3,6 +3,12 @@
 //! files of a module import each other, directly or round a loop (a file
 //! reaching its own parent module's re-exports is how Rust modules are
 //! built, and is not counted).
+//!
+//! What it reads: `crate::…` and `super::…` paths outside `//` comments,
+//! serde's path strings included, and the first segment of each item of a
+//! `{…}` group. What it does not: paths without a prefix (a `mod.rs` naming
+//! its own children), what a parent's re-export stands for, and `super::`
+//! inside an inline `mod` block, which it reads as the file's.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -119,6 +125,8 @@ fn every_module_imports_only_the_layers_below_it() {
     let tops: BTreeSet<&str> = files.keys().map(|m| m.split("::").next().unwrap()).collect();
     let unranked: Vec<&&str> = tops.iter().filter(|t| !rank.contains_key(**t)).collect();
     assert!(unranked.is_empty(), "modules missing from src/lib.rs's layers: {unranked:?}");
+    let unknown: Vec<&String> = rank.keys().filter(|n| !tops.contains(n.as_str())).collect();
+    assert!(unknown.is_empty(), "src/lib.rs's layers name modules that do not exist: {unknown:?}");
     let mut upward = vec![];
     for (module, path) in &files {
         let top = module.split("::").next().unwrap();

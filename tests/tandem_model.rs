@@ -124,13 +124,25 @@ fn make_pretrain_exports_the_tandem_model_with_the_record_of_its_data() {
     let data = m.data.expect("the data's record");
     assert_eq!(data.source, ModelData::AgentReplay);
     assert_eq!((data.run_job.as_str(), m.data_policy_job.as_str()), (job.id().as_str(), job.id().as_str()));
-    assert_eq!(data.env_steps, [state["model_since"].as_u64().unwrap(), 400], "the whole replay from the model's first step to the run's last");
+    assert_eq!(data.env_steps, [0, 400], "replay's steps, the run's first to its last");
+    assert_eq!(data.model_from, state["model_since"].as_u64().unwrap());
+    assert!(data.model_from > 0 && data.model_from <= 200 && !data.replay_kept);
     assert_eq!(m.learner_steps, count(&tensors, "model.steps"));
     assert_eq!((data.batch, data.sequence, m.hidden.as_slice()), (4, 10, &[16][..]));
     assert!(m.eval.windows > 0 && m.eval.learned.iter().all(|x| x.is_finite()));
-    // Exported again unchanged, it is only evaluated: the same manifest.
+    // The exported weights are the checkpoint's model.
+    let path = out.join("ant_walk_forward/model.safetensors");
+    let exported = candle_core::safetensors::load(&path, &mbrl_amortize::nets::DEVICE).unwrap();
+    let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+    let weights: Vec<&String> = exported.keys().filter(|k| !k.contains(".scales.")).collect();
+    assert!(weights.len() >= 4);
+    for k in weights {
+        assert_eq!(bits(&exported[k]), bits(&tensors[&format!("model.{k}")]), "{k} is not the checkpoint's");
+    }
+    // Exported again from the same checkpoint, it is only evaluated: the file is not rewritten.
+    let written = std::fs::metadata(&path).unwrap().modified().unwrap();
     let again = runner::pretrain::pretrain_models(&plan, &out, &results).unwrap();
-    assert_eq!(again[0].config_hash, m.config_hash);
+    assert_eq!((again[0].config_hash.as_str(), std::fs::metadata(&path).unwrap().modified().unwrap()), (m.config_hash.as_str(), written));
 }
 
 #[test]

@@ -236,11 +236,15 @@ fn training_cost(job: &TrainSpec, substeps: f64, rates: &Rates) -> JobCost {
         let nets = networks_name(c).map_or_else(|| format!("networks {:?}/{:?}", c.policy_hidden, c.critic_hidden), str::to_string);
         format!("the learner ({nets}, batch {})", c.batch)
     });
-    if let (Some(p), Some(m)) = (&job.planning, &job.model) {
-        let planned = (job.p_plan * learning as f64).round() as u64;
-        cost.model_steps = planned * (p.samples * p.horizon) as u64;
-        let rate = rates.learned(job.body, job.task, &m.hidden);
-        cost.add(cost.model_steps as f64, rate, || format!("the learned model ({:?})", m.hidden));
+    if let Some(m) = &job.model {
+        // Planning through the model, for a job that plans; its learner's
+        // steps, for every job that learns one (in tandem or to plan with).
+        if let Some(p) = &job.planning {
+            let planned = (job.p_plan * learning as f64).round() as u64;
+            cost.model_steps = planned * (p.samples * p.horizon) as u64;
+            let rate = rates.learned(job.body, job.task, &m.hidden);
+            cost.add(cost.model_steps as f64, rate, || format!("the learned model ({:?})", m.hidden));
+        }
         let model_rate = rates.model_learner(job.task, &m.hidden, m.batch);
         cost.add((learner_steps * m.ensemble.max(1) as u64) as f64, model_rate, || format!("the model learner ({:?}, batch {})", m.hidden, m.batch));
     }

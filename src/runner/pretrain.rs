@@ -150,14 +150,16 @@ pub fn pretrain_models(plan: &Plan, out: &Path, results_root: &Path) -> Result<V
         return Err(Error::Catalogue { file: entry.source.display().to_string(), msg: format!("learning.budgets.{budget}.model.{msg} (column {col})") });
     }
     let checkpoints = Store::new(results_root, entry.store_name()).dir().join("checkpoints");
-    let tandem = b.learned_model.clone().unwrap_or_default();
+    let Jobs::Training(jobs) = &plan.jobs else {
+        return Err(entry.error("pre-training needs a learning entry (fix: experiments/pretrain.yaml)".into()));
+    };
     let manifests: Vec<ModelManifest> = columns
         .par_iter()
         .map(|col| {
             let (cfg, dir) = (cfg.for_column(&col.id), out.join(&col.id));
             match cfg.data {
                 ModelData::PolicyEpisodes => super::pretrain_model::pretrain_column(&entry.id, budget, &cfg, col, &dir),
-                ModelData::AgentReplay => super::tandem_model::export_column(&entry.id, budget, &cfg, &tandem, col, &dir, &checkpoints),
+                ModelData::AgentReplay => super::tandem_model::export_column(&entry.id, budget, &cfg, jobs, col, &dir, &checkpoints),
             }
         })
         .collect::<Result<_, _>>()?;

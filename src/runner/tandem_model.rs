@@ -18,7 +18,8 @@ use super::pretrain_model::{collect_data, exported_policy, write_manifest, Hashe
 use super::GIT_REV;
 use crate::catalogue::{Column, ModelPretraining};
 use crate::env::Env;
-use crate::learning::{checkpoint, ModelConfig, ModelLearner};
+use crate::job::TrainSpec;
+use crate::learning::{checkpoint, ModelLearner};
 use crate::models::learned::weights::{load_model_manifest, save_model, ModelData, ModelDataRecord, ModelManifest, MODEL_FILE, MODEL_MANIFEST_FILE};
 use crate::models::learned::open_loop::open_loop_error;
 use crate::models::learned::LearnedModel;
@@ -40,10 +41,19 @@ struct RunCounters {
 }
 
 /// Exports column `col`'s tandem model into `dir` (which holds the exported
-/// policy and its manifest), from the run's checkpoint under `checkpoints`.
-pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, tandem: &ModelConfig, col: &Column, dir: &Path, checkpoints: &Path) -> Result<ModelManifest, Error> {
+/// policy and its manifest), from the checkpoint under `checkpoints` of the
+/// run among `jobs` that the manifest names, with that run's model settings.
+pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[TrainSpec], col: &Column, dir: &Path, checkpoints: &Path) -> Result<ModelManifest, Error> {
     let policy_manifest = load_manifest(dir)?;
     let run = &policy_manifest.job_id;
+    let job = jobs.iter().find(|j| j.id() == *run).ok_or_else(|| {
+        Error::Job(format!("{}: the exported policy is from run {run}, which is not one of this budget's jobs (fix: `make pretrain` with this budget exports its own first)", dir.display()))
+    })?;
+    let tandem = match &job.model {
+        Some(m) if !m.stochastic && m.ensemble <= 1 => m,
+        Some(_) => return Err(Error::Job(format!("{}: run {run} learned a stochastic or ensemble model; the pre-trained model is one deterministic network (fix: `learned_model` without `stochastic` or `ensemble`)", dir.display()))),
+        None => return Err(Error::Job(format!("{}: run {run} learns no model (fix: `model_in_tandem: true` in its budget, then rerun the agent; or `model.data: policy_episodes`)", dir.display()))),
+    };
     let ckpt = checkpoints.join(run);
     let (tensors, state) = checkpoint::load::<RunCounters>(&ckpt)?
         .ok_or_else(|| Error::Job(format!("{}: no checkpoint of the agent's run {run} (fix: `make pretrain` trains it first)", ckpt.display())))?;
@@ -82,7 +92,10 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, tandem: 
     let mut model = LearnedModel::new(dynamics, kinematics, body.as_ref(), &full).map_err(|e| failed(e.to_string()))?;
     let eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon).map_err(failed)?;
     save_model(dir, model.dynamics(), model.kinematics())?;
-    let since = state.model_since.unwrap_or(0);
+    // Replay offered the run's steps as they came (the oldest evicted past
+    // its capacity: 1M steps at the strong budget) to a model made at
+    // `model_from`; at a resume without replay it started empty again.
+    let model_from = state.model_since.unwrap_or(0);
     let manifest = ModelManifest {
         entry: entry.to_string(),
         budget: budget.to_string(),
@@ -91,7 +104,7 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, tandem: 
         git_rev: GIT_REV.to_string(),
         data_policy_job: run.clone(),
         data_episodes: state.episodes as usize,
-        data_steps: (state.env_steps - since) as usize,
+        data_steps: state.env_steps as usize,
         learner_steps: steps,
         final_loss: state.curve.iter().rev().find_map(|p| p.model_loss).unwrap_or(f64::NAN),
         obs_len: full.len(),
@@ -104,10 +117,12 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, tandem: 
         data: Some(ModelDataRecord {
             source: ModelData::AgentReplay,
             run_job: run.clone(),
-            env_steps: [since, state.env_steps],
+            env_steps: [0, state.env_steps],
+            model_from,
             resumed_at: state.resumed_at.clone(),
+            replay_kept: job.length.checkpoint_replay,
             batch: tandem.batch,
-            sequence: tandem.sequence,
+            sequence: job.learner.sequence,
         }),
     };
     write_manifest(dir, &manifest)?;

@@ -93,14 +93,19 @@ pub struct ModelDataRecord {
     pub source: ModelData,
     /// The agent's training job whose replay (or whose exported policy) gave the data.
     pub run_job: String,
-    /// The env steps of that run the model's batches were drawn from: from
-    /// the step the model was made to the checkpoint's last.
+    /// The env steps of that run whose transitions the model's batches were
+    /// drawn from: replay's, from the first to the checkpoint's last.
     pub env_steps: [u64; 2],
-    /// Where the run resumed from a checkpoint that left replay out: replay
-    /// held only the steps since the last such resume.
+    /// The env step at which the model was made, its input scales fitted on
+    /// replay as it was then, and trained from (one step per learner step).
+    pub model_from: u64,
+    /// The env steps at which the run resumed from a checkpoint; where its
+    /// checkpoints leave replay out (`replay_kept: false`), replay held
+    /// only the steps since the last of them.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub resumed_at: Vec<u64>,
-    /// Sequences per model step, and steps per sequence (T).
+    pub replay_kept: bool,
+    /// Sequences per model step, and steps per sequence (replay's T).
     pub batch: usize,
     pub sequence: usize,
 }
