@@ -24,7 +24,7 @@ use crate::catalogue::Column;
 use crate::env::Env;
 use crate::learning::{ModelBatch, ModelLearner};
 use crate::models::learned::open_loop::{open_loop_error, Episode};
-use crate::models::learned::weights::{load_model_manifest, save_model, ModelManifest, MODEL_MANIFEST_FILE};
+use crate::models::learned::weights::{load_model_manifest, save_model, ModelManifest, OpenLoopError, MODEL_MANIFEST_FILE};
 use crate::models::learned::{DynamicsLayout, LearnedModel, Scales};
 use crate::nets::GaussianNet;
 use crate::proposals::network::{load_manifest, Manifest, POLICY_FILE};
@@ -117,12 +117,7 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
     let final_loss = train_model(&mut learner, cfg, &train, &windows, &layout, &col.id, &mut rng)?;
 
     // 4. Open-loop error on the held-out episodes, through the planners' model.
-    let steps = learner.steps;
-    let (dynamics, kinematics) = learner.into_nets();
-    let mut model = LearnedModel::new(dynamics, kinematics, body.as_ref(), &full).map_err(|e| Error::Job(format!("{}: {e}", col.id)))?;
-    let eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon).map_err(|e| Error::Job(format!("{}: {e}", col.id)))?;
-
-    save_model(dir, model.dynamics(), model.kinematics())?;
+    let (steps, eval) = measure_and_save(learner, body.as_ref(), &full, &test, cfg.eval_horizon, &col.id, dir)?;
     let manifest = ModelManifest {
         entry: entry.to_string(),
         budget: budget.to_string(),
@@ -145,6 +140,18 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
     };
     write_manifest(dir, &manifest)?;
     Ok(manifest)
+}
+
+/// A trained model's open-loop error on `test` (windows of `horizon` steps),
+/// its networks then saved into `dir`: its learner steps and the error.
+pub(super) fn measure_and_save(learner: ModelLearner, body: &dyn crate::bodies::Body, full: &crate::obs::ObsLayout, test: &[Episode], horizon: usize, column: &str, dir: &Path) -> Result<(u64, OpenLoopError), Error> {
+    let failed = |e: String| Error::Job(format!("{column}: {e}"));
+    let steps = learner.steps;
+    let (dynamics, kinematics) = learner.into_nets();
+    let mut model = LearnedModel::new(dynamics, kinematics, body, full).map_err(|e| failed(e.to_string()))?;
+    let eval = open_loop_error(&mut model, full, test, horizon).map_err(failed)?;
+    save_model(dir, model.dynamics(), model.kinematics())?;
+    Ok((steps, eval))
 }
 
 /// The policy `make pretrain`'s first half exported into `dir`, its weights checked.

@@ -14,13 +14,13 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::pretrain_model::{collect_data, exported_policy, write_manifest, HashedConfig, MODEL_VERSION};
+use super::pretrain_model::{collect_data, exported_policy, measure_and_save, write_manifest, HashedConfig, MODEL_VERSION};
 use super::GIT_REV;
 use crate::catalogue::{Column, ModelPretraining};
 use crate::env::Env;
 use crate::job::TrainSpec;
 use crate::learning::{checkpoint, ModelLearner};
-use crate::models::learned::weights::{load_model_manifest, save_model, ModelData, ModelDataRecord, ModelManifest, MODEL_FILE, MODEL_MANIFEST_FILE};
+use crate::models::learned::weights::{load_model_manifest, ModelData, ModelDataRecord, ModelManifest, MODEL_FILE, MODEL_MANIFEST_FILE};
 use crate::models::learned::open_loop::open_loop_error;
 use crate::models::learned::LearnedModel;
 use crate::proposals::network::load_manifest;
@@ -87,11 +87,7 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
     }
 
     let learner = ModelLearner::load(&body, col.task == TaskKind::Gttp, tandem, "model", &tensors).map_err(nn)?;
-    let steps = learner.steps;
-    let (dynamics, kinematics) = learner.into_nets();
-    let mut model = LearnedModel::new(dynamics, kinematics, body.as_ref(), &full).map_err(|e| failed(e.to_string()))?;
-    let eval = open_loop_error(&mut model, &full, &test, cfg.eval_horizon).map_err(failed)?;
-    save_model(dir, model.dynamics(), model.kinematics())?;
+    let (steps, eval) = measure_and_save(learner, body.as_ref(), &full, &test, cfg.eval_horizon, &col.id, dir)?;
     // Replay offered the run's steps as they came (the oldest evicted past
     // its capacity: 1M steps at the strong budget) to a model made at
     // `model_from`; at a resume without replay it started empty again.
