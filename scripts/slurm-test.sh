@@ -95,14 +95,34 @@ done
 [ "${state:-}" = idle ] || fail "the node is not idle after 30 s (state: ${state:-none}); slurmctld: $(tail -3 "$WORK/slurmctld.log"); slurmd: $(tail -3 "$WORK/slurmd.log")"
 say "single-node cluster up in $((SECONDS - started)) s ($CPUS CPUs, $MEM MB)"
 
+# What squeue lists of the given jobs (state per task), retried while
+# squeue itself fails: on a loaded machine slurmctld can time out a query,
+# and an empty answer from a failed query must not read as "all done".
+queued() {
+  local out
+  for _ in $(seq 120); do
+    if out=$(squeue -h -o '%i %T' -j "$(IFS=,; echo "$*")" 2>/dev/null); then
+      printf '%s' "$out"
+      return 0
+    fi
+    sleep 0.5
+  done
+  fail "squeue failed for 60 s: $(squeue -j "$(IFS=,; echo "$*")" 2>&1 | tail -2)"
+}
 # Waits until none of the given jobs is queued or running (timeout in s).
 wait_jobs() {
   local timeout=$1; shift
   for _ in $(seq $((timeout * 2))); do
-    [ -z "$(squeue -h -j "$(IFS=,; echo "$*")" 2>/dev/null)" ] && return 0
+    [ -z "$(queued "$@")" ] && return 0
     sleep 0.5
   done
   fail "jobs $* still queued after $timeout s: $(squeue)"
+}
+# The task logs and the daemons' last lines, for a failure's message.
+diagnose() {
+  local logs=$1/$ENTRY/slurm/small/logs
+  for f in "$logs"/*; do [ -f "$f" ] && { echo "== $f"; tail -5 "$f"; }; done
+  echo "== slurmctld"; tail -15 "$WORK/slurmctld.log"
 }
 # Every job file holds exactly its episodes.
 check_episodes() {
@@ -166,23 +186,32 @@ done
 [ "$cancelled_mid_run" = yes ] || fail "task $victim never ran with a job half done: $(squeue)"
 "$BIN" --results "$WORK/requeue" status "$CAT"
 scancel "$victim"
-for _ in $(seq 60); do squeue -h -j "$victim" -o %T 2>/dev/null | grep -q . || break; sleep 0.5; done
+for _ in $(seq 120); do [ -z "$(queued "$victim")" ] && break; sleep 0.5; done
+[ -z "$(queued "$victim")" ] || fail "cancelled task $victim still queued after 60 s: $(squeue)"
+# The cancelled runner must be gone before its shard runs again: one still
+# alive holds its job's lock, and the requeued runner would leave that job
+# to it (as it leaves any job another runner holds).
+for _ in $(seq 120); do pgrep -f -- "$WORK/requeue.*--shard 2/4" >/dev/null || break; sleep 0.5; done
+! pgrep -f -- "$WORK/requeue.*--shard 2/4" >/dev/null || fail "the cancelled task's runner still runs 60 s after scancel: $(pgrep -af -- "--shard 2/4")"
 say "cancelled $victim mid-run; requeueing it"
+rerun="$array"
 if scontrol requeue "$victim" 2>/dev/null; then
   # slurmctld holds a requeued job back for a while (Reason=BeginTime, about
   # two minutes) before it may start again; as the cluster's administrator
   # the test lets it start now, which changes nothing of what it checks.
   scontrol update JobId="$victim" StartTime=now 2>/dev/null || say "could not move the requeued task's start time; waiting for slurmctld's delay"
+  for _ in $(seq 60); do [ -n "$(queued "$victim")" ] && break; sleep 0.5; done
+  [ -n "$(queued "$victim")" ] || fail "scontrol requeue $victim succeeded but the task is not queued: $(scontrol show job "$victim" 2>&1 | head -5)"
 else
   say "scontrol requeue refused a cancelled task; resubmitting shard 2 (docs/cluster.md's way to resubmit a failure)"
-  sbatch --parsable --array=2 "$WORK/requeue/$ENTRY/slurm/small/array.sbatch" > "$WORK/resubmitted"
+  rerun=$(sbatch --parsable --array=2 "$WORK/requeue/$ENTRY/slurm/small/array.sbatch")
 fi
-wait_jobs 600 "$array" "$(cat "$WORK/resubmitted" 2>/dev/null || echo "$array")"
+wait_jobs 600 "$array" "$rerun"
 scancel "$finish" 2>/dev/null || true
 "$BIN" --results "$WORK/requeue" status "$CAT"
 "$BIN" --results "$WORK/requeue" table "$CAT" > /dev/null
 cmp "$WORK/single/$ENTRY/$ENTRY.md" "$WORK/requeue/$ENTRY/$ENTRY.md" \
-  || fail "after the cancelled task's requeue the table differs from the single process's"
+  || fail "after the cancelled task's requeue the table differs from the single process's; $(diagnose "$WORK/requeue")"
 check_episodes "$WORK/requeue"
 check_combined "$WORK/requeue"
 say "cancelled and requeued task: nothing lost or duplicated, table identical"
