@@ -13,7 +13,7 @@ FONT := $(CURDIR)/assets/third_party/DejaVuSans.ttf
 # The DM Control Suite's walker and humanoid (Fig. 20), from the same wheel.
 SUITE_XMLS := $(CURDIR)/assets/third_party/suite/walker.xml $(CURDIR)/assets/third_party/suite/humanoid.xml
 # Every figure of the catalogue.
-FIGURES := fig2 fig3 fig7 fig8 fig9 fig10 fig11 fig12 fig13 fig14 fig15 fig16 fig17 fig18 fig19 fig20
+FIGURES := fig2 fig3 fig7 fig8 fig9 fig10 fig11 fig12 fig13 fig14 fig15 fig16 fig17 fig18 fig19 fig20 planners
 # Honour a CARGO_TARGET_DIR from the environment; default to ./target.
 CARGO_TARGET_DIR ?= $(CURDIR)/target
 export CARGO_TARGET_DIR

@@ -6,10 +6,10 @@ use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::job::{JobSpec, ModelKind, PlannerParams, ProposalKind};
+use crate::job::{JobSpec, Key, ModelKind, ProposalKind};
 use crate::env::Env;
 use crate::models::{GroundTruth, LearnedModel, Model, RootView};
-use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
+use crate::planners::{Planner, PlanningParts};
 use crate::proposals::network::NetworkProposal;
 use crate::proposals::{Gaussian, Proposal};
 use crate::tasks::Reward;
@@ -37,22 +37,9 @@ impl EvaluationAgent {
         let body = env.body();
         let p = &job.params;
         let proposal = proposal_for(job, env)?;
-        let (planner, fall_termination): (Box<dyn Planner>, Option<bool>) = match &p.planner {
-            PlannerParams::None => return Ok(EvaluationAgent::ProposalOnly { proposal }),
-            PlannerParams::Smc(s) => (Box::new(Smc::new(SmcConfig { horizon: s.horizon, samples: s.samples, temperature: s.temperature })), s.fall_termination),
-            PlannerParams::Cem(c) => {
-                let config = CemConfig {
-                    horizon: c.horizon,
-                    samples: c.samples,
-                    elite_fraction: c.elite_fraction,
-                    iterations: c.iterations,
-                    init_std: c.init_std,
-                    action_range: body.action_range(),
-                    warm_start: c.warm_start.unwrap_or(false),
-                };
-                (Box::new(Cem::new(config)), c.fall_termination)
-            }
-        };
+        let Some(info) = p.planner.info() else { return Ok(EvaluationAgent::ProposalOnly { proposal }) };
+        let planner = (info.build)(&p.settings, &body.action_range()).map_err(|e| Error::Job(format!("row {}: {e}", job.row)))?;
+        let fall_termination = p.settings.flag(Key::FallTermination);
         let model: Box<dyn Model> = match job.model {
             ModelKind::GroundTruth => Box::new(
                 GroundTruth::for_current_pool(body.clone(), env.task().clone()).with_fall_termination(fall_termination.unwrap_or(false)),

@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::env::Env;
 use crate::evaluation_agent::{proposal_for, EvaluationAgent};
-use crate::job::{JobSpec, ModelKind, PlannerParams};
+use crate::job::{JobSpec, Key, ModelKind};
 use crate::models::learned::open_loop::{open_loop_error, Episode};
 use crate::models::learned::weights::OpenLoopError;
 use crate::models::learned::ProprioIndex;
@@ -104,10 +104,9 @@ pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
     if job.model != ModelKind::Pretrained {
         return Err(Error::Job(format!("row {}: the audit needs a row that plans with the pre-trained model (its model is {:?})", job.row, job.model)));
     }
-    let (horizon, samples) = match &job.params.planner {
-        PlannerParams::Smc(s) => (s.horizon, s.samples),
-        PlannerParams::Cem(c) => (c.horizon, c.samples),
-        PlannerParams::None => return Err(Error::Job(format!("row {}: the audit needs a planning row", job.row))),
+    let settings = &job.params.settings;
+    let (Some(horizon), Some(samples)) = (settings.count(Key::Horizon), settings.count(Key::Samples)) else {
+        return Err(Error::Job(format!("row {}: the audit needs a planning row", job.row)));
     };
     let body = job.body.load_in(job.world.as_ref())?;
     let task = job.task.make(body.as_ref())?;

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use mbrl_amortize::catalogue::{Entry, Status};
+use mbrl_amortize::job::Key;
 
 const GOOD: &str = include_str!("../experiments/table1.yaml");
 
@@ -24,23 +25,23 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     // ground truth and the pre-trained model) on all six columns, one setting each.
     assert_eq!(small.len(), 10 * 6);
     let ant_cem = small.iter().find(|j| j.column == "ant_walk_forward" && j.row == "gt_cem_gaussian").unwrap();
-    let p = ant_cem.params.flat();
-    assert_eq!((p.elite_fraction, p.iterations, p.init_std), (Some(0.15), Some(4), Some(1.0)));
+    let p = &ant_cem.params.settings;
+    assert_eq!((p.number(Key::EliteFraction), p.count(Key::Iterations), p.number(Key::InitStd)), (Some(0.15), Some(4), Some(1.0)));
     // `small_sweep`: Gaussian CEM (ground truth and pre-trained model) on the
     // two Ant walking columns sweeps 2 E x 2 I x 2 σ_init.
     assert_eq!(entry.plan("small_sweep").unwrap().jobs.len(), 10 * 6 + 2 * 2 * 7);
     let pretrained_cem: Vec<_> = small.iter().filter(|j| j.row == "gt_cem_pretrained").collect();
     assert_eq!(pretrained_cem.len(), 6, "one setting per column for CEM with the pre-trained proposal");
-    assert!(pretrained_cem.iter().all(|j| j.params.flat().iterations == Some(2) && j.params.flat().elite_fraction == Some(0.15)));
+    assert!(pretrained_cem.iter().all(|j| j.params.settings.count(Key::Iterations) == Some(2) && j.params.settings.number(Key::EliteFraction) == Some(0.15)));
     let gttp_smc = small.iter().find(|j| j.column == "ant_gttp" && j.row == "gt_smc_gaussian").unwrap();
-    assert_eq!(gttp_smc.params.flat().temperature, Some(0.01), "GTTP uses the paper's τ = 0.01");
+    assert_eq!(gttp_smc.params.settings.number(Key::Temperature), Some(0.01), "GTTP uses the paper's τ = 0.01");
     let paper_plan = entry.plan("paper").unwrap();
     let paper = paper_plan.jobs.evaluation().unwrap();
     // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72;
     // the pre-trained proposal has no σ to sweep: 1, 3τ, 2E x 3I x 4σ_init;
     // the planner rows twice (ground truth and pre-trained model).
     assert_eq!(paper.len(), 6 * (3 + 2 * (9 + 72)) + 6 * (1 + 2 * (3 + 24)));
-    assert!(paper.iter().all(|j| j.params.flat().horizon.is_none_or(|h| h == 30)));
+    assert!(paper.iter().all(|j| j.params.settings.count(Key::Horizon).is_none_or(|h| h == 30)));
 }
 
 #[test]
@@ -69,9 +70,9 @@ fn negative_samples_are_refused() {
 
 #[test]
 fn unknown_planner_is_named() {
-    let text = GOOD.replacen("planner: smc", "planner: mppi", 1);
+    let text = GOOD.replacen("planner: smc", "planner: ilqr", 1);
     let e = error_of(&text);
-    assert!(e.contains("rows[2].planner") && e.contains("mppi"), "{e}");
+    assert!(e.contains("rows[2].planner") && e.contains("ilqr") && e.contains("`mppi`"), "{e}");
 }
 
 #[test]
@@ -85,7 +86,7 @@ fn a_claim_naming_a_missing_row_is_refused() {
 fn the_catalogue_declares_every_table_and_figure_and_every_claim() {
     let entries = Entry::load_dir(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"))).unwrap();
     let ids: Vec<&str> = entries.iter().map(|e| e.id.as_str()).collect();
-    let mut want = vec!["table1".to_string(), "pretrain".into(), "fig2".into(), "fig3".into()];
+    let mut want = vec!["table1".to_string(), "planners".into(), "pretrain".into(), "fig2".into(), "fig3".into()];
     want.extend((7..=20).map(|n| format!("fig{n}")));
     assert_eq!(ids, want.iter().map(String::as_str).collect::<Vec<_>>(), "entries, in order");
     for e in &entries {
@@ -193,12 +194,12 @@ fn table1_medium_runs_every_row_at_the_papers_episode_lengths() {
     for j in jobs {
         assert_eq!(j.episodes, 5);
         assert_eq!(j.episode_length, if j.column == "ant_gttp" { 500 } else { 1000 }, "{}", j.column);
-        let p = j.params.flat();
-        assert!(p.horizon.is_none_or(|h| h == 10) && p.samples.is_none_or(|s| s == 250), "{p:?}");
+        let p = &j.params.settings;
+        assert!(p.count(Key::Horizon).is_none_or(|h| h == 10) && p.count(Key::Samples).is_none_or(|s| s == 250), "{p:?}");
         // CEM with a Gaussian on Ant walking at I = 4 (at I = 2 it stops walking
         // after 100 steps: docs/world.md), everywhere else at I = 2.
         let walking_gaussian_cem = j.column.starts_with("ant_walk") && j.row.ends_with("cem_gaussian");
-        assert!(p.iterations.is_none_or(|i| i == if walking_gaussian_cem { 4 } else { 2 }), "{} {}: {p:?}", j.row, j.column);
+        assert!(p.count(Key::Iterations).is_none_or(|i| i == if walking_gaussian_cem { 4 } else { 2 }), "{} {}: {p:?}", j.row, j.column);
     }
 }
 

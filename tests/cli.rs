@@ -15,7 +15,7 @@ fn list_shows_every_entry_with_its_status() {
     let out = mbrl(&["list", "experiments"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(text.lines().count(), 18, "{text}");
+    assert_eq!(text.lines().count(), 19, "{text}");
     let line = |id: &str| text.lines().find(|l| l.starts_with(&format!("{id} "))).unwrap_or_else(|| panic!("{id} missing: {text}")).to_string();
     assert!(line("fig8").contains("runnable now"), "{}", line("fig8"));
     assert!(line("table1").ends_with("runnable now"), "every row of Table 1 runs: {}", line("table1"));
@@ -25,6 +25,7 @@ fn list_shows_every_entry_with_its_status() {
     assert!(line("fig14").ends_with("runnable now"), "Fig. 3's amortised-policy panels: {}", line("fig14"));
     assert!(line("fig17").ends_with("runnable now"), "{}", line("fig17"));
     assert!(line("fig20").ends_with("runnable now"), "the DM Control Suite: {}", line("fig20"));
+    assert!(line("planners").ends_with("runnable now"), "SMC, CEM and MPPI: {}", line("planners"));
 }
 
 #[test]

@@ -83,7 +83,7 @@ fn filters_keep_part_of_a_plan_and_refuse_names_it_does_not_have() {
 #[test]
 fn json_lists_entries_budgets_status_and_claims() {
     let all: serde_json::Value = serde_json::from_str(&stdout(&mbrl(&["list", "--json"]))).unwrap();
-    assert_eq!(all.as_array().unwrap().len(), 18);
+    assert_eq!(all.as_array().unwrap().len(), 19);
     assert!(all.as_array().unwrap().iter().any(|e| e["id"] == "table1" && e["status"] == "runnable now"));
     let fig2: serde_json::Value = serde_json::from_str(&stdout(&mbrl(&["list", "fig2", "--json"]))).unwrap();
     let small = fig2["budgets"].as_array().unwrap().iter().find(|b| b["name"] == "small").unwrap();

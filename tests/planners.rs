@@ -1,8 +1,8 @@
-//! SMC and CEM on a small analytic model whose best action is known.
+//! SMC, CEM and MPPI on a small analytic model whose best action is known.
 
 use mbrl_amortize::models::{Model, RootView};
 use mbrl_amortize::planners::smc::{draw_indices, resampling_weights};
-use mbrl_amortize::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
+use mbrl_amortize::planners::{Cem, CemConfig, Key, Mppi, MppiConfig, PlannerKind, Planner, PlanningParts, SettingValue, Settings, Smc, SmcConfig};
 use mbrl_amortize::proposals::{Gaussian, Proposal};
 use mbrl_amortize::tasks::Reward;
 use rand::SeedableRng;
@@ -231,30 +231,35 @@ fn terminal_particles_earn_no_reward() {
     assert!(mean.abs() < 0.06, "terminal particles were still ranked by reward: mean action {mean}");
 }
 
-#[test]
-fn cem_warm_start_shifts_the_previous_plan() {
+/// A planner that carries its plan shifts it one step on between plans, the
+/// new last step at the middle of the range, and starts from the proposal
+/// again after a reset. `quiet` makes its next plan one round with a
+/// negligible spread, which leaves the shifted mean in place.
+fn check_shift<P: Planner>(planner: &mut P, mean: fn(&P) -> Vec<f64>, quiet: fn(&mut P)) {
     let reward = Quadratic { target: 0.3 };
     let proposal = Gaussian::new(1.0, &RANGE);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let mut planner = cem(15, 3);
-    planner.config.warm_start = true;
     let mut model = PointMass;
     let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
     planner.plan(parts, &[0.0], &[0.0], &mut rng);
-    let before = planner.mean().to_vec();
-    // One iteration with a negligible std leaves the initial mean in place.
-    planner.config.iterations = 1;
-    planner.config.init_std = 1e-12;
+    let before = mean(planner);
+    quiet(planner);
     let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
     planner.plan(parts, &[0.3], &[0.3], &mut rng);
-    let after = planner.mean().to_vec();
+    let after = mean(planner);
     assert!((after[0] - before[1]).abs() < 1e-9 && (after[1] - before[2]).abs() < 1e-9, "{before:?} -> {after:?}");
     assert!(after[2].abs() < 1e-9, "the new last step starts at the middle of the action range: {after:?}");
-    // A new episode starts from the proposal again.
     planner.reset();
     let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
     planner.plan(parts, &[0.0], &[0.0], &mut rng);
-    assert_ne!(planner.mean()[2], 0.0, "after reset the plan came from the proposal");
+    assert_ne!(mean(planner)[2], 0.0, "after reset the plan came from the proposal");
+}
+
+#[test]
+fn cem_warm_start_shifts_the_previous_plan() {
+    let mut planner = cem(15, 3);
+    planner.config.warm_start = true;
+    check_shift(&mut planner, |p| p.mean().to_vec(), |p| (p.config.iterations, p.config.init_std) = (1, 1e-12));
 }
 
 /// No reward anywhere: only a value function can tell particles apart.
@@ -300,4 +305,75 @@ fn value_bootstrapping_steers_smc_where_rewards_are_silent() {
     let with = mean_action(Some(&ValueAt));
     assert!(without.abs() < 0.05, "without a value, SMC follows its zero-mean proposal: {without}");
     assert!(with < -0.2, "with the value, particles towards −0.5 survive: {with}");
+}
+
+fn mppi(iterations: usize, horizon: usize, temperature: f64) -> Mppi {
+    Mppi::new(MppiConfig { horizon, samples: 200, iterations, temperature, init_std: 0.5, action_range: RANGE.to_vec() })
+}
+
+#[test]
+fn mppi_mean_converges_on_a_quadratic_and_more_iterations_help() {
+    let reward = Quadratic { target: 0.3 };
+    let proposal = Gaussian::new(1.0, &RANGE);
+    let mut model = PointMass;
+    let mut errors = vec![];
+    for iterations in [1, 10] {
+        // Mean error over seeds: one plan's noise would hide the trend.
+        let mut sum = 0.0;
+        for seed in 0..20 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut planner = mppi(iterations, 1, 0.001);
+            let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
+            sum += (planner.plan(parts, &[0.0], &[0.0], &mut rng).action[0] - 0.3).abs();
+        }
+        errors.push(sum / 20.0);
+    }
+    assert!(errors[1] < 0.02, "after 10 iterations the mean is {} from the optimum", errors[1]);
+    assert!(errors[1] < errors[0], "more iterations did not help: {errors:?}");
+}
+
+#[test]
+fn mppi_temperature_sets_how_greedy_the_update_is() {
+    // λ far above the returns' spread weighs every sample alike: the mean
+    // stays near where it started (the proposal's draw), not at the optimum.
+    let reward = Quadratic { target: 0.8 };
+    let proposal = Gaussian::new(1e-9, &RANGE);
+    let mut model = PointMass;
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut greedy = mppi(1, 1, 1e-3);
+    let mut flat = mppi(1, 1, 1e6);
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
+    let a_greedy = greedy.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
+    let a_flat = flat.plan(parts, &[0.0], &[0.0], &mut rng).action[0];
+    assert!((a_greedy - 0.8).abs() < 0.1, "low λ: {a_greedy}");
+    assert!(a_flat.abs() < 0.1, "high λ averages the samples around 0: {a_flat}");
+    assert!((flat.std()[0] - 0.5).abs() < 0.1, "high λ keeps the spread: {:?}", flat.std());
+    assert!(greedy.std()[0] >= mbrl_amortize::planners::mppi::MIN_STD);
+}
+
+#[test]
+fn mppi_shifts_its_sequence_forward_between_steps() {
+    check_shift(&mut mppi(8, 3, 0.01), |p| p.mean().to_vec(), |p| (p.config.iterations, p.config.init_std) = (1, 1e-12));
+}
+
+#[test]
+fn a_registered_planner_is_built_from_a_jobs_settings() {
+    let kind = PlannerKind::named("mppi").unwrap();
+    let info = kind.info().unwrap();
+    let settings = Settings::default()
+        .with(Key::Horizon, SettingValue::Count(3))
+        .with(Key::Samples, SettingValue::Count(50))
+        .with(Key::Iterations, SettingValue::Count(4))
+        .with(Key::Temperature, SettingValue::Number(0.1))
+        .with(Key::InitStd, SettingValue::Number(0.5));
+    assert_eq!((info.model_steps)(&settings), Ok(3 * 50 * 4));
+    let mut planner = (info.build)(&settings, &RANGE).unwrap();
+    let (reward, proposal, mut model) = (Quadratic { target: 0.3 }, Gaussian::new(1.0, &RANGE), PointMass);
+    let parts = PlanningParts { model: &mut model, proposal: &proposal, reward: &reward, value: None };
+    let plan = planner.plan(parts, &[0.0], &[0.0], &mut ChaCha8Rng::seed_from_u64(1));
+    assert!(plan.action[0].abs() <= 1.0);
+    let e = (info.build)(&Settings::default(), &RANGE).err().unwrap();
+    assert!(e.contains("`horizon`"), "{e}");
+    assert_eq!(kind.grid_keys(), [Key::Horizon, Key::Samples, Key::Iterations, Key::Temperature, Key::InitStd, Key::FallTermination]);
 }

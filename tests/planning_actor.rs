@@ -1,7 +1,8 @@
 //! Alg. 1's actor with planning: planned actions reach replay marked as the
 //! planner's, and the learner's BC term clones exactly those actions; value
 //! bootstrapping changes which particles SMC keeps; a planning run resumes
-//! onto the same curve and does not depend on the number of threads.
+//! onto the same curve and does not depend on the number of threads; a
+//! series may plan with another registered planner (MPPI).
 
 mod common;
 
@@ -50,7 +51,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
     }
     let model_config = ModelConfig { hidden: vec![16], kinematics_hidden: vec![16], ..ModelConfig::default() };
     let model = new_model(&body, false, &model_config, &replay, dims, 4).unwrap();
-    let planning = PlanningConfig { samples: 8, horizon: 3, temperature: 0.1, value_bootstrap: true, value_actions: 2 };
+    let planning = PlanningConfig { samples: 8, horizon: 3, temperature: 0.1, value_bootstrap: true, value_actions: 2, planner: None, settings: Default::default() };
     let mut planner = PlanningActor::new(&planning, &learner, &model, &env, &behaviour).unwrap();
 
     // p_plan = 1: every step is the planner's, and replay says so.
@@ -128,4 +129,48 @@ fn a_planning_run_gives_the_same_curve_on_one_and_two_threads() {
         pool.install(|| train(&job, &store, None).unwrap().curve)
     };
     assert_eq!(without_wall(&run(1)), without_wall(&run(2)));
+}
+
+/// The tiny planning series with MPPI as its planner.
+fn mppi_job(extra: &str) -> TrainSpec {
+    let yaml = ENTRY.replace("p_plan: 0.5, samples: 8}", &format!("p_plan: 0.5, samples: 8, planner: mppi, planner_settings: {{iterations: 2, init_std: 0.5{extra}}}}}"));
+    common::tiny_training_job(&yaml, "tiny_planning.yaml")
+}
+
+#[test]
+fn a_series_plans_with_mppi_through_the_registry_and_resumes_onto_the_same_curve() {
+    let job = mppi_job("");
+    let p = job.planning.clone().expect("p_plan > 0 plans");
+    let (kind, settings) = p.planner_settings().unwrap();
+    assert_eq!(kind.name(), "mppi");
+    assert_eq!(settings.count(mbrl_amortize::job::Key::Iterations), Some(2));
+    assert_eq!(settings.number(mbrl_amortize::job::Key::InitStd), Some(0.5), "a whole number where a number is taken is converted");
+    assert_ne!(job.id(), self::job().id(), "the planner is part of the job's id");
+    let dir = common::tempdir().unwrap();
+    let whole_store = Store::new(&dir.path().join("whole"), &job.entry);
+    let whole = train(&job, &whole_store, None).unwrap();
+    let planned = whole.curve.last().unwrap().planned_fraction.unwrap();
+    assert!((0.3..=0.7).contains(&planned), "about half the steps planned: {planned}");
+    let cut_store = Store::new(&dir.path().join("cut"), &job.entry);
+    assert!(!train(&job, &cut_store, Some(3)).unwrap().complete);
+    assert_eq!(without_wall(&train(&job, &cut_store, None).unwrap().curve), without_wall(&whole.curve));
+}
+
+#[test]
+fn a_planner_setting_it_does_not_take_is_refused_with_the_keys_it_takes() {
+    let error_of = |settings: &str| {
+        let yaml = ENTRY.replace("p_plan: 0.5, samples: 8}", &format!("p_plan: 0.5, samples: 8, planner: mppi{settings}}}"));
+        match mbrl_amortize::catalogue::Entry::parse(&yaml, std::path::Path::new("tiny_planning.yaml")) {
+            Ok(_) => panic!("accepted: {settings}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = error_of(", planner_settings: {iterations: 2, init_std: 0.5, elite_fraction: 0.1}");
+    assert!(e.contains("tiny_planning.yaml") && e.contains("`elite_fraction`") && e.contains("iterations, temperature, init_std"), "{e}");
+    let e = error_of(", planner_settings: {iterations: 2, init_std: 0.5, fall_termination: true}");
+    assert!(e.contains("`fall_termination`"), "the ground truth's option has no meaning over the learned model: {e}");
+    let e = error_of("");
+    assert!(e.contains("iterations") && e.contains("mppi"), "{e}");
+    let e = error_of(", value_bootstrap: true, planner_settings: {iterations: 2, init_std: 0.5}");
+    assert!(e.contains("value_bootstrap") && e.contains("only SMC"), "{e}");
 }

@@ -6,6 +6,7 @@ mod common;
 use std::path::Path;
 
 use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::job::Key;
 use mbrl_amortize::report::{self, Verdict};
 use mbrl_amortize::results::EpisodeRecord;
 
@@ -39,7 +40,7 @@ fn records(entry: &Entry, f: impl Fn(Option<usize>) -> f64) -> Vec<EpisodeRecord
                 job: job.clone(),
                 episode: k,
                 seed: k as u64,
-                ret: f(job.params.flat().samples) + k as f64,
+                ret: f(job.params.settings.count(Key::Samples)) + k as f64,
                 length: job.episode_length,
                 targets: k % 2,
                 warnings: 0,
@@ -126,7 +127,7 @@ fn figure_renders_png_svg_and_numbers() {
 
 /// `records` with job `row` at `samples` cut to its first `keep` episodes.
 fn cut(recs: &[EpisodeRecord], row: &str, samples: Option<usize>, keep: usize) -> Vec<EpisodeRecord> {
-    recs.iter().filter(|r| r.job.row != row || r.job.params.flat().samples != samples || r.episode < keep).cloned().collect()
+    recs.iter().filter(|r| r.job.row != row || r.job.params.settings.count(Key::Samples) != samples || r.episode < keep).cloned().collect()
 }
 
 #[test]
@@ -157,7 +158,7 @@ fn a_setting_not_run_yet_leaves_the_claim_undecided() {
     let entry = Entry::parse(FIG, Path::new("fig.yaml")).unwrap();
     let recs = records(&entry, |s| s.map_or(0.0, |s| s as f64));
     // S = 1000 has not started: no record says it exists, the budget does.
-    let missing: Vec<_> = recs.iter().filter(|r| !(r.job.row == "smc" && r.job.params.flat().samples == Some(1000))).cloned().collect();
+    let missing: Vec<_> = recs.iter().filter(|r| !(r.job.row == "smc" && r.job.params.settings.count(Key::Samples) == Some(1000))).cloned().collect();
     let v = verdicts(&entry, &missing);
     assert!(matches!(&v[2], Verdict::NotRunnable(why) if why.contains("2 of 3 settings")), "{v:?}");
 }

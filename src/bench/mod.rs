@@ -18,7 +18,7 @@ use crate::bodies::{Body, BodyKind};
 use crate::env::Env;
 use crate::models::ground_truth::Particles;
 use crate::models::{GroundTruth, Model, RootView};
-use crate::planners::{Cem, CemConfig, Planner, PlanningParts, Smc, SmcConfig};
+use crate::planners::{Cem, CemConfig, Mppi, MppiConfig, Planner, PlanningParts, Smc, SmcConfig};
 use crate::proposals::{Gaussian, Proposal};
 use crate::sim::{self, Data};
 use crate::tasks::{Task, TaskKind};
@@ -243,10 +243,13 @@ pub fn run(quick: bool, rollout: Option<&rollout::RolloutBench>, only: Option<Bo
                     action_range: body.action_range(),
                     warm_start: false,
                 });
+                let mut mppi = Mppi::new(MppiConfig { horizon, samples, iterations, temperature: 0.1, init_std: 0.5, action_range: body.action_range() });
                 let mut cases = pool.install(|| {
                     [
                         PlannerCase::new(&body, &task, "smc", &mut smc, samples * horizon),
                         PlannerCase::new(&body, &task, "cem", &mut cem, samples * horizon * iterations + horizon - 1),
+                        // Timed plans after the first start from the shifted mean: no proposal rollout.
+                        PlannerCase::new(&body, &task, "mppi", &mut mppi, samples * horizon * iterations),
                     ]
                 });
                 let (mut raw, mut observed, mut reference) = (vec![], vec![], vec![]);

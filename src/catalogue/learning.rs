@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::bodies::BodyKind;
-use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlanningConfig, TaskKind};
+use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlannerKind, PlanningConfig, SettingValue, TaskKind};
 use crate::learning::curve::Metric;
 use crate::nets::ComputeDevice;
 use crate::models::learned::weights::ModelData;
@@ -229,6 +229,10 @@ pub struct SeriesSettings {
     pub temperature: Option<f64>,
     pub value_bootstrap: Option<bool>,
     pub value_actions: Option<usize>,
+    /// Another registered planner than SMC, and its keys beyond S, H and τ.
+    pub planner: Option<PlannerKind>,
+    #[serde(default)]
+    pub planner_settings: BTreeMap<String, SettingValue>,
 }
 
 /// β as the catalogue gives it.
@@ -255,6 +259,11 @@ pub struct PlannerOverrides {
     pub temperature: Option<f64>,
     pub value_bootstrap: Option<bool>,
     pub value_actions: Option<usize>,
+    /// A registered planner other than SMC (`mppi`, `cem`).
+    pub kind: Option<PlannerKind>,
+    /// That planner's keys beyond S, H and τ (`iterations: 2`).
+    #[serde(default)]
+    pub settings: BTreeMap<String, SettingValue>,
 }
 
 impl PlannerOverrides {
@@ -264,6 +273,8 @@ impl PlannerOverrides {
         c.temperature = self.temperature.unwrap_or(c.temperature);
         c.value_bootstrap = self.value_bootstrap.unwrap_or(c.value_bootstrap);
         c.value_actions = self.value_actions.unwrap_or(c.value_actions);
+        c.planner = self.kind.or(c.planner);
+        c.settings.extend(self.settings.iter().map(|(k, v)| (k.clone(), *v)));
     }
 }
 
@@ -287,6 +298,8 @@ impl Default for SeriesSettings {
             temperature: None,
             value_bootstrap: None,
             value_actions: None,
+            planner: None,
+            planner_settings: BTreeMap::new(),
         }
     }
 }
@@ -312,6 +325,8 @@ impl SeriesSettings {
             temperature: self.temperature,
             value_bootstrap: self.value_bootstrap,
             value_actions: self.value_actions,
+            kind: self.planner,
+            settings: self.planner_settings.clone(),
         }
     }
 
@@ -428,6 +443,19 @@ pub fn planning_config(budget: &PlannerOverrides, series: &PlannerOverrides, bod
     }
     if !(config.temperature > 0.0 && config.temperature.is_finite()) {
         return Err(format!("temperature: must be a positive finite number, got {} (fix: e.g. 0.01)", config.temperature));
+    }
+    if config.planner.is_some_and(|k| k.name() != "smc") {
+        // Only SMC adds a value to its advantages (App. F): the paper's
+        // default is dropped, and asking for it is an error.
+        if budget.value_bootstrap == Some(true) || series.value_bootstrap == Some(true) {
+            return Err("value_bootstrap: only SMC bootstraps with a value function (fix: leave it out with this planner)".into());
+        }
+        config.value_bootstrap = false;
+    }
+    let (kind, settings) = config.planner_settings()?;
+    let info = kind.info().ok_or("planner: `none` cannot plan (fix: smc, cem or mppi)")?;
+    if let Some(key) = info.keys.iter().find(|k| settings.get(**k).is_none()) {
+        return Err(format!("settings.{}: {kind} needs it (fix: set it in the planner's settings)", key.name()));
     }
     Ok(config)
 }

@@ -112,21 +112,26 @@ pub enum EntryKind {
 pub enum Param {
     Samples,
     Horizon,
+    /// Model steps per action, as the row's planner declares them (S × H,
+    /// × I where it iterates): planners compared at equal compute.
+    ModelSteps,
 }
 
 impl Param {
     pub fn value(self, p: &crate::job::Params) -> Option<i64> {
-        let flat = p.flat();
-        match self {
-            Param::Samples => flat.samples.map(|v| v as i64),
-            Param::Horizon => flat.horizon.map(|v| v as i64),
-        }
+        let key = match self {
+            Param::Samples => crate::job::Key::Samples,
+            Param::Horizon => crate::job::Key::Horizon,
+            Param::ModelSteps => return p.planner.info().and_then(|i| (i.model_steps)(&p.settings).ok()).map(|n| n as i64),
+        };
+        p.settings.count(key).map(|v| v as i64)
     }
 
     pub fn label(self) -> &'static str {
         match self {
             Param::Samples => "number of samples S",
             Param::Horizon => "horizon H",
+            Param::ModelSteps => "model steps per action (S × H × I)",
         }
     }
 }

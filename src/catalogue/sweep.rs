@@ -1,25 +1,50 @@
 //! The hyper-parameter grid: lists of values per key, overridden by budget,
-//! column and row, and every combination a row's planner uses.
+//! column and row, and every combination a row's planner uses. The keys
+//! are the planners' (`planners::KEYS`), each with its declared type and
+//! limits; a planner's declaration says which it combines.
 
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 
-use crate::job::{CemParams, Params, PlannerKind, PlannerParams, SmcParams};
+use crate::job::{Key, Params, PlannerKind, SettingValue, Settings};
+use crate::planners::{KeyType, KEYS};
 
 /// Lists of hyper-parameter values; every combination relevant to a row's planner is run.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Sweep {
-    pub horizon: Option<Vec<i64>>,
-    pub samples: Option<Vec<i64>>,
     pub proposal_std: Option<Vec<f64>>,
-    pub temperature: Option<Vec<f64>>,
-    pub elite_fraction: Option<Vec<f64>>,
-    pub iterations: Option<Vec<i64>>,
-    pub init_std: Option<Vec<f64>>,
-    /// CEM: warm-start each plan from the previous one, shifted by a step (not in Alg. 3).
-    pub warm_start: Option<Vec<bool>>,
-    /// Planners: a particle whose body fell earns no further reward (the paper is silent).
-    pub fall_termination: Option<Vec<bool>>,
+    /// The planner keys this sweep sets, each with its list.
+    pub values: BTreeMap<Key, Values>,
+}
+
+/// One key's list, of the key's type.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    Counts(Vec<i64>),
+    Numbers(Vec<f64>),
+    Flags(Vec<bool>),
+}
+
+impl Values {
+    fn len(&self) -> usize {
+        match self {
+            Values::Counts(v) => v.len(),
+            Values::Numbers(v) => v.len(),
+            Values::Flags(v) => v.len(),
+        }
+    }
+
+    /// The list as settings (counts already checked positive by [`Sweep::check`]).
+    fn settings(&self) -> Vec<SettingValue> {
+        match self {
+            Values::Counts(v) => v.iter().map(|&n| SettingValue::Count(n.max(0) as usize)).collect(),
+            Values::Numbers(v) => v.iter().map(|&x| SettingValue::Number(x)).collect(),
+            Values::Flags(v) => v.iter().map(|&b| SettingValue::Flag(b)).collect(),
+        }
+    }
 }
 
 /// The most values one sweep list takes, and the most settings one cell's
@@ -27,9 +52,6 @@ pub struct Sweep {
 /// short of a grid whose combinations would not fit in memory.
 pub const MAX_VALUES: usize = 1_000;
 pub const MAX_SETTINGS: usize = 10_000;
-
-/// Upper bounds of the integer keys: S = 25,600 and H = 30 are the paper's largest.
-const INT_LIMITS: [(&str, i64); 3] = [("horizon", 10_000), ("samples", 1_000_000), ("iterations", 1_000)];
 
 /// Every index tuple of a grid with these axis lengths, the last axis
 /// varying fastest (the order nested loops over the axes give).
@@ -40,60 +62,29 @@ pub fn cartesian(lengths: &[usize]) -> Vec<Vec<usize>> {
 }
 
 impl Sweep {
+    /// This sweep with `key` set to `values` (for code and tests).
+    pub fn with(mut self, key: Key, values: Values) -> Self {
+        self.values.insert(key, values);
+        self
+    }
+
     /// Keys a planner needs that this sweep does not set.
     pub fn missing_for(&self, planner: PlannerKind) -> Vec<&'static str> {
-        let needed: &[(&str, bool)] = match planner {
-            PlannerKind::None => &[],
-            PlannerKind::Smc => &[("horizon", self.horizon.is_some()), ("samples", self.samples.is_some()), ("temperature", self.temperature.is_some())],
-            PlannerKind::Cem => &[
-                ("horizon", self.horizon.is_some()),
-                ("samples", self.samples.is_some()),
-                ("elite_fraction", self.elite_fraction.is_some()),
-                ("iterations", self.iterations.is_some()),
-                ("init_std", self.init_std.is_some()),
-            ],
-        };
-        needed.iter().filter(|(_, set)| !set).map(|(key, _)| *key).collect()
+        let needed = planner.info().map_or(&[][..], |p| p.keys);
+        needed.iter().filter(|k| !self.values.contains_key(k)).map(|k| k.name()).collect()
     }
 
     /// This sweep with every key that `over` sets replaced.
     pub fn overridden_by(&self, over: &Sweep) -> Sweep {
-        fn pick<T: Clone>(over: &Option<T>, base: &Option<T>) -> Option<T> {
-            over.clone().or_else(|| base.clone())
-        }
-        Sweep {
-            horizon: pick(&over.horizon, &self.horizon),
-            samples: pick(&over.samples, &self.samples),
-            proposal_std: pick(&over.proposal_std, &self.proposal_std),
-            temperature: pick(&over.temperature, &self.temperature),
-            elite_fraction: pick(&over.elite_fraction, &self.elite_fraction),
-            iterations: pick(&over.iterations, &self.iterations),
-            init_std: pick(&over.init_std, &self.init_std),
-            warm_start: pick(&over.warm_start, &self.warm_start),
-            fall_termination: pick(&over.fall_termination, &self.fall_termination),
-        }
+        let mut values = self.values.clone();
+        values.extend(over.values.iter().map(|(k, v)| (*k, v.clone())));
+        Sweep { proposal_std: over.proposal_std.clone().or_else(|| self.proposal_std.clone()), values }
     }
 
     /// The lists `planner` combines, by key (an absent option counts once).
     fn axes(&self, planner: PlannerKind) -> Vec<(&'static str, usize)> {
-        fn len<T>(v: &Option<Vec<T>>) -> usize {
-            v.as_ref().map_or(1, Vec::len)
-        }
-        let mut axes = vec![("proposal_std", len(&self.proposal_std))];
-        let (h, s, f) = (("horizon", len(&self.horizon)), ("samples", len(&self.samples)), ("fall_termination", len(&self.fall_termination)));
-        match planner {
-            PlannerKind::None => {}
-            PlannerKind::Smc => axes.extend([h, s, ("temperature", len(&self.temperature)), f]),
-            PlannerKind::Cem => axes.extend([
-                h,
-                s,
-                ("elite_fraction", len(&self.elite_fraction)),
-                ("iterations", len(&self.iterations)),
-                ("init_std", len(&self.init_std)),
-                ("warm_start", len(&self.warm_start)),
-                f,
-            ]),
-        }
+        let mut axes = vec![("proposal_std", self.proposal_std.as_ref().map_or(1, Vec::len))];
+        axes.extend(planner.grid_keys().into_iter().map(|k| (k.name(), self.values.get(&k).map_or(1, Values::len))));
         axes
     }
 
@@ -106,92 +97,63 @@ impl Sweep {
     }
 
     /// Every combination of the keys `planner` uses, in the grid's order:
-    /// σ, then H, S, then the planner's own keys, then its options.
+    /// σ, then the planner's keys as it declares them, then its options.
     pub fn settings(&self, planner: PlannerKind) -> Result<Vec<Params>, String> {
         let stds = self.proposal_std.clone().unwrap_or_else(|| vec![1.0]);
         if let Some(key) = self.missing_for(planner).first() {
-            return Err(format!("sweep.{key}: missing, and a {planner:?} row needs it"));
+            return Err(format!("sweep.{key}: missing, and a {planner} row needs it"));
         }
         // Refused before the combinations are made: they would not fit in memory.
         let (n, key) = self.count(planner);
         if n > MAX_SETTINGS {
             return Err(format!("sweep: {n} settings, more than {MAX_SETTINGS} (fix: fewer values, e.g. in `sweep.{key}`)"));
         }
-        let ints = |v: &Option<Vec<i64>>| -> Vec<usize> { v.iter().flatten().map(|x| *x as usize).collect() };
-        let floats = |v: &Option<Vec<f64>>| -> Vec<f64> { v.clone().unwrap_or_default() };
         // An option the sweep leaves out stays unset, so job ids from before it stay stable.
-        let option = |v: &Option<Vec<bool>>| -> Vec<Option<bool>> { v.as_ref().map_or(vec![None], |v| v.iter().map(|b| Some(*b)).collect()) };
-        let (h, s, falls) = (ints(&self.horizon), ints(&self.samples), option(&self.fall_termination));
-        let planners: Vec<PlannerParams> = match planner {
-            PlannerKind::None => vec![PlannerParams::None],
-            PlannerKind::Smc => {
-                let temps = floats(&self.temperature);
-                cartesian(&[h.len(), s.len(), temps.len(), falls.len()])
-                    .into_iter()
-                    .map(|i| PlannerParams::Smc(SmcParams { horizon: h[i[0]], samples: s[i[1]], temperature: temps[i[2]], fall_termination: falls[i[3]] }))
-                    .collect()
-            }
-            PlannerKind::Cem => {
-                let (elite, iters, init) = (floats(&self.elite_fraction), ints(&self.iterations), floats(&self.init_std));
-                let warm = option(&self.warm_start);
-                cartesian(&[h.len(), s.len(), elite.len(), iters.len(), init.len(), warm.len(), falls.len()])
-                    .into_iter()
-                    .map(|i| {
-                        PlannerParams::Cem(CemParams {
-                            horizon: h[i[0]],
-                            samples: s[i[1]],
-                            elite_fraction: elite[i[2]],
-                            iterations: iters[i[3]],
-                            init_std: init[i[4]],
-                            warm_start: warm[i[5]],
-                            fall_termination: falls[i[6]],
-                        })
-                    })
-                    .collect()
-            }
-        };
-        Ok(stds.iter().flat_map(|&proposal_std| planners.iter().map(move |planner| Params { proposal_std, planner: planner.clone() })).collect())
+        let keys = planner.grid_keys();
+        let lists: Vec<Vec<Option<SettingValue>>> =
+            keys.iter().map(|k| self.values.get(k).map_or(vec![None], |v| v.settings().into_iter().map(Some).collect())).collect();
+        let settings: Vec<Settings> = cartesian(&lists.iter().map(Vec::len).collect::<Vec<_>>())
+            .into_iter()
+            .map(|i| keys.iter().zip(&lists).zip(i).fold(Settings::default(), |s, ((k, list), j)| match list[j] {
+                Some(v) => s.with(*k, v),
+                None => s,
+            }))
+            .collect();
+        Ok(stds.iter().flat_map(|&proposal_std| settings.iter().map(move |s| Params { proposal_std, planner, settings: s.clone() })).collect())
     }
 
-    /// Checks every list: positive counts, positive finite scales, fractions
-    /// in (0, 1], no empty list, none longer than [`MAX_VALUES`]. `at` names
-    /// the sweep in the messages.
+    /// Checks every list against its key's type (counts from 1 to the key's
+    /// limit, positive finite numbers, fractions in (0, 1]), no empty list,
+    /// none longer than [`MAX_VALUES`]. `at` names the sweep in the messages.
     pub fn check(&self, at: &str) -> Result<(), String> {
-        let ints = [&self.horizon, &self.samples, &self.iterations];
-        for ((name, max), vals) in INT_LIMITS.into_iter().zip(ints) {
-            for (i, v) in vals.iter().flatten().enumerate() {
-                if *v < 1 {
-                    return Err(format!("{at}.{name}[{i}]: must be a positive integer, got {v} (fix: use 1 or more)"));
+        for (i, v) in self.proposal_std.iter().flatten().enumerate() {
+            check_number(at, "proposal_std", i, *v, KeyType::Positive)?;
+        }
+        for (key, values) in &self.values {
+            let name = key.name();
+            match values {
+                Values::Counts(v) => {
+                    let KeyType::Count { max } = key.info().ty else { unreachable!("counts are parsed for count keys only") };
+                    for (i, n) in v.iter().enumerate() {
+                        if *n < 1 {
+                            return Err(format!("{at}.{name}[{i}]: must be a positive integer, got {n} (fix: use 1 or more)"));
+                        }
+                        if *n > max {
+                            return Err(format!("{at}.{name}[{i}]: must be a positive integer at most {max}, got {n} (fix: a smaller value)"));
+                        }
+                    }
                 }
-                if *v > max {
-                    return Err(format!("{at}.{name}[{i}]: must be a positive integer at most {max}, got {v} (fix: a smaller value)"));
+                Values::Numbers(v) => {
+                    for (i, x) in v.iter().enumerate() {
+                        check_number(at, name, i, *x, key.info().ty)?;
+                    }
                 }
+                Values::Flags(_) => {}
             }
         }
-        let positive = [("proposal_std", &self.proposal_std), ("temperature", &self.temperature), ("init_std", &self.init_std)];
-        for (name, vals) in positive {
-            for (i, v) in vals.iter().flatten().enumerate() {
-                if !(*v > 0.0 && v.is_finite()) {
-                    return Err(format!("{at}.{name}[{i}]: must be a positive number, got {v} (fix: use a value > 0)"));
-                }
-            }
-        }
-        for (i, v) in self.elite_fraction.iter().flatten().enumerate() {
-            if !(*v > 0.0 && *v <= 1.0) {
-                return Err(format!("{at}.elite_fraction[{i}]: must lie in (0, 1], got {v}"));
-            }
-        }
-        let lengths = [
-            ("horizon", self.horizon.as_ref().map(Vec::len)),
-            ("samples", self.samples.as_ref().map(Vec::len)),
-            ("proposal_std", self.proposal_std.as_ref().map(Vec::len)),
-            ("temperature", self.temperature.as_ref().map(Vec::len)),
-            ("elite_fraction", self.elite_fraction.as_ref().map(Vec::len)),
-            ("iterations", self.iterations.as_ref().map(Vec::len)),
-            ("init_std", self.init_std.as_ref().map(Vec::len)),
-            ("warm_start", self.warm_start.as_ref().map(Vec::len)),
-            ("fall_termination", self.fall_termination.as_ref().map(Vec::len)),
-        ];
+        let lengths = std::iter::once(("proposal_std", self.proposal_std.as_ref().map(Vec::len)))
+            .chain(self.values.iter().map(|(k, v)| (k.name(), Some(v.len()))))
+            .collect::<Vec<_>>();
         if let Some((name, Some(len))) = lengths.iter().find(|(_, len)| len.is_some_and(|n| n > MAX_VALUES)) {
             return Err(format!("{at}.{name}: {len} values, more than {MAX_VALUES} (fix: a shorter list)"));
         }
@@ -199,6 +161,74 @@ impl Sweep {
             Some((name, _)) => Err(format!("{at}.{name}: empty list (fix: give at least one value, or leave the key out)")),
             None => Ok(()),
         }
+    }
+}
+
+fn check_number(at: &str, name: &str, i: usize, v: f64, ty: KeyType) -> Result<(), String> {
+    match ty {
+        KeyType::Fraction if !(v > 0.0 && v <= 1.0) => Err(format!("{at}.{name}[{i}]: must lie in (0, 1], got {v}")),
+        KeyType::Positive if !(v > 0.0 && v.is_finite()) => Err(format!("{at}.{name}[{i}]: must be a positive number, got {v} (fix: use a value > 0)")),
+        _ => Ok(()),
+    }
+}
+
+/// Every name a sweep takes, for the unknown-key message.
+fn sweep_keys() -> &'static [&'static str] {
+    static NAMES: std::sync::LazyLock<Vec<&'static str>> = std::sync::LazyLock::new(|| std::iter::once("proposal_std").chain(KEYS.iter().map(|k| k.name)).collect());
+    &NAMES
+}
+
+impl<'de> Deserialize<'de> for Sweep {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct SweepVisitor;
+        impl<'de> Visitor<'de> for SweepVisitor {
+            type Value = Sweep;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a map from hyper-parameter names to lists of values")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Sweep, A::Error> {
+                use serde::de::Error;
+                let mut sweep = Sweep::default();
+                while let Some(name) = map.next_key::<String>()? {
+                    if name == "proposal_std" {
+                        if sweep.proposal_std.is_some() {
+                            return Err(A::Error::duplicate_field("proposal_std"));
+                        }
+                        sweep.proposal_std = Some(map.next_value()?);
+                        continue;
+                    }
+                    let key = Key::named(&name).ok_or_else(|| A::Error::unknown_field(&name, sweep_keys()))?;
+                    let values = match key.info().ty {
+                        KeyType::Count { .. } => Values::Counts(map.next_value()?),
+                        KeyType::Positive | KeyType::Fraction => Values::Numbers(map.next_value()?),
+                        KeyType::Flag => Values::Flags(map.next_value()?),
+                    };
+                    if sweep.values.insert(key, values).is_some() {
+                        return Err(A::Error::duplicate_field(key.name()));
+                    }
+                }
+                Ok(sweep)
+            }
+        }
+        d.deserialize_map(SweepVisitor)
+    }
+}
+
+impl Serialize for Sweep {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(None)?;
+        if let Some(stds) = &self.proposal_std {
+            map.serialize_entry("proposal_std", stds)?;
+        }
+        for (key, values) in &self.values {
+            match values {
+                Values::Counts(v) => map.serialize_entry(key.name(), v)?,
+                Values::Numbers(v) => map.serialize_entry(key.name(), v)?,
+                Values::Flags(v) => map.serialize_entry(key.name(), v)?,
+            }
+        }
+        map.end()
     }
 }
 
@@ -213,42 +243,62 @@ mod tests {
         assert_eq!(cartesian(&[]), vec![Vec::<usize>::new()]);
     }
 
+    fn smc() -> PlannerKind {
+        PlannerKind::named("smc").unwrap()
+    }
+
+    fn cem() -> PlannerKind {
+        PlannerKind::named("cem").unwrap()
+    }
+
     #[test]
     fn each_planner_gets_only_its_keys() {
-        let sweep = Sweep {
-            horizon: Some(vec![5, 10]),
-            samples: Some(vec![100]),
-            proposal_std: Some(vec![0.5, 1.0]),
-            temperature: Some(vec![0.1]),
-            elite_fraction: Some(vec![0.1]),
-            iterations: Some(vec![2, 4]),
-            init_std: Some(vec![1.0]),
-            warm_start: Some(vec![true]),
-            fall_termination: None,
-        };
-        assert_eq!(sweep.settings(PlannerKind::None).unwrap().len(), 2);
-        let smc = sweep.settings(PlannerKind::Smc).unwrap();
-        assert_eq!(smc.len(), 2 * 2);
-        assert!(smc.iter().all(|p| p.flat().iterations.is_none() && p.flat().warm_start.is_none()));
-        let cem = sweep.settings(PlannerKind::Cem).unwrap();
-        assert_eq!(cem.len(), 2 * 2 * 2);
-        assert!(cem.iter().all(|p| p.flat().temperature.is_none() && p.flat().warm_start == Some(true)));
+        let sweep = Sweep { proposal_std: Some(vec![0.5, 1.0]), ..Sweep::default() }
+            .with(Key::Horizon, Values::Counts(vec![5, 10]))
+            .with(Key::Samples, Values::Counts(vec![100]))
+            .with(Key::Temperature, Values::Numbers(vec![0.1]))
+            .with(Key::EliteFraction, Values::Numbers(vec![0.1]))
+            .with(Key::Iterations, Values::Counts(vec![2, 4]))
+            .with(Key::InitStd, Values::Numbers(vec![1.0]))
+            .with(Key::WarmStart, Values::Flags(vec![true]));
+        assert_eq!(sweep.settings(PlannerKind::NONE).unwrap().len(), 2);
+        let smc_settings = sweep.settings(smc()).unwrap();
+        assert_eq!(smc_settings.len(), 2 * 2);
+        assert!(smc_settings.iter().all(|p| p.get(Key::Iterations).is_none() && p.get(Key::WarmStart).is_none()));
+        let cem_settings = sweep.settings(cem()).unwrap();
+        assert_eq!(cem_settings.len(), 2 * 2 * 2);
+        assert!(cem_settings.iter().all(|p| p.get(Key::Temperature).is_none() && p.get(Key::WarmStart) == Some(SettingValue::Flag(true))));
         let mut no_temperature = sweep.clone();
-        no_temperature.temperature = None;
-        assert!(no_temperature.settings(PlannerKind::Smc).unwrap_err().contains("temperature"));
-        assert_eq!(sweep.count(PlannerKind::Cem).0, cem.len());
-        assert_eq!(sweep.count(PlannerKind::Smc).0, smc.len());
+        no_temperature.values.remove(&Key::Temperature);
+        assert!(no_temperature.settings(smc()).unwrap_err().contains("temperature"));
+        assert_eq!(sweep.count(cem()).0, cem_settings.len());
+        assert_eq!(sweep.count(smc()).0, smc_settings.len());
     }
 
     #[test]
     fn a_grid_too_large_to_hold_is_refused_before_it_is_made() {
         let long: Vec<i64> = (1..=1_000).collect();
-        let sweep = Sweep { horizon: Some(long.clone()), samples: Some(long), temperature: Some(vec![0.1]), ..Sweep::default() };
-        assert_eq!(sweep.count(PlannerKind::Smc).0, 1_000_000);
-        assert!(sweep.settings(PlannerKind::Smc).unwrap_err().contains("more than 10000"));
-        let e = Sweep { samples: Some((1..=1_001).collect()), ..Sweep::default() }.check("sweep").unwrap_err();
+        let sweep = Sweep::default()
+            .with(Key::Horizon, Values::Counts(long.clone()))
+            .with(Key::Samples, Values::Counts(long))
+            .with(Key::Temperature, Values::Numbers(vec![0.1]));
+        assert_eq!(sweep.count(smc()).0, 1_000_000);
+        assert!(sweep.settings(smc()).unwrap_err().contains("more than 10000"));
+        let e = Sweep::default().with(Key::Samples, Values::Counts((1..=1_001).collect())).check("sweep").unwrap_err();
         assert!(e.contains("sweep.samples: 1001 values"), "{e}");
-        let e = Sweep { samples: Some(vec![10_000_000]), ..Sweep::default() }.check("sweep").unwrap_err();
+        let e = Sweep::default().with(Key::Samples, Values::Counts(vec![10_000_000])).check("sweep").unwrap_err();
         assert!(e.contains("sweep.samples[0]") && e.contains("at most 1000000"), "{e}");
+    }
+
+    #[test]
+    fn keys_parse_by_their_declared_type_and_unknown_ones_are_named() {
+        let s: Sweep = serde_yaml::from_str("{horizon: [10], temperature: [1], warm_start: [true], proposal_std: [0.5]}").unwrap();
+        assert_eq!(s.values[&Key::Temperature], Values::Numbers(vec![1.0]));
+        assert_eq!(s.values[&Key::WarmStart], Values::Flags(vec![true]));
+        assert_eq!(serde_yaml::from_str::<Sweep>(&serde_yaml::to_string(&s).unwrap()).unwrap(), s);
+        let e = serde_yaml::from_str::<Sweep>("{horizon: [1.5]}").unwrap_err().to_string();
+        assert!(e.contains("horizon") && e.contains("1.5") && e.contains("i64"), "{e}");
+        let e = serde_yaml::from_str::<Sweep>("{horizons: [10]}").unwrap_err().to_string();
+        assert!(e.contains("unknown field `horizons`") && e.contains("`horizon`"), "{e}");
     }
 }

@@ -80,13 +80,15 @@ impl EntryFile {
                 b.world_for(col).map_err(|e| format!("budgets.{name} (column `{}`): {e}", col.id))?;
             }
             for col in &self.columns {
-                let effective = b.sweep_for(&self.sweep, &col.id);
+                let column = b.sweep_for(&self.sweep, &col.id);
                 for row in &self.rows {
+                    // As the plan makes it: the row's own keys over the column's.
+                    let effective = b.per_row.get(&row.id).map_or_else(|| column.clone(), |over| column.overridden_by(over));
                     if let Some(key) = effective.missing_for(row.planner).first() {
                         return Err(format!(
-                            "sweep.{key}: missing, and row `{}` (planner {:?}) needs it under budget `{name}` \
-                             (fix: add `{key}: [...]` to `sweep` or to `budgets.{name}.sweep`)",
-                            row.id, row.planner
+                            "sweep.{key}: missing, and row `{}` (planner {}) needs it under budget `{name}` \
+                             (fix: add `{key}: [...]` to `sweep`, to `budgets.{name}.sweep` or to `budgets.{name}.per_row.{}`)",
+                            row.id, row.planner, row.id
                         ));
                     }
                 }

@@ -18,6 +18,7 @@ pub use learner_config::LearnerConfig;
 pub use model_config::ModelConfig;
 pub use planning_config::PlanningConfig;
 pub use transfer_spec::{ModelTransfer, TransferSpec};
+pub use crate::planners::{Key, PlannerKind, SettingValue, Settings};
 pub use crate::tasks::TaskKind;
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -30,106 +31,53 @@ pub enum ModelKind {
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
-pub enum PlannerKind {
-    None,
-    Smc,
-    Cem,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
 pub enum ProposalKind {
     Gaussian,
     Pretrained,
 }
 
-/// The resolved hyper-parameters of one job: the proposal's std and the
-/// planner's own settings.
+/// The resolved hyper-parameters of one job: the proposal's std, the
+/// planner and its settings (the keys it takes, `planners::KEYS`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
     pub proposal_std: f64,
-    pub planner: PlannerParams,
-}
-
-/// A planner's settings, each planner with exactly the keys it uses.
-#[derive(Clone, Debug, PartialEq)]
-pub enum PlannerParams {
-    None,
-    Smc(SmcParams),
-    Cem(CemParams),
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct SmcParams {
-    pub horizon: usize,
-    pub samples: usize,
-    pub temperature: f64,
-    /// Unset when the budget leaves the option at its default (off).
-    pub fall_termination: Option<bool>,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct CemParams {
-    pub horizon: usize,
-    pub samples: usize,
-    pub elite_fraction: f64,
-    pub iterations: usize,
-    pub init_std: f64,
-    /// Unset when the budget leaves these options at their default (off).
-    pub warm_start: Option<bool>,
-    pub fall_termination: Option<bool>,
+    pub planner: PlannerKind,
+    pub settings: Settings,
 }
 
 impl Params {
+    /// The proposal alone, no planner.
+    pub fn proposal_only(proposal_std: f64) -> Self {
+        Self { proposal_std, planner: PlannerKind::NONE, settings: Settings::default() }
+    }
+
     pub fn planner_kind(&self) -> PlannerKind {
-        match self.planner {
-            PlannerParams::None => PlannerKind::None,
-            PlannerParams::Smc(_) => PlannerKind::Smc,
-            PlannerParams::Cem(_) => PlannerKind::Cem,
-        }
+        self.planner
     }
 
-    /// Every key by its catalogue name, `None` where the planner has no such key.
-    pub fn flat(&self) -> FlatParams {
-        let mut f = FlatParams { proposal_std: self.proposal_std, ..FlatParams::default() };
-        match &self.planner {
-            PlannerParams::None => {}
-            PlannerParams::Smc(p) => {
-                (f.horizon, f.samples, f.temperature) = (Some(p.horizon), Some(p.samples), Some(p.temperature));
-                f.fall_termination = p.fall_termination;
-            }
-            PlannerParams::Cem(p) => {
-                (f.horizon, f.samples) = (Some(p.horizon), Some(p.samples));
-                (f.elite_fraction, f.iterations, f.init_std) = (Some(p.elite_fraction), Some(p.iterations), Some(p.init_std));
-                (f.warm_start, f.fall_termination) = (p.warm_start, p.fall_termination);
-            }
-        }
-        f
+    /// The planner's setting `key`, if set.
+    pub fn get(&self, key: Key) -> Option<SettingValue> {
+        self.settings.get(key)
     }
 }
 
-/// [`Params`] as one record of optional keys: the form results files and
-/// job hashes store. Its field order and names are part of every job's
-/// configuration hash.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct FlatParams {
-    pub proposal_std: f64,
-    pub horizon: Option<usize>,
-    pub samples: Option<usize>,
-    pub temperature: Option<f64>,
-    pub elite_fraction: Option<f64>,
-    pub iterations: Option<usize>,
-    pub init_std: Option<f64>,
-    /// Left out of the hash when unset, so jobs from before the option keep their ids.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub warm_start: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fall_termination: Option<bool>,
-}
-
+/// The form results files and job hashes store: `proposal_std`, then every
+/// key of `planners::KEYS` in its order (null where unset, or left out
+/// where the key says so). The order and the names are part of every
+/// job's configuration hash.
 impl Serialize for Params {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        self.flat().serialize(s)
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(None)?;
+        map.serialize_entry("proposal_std", &self.proposal_std)?;
+        for (key, value) in self.settings.entries() {
+            match value {
+                Some(v) => map.serialize_entry(key.name, &v)?,
+                None if key.null_in_hash => map.serialize_entry(key.name, &None::<SettingValue>)?,
+                None => {}
+            }
+        }
+        map.end()
     }
 }
 

@@ -1,8 +1,11 @@
 //! The settings of the planner in the actor loop (Alg. 1, App. F.2).
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::bodies::BodyKind;
+use crate::planners::{Key, PlannerKind, SettingValue, Settings};
 use crate::tasks::TaskKind;
 
 /// The planner inside the actor loop (SMC, App. F.2's settings as defaults).
@@ -18,6 +21,13 @@ pub struct PlanningConfig {
     pub value_bootstrap: bool,
     /// Policy actions per state whose mean Q is `V(s)`.
     pub value_actions: usize,
+    /// The planner: SMC where unset (App. F.2), or another registered one,
+    /// which takes S, H and τ from above and the rest of its keys from
+    /// `settings`. Both stay out of the hash when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<PlannerKind>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub settings: BTreeMap<String, SettingValue>,
 }
 
 impl PlanningConfig {
@@ -32,6 +42,20 @@ impl PlanningConfig {
             temperature: if walking && body == BodyKind::Ant { 0.1 } else { 0.01 },
             value_bootstrap: walking,
             value_actions: 10,
+            planner: None,
+            settings: BTreeMap::new(),
         }
+    }
+
+    /// The planner and its resolved settings: S, H and τ where it takes
+    /// them, then the named ones.
+    pub fn planner_settings(&self) -> Result<(PlannerKind, Settings), String> {
+        let kind = self.planner.unwrap_or(PlannerKind::named("smc").expect("SMC is registered"));
+        let base = [(Key::Horizon, SettingValue::Count(self.horizon)), (Key::Samples, SettingValue::Count(self.samples)), (Key::Temperature, SettingValue::Number(self.temperature))];
+        let mut settings = base.into_iter().filter(|(k, _)| kind.takes(*k)).fold(Settings::default(), |s, (k, v)| s.with(k, v));
+        for (name, value) in &self.settings {
+            settings = settings.set_named(kind, name, *value)?;
+        }
+        Ok((kind, settings))
     }
 }

@@ -1,6 +1,7 @@
-//! Acting in Alg. 1: with probability `p_plan` the actor executes the SMC
-//! planner's action, planned through the learned model with the policy as
-//! its proposal; otherwise a sample of the policy. The planner's model,
+//! Acting in Alg. 1: with probability `p_plan` the actor executes the
+//! planner's action (SMC as in the paper, or another registered planner),
+//! planned through the learned model with the policy as its proposal;
+//! otherwise a sample of the policy. The planner's model,
 //! proposal and value function are views of the learner's networks (cloned
 //! networks share their weights), so every plan uses the latest parameters.
 
@@ -14,7 +15,7 @@ use crate::bodies::Body;
 use crate::env::Env;
 use crate::models::{LearnedModel, Model, RootView};
 use crate::nets::{rows_to_tensor, DistributionalCritic, GaussianNet};
-use crate::planners::{Planner, PlanningParts, Smc, SmcConfig, Value};
+use crate::planners::{Planner, PlanningParts, Value};
 use crate::proposals::mixture::Mixture;
 use crate::tasks::Reward;
 use crate::Error;
@@ -60,10 +61,10 @@ impl Value for PolicyValue {
     }
 }
 
-/// The actor's planner: SMC over the learned model, the policy as proposal
+/// The actor's planner over the learned model, the policy as proposal
 /// (or, with proposal transfer, the policy mixed with a reloaded proposal).
 pub struct PlanningActor {
-    smc: Smc,
+    planner: Box<dyn Planner>,
     model: LearnedModel,
     proposal: Mixture,
     value: Option<PolicyValue>,
@@ -88,14 +89,23 @@ impl PlanningActor {
             actions: config.value_actions.max(1),
             discount: learner.config.discount,
         });
+        let (kind, settings) = config.planner_settings().map_err(|e| Error::Job(format!("planning actor: {e}")))?;
+        let info = kind.info().ok_or_else(|| Error::Job("planning actor: no planner".into()))?;
+        let planner = (info.build)(&settings, &body.action_range()).map_err(|e| Error::Job(format!("planning actor: {e}")))?;
         Ok(Self {
-            smc: Smc::new(SmcConfig { horizon: config.horizon, samples: config.samples, temperature: config.temperature }),
+            planner,
             model: learned,
             proposal: proposal.clone(),
             value,
             reward: env.task().planner_reward(),
             root: vec![],
         })
+    }
+
+    /// A new episode: a planner that carries its plan from step to step
+    /// (MPPI, CEM's warm start) starts afresh.
+    pub fn reset(&mut self) {
+        self.planner.reset();
     }
 
     /// The reloaded proposal's share of the planner's proposals (proposal transfer).
@@ -117,7 +127,7 @@ impl PlanningActor {
             reward: self.reward.as_ref(),
             value: self.value.as_ref().map(|v| v as &dyn Value),
         };
-        let plan = self.smc.plan(parts, &self.root, env.obs(), rng);
+        let plan = self.planner.plan(parts, &self.root, env.obs(), rng);
         action.copy_from_slice(&plan.action);
         plan.warnings
     }

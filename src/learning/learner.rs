@@ -145,37 +145,68 @@ impl Learner {
         Tensor::from_vec(noise, (n, m, a), &self.device)
     }
 
-    /// The step's losses from `batch` and the E-step's `noise`, before any update.
-    ///
-    /// Longer than the house's 80 lines on purpose: it reads best whole,
-    /// as the standard MPO and Retrace papers state the update (the Retrace targets, the critic, the
-    /// E-step, the M-step with BC, the duals, the proposal), each part using
-    /// the tensors of the one before.
+    /// The step's losses from `batch` and the E-step's `noise`, before any
+    /// update, in the order the MPO and Retrace papers state the update: the
+    /// target networks' view ([`Self::target_view`]), the Retrace targets
+    /// ([`Self::retrace_targets`]), the critic, the E- and M-steps
+    /// ([`Self::policy_terms`]), BC for the policy and the proposal.
     pub fn losses(&self, batch: &Batch, noise: &Tensor) -> Result<Losses> {
         let c = &self.config;
-        let dev = &self.device;
         let Dims { obs: o, actions: a, .. } = self.dims;
-        let t = c.sequence;
-        let b = batch.rewards.len() / t;
-        let (m, n) = (b * (t + 1), c.action_samples);
-        let obs = Tensor::from_slice(&batch.obs, (m, o), dev)?;
-        // A short episode's padding (a mask of 0) reaches no loss: the
-        // losses average over the real steps and states alone. A batch with
-        // no padding takes no selection, and so the same arithmetic as before.
-        let select = |x: &Tensor, idx: &Option<Vec<u32>>, dim: usize| -> Result<Tensor> {
-            match idx {
-                None => Ok(x.clone()),
-                Some(i) => x.index_select(&Tensor::from_slice(i, i.len(), dev)?, dim),
-            }
-        };
-        let (real_steps, real_states) = (batch.real_steps(), batch.real_states(t));
-        // The first T states of each sequence: those with a logged action.
-        let first_t = |x: &Tensor, w: usize| -> Result<Tensor> { x.reshape((b, t + 1, w))?.narrow(1, 0, t)?.reshape((b * t, w)) };
+        let (t, b) = (c.sequence, batch.rewards.len() / c.sequence);
+        let m = b * (t + 1);
+        let obs = Tensor::from_slice(&batch.obs, (m, o), &self.device)?;
+        let sel = Selection { real_steps: batch.real_steps(), real_states: batch.real_states(t), device: &self.device };
+        let first_t = |x: &Tensor, w: usize| first_steps(x, b, t, w);
         let obs_t = first_t(&obs, o)?;
-        let actions = Tensor::from_slice(&batch.actions, (b * t, a), dev)?;
+        let actions = Tensor::from_slice(&batch.actions, (b * t, a), &self.device)?;
 
-        // Target networks: N actions per state from π', their values under Q'.
-        let (t_mean, t_std) = self.target_policy.forward(&obs)?;
+        let view = self.target_view(batch, noise, &obs, &obs_t, &actions)?;
+        let target_probs = self.retrace_targets(batch, &view)?;
+        let logits = self.critic.logits(&obs_t, &actions)?;
+        let cross_entropy = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?;
+        let critic_loss = sel.steps(&cross_entropy, 0)?.mean_all()?.neg()?;
+
+        let (all_mean, all_std) = self.policy.forward(&obs)?;
+        let policy = self.policy_terms(&view, &all_mean, &all_std, &sel, m)?;
+
+        // BC on the executed actions (eq. 1, 4), for the policy and the proposal.
+        let bc_ll = diag_gaussian_log_prob(&actions, &first_t(&all_mean, a)?, &first_t(&all_std, a)?)?;
+        let bc_loss = sel.steps(&bc_ll, 0)?.mean_all()?.neg()?;
+        let (p_mean, p_std) = self.proposal.forward(&obs_t)?;
+        let proposal_bc = sel.steps(&diag_gaussian_log_prob(&actions, &p_mean, &p_std)?, 0)?.mean_all()?.neg()?;
+
+        let total = (((&critic_loss + (&policy.policy_loss * c.mpo_weight)?)? + (&bc_loss * c.bc_weight)?)? + ((&policy.eta_loss + &policy.alpha_loss)? + &proposal_bc)?)?;
+        let values = &view.values;
+        Ok(Losses {
+            critic: critic_loss,
+            policy: policy.policy_loss,
+            bc: bc_loss,
+            proposal_bc,
+            eta_loss: policy.eta_loss,
+            alpha_loss: policy.alpha_loss,
+            total,
+            kl_mean: policy.kl_mean,
+            kl_cov: policy.kl_cov,
+            eta: policy.eta,
+            alpha_mean: policy.alpha_mean,
+            alpha_cov: policy.alpha_cov,
+            kl_q_rel: policy.kl_q_rel,
+            q_mean: match &sel.real_states {
+                None => values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
+                Some(i) => i.iter().map(|&k| values[k as usize] as f64).sum::<f64>() / i.len() as f64,
+            },
+        })
+    }
+
+    /// The target networks' view of the batch: N actions per state from π'
+    /// (the E-step's samples) and their values under Q'; and, on the host,
+    /// each state's value, the logged actions' Q' and their log π'.
+    fn target_view(&self, batch: &Batch, noise: &Tensor, obs: &Tensor, obs_t: &Tensor, actions: &Tensor) -> Result<TargetView> {
+        let (n, a) = (self.config.action_samples, self.dims.actions);
+        let (m, o) = obs.dims2()?;
+        let b = batch.rewards.len() / self.config.sequence;
+        let (t_mean, t_std) = self.target_policy.forward(obs)?;
         let (t_mean, t_std) = (t_mean.detach(), t_std.detach());
         let sampled = noise.broadcast_mul(&t_std.unsqueeze(0)?)?.broadcast_add(&t_mean.unsqueeze(0)?)?;
         let obs_rep = obs.unsqueeze(0)?.broadcast_as((n, m, o))?.contiguous()?.reshape((n * m, o))?;
@@ -183,24 +214,31 @@ impl Learner {
         let sampled_in_range = sampled.reshape((n * m, a))?.clamp(-1f32, 1f32)?;
         let q_sampled = self.target_critic.mean(&self.target_critic.logits(&obs_rep, &sampled_in_range)?)?;
         let q_sampled = q_sampled.reshape((n, m))?.t()?.contiguous()?.detach(); // [m, n]
-        let q_logged = self.target_critic.mean(&self.target_critic.logits(&obs_t, &actions)?)?.detach();
-        let log_pi = diag_gaussian_log_prob(&actions, &first_t(&t_mean, a)?, &first_t(&t_std, a)?)?;
+        let q_logged = self.target_critic.mean(&self.target_critic.logits(obs_t, actions)?)?.detach();
+        let t = self.config.sequence;
+        let log_pi = diag_gaussian_log_prob(actions, &first_steps(&t_mean, b, t, a)?, &first_steps(&t_std, b, t, a)?)?;
         // Retrace runs on the host: its three inputs come off the device in one transfer.
-        let host = Tensor::cat(&[&q_sampled.mean(1)?, &q_logged, &log_pi], 0)?.to_vec1::<f32>()?;
-        let (values, rest) = host.split_at(m);
-        let (q_logged, log_pi) = rest.split_at(b * t);
+        let mut host = Tensor::cat(&[&q_sampled.mean(1)?, &q_logged, &log_pi], 0)?.to_vec1::<f32>()?;
+        let log_pi = host.split_off(m + b * t);
+        let q_logged = host.split_off(m);
+        Ok(TargetView { t_mean, t_std, sampled, q_sampled, values: host, q_logged, log_pi })
+    }
 
-        // Retrace targets per sequence, projected two-hot onto the support.
+    /// Retrace targets per sequence, projected two-hot onto the critic's support.
+    fn retrace_targets(&self, batch: &Batch, view: &TargetView) -> Result<Tensor> {
+        let c = &self.config;
+        let t = c.sequence;
+        let b = batch.rewards.len() / t;
         let mut target_probs = Vec::with_capacity(b * t * c.bins);
         let mut g = vec![0.0; t];
         for s in 0..b {
             let f = |v: &[f32], lo: usize, len: usize| v[lo..lo + len].iter().map(|&x| x as f64).collect::<Vec<f64>>();
-            let log_ratio: Vec<f64> = (0..t).map(|k| (log_pi[s * t + k] - batch.behaviour_log_prob[s * t + k]) as f64).collect();
+            let log_ratio: Vec<f64> = (0..t).map(|k| (view.log_pi[s * t + k] - batch.behaviour_log_prob[s * t + k]) as f64).collect();
             let seq = Sequence {
                 rewards: &f(&batch.rewards, s * t, t),
                 continues: &f(&batch.continues, s * t, t),
-                q: &f(q_logged, s * t, t),
-                values: &f(values, s * (t + 1), t + 1),
+                q: &f(&view.q_logged, s * t, t),
+                values: &f(&view.values, s * (t + 1), t + 1),
                 log_ratio: &log_ratio,
                 mask: &f(&batch.mask, s * t, t),
             };
@@ -209,27 +247,27 @@ impl Learner {
                 two_hot::project(target, c.bins, c.value_range, &mut target_probs);
             }
         }
-        let target_probs = Tensor::from_vec(target_probs, (b * t, c.bins), dev)?;
-        let logits = self.critic.logits(&obs_t, &actions)?;
-        let cross_entropy = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?;
-        let critic_loss = select(&cross_entropy, &real_steps, 0)?.mean_all()?.neg()?;
+        Tensor::from_vec(target_probs, (b * t, c.bins), &self.device)
+    }
 
-        // The policy's terms over the real states only.
-        let q_sampled = select(&q_sampled, &real_states, 0)?;
-        let sampled = select(&sampled, &real_states, 1)?;
-        let (t_mean, t_std) = (select(&t_mean, &real_states, 0)?, select(&t_std, &real_states, 0)?);
-        let n_states = real_states.as_ref().map_or(m, Vec::len);
+    /// MPO's E-step (weights exp(Q/η) over the N samples, η fitted to ε)
+    /// and M-step (decoupled mean and covariance, each under its trust
+    /// region), over the real states only.
+    fn policy_terms(&self, view: &TargetView, all_mean: &Tensor, all_std: &Tensor, sel: &Selection<'_>, m: usize) -> Result<PolicyTerms> {
+        let c = &self.config;
+        let (n, a) = (c.action_samples, self.dims.actions);
+        let q_sampled = sel.states(&view.q_sampled, 0)?;
+        let sampled = sel.states(&view.sampled, 1)?;
+        let (t_mean, t_std) = (sel.states(&view.t_mean, 0)?, sel.states(&view.t_std, 0)?);
+        let n_states = sel.real_states.as_ref().map_or(m, Vec::len);
 
-        // E-step: weights exp(Q/η) over the N samples; η fitted to ε.
         let eta = mpo::positive(&self.eta)?;
         let eta_loss = mpo::temperature_loss(&q_sampled, &eta, c.epsilon)?;
         let weights = mpo::weights(&q_sampled, &eta)?;
         let kl_q_rel = mpo::relative_e_step_kl(&weights, c.epsilon)?;
         let weights = weights.t()?; // [n, m]
 
-        // M-step: decoupled mean and covariance, each under its trust region.
-        let (all_mean, all_std) = self.policy.forward(&obs)?;
-        let (mean, std) = (select(&all_mean, &real_states, 0)?, select(&all_std, &real_states, 0)?);
+        let (mean, std) = (sel.states(all_mean, 0)?, sel.states(all_std, 0)?);
         let bcast = |x: &Tensor| x.unsqueeze(0)?.broadcast_as((n, n_states, a));
         let lp_mean = diag_gaussian_log_prob(&sampled, &bcast(&mean)?, &bcast(&t_std)?)?;
         let lp_cov = diag_gaussian_log_prob(&sampled, &bcast(&t_mean)?, &bcast(&std)?)?;
@@ -239,33 +277,7 @@ impl Learner {
         let (alpha_mean, alpha_cov) = (mpo::positive(&self.alpha_mean)?, mpo::positive(&self.alpha_cov)?);
         let policy_loss = ((weighted_ll.neg()? + alpha_mean.detach().broadcast_mul(&kl_mean)?.sum_all()?)? + alpha_cov.detach().broadcast_mul(&kl_cov)?.sum_all()?)?;
         let alpha_loss = (alpha_mean.broadcast_mul(&(c.epsilon_mean - kl_mean.detach())?)? + alpha_cov.broadcast_mul(&(c.epsilon_cov - kl_cov.detach())?)?)?.sum_all()?;
-
-        // BC on the executed actions (eq. 1, 4), for the policy and the proposal.
-        let bc_ll = diag_gaussian_log_prob(&actions, &first_t(&all_mean, a)?, &first_t(&all_std, a)?)?;
-        let bc_loss = select(&bc_ll, &real_steps, 0)?.mean_all()?.neg()?;
-        let (p_mean, p_std) = self.proposal.forward(&obs_t)?;
-        let proposal_bc = select(&diag_gaussian_log_prob(&actions, &p_mean, &p_std)?, &real_steps, 0)?.mean_all()?.neg()?;
-
-        let total = (((&critic_loss + (&policy_loss * c.mpo_weight)?)? + (&bc_loss * c.bc_weight)?)? + ((&eta_loss + &alpha_loss)? + &proposal_bc)?)?;
-        Ok(Losses {
-            critic: critic_loss,
-            policy: policy_loss,
-            bc: bc_loss,
-            proposal_bc,
-            eta_loss,
-            alpha_loss,
-            total,
-            kl_mean,
-            kl_cov,
-            eta,
-            alpha_mean,
-            alpha_cov,
-            kl_q_rel,
-            q_mean: match &real_states {
-                None => values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
-                Some(i) => i.iter().map(|&k| values[k as usize] as f64).sum::<f64>() / i.len() as f64,
-            },
-        })
+        Ok(PolicyTerms { policy_loss, alpha_loss, eta_loss, kl_mean, kl_cov, kl_q_rel, eta, alpha_mean, alpha_cov })
     }
 
     /// Every tensor of the learner (networks, targets, duals, optimiser moments).
@@ -317,6 +329,64 @@ impl Learner {
     pub fn dual_vars(&self) -> Vec<&Var> {
         self.duals.vars().collect()
     }
+}
+
+/// The first T of each sequence's T + 1 rows (those with a logged action).
+fn first_steps(x: &Tensor, b: usize, t: usize, w: usize) -> Result<Tensor> {
+    x.reshape((b, t + 1, w))?.narrow(1, 0, t)?.reshape((b * t, w))
+}
+
+/// The rows of a batch that are not padding. A short episode's padding (a
+/// mask of 0) reaches no loss: the losses average over the real steps and
+/// states alone. A batch with no padding skips the selection, and with it
+/// a copy of every tensor.
+struct Selection<'a> {
+    real_steps: Option<Vec<u32>>,
+    real_states: Option<Vec<u32>>,
+    device: &'a Device,
+}
+
+impl Selection<'_> {
+    fn pick(&self, x: &Tensor, idx: &Option<Vec<u32>>, dim: usize) -> Result<Tensor> {
+        match idx {
+            None => Ok(x.clone()),
+            Some(i) => x.index_select(&Tensor::from_slice(i, i.len(), self.device)?, dim),
+        }
+    }
+
+    fn steps(&self, x: &Tensor, dim: usize) -> Result<Tensor> {
+        self.pick(x, &self.real_steps, dim)
+    }
+
+    fn states(&self, x: &Tensor, dim: usize) -> Result<Tensor> {
+        self.pick(x, &self.real_states, dim)
+    }
+}
+
+/// What the target networks say of a batch ([`Learner::target_view`]).
+struct TargetView {
+    t_mean: Tensor,
+    t_std: Tensor,
+    /// N actions per state from π', [n, m, a], and their Q', [m, n].
+    sampled: Tensor,
+    q_sampled: Tensor,
+    /// On the host: V'(s) per state, Q'(s, a) and log π'(a|s) per logged step.
+    values: Vec<f32>,
+    q_logged: Vec<f32>,
+    log_pi: Vec<f32>,
+}
+
+/// The E- and M-steps' terms ([`Learner::policy_terms`]).
+struct PolicyTerms {
+    policy_loss: Tensor,
+    alpha_loss: Tensor,
+    eta_loss: Tensor,
+    kl_mean: Tensor,
+    kl_cov: Tensor,
+    kl_q_rel: Tensor,
+    eta: Tensor,
+    alpha_mean: Tensor,
+    alpha_cov: Tensor,
 }
 
 /// One step's losses (scalars, on the learner's device) and the values

@@ -1,9 +1,19 @@
-//! Sample-based planners over a `Model`, a `Proposal` and a `Reward`.
+//! Sample-based planners over a `Model`, a `Proposal` and a `Reward`, each
+//! declared once in its own file and listed in `registry::PLANNERS`.
 
 pub mod cem;
+pub mod info;
+pub mod mppi;
+pub mod open_loop;
+pub mod registry;
+pub mod settings;
 pub mod smc;
 
 pub use cem::{Cem, CemConfig};
+pub use mppi::{Mppi, MppiConfig};
+pub use info::PlannerInfo;
+pub use registry::{PlannerKind, PLANNERS};
+pub use settings::{Key, KeyInfo, KeyType, SettingValue, Settings, KEYS};
 pub use smc::{Smc, SmcConfig};
 
 use rand_chacha::ChaCha8Rng;

@@ -7,13 +7,33 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::info::PlannerInfo;
+use super::settings::{Key, Settings};
 use super::{copy_row, fill_rows, Plan, Planner, PlanningParts};
+
+pub static INFO: PlannerInfo = PlannerInfo {
+    name: "smc",
+    label: "SMC",
+    keys: &[Key::Horizon, Key::Samples, Key::Temperature],
+    options: &[],
+    model_steps: |s| {
+        let c = SmcConfig::from_settings(s)?;
+        Ok((c.samples * c.horizon) as u64)
+    },
+    build: |s, _| Ok(Box::new(Smc::new(SmcConfig::from_settings(s)?))),
+};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct SmcConfig {
     pub horizon: usize,
     pub samples: usize,
     pub temperature: f64,
+}
+
+impl SmcConfig {
+    pub fn from_settings(s: &Settings) -> Result<Self, String> {
+        Ok(Self { horizon: s.required_count(Key::Horizon)?, samples: s.required_count(Key::Samples)?, temperature: s.required_number(Key::Temperature)? })
+    }
 }
 
 /// SMC with its particle buffers kept between calls (no allocation per plan).

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use crate::bodies::BodyKind;
 use crate::catalogue::{Jobs, Plan};
-use crate::job::{JobSpec, Job, ModelKind, PlannerParams, TrainSpec};
+use crate::job::{JobSpec, Job, Key, ModelKind, Params, TrainSpec};
 use crate::learning::LearnerConfig;
 use crate::tasks::TaskKind;
 use crate::text::duration;
@@ -169,21 +169,23 @@ pub fn plan_cost(plan: &Plan, rates: &Rates) -> Result<Vec<JobCost>, Error> {
     }
 }
 
-/// The rollouts per action of a planner: S × H (× I for CEM), and its bench name.
-fn rollouts_per_action(params: &PlannerParams) -> Option<(u64, &'static str)> {
-    match params {
-        PlannerParams::None => None,
-        PlannerParams::Smc(p) => Some(((p.samples * p.horizon) as u64, "smc")),
-        PlannerParams::Cem(p) => Some(((p.samples * p.horizon * p.iterations) as u64, "cem")),
-    }
+/// The model steps per action of a planner, as it declares them (S × H,
+/// × I where it iterates), and its bench name.
+fn rollouts_per_action(params: &Params) -> Option<(u64, &'static str)> {
+    let info = params.planner.info()?;
+    (info.model_steps)(&params.settings).ok().map(|n| (n, info.name))
 }
 
-/// `row / column SMC S=100 H=10 [id]`.
+/// `row / column SMC S=100 H=10 [id]` (and `I=` for a planner that iterates).
 fn evaluation_label(job: &JobSpec) -> String {
-    let planner = match &job.params.planner {
-        PlannerParams::None => String::new(),
-        PlannerParams::Smc(p) => format!(" SMC S={} H={}", p.samples, p.horizon),
-        PlannerParams::Cem(p) => format!(" CEM S={} H={} I={}", p.samples, p.horizon, p.iterations),
+    let s = &job.params.settings;
+    let planner = match job.params.planner.info() {
+        None => String::new(),
+        Some(p) => {
+            let count = |k: Key| s.count(k).map_or("?".to_string(), |n| n.to_string());
+            let iterations = s.count(Key::Iterations).map_or(String::new(), |i| format!(" I={i}"));
+            format!(" {} S={} H={}{iterations}", p.label, count(Key::Samples), count(Key::Horizon))
+        }
     };
     format!("{} / {}{planner} [{}]", job.row, job.column, job.id())
 }
@@ -192,7 +194,7 @@ fn evaluation_cost(job: &JobSpec, substeps: f64, rates: &Rates) -> JobCost {
     let env_steps = (job.episodes * job.episode_length) as u64;
     let mut cost = JobCost { label: evaluation_label(job), env_steps, ..JobCost::default() };
     cost.add(env_steps as f64 * substeps, rates.physics(job.body, "mj_step (free run)"), || format!("mj_step on the {}", job.body.name()));
-    let Some((per_action, planner)) = rollouts_per_action(&job.params.planner) else { return cost };
+    let Some((per_action, planner)) = rollouts_per_action(&job.params) else { return cost };
     let steps = env_steps * per_action;
     match job.model {
         ModelKind::GroundTruth => {

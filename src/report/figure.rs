@@ -14,7 +14,6 @@ use plotters::prelude::*;
 use super::output::{csv_text, Chart, Figure};
 use super::{best_cells_by, Cell, CellKey};
 use crate::catalogue::{Budget, Entry, EvalBudget, FigureMetric as Metric, FigureSpec, Plan};
-use crate::job::PlannerKind;
 use crate::results::EpisodeRecord;
 use crate::Error;
 
@@ -91,7 +90,7 @@ fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], steps: usize, ce
                 let color = COLORS[i % COLORS.len()];
                 let name = row.label.clone().unwrap_or_else(|| row.id.clone());
                 let mine: Vec<(&CellKey, &Cell)> = cells.iter().filter(|(k, _)| &k.row == &row.id && &k.column == col).collect();
-                if row.planner == PlannerKind::None {
+                if row.planner.is_none() {
                     if let Some((_, c)) = mine.iter().max_by(|a, b| a.1.mean.total_cmp(&b.1.mean)) {
                         panel.baselines.push((format!("{name} (no planning)"), metric_of(metric, c).0, color));
                     }

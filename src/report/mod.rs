@@ -155,22 +155,9 @@ pub fn mean_se(values: &[f64]) -> (f64, Option<f64>) {
 }
 
 fn setting_text(r: &EpisodeRecord) -> String {
-    let p = r.job.params.flat();
-    let mut parts = vec![format!("σ={}", p.proposal_std)];
-    let mut opt = |k: &str, v: Option<String>| {
-        if let Some(v) = v {
-            parts.push(format!("{k}={v}"));
-        }
-    };
-    opt("H", p.horizon.map(|v| v.to_string()));
-    opt("S", p.samples.map(|v| v.to_string()));
-    opt("τ", p.temperature.map(|v| v.to_string()));
-    opt("E", p.elite_fraction.map(|v| v.to_string()));
-    opt("I", p.iterations.map(|v| v.to_string()));
-    opt("σ_init", p.init_std.map(|v| v.to_string()));
-    opt("warm", p.warm_start.map(|v| v.to_string()));
-    opt("fall_term", p.fall_termination.map(|v| v.to_string()));
-    parts.join(" ")
+    let p = &r.job.params;
+    let parts = std::iter::once(format!("σ={}", p.proposal_std));
+    parts.chain(p.settings.entries().filter_map(|(k, v)| v.map(|v| format!("{}={v}", k.symbol)))).collect::<Vec<_>>().join(" ")
 }
 
 fn cell_of(id: &str, rs: &[&EpisodeRecord]) -> Cell {

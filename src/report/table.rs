@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use super::output::{csv_text, Table};
 use super::{best_cells, Cell};
 use crate::catalogue::{column_needs, Budget, Entry, EvalBudget, Plan, Reported, ReportedMarker, Row};
-use crate::job::{ModelKind, PlannerKind, ProposalKind};
+use crate::job::{ModelKind, ProposalKind};
 use crate::results::{EpisodeRecord, Failure};
 use crate::Error;
 
@@ -66,11 +66,7 @@ fn kind_name(row: &Row) -> [String; 3] {
         ModelKind::GroundTruth => "ground truth",
         ModelKind::Pretrained => "pre-trained",
     };
-    let planner = match row.planner {
-        PlannerKind::None => "–",
-        PlannerKind::Smc => "SMC",
-        PlannerKind::Cem => "CEM",
-    };
+    let planner = row.planner.label();
     let proposal = match row.proposal {
         ProposalKind::Gaussian => "Gaussian",
         ProposalKind::Pretrained => "pre-trained",

@@ -8,7 +8,8 @@ use polars::prelude::*;
 
 use super::integrity::{read_checked, set_aside, set_aside_note, Fault};
 use super::{io_err, write_frame, Store, Stored, StoredJob};
-use crate::job::{FlatParams, JobSpec};
+use crate::job::{JobSpec, SettingValue};
+use crate::planners::{KeyInfo, KeyType, KEYS};
 use crate::Error;
 
 /// Folder of the per-job episode files.
@@ -104,8 +105,7 @@ fn serde_name(kind: &impl serde::Serialize) -> String {
 
 fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
     let s = |f: &dyn Fn(&EpisodeRecord) -> String| records.iter().map(f).collect::<Vec<String>>();
-    let params: Vec<FlatParams> = records.iter().map(|r| r.job.params.flat()).collect();
-    let cols = vec![
+    let mut cols = vec![
         Column::new("entry".into(), s(&|r| r.job.entry.clone())),
         Column::new("job_id".into(), s(&|r| r.job_id.clone())),
         Column::new("row".into(), s(&|r| r.job.row.clone())),
@@ -115,15 +115,10 @@ fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         Column::new("model".into(), s(&|r| serde_name(&r.job.model))),
         Column::new("planner".into(), s(&|r| serde_name(&r.job.planner()))),
         Column::new("proposal".into(), s(&|r| serde_name(&r.job.proposal))),
-        Column::new("proposal_std".into(), params.iter().map(|p| p.proposal_std).collect::<Vec<f64>>()),
-        Column::new("horizon".into(), params.iter().map(|p| p.horizon.map(|v| v as u64)).collect::<Vec<_>>()),
-        Column::new("samples".into(), params.iter().map(|p| p.samples.map(|v| v as u64)).collect::<Vec<_>>()),
-        Column::new("temperature".into(), params.iter().map(|p| p.temperature).collect::<Vec<_>>()),
-        Column::new("elite_fraction".into(), params.iter().map(|p| p.elite_fraction).collect::<Vec<_>>()),
-        Column::new("iterations".into(), params.iter().map(|p| p.iterations.map(|v| v as u64)).collect::<Vec<_>>()),
-        Column::new("init_std".into(), params.iter().map(|p| p.init_std).collect::<Vec<_>>()),
-        Column::new("warm_start".into(), params.iter().map(|p| p.warm_start).collect::<Vec<_>>()),
-        Column::new("fall_termination".into(), params.iter().map(|p| p.fall_termination).collect::<Vec<_>>()),
+        Column::new("proposal_std".into(), records.iter().map(|r| r.job.params.proposal_std).collect::<Vec<f64>>()),
+    ];
+    cols.extend(KEYS.iter().map(|k| setting_column(k, records)));
+    cols.extend([
         Column::new("episode_length".into(), records.iter().map(|r| r.job.episode_length as u64).collect::<Vec<_>>()),
         Column::new("base_seed".into(), records.iter().map(|r| r.job.seed).collect::<Vec<_>>()),
         Column::new("episode".into(), records.iter().map(|r| r.episode as u64).collect::<Vec<_>>()),
@@ -134,8 +129,27 @@ fn frame_of(records: &[EpisodeRecord]) -> PolarsResult<DataFrame> {
         Column::new("warnings".into(), records.iter().map(|r| r.warnings).collect::<Vec<_>>()),
         Column::new("wall_s".into(), records.iter().map(|r| r.wall_s).collect::<Vec<_>>()),
         Column::new("git_rev".into(), records.iter().map(|r| r.git_rev.clone()).collect::<Vec<_>>()),
-    ];
+    ]);
     DataFrame::new(records.len(), cols)
+}
+
+/// One planner key's column, typed as the key is, null where unset.
+fn setting_column(key: &KeyInfo, records: &[EpisodeRecord]) -> Column {
+    let values = records.iter().map(|r| r.job.params.get(key.key));
+    match key.ty {
+        KeyType::Count { .. } => Column::new(key.name.into(), values.map(|v| match v {
+            Some(SettingValue::Count(n)) => Some(n as u64),
+            _ => None,
+        }).collect::<Vec<_>>()),
+        KeyType::Positive | KeyType::Fraction => Column::new(key.name.into(), values.map(|v| match v {
+            Some(SettingValue::Number(x)) => Some(x),
+            _ => None,
+        }).collect::<Vec<_>>()),
+        KeyType::Flag => Column::new(key.name.into(), values.map(|v| match v {
+            Some(SettingValue::Flag(b)) => Some(b),
+            _ => None,
+        }).collect::<Vec<_>>()),
+    }
 }
 
 /// The episodes in the job file at `path`; rows that are not the job's, or

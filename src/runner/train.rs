@@ -41,7 +41,8 @@ pub struct Outcome {
     pub complete: bool,
 }
 
-fn nn(e: candle_core::Error) -> Error {
+/// A network error of the learner, the model learner or the actor, as a job error.
+fn learner_error(e: candle_core::Error) -> Error {
     Error::Job(format!("learner: {e}"))
 }
 
@@ -96,7 +97,7 @@ pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, wa
     if run.state.curve.last().map(|p| p.env_steps) != Some(run.state.env_steps) {
         // A view of the weights (a clone shares them).
         let policy = run.acting().policy.clone();
-        let point = measure(&mut run.env, &policy, run.learner.steps(), &mut run.state, &job.length, &run.seeds, run.started).map_err(nn)?;
+        let point = measure(&mut run.env, &policy, run.learner.steps(), &mut run.state, &job.length, &run.seeds, run.started).map_err(learner_error)?;
         run.push_point(point)?;
         run.checkpoint()?;
         checkpointed = true;
@@ -155,7 +156,7 @@ impl<'a> TrainingRun<'a> {
         let dims = Dims { obs: env.layout().len(), proprio: body.proprio_layout().len(), actions: body.action_len() };
         let shape = SequenceShape { steps: config.sequence, obs: dims.obs, actions: dims.actions };
         let device = job.device.open().map_err(Error::Device)?;
-        let learner = Learner::on(&device, config.clone(), dims, seeds.learner).map_err(nn)?;
+        let learner = Learner::on(&device, config.clone(), dims, seeds.learner).map_err(learner_error)?;
         let behaviour = match job.transfer.as_ref().filter(|t| t.anneal_steps.is_some()) {
             Some(t) => Mixture::with_reloaded(learner.policy.clone(), t.proposal(dims.proprio, dims.actions)?, dims.obs),
             None => Mixture::policy(learner.policy.clone(), dims.obs),
@@ -228,13 +229,13 @@ impl<'a> TrainingRun<'a> {
     /// kept), the model and planner (once made), the state and random streams.
     fn resume(&mut self) -> Result<(), Error> {
         let Some((tensors, saved)) = checkpoint::load_or_set_aside::<RunState>(&checkpoint_dir(self.store, self.job))? else { return Ok(()) };
-        self.learner.load_from(&tensors).map_err(nn)?;
+        self.learner.load_from(&tensors).map_err(learner_error)?;
         if saved.replay_kept {
-            self.replay.load_from(&tensors).map_err(nn)?;
+            self.replay.load_from(&tensors).map_err(learner_error)?;
         }
         self.learner.restore_state(&saved.learner);
         if self.job.model.is_some() && tensors.contains_key("model.steps") {
-            let mut m = ModelLearner::load(&self.body, self.with_kinematics, &self.model_config, "model", &tensors).map_err(nn)?;
+            let mut m = ModelLearner::load(&self.body, self.with_kinematics, &self.model_config, "model", &tensors).map_err(learner_error)?;
             if let Some(t) = &self.job.transfer {
                 t.freeze(&mut m);
             }
@@ -263,7 +264,7 @@ impl<'a> TrainingRun<'a> {
         // A run extended past its old end has this point already.
         if self.state.curve.last().map(|p| p.env_steps) != Some(self.state.env_steps) {
             let policy = self.acting().policy.clone();
-            let point = measure(&mut self.env, &policy, self.learner.steps(), &mut self.state, &self.job.length, &self.seeds, self.started).map_err(nn)?;
+            let point = measure(&mut self.env, &policy, self.learner.steps(), &mut self.state, &self.job.length, &self.seeds, self.started).map_err(learner_error)?;
             self.push_point(point)?;
         }
         self.state.next_eval += self.job.length.eval_every;
@@ -287,6 +288,9 @@ impl<'a> TrainingRun<'a> {
     /// One actor episode; the learner steps whenever the actor is ahead.
     fn actor_episode(&mut self) -> Result<(), Error> {
         let mut obs = self.env.reset(self.seeds.episode(self.state.episodes)).to_vec();
+        if let Some(p) = self.planner.as_mut() {
+            p.reset();
+        }
         let mut action = vec![0.0; self.dims.actions];
         let mut writer = SequenceWriter::new(self.shape);
         let mut ret = 0.0;
@@ -307,7 +311,7 @@ impl<'a> TrainingRun<'a> {
             }
             crate::fault::point(crate::fault::Phase::Act);
             let mut log_prob = 0.0;
-            let planned = act(self.planner.as_mut(), self.job.p_plan, &self.behaviour, &self.env, &mut self.actor_rng, &mut action, &mut log_prob).map_err(nn)?;
+            let planned = act(self.planner.as_mut(), self.job.p_plan, &self.behaviour, &self.env, &mut self.actor_rng, &mut action, &mut log_prob).map_err(learner_error)?;
             self.state.acc.planned += u64::from(planned);
             self.state.acc.acted += 1;
             let mut step = self.env.step(&action);
@@ -345,7 +349,7 @@ impl<'a> TrainingRun<'a> {
     /// end), so it waits until replay holds one.
     fn learner_step(&mut self) -> Result<(), Error> {
         let batch = self.replay.sample(self.job.learner.batch, &mut self.replay_rng).ok_or_else(|| Error::Job("the learner stepped on an empty replay".into()))?;
-        let m = self.learner.step(&batch).map_err(nn)?;
+        let m = self.learner.step(&batch).map_err(learner_error)?;
         crate::fault::point(crate::fault::Phase::Learn);
         self.state.acc.add_metrics(&m);
         if self.job.model.is_none() || self.replay.whole_len() == 0 {
@@ -354,7 +358,7 @@ impl<'a> TrainingRun<'a> {
         if self.model.is_none() {
             let m = match self.job.transfer.as_ref().filter(|t| t.model.is_some()) {
                 Some(t) => t.model_learner(&self.body, self.with_kinematics, &self.model_config, self.seeds.learner)?,
-                None => new_model(&self.body, self.with_kinematics, &self.model_config, &self.replay, self.dims, self.seeds.learner).map_err(nn)?,
+                None => new_model(&self.body, self.with_kinematics, &self.model_config, &self.replay, self.dims, self.seeds.learner).map_err(learner_error)?,
             };
             if let Some(p) = self.planning {
                 self.planner = Some(PlanningActor::new(p, &self.learner, &m, &self.env, &self.behaviour)?);
@@ -370,7 +374,7 @@ impl<'a> TrainingRun<'a> {
             .map(|_| ProprioSequences::of(&self.replay.sample_whole(self.model_config.batch, &mut self.replay_rng).expect("replay holds a whole sequence"), dims.obs, dims.proprio, dims.actions))
             .collect();
         let batches: Vec<_> = sequences.iter().map(|s| s.batch()).collect();
-        let mm = m.step_ensemble(&batches.iter().collect::<Vec<_>>()).map_err(nn)?;
+        let mm = m.step_ensemble(&batches.iter().collect::<Vec<_>>()).map_err(learner_error)?;
         if !mm.dynamics_loss.is_finite() {
             // Its weights are no longer numbers: planning with it would be noise.
             return Err(Error::Job(format!("the learned model diverged (loss {}) at learner step {}", mm.dynamics_loss, self.learner.steps())));

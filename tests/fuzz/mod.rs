@@ -9,6 +9,7 @@ use proptest::sample::Index;
 use serde_yaml::Value;
 
 use mbrl_amortize::catalogue::{Entry, Jobs, Override};
+use mbrl_amortize::job::SettingValue;
 
 mod mutate;
 
@@ -179,21 +180,13 @@ fn check_jobs(jobs: &Jobs) -> Result<(), String> {
     for j in jobs.evaluation().into_iter().flatten() {
         count("episodes", j.episodes)?;
         count("episode_length", j.episode_length)?;
-        let p = j.params.flat();
-        positive("proposal_std", p.proposal_std)?;
-        for (what, v) in [
-            ("temperature", p.temperature),
-            ("elite_fraction", p.elite_fraction),
-            ("init_std", p.init_std),
-        ] {
-            v.map_or(Ok(()), |v| positive(what, v))?;
-        }
-        for (what, v) in [
-            ("horizon", p.horizon),
-            ("samples", p.samples),
-            ("iterations", p.iterations),
-        ] {
-            v.map_or(Ok(()), |v| count(what, v))?;
+        positive("proposal_std", j.params.proposal_std)?;
+        for (key, value) in j.params.settings.entries() {
+            match value {
+                Some(SettingValue::Number(v)) => positive(key.name, v)?,
+                Some(SettingValue::Count(n)) => count(key.name, n)?,
+                Some(SettingValue::Flag(_)) | None => {}
+            }
         }
     }
     for j in jobs.training().into_iter().flatten() {

@@ -20,7 +20,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::{act, nn, TrainingRun};
+use super::{act, learner_error, TrainingRun};
 use crate::env::Env;
 use crate::learning::replay::Batch;
 use crate::learning::rng_state::RngState;
@@ -72,7 +72,7 @@ impl Team {
     /// their weights the learner's.
     pub(super) fn new(run: &TrainingRun) -> Result<Self, Error> {
         let job = run.job;
-        let weights = Learner::new(job.learner.clone(), run.dims, run.seeds.learner).map_err(nn)?;
+        let weights = Learner::new(job.learner.clone(), run.dims, run.seeds.learner).map_err(learner_error)?;
         let mut actors = Vec::with_capacity(job.length.actors);
         for i in 0..job.length.actors {
             let env = Env::new(run.body.clone(), job.task.make(run.body.as_ref())?);
@@ -101,14 +101,14 @@ impl Team {
     /// Copies the learner's weights to the actors; gives them planners over
     /// a copy of the learned model once the run has made one.
     fn refresh(&mut self, run: &TrainingRun) -> Result<(), Error> {
-        self.weights.copy_acting_weights_from(&run.learner).map_err(nn)?;
+        self.weights.copy_acting_weights_from(&run.learner).map_err(learner_error)?;
         let (Some(live), Some(planning)) = (run.model.as_ref(), run.planning) else { return Ok(()) };
         match &self.model {
-            Some(copy) => copy.copy_weights_from(live).map_err(nn)?,
+            Some(copy) => copy.copy_weights_from(live).map_err(learner_error)?,
             None => {
                 let mut tensors = HashMap::new();
-                live.save_into("model", &mut tensors).map_err(nn)?;
-                let copy = ModelLearner::load(&run.body, run.with_kinematics, &run.model_config, "model", &tensors).map_err(nn)?;
+                live.save_into("model", &mut tensors).map_err(learner_error)?;
+                let copy = ModelLearner::load(&run.body, run.with_kinematics, &run.model_config, "model", &tensors).map_err(learner_error)?;
                 for a in &mut self.actors {
                     a.planner = Some(PlanningActor::new(planning, &self.weights, &copy, &a.env, &a.behaviour)?);
                 }
@@ -122,6 +122,9 @@ impl Team {
 impl Actor {
     fn start(&mut self, seed: u64) {
         self.obs = self.env.reset(seed).to_vec();
+        if let Some(p) = self.planner.as_mut() {
+            p.reset();
+        }
         self.writer = SequenceWriter::new(self.shape);
         (self.ret, self.steps, self.done) = (0.0, 0, false);
     }
@@ -199,7 +202,7 @@ impl TrainingRun<'_> {
             );
             learned?;
             for s in stepped {
-                self.take(s.map_err(nn)?)?;
+                self.take(s.map_err(learner_error)?)?;
             }
             team.refresh(self)?;
         }
