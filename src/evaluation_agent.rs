@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::job::{JobSpec, Key, ModelKind, ProposalKind};
+use crate::job::{EvalSpec, Key, ModelKind, ProposalKind};
 use crate::env::Env;
 use crate::models::{GroundTruth, LearnedModel, Model, RootView};
 use crate::planners::{Planner, PlanningParts};
@@ -33,7 +33,7 @@ pub enum EvaluationAgent {
 impl EvaluationAgent {
     /// Builds the agent a job describes, for `env`; planner particles are
     /// stepped in parallel on the current rayon pool.
-    pub fn for_job(job: &JobSpec, env: &Env) -> Result<Self, Error> {
+    pub fn for_job(job: &EvalSpec, env: &Env) -> Result<Self, Error> {
         let body = env.body();
         let p = &job.params;
         let proposal = proposal_for(job, env)?;
@@ -84,7 +84,7 @@ impl EvaluationAgent {
 }
 
 /// The proposal `job` samples from, for `env`.
-pub fn proposal_for(job: &JobSpec, env: &Env) -> Result<Box<dyn Proposal>, Error> {
+pub fn proposal_for(job: &EvalSpec, env: &Env) -> Result<Box<dyn Proposal>, Error> {
     Ok(match job.proposal {
         ProposalKind::Gaussian => Box::new(Gaussian::new(job.params.proposal_std, &env.body().action_range())),
         ProposalKind::Pretrained => Box::new(NetworkProposal::pretrained(&pretrained_dir(&job.column), env.layout().len())?),

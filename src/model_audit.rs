@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::env::Env;
 use crate::evaluation_agent::{proposal_for, EvaluationAgent};
-use crate::job::{JobSpec, Key, ModelKind};
+use crate::job::{EvalSpec, Key, ModelKind};
 use crate::models::learned::open_loop::{open_loop_error, Episode};
 use crate::models::learned::weights::OpenLoopError;
 use crate::models::learned::ProprioIndex;
@@ -99,7 +99,7 @@ pub struct AuditOptions {
 }
 
 /// Audits `job`'s learned model at `states` states, `every` steps apart, of its episode `episode`.
-pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
+pub fn audit(job: &EvalSpec, o: AuditOptions) -> Result<Audit, Error> {
     let AuditOptions { episode, states, every, actor, generator } = o;
     if job.model != ModelKind::Pretrained {
         return Err(Error::Job(format!("row {}: the audit needs a row that plans with the pre-trained model (its model is {:?})", job.row, job.model)));
@@ -124,7 +124,7 @@ pub fn audit(job: &JobSpec, o: AuditOptions) -> Result<Audit, Error> {
     let mut agent = match actor {
         Actor::Proposal => None,
         Actor::Planner => Some(EvaluationAgent::for_job(job, &env)?),
-        Actor::TruthPlanner => Some(EvaluationAgent::for_job(&JobSpec { model: ModelKind::GroundTruth, ..job.clone() }, &env)?),
+        Actor::TruthPlanner => Some(EvaluationAgent::for_job(&EvalSpec { model: ModelKind::GroundTruth, ..job.clone() }, &env)?),
     };
     let mut episode_data = Episode { obs: env.obs().to_vec(), proprio: vec![], actions: vec![], achieved: vec![] };
     let mut action = vec![0.0; body.action_len()];

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use mbrl_amortize::catalogue::Entry;
-use mbrl_amortize::job::JobSpec;
+use mbrl_amortize::job::EvalSpec;
 use mbrl_amortize::results::{run_record, RunEntry, RunRecord, Store};
 use mbrl_amortize::runner::{self, train::checkpoint_dir, train::train, RunOptions};
 use polars::prelude::*;
@@ -39,7 +39,7 @@ fn write_catalogue(dir: &Path) -> PathBuf {
     path
 }
 
-fn jobs(catalogue: &Path, budget: &str) -> Vec<JobSpec> {
+fn jobs(catalogue: &Path, budget: &str) -> Vec<EvalSpec> {
     let entry = Entry::parse(ENTRY, catalogue).unwrap();
     let plan = entry.plan(budget).unwrap();
     plan.jobs.evaluation().unwrap().to_vec()
@@ -92,7 +92,7 @@ fn temporaries(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// Stored episodes without their wall-clock times, for comparing runs.
-fn episodes(store: &Store, jobs: &[JobSpec]) -> Vec<(String, usize, u64, u64)> {
+fn episodes(store: &Store, jobs: &[EvalSpec]) -> Vec<(String, usize, u64, u64)> {
     store.load_episodes(jobs).unwrap().into_iter().map(|r| (r.job_id, r.episode, r.seed, r.ret.to_bits())).collect()
 }
 

@@ -6,11 +6,11 @@
 use mbrl_amortize::catalogue::{Entry, Jobs};
 use mbrl_amortize::env::Env;
 use mbrl_amortize::evaluation_agent::EvaluationAgent;
-use mbrl_amortize::job::JobSpec;
+use mbrl_amortize::job::EvalSpec;
 use mbrl_amortize::model_audit::{audit, Actor, AuditOptions, Generator};
 use mbrl_amortize::runner::run_episode;
 
-fn job(row: &str, column: &str) -> JobSpec {
+fn job(row: &str, column: &str) -> EvalSpec {
     let entry = Entry::load(std::path::Path::new("experiments/table1.yaml")).unwrap();
     let plan = entry.plan("small").unwrap();
     let Jobs::Evaluation(jobs) = plan.jobs else { panic!("table1 is an evaluation entry") };

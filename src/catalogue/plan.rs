@@ -7,7 +7,7 @@ use super::learning::{learner_config, planning_config, LearningBudget, LearningS
 use super::status::{column_needs, Status};
 use super::schema::{Column, Entry, EvalBudget, Grid, Row};
 use super::sweep::Sweep;
-use crate::job::{Job, LearnerConfig, ModelConfig, ModelKind, ProposalKind, RunLength, TaskKind, TrainSpec, TransferSpec, JobSpec, RESULTS_VERSION, TRAINING_VERSION};
+use crate::job::{Job, LearnerConfig, ModelConfig, ModelKind, ProposalKind, RunLength, TaskKind, TrainSpec, TransferSpec, EvalSpec, RESULTS_VERSION, TRAINING_VERSION};
 use crate::nets::ComputeDevice;
 use crate::Error;
 
@@ -38,7 +38,7 @@ impl<'a> Budget<'a> {
 /// A plan's jobs: all of one kind.
 #[derive(Clone, Debug)]
 pub enum Jobs {
-    Evaluation(Vec<JobSpec>),
+    Evaluation(Vec<EvalSpec>),
     Training(Vec<TrainSpec>),
 }
 
@@ -63,7 +63,7 @@ impl Jobs {
     }
 
     /// The evaluation jobs, if the plan's jobs are evaluations.
-    pub fn evaluation(&self) -> Option<&[JobSpec]> {
+    pub fn evaluation(&self) -> Option<&[EvalSpec]> {
         match self {
             Jobs::Evaluation(j) => Some(j),
             Jobs::Training(_) => None,
@@ -143,7 +143,7 @@ impl Entry {
     }
 
     /// Every (row, column, setting) job of an evaluation budget.
-    fn evaluation_jobs(&self, grid: &Grid, budget: &EvalBudget) -> Result<Vec<JobSpec>, Error> {
+    fn evaluation_jobs(&self, grid: &Grid, budget: &EvalBudget) -> Result<Vec<EvalSpec>, Error> {
         let mut jobs = vec![];
         for col in self.budget_columns(budget).into_iter().filter(|c| column_needs(c).is_none()) {
             let sweep = budget.sweep_for(&grid.sweep, &col.id);
@@ -159,7 +159,7 @@ impl Entry {
     }
 
     /// The jobs of one (row, column) cell: one per setting of its sweep.
-    fn cell_jobs(&self, row: &Row, col: &Column, sweep: Sweep, budget: &EvalBudget) -> Result<Vec<JobSpec>, Error> {
+    fn cell_jobs(&self, row: &Row, col: &Column, sweep: Sweep, budget: &EvalBudget) -> Result<Vec<EvalSpec>, Error> {
         // A network proposal has no std to sweep.
         let sweep = match row.proposal {
             ProposalKind::Pretrained => Sweep { proposal_std: Some(vec![1.0]), ..sweep },
@@ -178,7 +178,7 @@ impl Entry {
         let world = budget.world_for(col).map_err(|e| self.error(format!("{e} (column `{}`)", col.id)))?;
         Ok(settings
             .into_iter()
-            .map(|params| JobSpec {
+            .map(|params| EvalSpec {
                 version: RESULTS_VERSION,
                 entry: self.id.clone(),
                 row: row.id.clone(),

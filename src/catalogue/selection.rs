@@ -6,7 +6,7 @@
 use std::collections::BTreeSet;
 
 use super::plan::{Jobs, Plan};
-use crate::job::{JobSpec, TrainSpec};
+use crate::job::{EvalSpec, TrainSpec};
 use crate::Error;
 
 /// What to keep of a plan; `None` keeps every value of that key.
@@ -67,7 +67,7 @@ impl<'a> Plan<'a> {
                 }
                 let keep_rows = checked("--rows", &selection.rows, jobs.iter().map(|j| j.row.as_str())).map_err(err)?;
                 let keep_cols = checked("--columns", &selection.columns, jobs.iter().map(|j| j.column.as_str())).map_err(err)?;
-                Jobs::Evaluation(jobs.into_iter().filter(|j| keeps(&keep_rows, &j.row) && keeps(&keep_cols, &j.column)).collect::<Vec<JobSpec>>())
+                Jobs::Evaluation(jobs.into_iter().filter(|j| keeps(&keep_rows, &j.row) && keeps(&keep_cols, &j.column)).collect::<Vec<EvalSpec>>())
             }
             Jobs::Training(jobs) => {
                 if selection.rows.is_some() {
@@ -94,7 +94,7 @@ impl<'a> Plan<'a> {
     }
 
     /// The one evaluation job of (`row`, `column`) with a single setting.
-    pub fn cell_job(&self, row: &str, column: &str) -> Result<&JobSpec, Error> {
+    pub fn cell_job(&self, row: &str, column: &str) -> Result<&EvalSpec, Error> {
         let jobs = self.jobs.evaluation().ok_or_else(|| self.entry.error("a learning entry has no planning rows".into()))?;
         let pairs: BTreeSet<String> = jobs.iter().map(|j| format!("{}/{}", j.row, j.column)).collect();
         let mut cell = jobs.iter().filter(|j| j.row == row && j.column == column);

@@ -86,9 +86,10 @@ impl Serialize for Params {
 /// older meaning get new job ids and are never resumed as if they were current.
 pub const RESULTS_VERSION: u32 = 2;
 
-/// One unit of work: a (row, column, setting) cell run for `episodes` episodes.
+/// An evaluation job (beside [`TrainSpec`], a training job): a (row,
+/// column, setting) cell of a table or figure, run for `episodes` episodes.
 #[derive(Clone, Debug, PartialEq)]
-pub struct JobSpec {
+pub struct EvalSpec {
     /// [`RESULTS_VERSION`] of the build that expanded the job: part of its
     /// id, not of its configuration hash (which seeds its random streams).
     pub version: u32,
@@ -111,7 +112,7 @@ pub struct JobSpec {
     pub assets: Option<String>,
 }
 
-/// A [`JobSpec`] as its configuration hash reads it. The field order and
+/// An [`EvalSpec`] as its configuration hash reads it. The field order and
 /// the serialised names seed every job's random streams: reordering or
 /// renaming a field changes every number.
 #[derive(Serialize)]
@@ -133,7 +134,7 @@ struct JobHashed<'a> {
     seed: u64,
 }
 
-impl Serialize for JobSpec {
+impl Serialize for EvalSpec {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         JobHashed {
             entry: &self.entry,
@@ -154,7 +155,7 @@ impl Serialize for JobSpec {
     }
 }
 
-impl JobSpec {
+impl EvalSpec {
     pub fn planner(&self) -> PlannerKind {
         self.params.planner_kind()
     }
@@ -178,7 +179,7 @@ impl JobSpec {
 /// The two kinds of job a plan holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum JobKind {
-    /// Episodes of a fixed agent ([`JobSpec`]).
+    /// Episodes of a fixed agent ([`EvalSpec`]).
     Evaluation,
     /// A training run that writes a learning curve ([`TrainSpec`]).
     Training,
@@ -204,11 +205,11 @@ pub trait Job: Clone + Send + Sync {
     fn config(&self) -> serde_yaml::Value;
 }
 
-impl Job for JobSpec {
+impl Job for EvalSpec {
     const KIND: JobKind = JobKind::Evaluation;
 
     fn id(&self) -> String {
-        JobSpec::id(self)
+        EvalSpec::id(self)
     }
 
     fn cell(&self) -> (&str, &str) {

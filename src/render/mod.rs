@@ -21,7 +21,7 @@ pub use camera::{Camera, Frame};
 
 use crate::env::Env;
 use crate::evaluation_agent::EvaluationAgent;
-use crate::job::{JobSpec, TrainSpec};
+use crate::job::{EvalSpec, TrainSpec};
 use crate::learning::checkpoint;
 use crate::nets::GaussianNet;
 use crate::results::Store;
@@ -33,7 +33,7 @@ use crate::Error;
 /// Who acts in the rendered episode.
 pub enum Agent<'a> {
     /// A table or figure job's agent.
-    Job(&'a JobSpec),
+    Job(&'a EvalSpec),
     /// A training job's policy from its checkpoint in `store` (its mean action).
     Checkpoint { job: &'a TrainSpec, store: &'a Store },
 }

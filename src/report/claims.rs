@@ -9,7 +9,7 @@ use super::best_cells;
 use super::claim_checks::{check_cells, curve_cells, paired_beats};
 pub use super::claim_checks::Verdict;
 use crate::catalogue::{column_needs, Budget, Claim, ClaimKind, Entry, Jobs, Plan, Status};
-use crate::job::{JobSpec, TrainSpec};
+use crate::job::{EvalSpec, TrainSpec};
 use crate::results::curves::CurvePoint;
 use crate::results::{EpisodeRecord, Store};
 use crate::Error;
@@ -74,7 +74,7 @@ fn compact(line: &str) -> String {
 /// What a plan's claims are checked over.
 enum Evidence<'a> {
     /// Episodes, and the jobs they should cover (none without a plan).
-    Episodes { records: &'a [EpisodeRecord], jobs: Option<&'a [JobSpec]> },
+    Episodes { records: &'a [EpisodeRecord], jobs: Option<&'a [EvalSpec]> },
     /// Training jobs with their curves, and the columns the budget runs (all when none).
     Curves { runs: &'a [(TrainSpec, Vec<CurvePoint>)], run_columns: Option<&'a [String]> },
 }
@@ -172,7 +172,7 @@ fn check_curve_claim(entry: &Entry, budget: &str, claim: &Claim, runs: &[(TrainS
 /// of the plan for the claim's rows and columns must have run all its
 /// episodes (a job not started yet leaves no record, so the records alone
 /// cannot tell). Without the plan's jobs, nothing is finished.
-fn unfinished_sweep(jobs: Option<&[JobSpec]>, claim: &Claim, records: &[EpisodeRecord]) -> Option<String> {
+fn unfinished_sweep(jobs: Option<&[EvalSpec]>, claim: &Claim, records: &[EpisodeRecord]) -> Option<String> {
     let Some(jobs) = jobs else { return Some("no jobs at this budget".into()) };
     let mut stored: std::collections::HashMap<&str, usize> = Default::default();
     for r in records {

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use crate::bodies::BodyKind;
 use crate::catalogue::{Jobs, Plan};
-use crate::job::{JobSpec, Job, Key, ModelKind, Params, TrainSpec};
+use crate::job::{EvalSpec, Job, Key, ModelKind, Params, TrainSpec};
 use crate::learning::LearnerConfig;
 use crate::tasks::TaskKind;
 use crate::text::duration;
@@ -177,7 +177,7 @@ fn rollouts_per_action(params: &Params) -> Option<(u64, &'static str)> {
 }
 
 /// `row / column SMC S=100 H=10 [id]` (and `I=` for a planner that iterates).
-fn evaluation_label(job: &JobSpec) -> String {
+fn evaluation_label(job: &EvalSpec) -> String {
     let s = &job.params.settings;
     let planner = match job.params.planner.info() {
         None => String::new(),
@@ -190,7 +190,7 @@ fn evaluation_label(job: &JobSpec) -> String {
     format!("{} / {}{planner} [{}]", job.row, job.column, job.id())
 }
 
-fn evaluation_cost(job: &JobSpec, substeps: f64, rates: &Rates) -> JobCost {
+fn evaluation_cost(job: &EvalSpec, substeps: f64, rates: &Rates) -> JobCost {
     let env_steps = (job.episodes * job.episode_length) as u64;
     let mut cost = JobCost { label: evaluation_label(job), env_steps, ..JobCost::default() };
     cost.add(env_steps as f64 * substeps, rates.physics(job.body, "mj_step (free run)"), || format!("mj_step on the {}", job.body.name()));

@@ -2,7 +2,7 @@
 //! episode: reward per step by tenth of the episode, uprightness, flips and
 //! sideways drift (`results::traces`).
 
-use crate::job::JobSpec;
+use crate::job::EvalSpec;
 use crate::results::traces::TraceStep;
 use crate::results::Store;
 use crate::Error;
@@ -83,7 +83,7 @@ pub fn summarise(label: String, episodes: &[Vec<TraceStep>]) -> Option<TraceSumm
 }
 
 /// The summaries of `jobs`' stored traces, in the jobs' order.
-pub fn summaries(store: &Store, jobs: &[JobSpec]) -> Result<Vec<TraceSummary>, Error> {
+pub fn summaries(store: &Store, jobs: &[EvalSpec]) -> Result<Vec<TraceSummary>, Error> {
     let mut out = vec![];
     for job in jobs {
         let id = job.id();
@@ -102,7 +102,7 @@ pub fn summaries(store: &Store, jobs: &[JobSpec]) -> Result<Vec<TraceSummary>, E
 }
 
 /// The job's settings that are set, `key=value` (`horizon=10 samples=250 …`).
-fn settings(job: &JobSpec) -> String {
+fn settings(job: &EvalSpec) -> String {
     let value = serde_json::to_value(&job.params).expect("parameters serialise");
     let set = value.as_object().into_iter().flatten().filter(|(_, v)| !v.is_null());
     set.map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")

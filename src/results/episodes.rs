@@ -8,7 +8,7 @@ use polars::prelude::*;
 
 use super::integrity::{read_checked, set_aside, set_aside_note, Fault};
 use super::{io_err, write_frame, Store, Stored, StoredJob};
-use crate::job::{JobSpec, SettingValue};
+use crate::job::{EvalSpec, SettingValue};
 use crate::planners::{KeyInfo, KeyType, KEYS};
 use crate::Error;
 
@@ -19,7 +19,7 @@ const JOBS_FOLDER: &str = "jobs";
 #[derive(Clone, Debug, PartialEq)]
 pub struct EpisodeRecord {
     pub job_id: String,
-    pub job: JobSpec,
+    pub job: EvalSpec,
     pub episode: usize,
     pub seed: u64,
     pub ret: f64,
@@ -42,7 +42,7 @@ impl Store {
     /// The stored episodes of a job; empty when none. An unreadable file, or
     /// one whose rows belong to another configuration, is an error naming
     /// the file and the fix.
-    pub fn load_job(&self, job: &JobSpec) -> Result<Vec<EpisodeRecord>, Error> {
+    pub fn load_job(&self, job: &EvalSpec) -> Result<Vec<EpisodeRecord>, Error> {
         let path = self.job_path(&job.id());
         read_job(&path, job).map_err(|f| f.into_error(&path))
     }
@@ -50,13 +50,13 @@ impl Store {
     /// [`Store::load_job`] for the runner: a damaged file is moved aside and
     /// the job has no episodes (it runs again); the note says what was set
     /// aside and why.
-    pub fn load_job_or_set_aside(&self, job: &JobSpec) -> Result<(Vec<EpisodeRecord>, Option<String>), Error> {
+    pub fn load_job_or_set_aside(&self, job: &EvalSpec) -> Result<(Vec<EpisodeRecord>, Option<String>), Error> {
         let path = self.job_path(&job.id());
         self.read_or_set_aside(&path, || read_job(&path, job))
     }
 
     /// Writes a job's episodes atomically (temporary file, then rename), as Parquet and CSV.
-    pub fn save_job(&self, job: &JobSpec, records: &[EpisodeRecord]) -> Result<(), Error> {
+    pub fn save_job(&self, job: &EvalSpec, records: &[EpisodeRecord]) -> Result<(), Error> {
         let path = self.job_path(&job.id());
         write_frame(&path, frame_of(records).map_err(|e| io_err(&path, e))?)
     }
@@ -77,7 +77,7 @@ impl Store {
     /// The stored episodes of every one of `jobs`, at most each job's
     /// `episodes` (unfinished jobs give what they have; the report counts
     /// only complete jobs, see `report::Cell`).
-    pub fn load_episodes(&self, jobs: &[JobSpec]) -> Result<Vec<EpisodeRecord>, Error> {
+    pub fn load_episodes(&self, jobs: &[EvalSpec]) -> Result<Vec<EpisodeRecord>, Error> {
         let mut out = vec![];
         for job in jobs {
             let mut records = self.load_job(job)?;
@@ -88,7 +88,7 @@ impl Store {
     }
 }
 
-impl StoredJob for JobSpec {
+impl StoredJob for EvalSpec {
     fn stored(&self, store: &Store) -> Result<Stored, Error> {
         Ok(match store.load_job(self)?.len() {
             0 => Stored::Nothing,
@@ -154,7 +154,7 @@ fn setting_column(key: &KeyInfo, records: &[EpisodeRecord]) -> Column {
 
 /// The episodes in the job file at `path`; rows that are not the job's, or
 /// not whole, are damage.
-fn read_job(path: &std::path::Path, job: &JobSpec) -> Result<Vec<EpisodeRecord>, Fault> {
+fn read_job(path: &std::path::Path, job: &EvalSpec) -> Result<Vec<EpisodeRecord>, Fault> {
     match read_checked(path)? {
         None => Ok(vec![]),
         Some(df) => records_from_frame(&df, job).map_err(|e| Fault::Damaged(e.to_string())),
@@ -162,7 +162,7 @@ fn read_job(path: &std::path::Path, job: &JobSpec) -> Result<Vec<EpisodeRecord>,
 }
 
 /// Rows of a job file, checked to belong to `job` (same id) and to be whole.
-fn records_from_frame(df: &DataFrame, job: &JobSpec) -> PolarsResult<Vec<EpisodeRecord>> {
+fn records_from_frame(df: &DataFrame, job: &EvalSpec) -> PolarsResult<Vec<EpisodeRecord>> {
     let id = job.id();
     let ids = df.column("job_id")?.str()?;
     let episode = df.column("episode")?.u64()?;

@@ -9,19 +9,19 @@ use rand_chacha::ChaCha8Rng;
 use super::{agent_seed, episode_seed, JobContext, Ran, RunJob, GIT_REV, INJECT_PANIC_VAR};
 use crate::evaluation_agent::EvaluationAgent;
 use crate::env::Env;
-use crate::job::JobSpec;
+use crate::job::EvalSpec;
 use crate::results::traces::TraceStep;
 use crate::results::EpisodeRecord;
 use crate::Error;
 
 /// Runs episode `k` of `job`; a simulation that diverges (non-finite reward
 /// or observation) is an error, not a result.
-pub fn run_episode(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<EpisodeRecord, Error> {
+pub fn run_episode(job: &EvalSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<EpisodeRecord, Error> {
     run_episode_traced(job, job_id, env, agent, k).map(|(record, _)| record)
 }
 
 /// [`run_episode`], with the episode's per-step trace.
-pub fn run_episode_traced(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<(EpisodeRecord, Vec<TraceStep>), Error> {
+pub fn run_episode_traced(job: &EvalSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<(EpisodeRecord, Vec<TraceStep>), Error> {
     let start = Instant::now();
     let upright_at = env.layout().find("world_z_axis").map(|r| r.start + 2);
     let mut trace = Vec::with_capacity(job.episode_length);
@@ -65,7 +65,7 @@ pub fn run_episode_traced(job: &JobSpec, job_id: &str, env: &mut Env, agent: &mu
     Ok((record, trace))
 }
 
-impl RunJob for JobSpec {
+impl RunJob for EvalSpec {
     type Output = Vec<EpisodeRecord>;
 
     fn units(&self) -> usize {

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
 use crate::catalogue::{Jobs, Plan};
-use crate::job::{Job, JobKind, JobSpec};
+use crate::job::{Job, JobKind, EvalSpec};
 use crate::results::{run_record, Claim, RunEntry, RunRecord, Store, StoredJob};
 use crate::Error;
 
@@ -58,13 +58,13 @@ pub fn derive_seed(parts: &[&str]) -> u64 {
 
 /// The seed of episode `k`'s initial state: shared by every row of a column,
 /// so rows are compared on the same starting states.
-pub fn episode_seed(job: &JobSpec, k: usize) -> u64 {
+pub fn episode_seed(job: &EvalSpec, k: usize) -> u64 {
     derive_seed(&[&job.entry, &job.seed.to_string(), &job.column, &k.to_string()])
 }
 
 /// The seed of the agent's random stream in episode `k` of `job` (its
 /// planner's and proposal's draws): the job's own, unlike the initial state.
-pub fn agent_seed(job: &JobSpec, k: usize) -> u64 {
+pub fn agent_seed(job: &EvalSpec, k: usize) -> u64 {
     derive_seed(&[&job.config_hash(), &k.to_string()])
 }
 

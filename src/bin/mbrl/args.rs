@@ -224,7 +224,7 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Measure speed: raw mj_step, SMC and CEM throughput, actions per second;
+    /// Measure speed: raw mj_step, SMC, CEM and MPPI throughput, actions per second;
     /// learner steps per second and a training run's env steps per second.
     Bench {
         /// CSV output.
