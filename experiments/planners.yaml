@@ -44,7 +44,8 @@ budgets:
     description: >-
       400, 1600 and 6400 model steps per action (SMC S = 40, 160, 640; CEM
       and MPPI S = 10, 40, 160 at I = 4), 3 episodes of 1000 steps (Ant GTTP
-      500): about 10 core-hours with the arena's solver.
+      500): 450M simulator steps, about 50 minutes on 2 cores at the
+      bench's rates.
     episodes: 3
     episode_length: 1000
     per_column:

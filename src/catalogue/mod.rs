@@ -33,7 +33,7 @@ pub use learning::{
 pub use needs::Capability;
 pub use status::{column_needs, Status};
 pub use overrides::Override;
-pub use plan::{Budget, Jobs, Plan};
+pub use plan::{Budget, Jobs, Named, Plan};
 pub use selection::{parse_seeds, Selection};
 pub use schema::{Column, ColumnBudget, Content, Entry, EntryFile, EntryKind, EvalBudget, FigureMetric, FigureSpec, Grid, PanelsOf, Param, Reported, ReportedMarker, Row};
 pub use sweep::{cartesian, Sweep};

@@ -15,22 +15,45 @@ use crate::Error;
 #[derive(Clone, Copy, Debug)]
 pub enum Budget<'a> {
     /// Episodes of fixed agents (tables and figures).
-    Evaluation { name: &'a str, spec: &'a EvalBudget },
+    Evaluation(Named<'a, EvalBudget>),
     /// Training runs (learning entries).
-    Learning { name: &'a str, spec: &'a LearningBudget },
+    Learning(Named<'a, LearningBudget>),
+}
+
+/// A budget with its name, as the catalogue declares it under `budgets`;
+/// it displays as its name.
+#[derive(Debug)]
+pub struct Named<'a, S> {
+    pub name: &'a str,
+    pub spec: &'a S,
+}
+
+impl<S> Clone for Named<'_, S> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<S> Copy for Named<'_, S> {}
+
+impl<S> std::fmt::Display for Named<'_, S> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name)
+    }
 }
 
 impl<'a> Budget<'a> {
     pub fn name(&self) -> &'a str {
         match self {
-            Budget::Evaluation { name, .. } | Budget::Learning { name, .. } => name,
+            Budget::Evaluation(b) => b.name,
+            Budget::Learning(b) => b.name,
         }
     }
 
     pub fn description(&self) -> &'a str {
         match self {
-            Budget::Evaluation { spec, .. } => &spec.description,
-            Budget::Learning { spec, .. } => &spec.description,
+            Budget::Evaluation(b) => &b.spec.description,
+            Budget::Learning(b) => &b.spec.description,
         }
     }
 }
@@ -131,11 +154,11 @@ impl Entry {
         let (budget, jobs) = match (self.grid(), self.learning()) {
             (Some(grid), _) => {
                 let (name, spec) = grid.budgets.get_key_value(budget_name).ok_or_else(|| no_budget("budgets"))?;
-                (Budget::Evaluation { name: name.as_str(), spec }, Jobs::Evaluation(self.evaluation_jobs(grid, spec)?))
+                (Budget::Evaluation(Named { name: name.as_str(), spec }), Jobs::Evaluation(self.evaluation_jobs(grid, spec)?))
             }
             (None, Some(learning)) => {
                 let (name, spec) = learning.budgets.get_key_value(budget_name).ok_or_else(|| no_budget("learning.budgets"))?;
-                (Budget::Learning { name: name.as_str(), spec }, Jobs::Training(self.training_jobs(learning, name, spec)?))
+                (Budget::Learning(Named { name: name.as_str(), spec }), Jobs::Training(self.training_jobs(learning, Named { name: name.as_str(), spec })?))
             }
             (None, None) => return Err(self.error("an entry with neither rows nor series has no jobs".into())),
         };
@@ -198,7 +221,8 @@ impl Entry {
     }
 
     /// Every training job of a learning budget, over its columns and series.
-    fn training_jobs(&self, spec: &LearningSpec, name: &str, budget: &LearningBudget) -> Result<Vec<TrainSpec>, Error> {
+    fn training_jobs(&self, spec: &LearningSpec, budget: Named<'_, LearningBudget>) -> Result<Vec<TrainSpec>, Error> {
+        let Named { name, spec: budget } = budget;
         let mut jobs = vec![];
         let columns = self.columns.iter().filter(|c| budget.columns.as_ref().is_none_or(|ids| ids.contains(&c.id)));
         for col in columns.filter(|c| column_needs(c).is_none()) {

@@ -8,7 +8,7 @@ use std::path::Path;
 use super::best_cells;
 use super::claim_checks::{check_cells, curve_cells, paired_beats};
 pub use super::claim_checks::Verdict;
-use crate::catalogue::{column_needs, Budget, Claim, ClaimKind, Entry, Jobs, Plan, Status};
+use crate::catalogue::{column_needs, Budget, Claim, Named, ClaimKind, Entry, Jobs, Plan, Status};
 use crate::job::{EvalSpec, TrainSpec};
 use crate::results::curves::CurvePoint;
 use crate::results::{EpisodeRecord, Store};
@@ -110,7 +110,7 @@ pub fn check_episodes(plan: &Plan, records: &[EpisodeRecord]) -> Result<Vec<Clai
 /// columns it runs, and says which it left out; on none, the claim is not
 /// runnable there.
 pub fn check_curves(plan: &Plan, runs: &[(TrainSpec, Vec<CurvePoint>)]) -> Result<Vec<ClaimResult>, Error> {
-    let Budget::Learning { name, spec } = plan.budget else {
+    let Budget::Learning(Named { name, spec }) = plan.budget else {
         return Err(Error::Results(format!("{}: an evaluation entry's claims are checked over its episodes (`check_episodes`)", plan.entry.id)));
     };
     Ok(check_evidence(plan.entry, name, Evidence::Curves { runs, run_columns: spec.columns.as_deref() }))

@@ -13,7 +13,7 @@ use plotters::prelude::*;
 
 use super::output::{csv_text, Chart, Figure};
 use super::{best_cells_by, Cell, CellKey};
-use crate::catalogue::{Budget, Entry, EvalBudget, FigureMetric as Metric, FigureSpec, Plan};
+use crate::catalogue::{Budget, Entry, EvalBudget, FigureMetric as Metric, FigureSpec, Named, Plan};
 use crate::results::EpisodeRecord;
 use crate::Error;
 
@@ -264,7 +264,7 @@ where
 /// jobs are drawn, partial ones listed as partial.
 pub fn render(plan: &Plan, records: &[EpisodeRecord]) -> Result<Figure, Error> {
     let entry = plan.entry;
-    let (Some(spec), Budget::Evaluation { name: budget, spec: b }) = (entry.figure(), plan.budget) else {
+    let (Some(spec), Budget::Evaluation(budget @ Named { spec: b, .. })) = (entry.figure(), plan.budget) else {
         return Err(Error::Results(format!("{} is not a figure entry", entry.id)));
     };
     register_font()?;
@@ -272,7 +272,7 @@ pub fn render(plan: &Plan, records: &[EpisodeRecord]) -> Result<Figure, Error> {
     let all_cells = best_cells_by(records, Some(spec.x), spec.series_by);
     let cells: BTreeMap<CellKey, Cell> = all_cells.iter().filter(|(_, c)| c.complete()).map(|(k, c)| (k.clone(), c.clone())).collect();
     let panels = panels(entry, spec, &columns, b.episode_length as usize, &cells);
-    let markdown = numbers(entry, spec, budget, b, &columns, &all_cells, &panels);
+    let markdown = numbers(entry, spec, budget, &columns, &all_cells, &panels);
     let csv = csv_text(
         &["column", "row", spec.x.label(), "series", "mean", "se", "targets_mean", "targets_se", "reached_fraction", "episodes", "planned_episodes"],
         all_cells.iter().map(|(k, c)| {
@@ -309,7 +309,8 @@ impl Chart for FigureChart {
 }
 
 /// The figure's numbers: every cell, then what a panel lacks and its reference.
-fn numbers(entry: &Entry, spec: &FigureSpec, budget: &str, b: &EvalBudget, columns: &[String], all_cells: &BTreeMap<CellKey, Cell>, panels: &[Panel]) -> String {
+fn numbers(entry: &Entry, spec: &FigureSpec, budget: Named<'_, EvalBudget>, columns: &[String], all_cells: &BTreeMap<CellKey, Cell>, panels: &[Panel]) -> String {
+    let Named { name: budget, spec: b } = budget;
     let mut md = format!("# {} — {}\n\nBudget `{budget}`: {}\n\n", entry.id, entry.title, b.description);
     let _ = writeln!(md, "| column | row | {} | series | return (mean ± s.e.) | targets / episode | episodes reaching a target | episodes |", spec.x.label());
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");

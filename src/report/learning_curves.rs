@@ -16,7 +16,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::figure::{register_font, COLORS};
 use super::mean_se;
 use super::output::{csv_text, Chart, Figure};
-use crate::catalogue::{Budget, Entry, Jobs, LearningBudget, LearningSpec, Plan};
+use crate::catalogue::{Budget, Entry, Jobs, LearningBudget, LearningSpec, Named, Plan};
 use crate::job::{TaskKind, TrainSpec};
 use crate::learning::curve::{Metric, MetricGroup, Stroke};
 use crate::results::curves::{self, CurvePoint};
@@ -357,7 +357,8 @@ fn value_text(metric: Metric, stat: Option<Stat>, seeds: usize) -> String {
     format!("{:.decimals$} ± {se}{fewer}", st.mean)
 }
 
-fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, b: &LearningBudget, lines: &[Line], aggs: &[Aggregate], runs: &[StoredCurve]) -> String {
+fn markdown(entry: &Entry, spec: &LearningSpec, budget: Named<'_, LearningBudget>, lines: &[Line], aggs: &[Aggregate], runs: &[StoredCurve]) -> String {
+    let Named { name: budget, spec: b } = budget;
     let description = b.description.trim();
     let mut md = format!("# {} — {}\n\nBudget `{budget}`: {description}\n\n", entry.id, entry.title);
     let _ = writeln!(
@@ -416,7 +417,7 @@ fn markdown(entry: &Entry, spec: &LearningSpec, budget: &str, b: &LearningBudget
 /// complete curves are drawn; an error when the budget has none.
 pub fn render(plan: &Plan, store: &Store) -> Result<Figure, Error> {
     let entry = plan.entry;
-    let (Some(spec), Budget::Learning { name: budget, spec: b }, Jobs::Training(jobs)) = (entry.learning(), plan.budget, &plan.jobs) else {
+    let (Some(spec), Budget::Learning(budget @ Named { spec: b, .. }), Jobs::Training(jobs)) = (entry.learning(), plan.budget, &plan.jobs) else {
         return Err(Error::Results(format!("{} is not a learning entry", entry.id)));
     };
     let runs = jobs.iter().map(|job| Ok(StoredCurve { job: job.clone(), points: store.load_curve(job)? })).collect::<Result<Vec<_>, Error>>()?;
@@ -439,7 +440,7 @@ pub fn render(plan: &Plan, store: &Store) -> Result<Figure, Error> {
     let width = (560 * cols).max(820);
     let size = (width, 400 * rows.len().max(1) as u32 + 40 + legend_rows(legend.len(), width) * LEGEND_LINE + 12);
     let title = format!("{}: {} (budget {budget})", entry.id, entry.title);
-    let markdown = markdown(entry, spec, budget, b, &lines, &aggs, &runs);
+    let markdown = markdown(entry, spec, budget, &lines, &aggs, &runs);
     let csv = curves_csv(spec, &lines, &aggs);
     Ok(Figure { chart: Box::new(CurvesChart { title, rows, legend, size }), markdown, csv: Some(csv) })
 }

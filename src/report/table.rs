@@ -5,22 +5,22 @@ use std::fmt::Write as _;
 
 use super::output::{csv_text, Table};
 use super::{best_cells, Cell};
-use crate::catalogue::{column_needs, Budget, Entry, EvalBudget, Plan, Reported, ReportedMarker, Row};
+use crate::catalogue::{column_needs, Budget, Entry, EvalBudget, Named, Plan, Reported, ReportedMarker, Row};
 use crate::job::{ModelKind, ProposalKind};
 use crate::results::{EpisodeRecord, Failure};
 use crate::Error;
 
 /// A table entry's Markdown and LaTeX from its results and failure notes.
 pub fn render(plan: &Plan, records: &[EpisodeRecord], failures: &[Failure]) -> Result<Table, Error> {
-    let Budget::Evaluation { name, spec } = plan.budget else {
+    let Budget::Evaluation(budget) = plan.budget else {
         return Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id)));
     };
     // The best cells and their texts once, for every format.
     let (entry, best) = (plan.entry, best_cells(records));
-    let texts = cell_texts(entry, name, spec, &best, failures);
+    let texts = cell_texts(entry, budget, &best, failures);
     Ok(Table {
-        markdown: markdown_table(entry, name, spec, &best, &texts, failures),
-        latex: latex_table(entry, name, &texts),
+        markdown: markdown_table(entry, budget, &best, &texts, failures),
+        latex: latex_table(entry, budget.name, &texts),
         csv: csv_table(entry, &texts, &best),
     })
 }
@@ -92,7 +92,8 @@ enum Ours {
 
 /// Text of every cell: ours and the paper's. A cell with a failed job is
 /// marked `†` (or shows the failure when nothing else ran).
-fn cell_texts(entry: &Entry, budget: &str, b: &EvalBudget, best: &BTreeMap<(String, String), Cell>, failures: &[Failure]) -> Vec<Vec<(Ours, String)>> {
+fn cell_texts(entry: &Entry, budget: Named<'_, EvalBudget>, best: &BTreeMap<(String, String), Cell>, failures: &[Failure]) -> Vec<Vec<(Ours, String)>> {
+    let Named { name: budget, spec: b } = budget;
     let run_cols: Vec<&str> = entry.budget_columns(b).iter().map(|c| c.id.as_str()).collect();
     entry
         .rows()
@@ -130,7 +131,8 @@ fn cell_texts(entry: &Entry, budget: &str, b: &EvalBudget, best: &BTreeMap<(Stri
 }
 
 /// Table 1 in Markdown: our value per cell with the paper's beside it.
-fn markdown_table(entry: &Entry, budget: &str, b: &EvalBudget, best: &BTreeMap<(String, String), Cell>, texts: &[Vec<(Ours, String)>], failures: &[Failure]) -> String {
+fn markdown_table(entry: &Entry, budget: Named<'_, EvalBudget>, best: &BTreeMap<(String, String), Cell>, texts: &[Vec<(Ours, String)>], failures: &[Failure]) -> String {
+    let Named { name: budget, spec: b } = budget;
     let mut md = String::new();
     let _ = writeln!(md, "# {} — {}\n", entry.id, entry.title);
     let lengths: Vec<String> = entry

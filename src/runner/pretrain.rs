@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use super::train::{checkpoint_dir, net_episode, Seeds};
 use super::{RunOptions, GIT_REV};
-use crate::catalogue::{Budget, Column, Jobs, Plan};
+use crate::catalogue::{Budget, Column, Jobs, Named, Plan};
 use crate::env::Env;
 use crate::job::TrainSpec;
 use crate::learning::checkpoint;
@@ -138,7 +138,7 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
 /// (`<results>/<entry>/model_error.*`, what `mbrl model-error` draws).
 pub fn pretrain_models(plan: &Plan, out: &Path, results_root: &Path) -> Result<Vec<ModelManifest>, Error> {
     let (entry, budget) = (plan.entry, plan.budget.name());
-    let Budget::Learning { spec: b, .. } = plan.budget else {
+    let Budget::Learning(Named { spec: b, .. }) = plan.budget else {
         return Err(entry.error("pre-training needs a learning entry (fix: experiments/pretrain.yaml)".into()));
     };
     let Some(cfg) = &b.model else {
