@@ -28,9 +28,11 @@ rows:
 # H = 10 and I = 4 everywhere; SMC's τ and CEM's settings are Table 1's
 # (`medium`: τ 0.1 walking, 0.01 GTTP; E 0.15, σ_init 1). MPPI's λ is its own
 # row's (`temperature`: the weights are exp((R - max R) / λ) over whole
-# H-step returns, not SMC's per-step advantages): λ = 0.03, from a scan of 2
-# episodes of 100 steps at S = 20, I = 2 on Ant walk forward (λ 0.01: 73,
-# 0.03: 77, 0.1: 68, 0.3: 67, 1: 25, 10: 16; GTTP 0.01: 77, 0.03: 68, 0.1: 50).
+# H-step returns, not SMC's per-step advantages): λ = 0.01 on both columns
+# (a row's keys override the column's), from a scan of 2 episodes of 100
+# steps at S = 20, I = 2 (Ant walk forward, λ 0.01: 73, 0.03: 77, 0.1: 68,
+# 0.3: 67, 1: 25, 10: 16; GTTP 0.01: 77, 0.03: 68, 0.1: 50, 0.3: 46): the
+# best on GTTP and within the scan's noise of the best on walking.
 sweep:
   horizon: [10]
   proposal_std: [1.0]
@@ -53,7 +55,7 @@ budgets:
     per_row:
       gt_smc: {samples: [40, 160, 640]}
       gt_cem: {samples: [10, 40, 160]}
-      gt_mppi: {samples: [10, 40, 160], temperature: [0.03]}
+      gt_mppi: {samples: [10, 40, 160], temperature: [0.01]}
   small:
     description: >-
       100, 400 and 1600 model steps per action (SMC S = 10, 40, 160; CEM and
@@ -68,7 +70,7 @@ budgets:
     per_row:
       gt_smc: {samples: [10, 40, 160]}
       gt_cem: {samples: [5, 20, 80]}
-      gt_mppi: {samples: [5, 20, 80], temperature: [0.03]}
+      gt_mppi: {samples: [5, 20, 80], temperature: [0.01]}
 
 claims:
   - id: P1-more-compute

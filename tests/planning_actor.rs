@@ -133,13 +133,13 @@ fn a_planning_run_gives_the_same_curve_on_one_and_two_threads() {
 
 /// The tiny planning series with MPPI as its planner.
 fn mppi_job(extra: &str) -> TrainSpec {
-    let yaml = ENTRY.replace("p_plan: 0.5, samples: 8}", &format!("p_plan: 0.5, samples: 8, planner: mppi, planner_settings: {{iterations: 2, init_std: 0.5{extra}}}}}"));
+    let yaml = ENTRY.replace("p_plan: 0.5, samples: 8}", &format!("p_plan: 0.5, samples: 8, planner: mppi, planner_settings: {{iterations: 2{extra}}}}}"));
     common::tiny_training_job(&yaml, "tiny_planning.yaml")
 }
 
 #[test]
 fn a_series_plans_with_mppi_through_the_registry_and_resumes_onto_the_same_curve() {
-    let job = mppi_job("");
+    let job = mppi_job(", init_std: 0.5");
     let p = job.planning.clone().expect("p_plan > 0 plans");
     let (kind, settings) = p.planner_settings().unwrap();
     assert_eq!(kind.name(), "mppi");
@@ -173,4 +173,34 @@ fn a_planner_setting_it_does_not_take_is_refused_with_the_keys_it_takes() {
     assert!(e.contains("iterations") && e.contains("mppi"), "{e}");
     let e = error_of(", value_bootstrap: true, planner_settings: {iterations: 2, init_std: 0.5}");
     assert!(e.contains("value_bootstrap") && e.contains("only SMC"), "{e}");
+    let e = error_of(", planner_settings: {iterations: 18446744073709551615, init_std: 0.5}");
+    assert!(e.contains("`iterations`") && e.contains("from 1 to 1000"), "a count past its limit, however large: {e}");
+    let e = error_of(", planner_settings: {iterations: 2, init_std: 0.5, samples: 4}");
+    assert!(e.contains("settings.samples") && e.contains("beside the planner"), "S, H and τ are the series' own keys: {e}");
+    let yaml = ENTRY.replace("p_plan: 0.5, samples: 8}", "p_plan: 0, samples: 8, planner: mppi, planner_settings: {iterations: 2, init_std: 0.5}}");
+    let e = mbrl_amortize::catalogue::Entry::parse(&yaml, std::path::Path::new("tiny_planning.yaml")).err().expect("a planner on a series that never plans").to_string();
+    assert!(e.contains("p_plan"), "{e}");
+}
+
+#[test]
+fn a_planner_written_two_ways_is_one_job() {
+    // `init_std: 1` and `init_std: 1.0` are one setting; SMC named or left out is one planner.
+    assert_eq!(mppi_job(", init_std: 1").id(), mppi_job(", init_std: 1.0").id());
+    let named_smc = ENTRY.replace("p_plan: 0.5, samples: 8}", "p_plan: 0.5, samples: 8, planner: smc}");
+    assert_eq!(common::tiny_training_job(&named_smc, "tiny_planning.yaml").id(), job().id());
+}
+
+#[test]
+fn a_series_cost_counts_its_planners_iterations() {
+    let entry = |extra: &str| {
+        let yaml = ENTRY.replace("p_plan: 0.5, samples: 8}", &format!("p_plan: 0.5, samples: 8{extra}}}"));
+        mbrl_amortize::catalogue::Entry::parse(&yaml, std::path::Path::new("tiny_planning.yaml")).unwrap()
+    };
+    let model_steps = |e: &mbrl_amortize::catalogue::Entry| {
+        let rates = mbrl_amortize::report::cost::Rates::load(std::path::Path::new("/nonexistent"));
+        mbrl_amortize::report::cost::plan_cost(&e.plan("tiny").unwrap(), &rates).unwrap()[0].model_steps
+    };
+    let smc = model_steps(&entry(""));
+    let mppi = model_steps(&entry(", planner: mppi, planner_settings: {iterations: 3, init_std: 0.5}"));
+    assert!(smc > 0 && mppi == 3 * smc, "S × H × I against S × H: {mppi} vs {smc}");
 }

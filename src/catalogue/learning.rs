@@ -335,6 +335,9 @@ impl SeriesSettings {
         if !(0.0..=1.0).contains(&self.p_plan) {
             return Err(format!("settings.p_plan: {} is not a probability (fix: a number in [0, 1])", self.p_plan));
         }
+        if (self.planner.is_some() || !self.planner_settings.is_empty()) && self.p_plan == 0.0 {
+            return Err("settings.planner / planner_settings: only a series that plans has a planner (fix: set p_plan above 0)".into());
+        }
         if self.model.is_some() && self.p_plan == 0.0 {
             return Err("settings.model: a transferred model needs a planner (fix: set p_plan above 0)".into());
         }
@@ -444,18 +447,18 @@ pub fn planning_config(budget: &PlannerOverrides, series: &PlannerOverrides, bod
     if !(config.temperature > 0.0 && config.temperature.is_finite()) {
         return Err(format!("temperature: must be a positive finite number, got {} (fix: e.g. 0.01)", config.temperature));
     }
-    if config.planner.is_some_and(|k| k.name() != "smc") {
-        // Only SMC adds a value to its advantages (App. F): the paper's
-        // default is dropped, and asking for it is an error.
+    if config.planner.and_then(|k| k.info()).is_some_and(|i| !i.uses_value) {
+        // Only a planner that adds a value to its advantages (SMC, App. F)
+        // bootstraps: the paper's default is dropped, and asking for it is an error.
         if budget.value_bootstrap == Some(true) || series.value_bootstrap == Some(true) {
-            return Err("value_bootstrap: only SMC bootstraps with a value function (fix: leave it out with this planner)".into());
+            return Err("value_bootstrap: this planner takes no value function, only SMC does (fix: leave it out with this planner)".into());
         }
         config.value_bootstrap = false;
     }
     let (kind, settings) = config.planner_settings()?;
-    let info = kind.info().ok_or("planner: `none` cannot plan (fix: smc, cem or mppi)")?;
+    let info = kind.info().ok_or_else(|| format!("planner: `none` cannot plan (fix: one of {})", crate::planners::registry::planner_names()[1..].join(", ")))?;
     if let Some(key) = info.keys.iter().find(|k| settings.get(**k).is_none()) {
         return Err(format!("settings.{}: {kind} needs it (fix: set it in the planner's settings)", key.name()));
     }
-    Ok(config)
+    config.normalized()
 }

@@ -190,21 +190,24 @@ impl<'de> Deserialize<'de> for Sweep {
                 use serde::de::Error;
                 let mut sweep = Sweep::default();
                 while let Some(name) = map.next_key::<String>()? {
+                    // A key given as null counts as left out.
                     if name == "proposal_std" {
                         if sweep.proposal_std.is_some() {
                             return Err(A::Error::duplicate_field("proposal_std"));
                         }
-                        sweep.proposal_std = Some(map.next_value()?);
+                        sweep.proposal_std = map.next_value()?;
                         continue;
                     }
                     let key = Key::named(&name).ok_or_else(|| A::Error::unknown_field(&name, sweep_keys()))?;
                     let values = match key.info().ty {
-                        KeyType::Count { .. } => Values::Counts(map.next_value()?),
-                        KeyType::Positive | KeyType::Fraction => Values::Numbers(map.next_value()?),
-                        KeyType::Flag => Values::Flags(map.next_value()?),
+                        KeyType::Count { .. } => map.next_value::<Option<Vec<i64>>>()?.map(Values::Counts),
+                        KeyType::Positive | KeyType::Fraction => map.next_value::<Option<Vec<f64>>>()?.map(Values::Numbers),
+                        KeyType::Flag => map.next_value::<Option<Vec<bool>>>()?.map(Values::Flags),
                     };
-                    if sweep.values.insert(key, values).is_some() {
-                        return Err(A::Error::duplicate_field(key.name()));
+                    if let Some(values) = values {
+                        if sweep.values.insert(key, values).is_some() {
+                            return Err(A::Error::duplicate_field(key.name()));
+                        }
                     }
                 }
                 Ok(sweep)
@@ -292,7 +295,8 @@ mod tests {
 
     #[test]
     fn keys_parse_by_their_declared_type_and_unknown_ones_are_named() {
-        let s: Sweep = serde_yaml::from_str("{horizon: [10], temperature: [1], warm_start: [true], proposal_std: [0.5]}").unwrap();
+        let s: Sweep = serde_yaml::from_str("{horizon: [10], temperature: [1], warm_start: [true], proposal_std: [0.5], init_std: null}").unwrap();
+        assert!(!s.values.contains_key(&Key::InitStd), "null is left out");
         assert_eq!(s.values[&Key::Temperature], Values::Numbers(vec![1.0]));
         assert_eq!(s.values[&Key::WarmStart], Values::Flags(vec![true]));
         assert_eq!(serde_yaml::from_str::<Sweep>(&serde_yaml::to_string(&s).unwrap()).unwrap(), s);

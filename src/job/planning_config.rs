@@ -54,8 +54,23 @@ impl PlanningConfig {
         let base = [(Key::Horizon, SettingValue::Count(self.horizon)), (Key::Samples, SettingValue::Count(self.samples)), (Key::Temperature, SettingValue::Number(self.temperature))];
         let mut settings = base.into_iter().filter(|(k, _)| kind.takes(*k)).fold(Settings::default(), |s, (k, v)| s.with(k, v));
         for (name, value) in &self.settings {
+            if ["horizon", "samples", "temperature"].contains(&name.as_str()) {
+                return Err(format!("settings.{name}: set `{name}` beside the planner, not among its other settings"));
+            }
             settings = settings.set_named(kind, name, *value)?;
         }
         Ok((kind, settings))
+    }
+
+    /// This configuration as the job holds and hashes it: SMC named or not
+    /// is one planner, and `1` is `1.0` for a key that takes a number.
+    pub fn normalized(mut self) -> Result<Self, String> {
+        let (kind, settings) = self.planner_settings()?;
+        self.planner = self.planner.filter(|k| k.name() != "smc");
+        for (name, value) in self.settings.iter_mut() {
+            let key = Key::named(name).filter(|k| kind.takes(*k)).ok_or_else(|| format!("settings.{name}: no such setting"))?;
+            *value = settings.get(key).ok_or_else(|| format!("settings.{name}: unset"))?;
+        }
+        Ok(self)
     }
 }

@@ -19,6 +19,7 @@ pub static INFO: PlannerInfo = PlannerInfo {
         Ok((c.samples * c.horizon * c.iterations) as u64)
     },
     build: |s, range| Ok(Box::new(Cem::new(CemConfig::from_settings(s, range)?))),
+    uses_value: false,
 };
 
 /// Weights of the exponential averages of the plan's mean and std (Alg. 3).

@@ -21,6 +21,9 @@ pub struct PlannerInfo {
     pub model_steps: fn(&Settings) -> Result<u64, String>,
     /// The planner at these settings, over actions in `action_range`.
     pub build: fn(&Settings, &[[f64; 2]]) -> Result<Box<dyn Planner>, String>,
+    /// Whether it adds a value function's `V(s)` to what it ranks by
+    /// (`PlanningParts::value`; value bootstrapping in the actor loop).
+    pub uses_value: bool,
 }
 
 /// Flags every planner takes, swept after its own: the ground-truth

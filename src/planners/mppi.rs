@@ -30,6 +30,7 @@ pub static INFO: PlannerInfo = PlannerInfo {
         Ok((c.samples * c.horizon * c.iterations) as u64)
     },
     build: |s, range| Ok(Box::new(Mppi::new(MppiConfig::from_settings(s, range)?))),
+    uses_value: false,
 };
 
 /// TD-MPC2's floor on the refitted spread, so that the Gaussian never

@@ -167,7 +167,7 @@ impl Settings {
             format!("`{name}`: {planner} takes no such setting (fix: one of {})", takes.join(", "))
         })?;
         let value = match (key.info().ty, value) {
-            (KeyType::Count { max }, SettingValue::Count(n)) if n >= 1 && n as i64 <= max => value,
+            (KeyType::Count { max }, SettingValue::Count(n)) if n >= 1 && n as u64 <= max as u64 => value,
             (KeyType::Count { max }, v) => return Err(format!("`{name}`: a whole number from 1 to {max}, got {v}")),
             (KeyType::Positive | KeyType::Fraction, SettingValue::Count(n)) => SettingValue::Number(n as f64),
             (KeyType::Positive | KeyType::Fraction, SettingValue::Number(_)) => value,

@@ -21,6 +21,7 @@ pub static INFO: PlannerInfo = PlannerInfo {
         Ok((c.samples * c.horizon) as u64)
     },
     build: |s, _| Ok(Box::new(Smc::new(SmcConfig::from_settings(s)?))),
+    uses_value: true,
 };
 
 #[derive(Clone, Debug, PartialEq)]

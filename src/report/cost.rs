@@ -243,7 +243,9 @@ fn training_cost(job: &TrainSpec, substeps: f64, rates: &Rates) -> JobCost {
         // steps, for every job that learns one (in tandem or to plan with).
         if let Some(p) = &job.planning {
             let planned = (job.p_plan * learning as f64).round() as u64;
-            cost.model_steps = planned * (p.samples * p.horizon) as u64;
+            // As the planner declares its cost (S × H for SMC, × I where it iterates).
+            let per_action = p.planner_settings().ok().and_then(|(k, s)| k.info().and_then(|i| (i.model_steps)(&s).ok())).unwrap_or((p.samples * p.horizon) as u64);
+            cost.model_steps = planned * per_action;
             let rate = rates.learned(job.body, job.task, &m.hidden);
             cost.add(cost.model_steps as f64, rate, || format!("the learned model ({:?})", m.hidden));
         }

@@ -424,6 +424,10 @@ pub fn act(
             *log_prob = PLANNED_LOG_PROB;
             return Ok(true);
         }
+        // The policy acts: a plan carried from step to step (MPPI, CEM's
+        // warm start) would be a step behind at the next plan, so that
+        // plan starts afresh. SMC keeps nothing between plans.
+        p.reset();
     }
     let mut lp = [0.0];
     behaviour.sample_rows(env.obs(), rng, action, Some(&mut lp))?;
