@@ -405,7 +405,7 @@ claims:
     min_gap_per_step: 0.2
     min_z: 3.0
     known_failure:
-      small: "4 episodes of 150 steps, in the corridor on the arena's floor with proposals trained on the open plane: SMC with the pre-trained proposal adds 0.69-0.78 per step to the proposal alone on Ant walking (3.5-5.1 s.e.), but CEM at I = 2 adds 0.23-0.29 at 1.6-1.8 s.e. (the proposal alone varies from episode to episode, ± 18-19), which this budget does not resolve against the paper's I and S"
+      small: "4 episodes of 150 steps: SMC with the pre-trained proposal adds 0.38 and 0.46 per step to the proposal alone on Ant walking (3.5 and 2.0 s.e.: the proposal alone varies from episode to episode, ± 11 and ± 35), but CEM at S = 100, I = 2 earns less than the proposal alone (-0.09 and -0.52 per step): two refits of 15 elites pull its plan away from the proposal's actions, which this budget does not resolve against the paper's I and S"
       medium: "over 1000 steps ground-truth SMC with the `strong` proposal earns 829 ± 120 and 688 ± 83 on Ant walking against the proposal alone's 649 ± 60 and 543 ± 180 (the paper: 1064 and 1207 against 615 and 693): 0.14-0.18 per step more, under the 0.2 needed, at 0.7-1.3 s.e. over 5 episodes, with H = 10 and S = 250 where the paper plans with H = 30 and S = 2000. CEM with the proposal earns a third and a quarter of the proposal alone (216, 129): at sigma_init = 1 its candidates spread over the whole action range around one sampled proposal rollout (Alg. 3), and the budget does not sweep sigma_init (the paper's grid reaches 0.1)"
   - id: C2-vs-gaussian-planner
     text: >-
@@ -419,7 +419,7 @@ claims:
     min_gap_per_step: 0.1
     min_z: 3.0
     known_failure:
-      small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant backward 4 episodes leave ± 29 against a gap of 73"
+      small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant walking it passes (13.9 and 32.1 s.e.)"
       medium: "the pre-trained proposal adds 0.32 and 0.15 per step to ground-truth SMC on Ant walking (829 against 507, 688 against 537; the 0.1 needed is met), but at 2.7 and 1.8 s.e. over 5 episodes (SMC with the proposal varies, ± 83-120); the committed OP3 proposals fall within about 20 steps (0.001 per step more)"
   - id: C3
     text: >-
@@ -438,7 +438,7 @@ claims:
     # Meaningful with a model trained on near-optimal agents' data (`make
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
-      small: "with the `strong` agents' proposals and models, the learned model plans at 0.08-0.38 of the ground truth's return on Ant walking (12-53 against 141-158 per 150 steps, in the corridor on the arena's floor; the model was trained on the open plane). `mbrl model-audit` shows why: on the proposal's own states the model ranks the proposal's sequences well (rank correlation 0.38-0.65, its pick above the average in the simulator), but planning over it steers the Ant into upright states from which the proposal's sequences earn next to nothing, outside the model's data (42 episodes of one policy; the paper's model learns from its agents' whole replay): docs/learned-model.md"
+      small: "Ant walking passes with the paper-world agents' tandem models (0.80 and 0.78: 202 against 254, 204 against 262 per 150 steps); Ant GTTP's model, learned from the open-plane GTTP agent's policy episodes (an agent that reaches no target), plans at 0.67 of the ground truth (46 ± 4 against 69 ± 16): docs/learned-model.md"
       medium: "over 1000 steps the learned model plans at 0.07 and 0.02 of the ground truth on Ant walking (55 ± 9 against 829 ± 120, 13 ± 4 against 688 ± 83), below the proposal alone (649, 543), and at 0.90 on Ant GTTP (210 against 235, where neither planner reaches a target): the mechanism `mbrl model-audit` shows at `small` (planning over the model steers the Ant out of the model's data; docs/learned-model.md)"
   - id: C4
     text: >-
