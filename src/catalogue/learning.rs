@@ -455,10 +455,5 @@ pub fn planning_config(budget: &PlannerOverrides, series: &PlannerOverrides, bod
         }
         config.value_bootstrap = false;
     }
-    let (kind, settings) = config.planner_settings()?;
-    let info = kind.info().ok_or_else(|| format!("planner: `none` cannot plan (fix: one of {})", crate::planners::registry::planner_names()[1..].join(", ")))?;
-    if let Some(key) = info.keys.iter().find(|k| settings.get(**k).is_none()) {
-        return Err(format!("settings.{}: {kind} needs it (fix: set it in the planner's settings)", key.name()));
-    }
     config.normalized()
 }

@@ -122,7 +122,7 @@ impl Param {
         let key = match self {
             Param::Samples => crate::job::Key::Samples,
             Param::Horizon => crate::job::Key::Horizon,
-            Param::ModelSteps => return p.planner.info().and_then(|i| (i.model_steps)(&p.settings).ok()).map(|n| n as i64),
+            Param::ModelSteps => return p.planner.model_steps(&p.settings).map(|n| n as i64),
         };
         p.settings.count(key).map(|v| v as i64)
     }

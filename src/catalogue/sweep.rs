@@ -127,7 +127,7 @@ impl Sweep {
     /// none longer than [`MAX_VALUES`]. `at` names the sweep in the messages.
     pub fn check(&self, at: &str) -> Result<(), String> {
         for (i, v) in self.proposal_std.iter().flatten().enumerate() {
-            check_number(at, "proposal_std", i, *v, KeyType::Positive)?;
+            KeyType::Positive.check_number(*v).map_err(|e| format!("{at}.proposal_std[{i}]: {e}"))?;
         }
         for (key, values) in &self.values {
             let name = key.name();
@@ -145,7 +145,7 @@ impl Sweep {
                 }
                 Values::Numbers(v) => {
                     for (i, x) in v.iter().enumerate() {
-                        check_number(at, name, i, *x, key.info().ty)?;
+                        key.info().ty.check_number(*x).map_err(|e| format!("{at}.{name}[{i}]: {e}"))?;
                     }
                 }
                 Values::Flags(_) => {}
@@ -161,14 +161,6 @@ impl Sweep {
             Some((name, _)) => Err(format!("{at}.{name}: empty list (fix: give at least one value, or leave the key out)")),
             None => Ok(()),
         }
-    }
-}
-
-fn check_number(at: &str, name: &str, i: usize, v: f64, ty: KeyType) -> Result<(), String> {
-    match ty {
-        KeyType::Fraction if !(v > 0.0 && v <= 1.0) => Err(format!("{at}.{name}[{i}]: must lie in (0, 1], got {v}")),
-        KeyType::Positive if !(v > 0.0 && v.is_finite()) => Err(format!("{at}.{name}[{i}]: must be a positive number, got {v} (fix: use a value > 0)")),
-        _ => Ok(()),
     }
 }
 

@@ -51,10 +51,6 @@ impl Params {
         Self { proposal_std, planner: PlannerKind::NONE, settings: Settings::default() }
     }
 
-    pub fn planner_kind(&self) -> PlannerKind {
-        self.planner
-    }
-
     /// The planner's setting `key`, if set.
     pub fn get(&self, key: Key) -> Option<SettingValue> {
         self.settings.get(key)
@@ -157,7 +153,7 @@ impl Serialize for EvalSpec {
 
 impl EvalSpec {
     pub fn planner(&self) -> PlannerKind {
-        self.params.planner_kind()
+        self.params.planner
     }
 
     /// Hash of the resolved configuration: seeds the agent's random stream,

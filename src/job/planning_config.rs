@@ -48,7 +48,7 @@ impl PlanningConfig {
     }
 
     /// The planner and its resolved settings: S, H and τ where it takes
-    /// them, then the named ones.
+    /// them, then the named ones; every key the planner needs set.
     pub fn planner_settings(&self) -> Result<(PlannerKind, Settings), String> {
         let kind = self.planner.unwrap_or(PlannerKind::named("smc").expect("SMC is registered"));
         let base = [(Key::Horizon, SettingValue::Count(self.horizon)), (Key::Samples, SettingValue::Count(self.samples)), (Key::Temperature, SettingValue::Number(self.temperature))];
@@ -59,16 +59,20 @@ impl PlanningConfig {
             }
             settings = settings.set_named(kind, name, *value)?;
         }
+        let info = kind.info().ok_or_else(|| format!("planner: `none` cannot plan (fix: one of {})", crate::planners::registry::planner_names()[1..].join(", ")))?;
+        if let Some(key) = info.keys.iter().find(|k| settings.get(**k).is_none()) {
+            return Err(format!("settings.{}: {kind} needs it (fix: set it in the planner's settings)", key.name()));
+        }
         Ok((kind, settings))
     }
 
     /// This configuration as the job holds and hashes it: SMC named or not
     /// is one planner, and `1` is `1.0` for a key that takes a number.
     pub fn normalized(mut self) -> Result<Self, String> {
-        let (kind, settings) = self.planner_settings()?;
+        let (_, settings) = self.planner_settings()?;
         self.planner = self.planner.filter(|k| k.name() != "smc");
         for (name, value) in self.settings.iter_mut() {
-            let key = Key::named(name).filter(|k| kind.takes(*k)).ok_or_else(|| format!("settings.{name}: no such setting"))?;
+            let key = Key::named(name).ok_or_else(|| format!("settings.{name}: no such setting"))?;
             *value = settings.get(key).ok_or_else(|| format!("settings.{name}: unset"))?;
         }
         Ok(self)

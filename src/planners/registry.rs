@@ -8,7 +8,7 @@ use std::sync::LazyLock;
 use serde::{Deserialize, Serialize};
 
 use super::info::{PlannerInfo, COMMON_OPTIONS};
-use super::settings::Key;
+use super::settings::{Key, Settings};
 
 /// Every planner, by name.
 pub static PLANNERS: [&PlannerInfo; 3] = [&super::smc::INFO, &super::cem::INFO, &super::mppi::INFO];
@@ -51,6 +51,12 @@ impl PlannerKind {
             None => vec![],
             Some(p) => p.keys.iter().chain(p.options).chain(&COMMON_OPTIONS).copied().collect(),
         }
+    }
+
+    /// Model steps per action at `settings`, as the planner declares them;
+    /// `None` for no planner or settings it cannot run with.
+    pub fn model_steps(self, settings: &Settings) -> Option<u64> {
+        self.0.and_then(|p| (p.model_steps)(settings).ok())
     }
 
     /// Whether `key` may be set for this planner.

@@ -34,6 +34,17 @@ pub enum KeyType {
     Flag,
 }
 
+impl KeyType {
+    /// Whether `x` is a number this type takes; the message says what it must be.
+    pub fn check_number(self, x: f64) -> Result<(), String> {
+        match self {
+            KeyType::Fraction if !(x > 0.0 && x <= 1.0) => Err(format!("must lie in (0, 1], got {x}")),
+            KeyType::Positive if !(x > 0.0 && x.is_finite()) => Err(format!("must be a positive number, got {x} (fix: use a value > 0)")),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// One key's declaration.
 #[derive(Debug)]
 pub struct KeyInfo {
@@ -174,15 +185,8 @@ impl Settings {
             (KeyType::Flag, SettingValue::Flag(_)) => value,
             (ty, v) => return Err(format!("`{name}`: expected {ty:?}, got {v}")),
         };
-        if let (KeyType::Positive, SettingValue::Number(x)) = (key.info().ty, value) {
-            if !(x > 0.0 && x.is_finite()) {
-                return Err(format!("`{name}`: must be a positive number, got {x}"));
-            }
-        }
-        if let (KeyType::Fraction, SettingValue::Number(x)) = (key.info().ty, value) {
-            if !(x > 0.0 && x <= 1.0) {
-                return Err(format!("`{name}`: must lie in (0, 1], got {x}"));
-            }
+        if let SettingValue::Number(x) = value {
+            key.info().ty.check_number(x).map_err(|e| format!("`{name}`: {e}"))?;
         }
         Ok(self.with(key, value))
     }

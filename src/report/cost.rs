@@ -172,8 +172,7 @@ pub fn plan_cost(plan: &Plan, rates: &Rates) -> Result<Vec<JobCost>, Error> {
 /// The model steps per action of a planner, as it declares them (S × H,
 /// × I where it iterates), and its bench name.
 fn rollouts_per_action(params: &Params) -> Option<(u64, &'static str)> {
-    let info = params.planner.info()?;
-    (info.model_steps)(&params.settings).ok().map(|n| (n, info.name))
+    Some((params.planner.model_steps(&params.settings)?, params.planner.name()))
 }
 
 /// `row / column SMC S=100 H=10 [id]` (and `I=` for a planner that iterates).
@@ -244,7 +243,7 @@ fn training_cost(job: &TrainSpec, substeps: f64, rates: &Rates) -> JobCost {
         if let Some(p) = &job.planning {
             let planned = (job.p_plan * learning as f64).round() as u64;
             // As the planner declares its cost (S × H for SMC, × I where it iterates).
-            let per_action = p.planner_settings().ok().and_then(|(k, s)| k.info().and_then(|i| (i.model_steps)(&s).ok())).unwrap_or((p.samples * p.horizon) as u64);
+            let per_action = p.planner_settings().ok().and_then(|(k, s)| k.model_steps(&s)).unwrap_or((p.samples * p.horizon) as u64);
             cost.model_steps = planned * per_action;
             let rate = rates.learned(job.body, job.task, &m.hidden);
             cost.add(cost.model_steps as f64, rate, || format!("the learned model ({:?})", m.hidden));
