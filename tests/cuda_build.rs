@@ -7,7 +7,7 @@ mod common;
 
 use std::process::Command;
 
-use mbrl_amortize::learning::{Batch, Dims, Learner, LearnerConfig};
+use mbrl_amortize::learning::{Batch, Dims, Learner, LearnerConfig, LearnerMetric};
 use mbrl_amortize::nets::ComputeDevice;
 
 fn mbrl(args: &[&str], results: &std::path::Path) -> std::process::Output {
@@ -51,7 +51,8 @@ fn a_gpu_learner_matches_the_cpu_learner_where_a_gpu_answers() {
     let mut cuda = Learner::on(&gpu, config, dims, 3).unwrap();
     for _ in 0..3 {
         let (a, g) = (cpu.step(&batch).unwrap(), cuda.step(&batch).unwrap());
-        for (x, y) in [(a.critic_loss, g.critic_loss), (a.policy_loss, g.policy_loss), (a.bc_loss, g.bc_loss), (a.proposal_bc_loss, g.proposal_bc_loss)] {
+        for m in [LearnerMetric::CriticLoss, LearnerMetric::PolicyLoss, LearnerMetric::BcLoss, LearnerMetric::ProposalBcLoss] {
+            let (x, y) = (a[m], g[m]);
             assert!((x - y).abs() <= 1e-3 * x.abs().max(1.0), "cpu {x} against cuda {y}");
         }
     }

@@ -79,7 +79,7 @@ fn planned_actions_reach_replay_and_the_bc_term_clones_them() {
     let actions = Tensor::from_slice(&batch.actions, (t, dims.actions), &DEVICE).unwrap();
     let want = diag_gaussian_log_prob(&actions, &mean, &std).unwrap().mean_all().unwrap().neg().unwrap().to_scalar::<f32>().unwrap() as f64;
     let mut learner = learner;
-    let got = learner.step(&batch).unwrap().bc_loss;
+    let got = learner.step(&batch).unwrap()[mbrl_amortize::learning::LearnerMetric::BcLoss];
     assert!((got - want).abs() < 1e-4 * want.abs().max(1.0), "BC loss {got} vs −log π of the planned actions {want}");
     assert!(got.is_finite());
 }

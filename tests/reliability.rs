@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 
 use mbrl_amortize::catalogue::Entry;
+use mbrl_amortize::learning::LearnerMetric;
 use mbrl_amortize::results::Store;
 use mbrl_amortize::runner::train::checkpoint_dir;
 use mbrl_amortize::runner::INJECT_FALL_VAR;
@@ -64,7 +65,8 @@ fn episodes_shorter_than_a_sequence_are_padded_and_learned_from() {
     assert_eq!(last.episodes, 50, "every episode ended at its fifth step");
     // 230 steps past the warm-up at 2 actor steps per learner step.
     assert!(last.learner_steps >= 100, "the learner stepped {} times", last.learner_steps);
-    assert!(last.critic_loss.is_some_and(f64::is_finite), "critic loss {:?}", last.critic_loss);
+    let critic_loss = last.learner.get(LearnerMetric::CriticLoss);
+    assert!(critic_loss.is_some_and(f64::is_finite), "critic loss {critic_loss:?}");
     let tensors = candle_core::safetensors::load(checkpoint_dir(&store, &job).join("tensors.safetensors"), &candle_core::Device::Cpu).unwrap();
     let field = |k: &str| -> Vec<f32> { tensors.get(&format!("replay.{k}")).unwrap_or_else(|| panic!("no replay.{k}")).to_vec1().unwrap() };
     let (mask, continues) = (field("mask"), field("continues"));

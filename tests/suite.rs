@@ -7,6 +7,7 @@ mod common;
 
 use mbrl_amortize::bodies::BodyKind;
 use mbrl_amortize::env::Env;
+use mbrl_amortize::learning::LearnerMetric;
 use mbrl_amortize::models::{GroundTruth, Model, RootView};
 use mbrl_amortize::tasks::TaskKind;
 use rand::{Rng, SeedableRng};
@@ -171,6 +172,6 @@ fn fig20s_planning_jobs_learn_a_model_and_plan_through_it() {
         let planned = last.planned_fraction.unwrap_or(0.0);
         assert!(planned > 0.1, "{:?}: the actor plans once the model exists: {planned}", job.body);
         assert!(last.model_loss.is_some_and(f64::is_finite), "{:?}: the model trains", job.body);
-        assert!(last.critic_loss.is_some_and(f64::is_finite) && last.proposal_return.is_finite(), "{:?}", job.body);
+        assert!(last.learner.get(LearnerMetric::CriticLoss).is_some_and(f64::is_finite) && last.proposal_return.is_finite(), "{:?}", job.body);
     }
 }

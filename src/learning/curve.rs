@@ -4,6 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::metrics::{LearnerMeans, LearnerMetric};
+
 /// One evaluation point of a training run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CurvePoint {
@@ -17,20 +19,9 @@ pub struct CurvePoint {
     /// Mean return and targets of the policy's mean action alone (Fig. 2's dashed lines).
     pub proposal_return: f64,
     pub proposal_targets: f64,
-    /// Learner means since the previous point (none before the first learner step).
-    pub critic_loss: Option<f64>,
-    pub policy_loss: Option<f64>,
-    pub bc_loss: Option<f64>,
-    pub proposal_bc_loss: Option<f64>,
-    pub kl_mean: Option<f64>,
-    pub kl_cov: Option<f64>,
-    pub temperature: Option<f64>,
-    /// The M-step's multipliers α_μ and α_Σ, and the E-step's realised KL
-    /// over ε (acme's `kl_q_rel`); none in curves written before they were.
-    pub alpha_mean: Option<f64>,
-    pub alpha_cov: Option<f64>,
-    pub kl_q_rel: Option<f64>,
-    pub q_mean: Option<f64>,
+    /// The learner's means since the previous point (none before the first learner step).
+    #[serde(flatten)]
+    pub learner: LearnerMeans,
     /// The learned model's multi-step loss (series that plan), and the
     /// fraction of the actor's steps the planner chose, since the previous point.
     pub model_loss: Option<f64>,
@@ -39,9 +30,10 @@ pub struct CurvePoint {
     pub wall_s: f64,
 }
 
-/// A measurement of a curve point, by the name the catalogue uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// A measurement of a curve point, by the name the catalogue uses: the
+/// actor's and the policy's episodes, any of the learner's metrics, the
+/// model's loss and the planner's share.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Metric {
     ActorReturn,
     ProposalReturn,
@@ -49,10 +41,7 @@ pub enum Metric {
     TargetsReached,
     ActorTargets,
     ProposalTargets,
-    CriticLoss,
-    KlMean,
-    KlCov,
-    Temperature,
+    Learner(LearnerMetric),
     ModelLoss,
     PlannedFraction,
 }
@@ -62,10 +51,7 @@ pub enum Metric {
 pub enum MetricGroup {
     Return,
     Targets,
-    CriticLoss,
-    KlMean,
-    KlCov,
-    Temperature,
+    Learner(LearnerMetric),
     Other,
 }
 
@@ -75,10 +61,7 @@ impl MetricGroup {
         match self {
             MetricGroup::Return => "episode return",
             MetricGroup::Targets => "targets reached per episode",
-            MetricGroup::CriticLoss => "critic loss",
-            MetricGroup::KlMean => "KL of the mean",
-            MetricGroup::KlCov => "KL of the covariance",
-            MetricGroup::Temperature => "MPO temperature",
+            MetricGroup::Learner(m) => m.axis_label(),
             MetricGroup::Other => "value",
         }
     }
@@ -101,21 +84,14 @@ pub enum Stroke {
 }
 
 impl Metric {
-    pub const ALL: [Metric; 11] = [
-        Metric::ActorReturn,
-        Metric::ProposalReturn,
-        Metric::TargetsReached,
-        Metric::ActorTargets,
-        Metric::ProposalTargets,
-        Metric::CriticLoss,
-        Metric::KlMean,
-        Metric::KlCov,
-        Metric::Temperature,
-        Metric::ModelLoss,
-        Metric::PlannedFraction,
-    ];
+    /// Every metric, the learner's in their declared order.
+    pub fn all() -> Vec<Metric> {
+        use Metric::*;
+        let learner = LearnerMetric::ALL.iter().map(|&m| Learner(m));
+        [ActorReturn, ProposalReturn, TargetsReached, ActorTargets, ProposalTargets].into_iter().chain(learner).chain([ModelLoss, PlannedFraction]).collect()
+    }
 
-    /// The catalogue's name (the serde name).
+    /// The catalogue's name.
     pub fn name(self) -> &'static str {
         match self {
             Metric::ActorReturn => "actor_return",
@@ -123,13 +99,15 @@ impl Metric {
             Metric::TargetsReached => "targets_reached",
             Metric::ActorTargets => "actor_targets",
             Metric::ProposalTargets => "proposal_targets",
-            Metric::CriticLoss => "critic_loss",
-            Metric::KlMean => "kl_mean",
-            Metric::KlCov => "kl_cov",
-            Metric::Temperature => "temperature",
+            Metric::Learner(m) => m.name(),
             Metric::ModelLoss => "model_loss",
             Metric::PlannedFraction => "planned_fraction",
         }
+    }
+
+    /// The metric of a name, if there is one.
+    pub fn named(name: &str) -> Option<Metric> {
+        Metric::all().into_iter().find(|m| m.name() == name)
     }
 
     /// The metric's value at `p` (none where it was not measured).
@@ -139,10 +117,7 @@ impl Metric {
             Metric::ProposalReturn => Some(p.proposal_return),
             Metric::TargetsReached | Metric::ActorTargets => p.actor_targets,
             Metric::ProposalTargets => Some(p.proposal_targets),
-            Metric::CriticLoss => p.critic_loss,
-            Metric::KlMean => p.kl_mean,
-            Metric::KlCov => p.kl_cov,
-            Metric::Temperature => p.temperature,
+            Metric::Learner(m) => p.learner.get(m),
             Metric::ModelLoss => p.model_loss,
             Metric::PlannedFraction => p.planned_fraction,
         }
@@ -152,10 +127,7 @@ impl Metric {
         match self {
             Metric::ActorReturn | Metric::ProposalReturn => MetricGroup::Return,
             Metric::TargetsReached | Metric::ActorTargets | Metric::ProposalTargets => MetricGroup::Targets,
-            Metric::CriticLoss => MetricGroup::CriticLoss,
-            Metric::KlMean => MetricGroup::KlMean,
-            Metric::KlCov => MetricGroup::KlCov,
-            Metric::Temperature => MetricGroup::Temperature,
+            Metric::Learner(m) => MetricGroup::Learner(m),
             Metric::ModelLoss | Metric::PlannedFraction => MetricGroup::Other,
         }
     }
@@ -174,6 +146,22 @@ impl Metric {
     }
 }
 
+impl Serialize for Metric {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Metric {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Metric::named(&name).ok_or_else(|| {
+            let names: Vec<&str> = Metric::all().into_iter().map(Metric::name).collect();
+            serde::de::Error::custom(format!("unknown metric `{name}`, expected one of {}", names.join(", ")))
+        })
+    }
+}
+
 impl std::fmt::Display for Metric {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
@@ -186,9 +174,34 @@ mod tests {
 
     /// `name()` is what the catalogue and the Markdown write, serde what the catalogue reads: they must agree.
     #[test]
-    fn metric_names_are_the_serde_names() {
-        for m in Metric::ALL {
-            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{}\"", m.name()));
+    fn metric_names_are_the_serde_names_and_each_names_one_metric() {
+        let all = Metric::all();
+        for m in &all {
+            assert_eq!(serde_json::to_string(m).unwrap(), format!("\"{}\"", m.name()));
+            assert_eq!(serde_json::from_str::<Metric>(&format!("\"{}\"", m.name())).unwrap(), *m);
         }
+        let mut names: Vec<_> = all.iter().map(|m| m.name()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), all.len());
+        let err = serde_json::from_str::<Metric>("\"critic\"").unwrap_err().to_string();
+        assert!(err.contains("unknown metric `critic`") && err.contains("kl_q_rel"), "{err}");
+    }
+
+    /// A point's learner means are written as its own fields, by name, and
+    /// a point stored before some metric existed reads none for it.
+    #[test]
+    fn a_point_keeps_its_learner_means_as_fields() {
+        use super::{CurvePoint, LearnerMetric};
+        let mut p = CurvePoint { env_steps: 7, ..CurvePoint::default() };
+        p.learner.set(LearnerMetric::CriticLoss, Some(1.5));
+        let v = serde_json::to_value(&p).unwrap();
+        assert_eq!(v["critic_loss"], 1.5);
+        assert!(v["kl_q_rel"].is_null());
+        assert_eq!(serde_json::from_value::<CurvePoint>(v.clone()).unwrap(), p);
+        let mut old = v;
+        old.as_object_mut().unwrap().remove("kl_q_rel");
+        old.as_object_mut().unwrap().insert("a_field_since_removed".into(), 3.into());
+        assert_eq!(serde_json::from_value::<CurvePoint>(old).unwrap(), p);
     }
 }

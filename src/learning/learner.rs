@@ -12,6 +12,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 pub use super::metrics::LearnerMetrics;
+use super::metrics::{LearnerMetric, COUNT};
 
 use crate::job::LearnerConfig;
 use super::mpo;
@@ -412,24 +413,32 @@ pub struct Losses {
 }
 
 impl Losses {
+    /// What the learner logs, each beside the metric it is declared as
+    /// (`learning::metrics`), the mean target value apart (already on the host).
+    fn logged(&self) -> [(LearnerMetric, &Tensor); COUNT - 1] {
+        use LearnerMetric::*;
+        [
+            (CriticLoss, &self.critic),
+            (PolicyLoss, &self.policy),
+            (BcLoss, &self.bc),
+            (ProposalBcLoss, &self.proposal_bc),
+            (KlMean, &self.kl_mean),
+            (KlCov, &self.kl_cov),
+            (Temperature, &self.eta),
+            (AlphaMean, &self.alpha_mean),
+            (AlphaCov, &self.alpha_cov),
+            (KlQRel, &self.kl_q_rel),
+        ]
+    }
+
     /// The logged values, read off the device in one transfer.
     pub fn metrics(&self) -> Result<LearnerMetrics> {
-        let parts = [&self.critic, &self.policy, &self.bc, &self.proposal_bc, &self.kl_mean, &self.kl_cov, &self.eta, &self.alpha_mean, &self.alpha_cov, &self.kl_q_rel];
-        let flat = parts.iter().map(|x| x.flatten_all()?.narrow(0, 0, 1)).collect::<Result<Vec<_>>>()?;
-        let v: Vec<f64> = Tensor::cat(&flat, 0)?.to_vec1::<f32>()?.into_iter().map(f64::from).collect();
-        Ok(LearnerMetrics {
-            critic_loss: v[0],
-            policy_loss: v[1],
-            bc_loss: v[2],
-            proposal_bc_loss: v[3],
-            kl_mean: v[4],
-            kl_cov: v[5],
-            temperature: v[6],
-            alpha_mean: v[7],
-            alpha_cov: v[8],
-            q_mean: self.q_mean,
-            kl_q_rel: v[9],
-        })
+        let logged = self.logged();
+        let flat = logged.iter().map(|(_, x)| x.flatten_all()?.narrow(0, 0, 1)).collect::<Result<Vec<_>>>()?;
+        let values = Tensor::cat(&flat, 0)?.to_vec1::<f32>()?;
+        let mut m: LearnerMetrics = logged.iter().zip(values).map(|((metric, _), v)| (*metric, f64::from(v))).collect();
+        m[LearnerMetric::QMean] = self.q_mean;
+        Ok(m)
     }
 }
 

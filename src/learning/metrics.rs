@@ -1,58 +1,270 @@
-//! What one learner step measured, summed and averaged between curve points.
+//! The learner's logged values, declared once: each is one line of
+//! `learner_metrics!` below, which gives its name (in the catalogue, the
+//! curve files and checkpoints) and its axis label. Everything else — a
+//! step's values, their sums and means between curve points, the curve's
+//! columns, a catalogue's `metrics:` list, a figure's panel — reads that
+//! list. A new metric is that line plus its computation in the learner
+//! (`Losses::logged`).
 
-use serde::{Deserialize, Serialize};
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// What one learner step measured.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct LearnerMetrics {
-    pub critic_loss: f64,
-    pub policy_loss: f64,
-    pub bc_loss: f64,
-    pub proposal_bc_loss: f64,
-    pub kl_mean: f64,
-    pub kl_cov: f64,
-    pub temperature: f64,
-    pub alpha_mean: f64,
-    pub alpha_cov: f64,
+macro_rules! learner_metrics {
+    ($( $(#[doc = $doc:literal])* $variant:ident => $name:literal, $label:literal; )*) => {
+        /// A value the learner logs at each step.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+        pub enum LearnerMetric { $( $(#[doc = $doc])* $variant, )* }
+
+        impl LearnerMetric {
+            /// Every metric, in declaration order (the order of a curve file's columns).
+            pub const ALL: &'static [LearnerMetric] = &[$(LearnerMetric::$variant),*];
+
+            /// The name in the catalogue, a curve file's column and a checkpoint.
+            pub fn name(self) -> &'static str {
+                match self { $(LearnerMetric::$variant => $name,)* }
+            }
+
+            /// The y axis' label of its panel.
+            pub fn axis_label(self) -> &'static str {
+                match self { $(LearnerMetric::$variant => $label,)* }
+            }
+        }
+    };
+}
+
+learner_metrics! {
+    CriticLoss => "critic_loss", "critic loss";
+    /// The MPO policy loss with its α-weighted KL terms.
+    PolicyLoss => "policy_loss", "MPO policy loss";
+    BcLoss => "bc_loss", "policy BC loss";
+    ProposalBcLoss => "proposal_bc_loss", "proposal BC loss";
+    KlMean => "kl_mean", "KL of the mean";
+    KlCov => "kl_cov", "KL of the covariance";
+    /// The E-step's dual η.
+    Temperature => "temperature", "MPO temperature";
+    /// The M-step's multipliers α_μ and α_Σ.
+    AlphaMean => "alpha_mean", "multiplier α_μ";
+    AlphaCov => "alpha_cov", "multiplier α_Σ";
     /// Mean target-critic value of the sampled states.
-    pub q_mean: f64,
-    /// The E-step's realised KL over ε (acme's `kl_q_rel`); 0 in
-    /// checkpoints written before it was measured.
-    #[serde(default)]
-    pub kl_q_rel: f64,
+    QMean => "q_mean", "mean target value";
+    /// The E-step's realised KL over ε (acme's `kl_q_rel`).
+    KlQRel => "kl_q_rel", "E-step KL over ε";
+}
+
+/// How many metrics there are.
+pub const COUNT: usize = LearnerMetric::ALL.len();
+
+/// The order checkpoints written before the metrics had names list them in.
+const LISTED_ORDER: [LearnerMetric; 10] = {
+    use LearnerMetric::*;
+    [CriticLoss, PolicyLoss, BcLoss, ProposalBcLoss, KlMean, KlCov, Temperature, AlphaMean, AlphaCov, QMean]
+};
+
+impl LearnerMetric {
+    /// The metric of a name, if one is declared.
+    pub fn named(name: &str) -> Option<Self> {
+        Self::ALL.iter().copied().find(|m| m.name() == name)
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl std::fmt::Display for LearnerMetric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One learner step's values, or their sum or mean over steps. Written as a
+/// map by name; a metric a checkpoint predates reads 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LearnerMetrics([f64; COUNT]);
+
+impl std::ops::Index<LearnerMetric> for LearnerMetrics {
+    type Output = f64;
+    fn index(&self, m: LearnerMetric) -> &f64 {
+        &self.0[m.index()]
+    }
+}
+
+impl std::ops::IndexMut<LearnerMetric> for LearnerMetrics {
+    fn index_mut(&mut self, m: LearnerMetric) -> &mut f64 {
+        &mut self.0[m.index()]
+    }
 }
 
 impl std::ops::AddAssign for LearnerMetrics {
     fn add_assign(&mut self, o: Self) {
-        self.critic_loss += o.critic_loss;
-        self.policy_loss += o.policy_loss;
-        self.bc_loss += o.bc_loss;
-        self.proposal_bc_loss += o.proposal_bc_loss;
-        self.kl_mean += o.kl_mean;
-        self.kl_cov += o.kl_cov;
-        self.temperature += o.temperature;
-        self.alpha_mean += o.alpha_mean;
-        self.alpha_cov += o.alpha_cov;
-        self.q_mean += o.q_mean;
-        self.kl_q_rel += o.kl_q_rel;
+        self.0.iter_mut().zip(o.0).for_each(|(a, b)| *a += b);
     }
 }
 
 impl LearnerMetrics {
     /// Every metric divided by `n`: the mean of `n` summed steps.
     pub fn divided_by(self, n: f64) -> Self {
-        Self {
-            critic_loss: self.critic_loss / n,
-            policy_loss: self.policy_loss / n,
-            bc_loss: self.bc_loss / n,
-            proposal_bc_loss: self.proposal_bc_loss / n,
-            kl_mean: self.kl_mean / n,
-            kl_cov: self.kl_cov / n,
-            temperature: self.temperature / n,
-            alpha_mean: self.alpha_mean / n,
-            alpha_cov: self.alpha_cov / n,
-            q_mean: self.q_mean / n,
-            kl_q_rel: self.kl_q_rel / n,
+        Self(self.0.map(|v| v / n))
+    }
+
+    /// The metrics with their values, in declaration order.
+    pub fn iter(&self) -> impl Iterator<Item = (LearnerMetric, f64)> + '_ {
+        LearnerMetric::ALL.iter().map(|&m| (m, self[m]))
+    }
+}
+
+impl FromIterator<(LearnerMetric, f64)> for LearnerMetrics {
+    fn from_iter<I: IntoIterator<Item = (LearnerMetric, f64)>>(values: I) -> Self {
+        let mut out = Self::default();
+        values.into_iter().for_each(|(m, v)| out[m] = v);
+        out
+    }
+}
+
+impl Serialize for LearnerMetrics {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(COUNT))?;
+        for (m, v) in self.iter() {
+            map.serialize_entry(m.name(), &v)?;
         }
+        map.end()
+    }
+}
+
+/// Reads the map by name, or the list (empty before the first learner step)
+/// of checkpoints written before the metrics had names.
+impl<'de> Deserialize<'de> for LearnerMetrics {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Values;
+        impl<'de> Visitor<'de> for Values {
+            type Value = LearnerMetrics;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a map of learner metric names to numbers")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<LearnerMetrics, A::Error> {
+                let mut out = LearnerMetrics::default();
+                while let Some(name) = map.next_key::<String>()? {
+                    let m = LearnerMetric::named(&name).ok_or_else(|| de::Error::custom(unknown(&name)))?;
+                    out[m] = map.next_value()?;
+                }
+                Ok(out)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<LearnerMetrics, A::Error> {
+                let mut values = vec![];
+                while let Some(v) = seq.next_element::<f64>()? {
+                    values.push(v);
+                }
+                match values.len() {
+                    0 => Ok(LearnerMetrics::default()),
+                    n if n == LISTED_ORDER.len() => Ok(LISTED_ORDER.into_iter().zip(values).collect()),
+                    n => Err(de::Error::custom(format!("{n} listed learner metrics, expected {} or none", LISTED_ORDER.len()))),
+                }
+            }
+        }
+        d.deserialize_any(Values)
+    }
+}
+
+fn unknown(name: &str) -> String {
+    let names: Vec<&str> = LearnerMetric::ALL.iter().map(|m| m.name()).collect();
+    format!("unknown learner metric `{name}` (known: {})", names.join(", "))
+}
+
+/// A curve point's learner means since the previous point: none before the
+/// first learner step, and none for a metric a stored curve predates.
+/// Written as fields beside the point's own (`#[serde(flatten)]`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LearnerMeans([Option<f64>; COUNT]);
+
+impl LearnerMeans {
+    pub fn get(&self, m: LearnerMetric) -> Option<f64> {
+        self.0[m.index()]
+    }
+
+    pub fn set(&mut self, m: LearnerMetric, v: Option<f64>) {
+        self.0[m.index()] = v;
+    }
+}
+
+impl From<Option<LearnerMetrics>> for LearnerMeans {
+    fn from(means: Option<LearnerMetrics>) -> Self {
+        Self(std::array::from_fn(|i| means.map(|m| m.0[i])))
+    }
+}
+
+impl Serialize for LearnerMeans {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(COUNT))?;
+        for &m in LearnerMetric::ALL {
+            map.serialize_entry(m.name(), &self.get(m))?;
+        }
+        map.end()
+    }
+}
+
+/// Reads the learner's names among a point's fields and leaves the rest
+/// (the flattened struct's unknown fields arrive here too).
+impl<'de> Deserialize<'de> for LearnerMeans {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Means;
+        impl<'de> Visitor<'de> for Means {
+            type Value = LearnerMeans;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("learner metric names with numbers or null")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<LearnerMeans, A::Error> {
+                let mut out = LearnerMeans::default();
+                while let Some(name) = map.next_key::<String>()? {
+                    match LearnerMetric::named(&name) {
+                        Some(m) => out.set(m, map.next_value()?),
+                        None => {
+                            map.next_value::<de::IgnoredAny>()?;
+                        }
+                    }
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_map(Means)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_metric_has_its_own_name_and_its_index_is_its_place() {
+        let mut names: Vec<&str> = LearnerMetric::ALL.iter().map(|m| m.name()).collect();
+        for (i, m) in LearnerMetric::ALL.iter().enumerate() {
+            assert_eq!(m.index(), i);
+            assert_eq!(LearnerMetric::named(m.name()), Some(*m));
+        }
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), COUNT);
+    }
+
+    #[test]
+    fn sums_and_means_round_trip_by_name_and_read_the_old_list() {
+        let m: LearnerMetrics = LearnerMetric::ALL.iter().enumerate().map(|(i, &m)| (m, i as f64 + 0.5)).collect();
+        let text = serde_json::to_string(&m).unwrap();
+        assert!(text.contains("\"kl_q_rel\":10.5"), "{text}");
+        assert_eq!(serde_json::from_str::<LearnerMetrics>(&text).unwrap(), m);
+        let listed: LearnerMetrics = serde_json::from_str("[1,2,3,4,5,6,7,8,9,10]").unwrap();
+        assert_eq!((listed[LearnerMetric::CriticLoss], listed[LearnerMetric::QMean], listed[LearnerMetric::KlQRel]), (1.0, 10.0, 0.0));
+        assert_eq!(serde_json::from_str::<LearnerMetrics>("[]").unwrap(), LearnerMetrics::default());
+        let err = serde_json::from_str::<LearnerMetrics>("{\"critic\":1}").unwrap_err().to_string();
+        assert!(err.contains("unknown learner metric `critic`") && err.contains("critic_loss"), "{err}");
+        assert!(serde_json::from_str::<LearnerMetrics>("[1,2]").is_err());
+    }
+
+    #[test]
+    fn means_are_none_where_not_measured() {
+        let m: LearnerMetrics = [(LearnerMetric::KlMean, 0.25)].into_iter().collect();
+        let means = LearnerMeans::from(Some(m.divided_by(0.5)));
+        assert_eq!(means.get(LearnerMetric::KlMean), Some(0.5));
+        assert_eq!(LearnerMeans::from(None).get(LearnerMetric::KlMean), None);
     }
 }

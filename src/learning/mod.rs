@@ -21,6 +21,7 @@ pub mod two_hot;
 pub use acting::{PlanningActor, PlanningConfig, PLANNED_LOG_PROB};
 pub use crate::job::LearnerConfig;
 pub use learner::{Dims, Learner, LearnerMetrics, Losses};
+pub use metrics::{LearnerMeans, LearnerMetric};
 pub use model_learner::{ModelBatch, ModelConfig, ModelLearner, ModelMetrics, ProprioSequences, proprio_rows};
 pub use rate_limiter::RateLimiter;
 pub use crate::job::{ModelTransfer, TransferSpec};

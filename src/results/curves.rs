@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use polars::prelude::*;
 
 pub use crate::learning::curve::{CurvePoint, Metric};
+use crate::learning::metrics::{LearnerMeans, LearnerMetric};
 
 use super::integrity::{read_checked, Fault};
 use super::{io_err, read_frame, write_frame, Store, Stored, StoredJob};
@@ -98,7 +99,7 @@ pub(super) fn frame_of(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) ->
     let same = |v: String| vec![v; n];
     let name = |k: &dyn erased::Named| k.serde_name();
     let opt = |f: fn(&CurvePoint) -> Option<f64>| points.iter().map(f).collect::<Vec<_>>();
-    let cols = vec![
+    let mut cols = vec![
         Column::new("entry".into(), same(job.entry.clone())),
         Column::new("job_id".into(), same(job.id())),
         Column::new("series".into(), same(job.series.clone())),
@@ -115,22 +116,16 @@ pub(super) fn frame_of(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) ->
         Column::new("actor_targets".into(), opt(|p| p.actor_targets)),
         Column::new("proposal_return".into(), points.iter().map(|p| p.proposal_return).collect::<Vec<_>>()),
         Column::new("proposal_targets".into(), points.iter().map(|p| p.proposal_targets).collect::<Vec<_>>()),
-        Column::new("critic_loss".into(), opt(|p| p.critic_loss)),
-        Column::new("policy_loss".into(), opt(|p| p.policy_loss)),
-        Column::new("bc_loss".into(), opt(|p| p.bc_loss)),
-        Column::new("proposal_bc_loss".into(), opt(|p| p.proposal_bc_loss)),
-        Column::new("kl_mean".into(), opt(|p| p.kl_mean)),
-        Column::new("kl_cov".into(), opt(|p| p.kl_cov)),
-        Column::new("temperature".into(), opt(|p| p.temperature)),
-        Column::new("alpha_mean".into(), opt(|p| p.alpha_mean)),
-        Column::new("alpha_cov".into(), opt(|p| p.alpha_cov)),
-        Column::new("kl_q_rel".into(), opt(|p| p.kl_q_rel)),
-        Column::new("q_mean".into(), opt(|p| p.q_mean)),
+    ];
+    for &m in LearnerMetric::ALL {
+        cols.push(Column::new(m.name().into(), points.iter().map(|p| p.learner.get(m)).collect::<Vec<_>>()));
+    }
+    cols.extend([
         Column::new("model_loss".into(), opt(|p| p.model_loss)),
         Column::new("planned_fraction".into(), opt(|p| p.planned_fraction)),
         Column::new("wall_s".into(), points.iter().map(|p| p.wall_s).collect::<Vec<_>>()),
         Column::new("git_rev".into(), same(git_rev.to_string())),
-    ];
+    ]);
     DataFrame::new(n, cols)
 }
 
@@ -160,12 +155,11 @@ fn points_from_frame(df: &DataFrame, id: &str) -> PolarsResult<Vec<CurvePoint>> 
     let (env_steps, learner_steps, episodes) = (u("env_steps")?, u("learner_steps")?, u("episodes")?);
     let (actor_return, actor_targets) = (f("actor_return")?, f("actor_targets")?);
     let (proposal_return, proposal_targets) = (f("proposal_return")?, f("proposal_targets")?);
-    let (critic_loss, policy_loss, bc_loss, proposal_bc_loss) = (f("critic_loss")?, f("policy_loss")?, f("bc_loss")?, f("proposal_bc_loss")?);
-    let (kl_mean, kl_cov, temperature, q_mean, wall_s) = (f("kl_mean")?, f("kl_cov")?, f("temperature")?, f("q_mean")?, f("wall_s")?);
+    let wall_s = f("wall_s")?;
     // Columns newer than some stored curves: absent means not measured.
     let optional = |name: &str| if df.column(name).is_ok() { f(name) } else { Ok(vec![None; df.height()]) };
     let (model_loss, planned_fraction) = (optional("model_loss")?, optional("planned_fraction")?);
-    let (alpha_mean, alpha_cov, kl_q_rel) = (optional("alpha_mean")?, optional("alpha_cov")?, optional("kl_q_rel")?);
+    let learner = LearnerMetric::ALL.iter().map(|&m| Ok((m, optional(m.name())?))).collect::<PolarsResult<Vec<_>>>()?;
     let mut out = Vec::with_capacity(df.height());
     for i in 0..df.height() {
         if ids.get(i) != Some(id) {
@@ -179,21 +173,19 @@ fn points_from_frame(df: &DataFrame, id: &str) -> PolarsResult<Vec<CurvePoint>> 
             actor_targets: actor_targets[i],
             proposal_return: proposal_return[i].unwrap_or(f64::NAN),
             proposal_targets: proposal_targets[i].unwrap_or(f64::NAN),
-            critic_loss: critic_loss[i],
-            policy_loss: policy_loss[i],
-            bc_loss: bc_loss[i],
-            proposal_bc_loss: proposal_bc_loss[i],
-            kl_mean: kl_mean[i],
-            kl_cov: kl_cov[i],
-            temperature: temperature[i],
-            alpha_mean: alpha_mean[i],
-            alpha_cov: alpha_cov[i],
-            kl_q_rel: kl_q_rel[i],
-            q_mean: q_mean[i],
+            learner: learner_means(&learner, i),
             model_loss: model_loss[i],
             planned_fraction: planned_fraction[i],
             wall_s: wall_s[i].unwrap_or(0.0),
         });
     }
     Ok(out)
+}
+
+fn learner_means(columns: &[(LearnerMetric, Vec<Option<f64>>)], row: usize) -> LearnerMeans {
+    let mut means = LearnerMeans::default();
+    for (m, values) in columns {
+        means.set(*m, values[row]);
+    }
+    means
 }

@@ -27,7 +27,6 @@ pub(super) struct Accumulator {
     pub targets: f64,
     /// Learner steps, and their metrics summed.
     pub steps: u64,
-    #[serde(deserialize_with = "summed_metrics")]
     pub metrics: LearnerMetrics,
     /// The model's multi-step loss summed over its steps; actor steps, and those the planner chose.
     #[serde(default)]
@@ -48,28 +47,6 @@ impl Accumulator {
 
     fn mean_metrics(&self) -> Option<LearnerMetrics> {
         (self.steps > 0).then(|| self.metrics.divided_by(self.steps as f64))
-    }
-}
-
-/// The summed metrics as a checkpoint holds them: by name, or (checkpoints
-/// written before they had names) as a list in `LearnerMetrics`' field order,
-/// empty before the first learner step.
-fn summed_metrics<'de, D: serde::Deserializer<'de>>(d: D) -> Result<LearnerMetrics, D::Error> {
-    #[derive(Deserialize)]
-    #[serde(untagged)]
-    enum Stored {
-        Named(LearnerMetrics),
-        Listed(Vec<f64>),
-    }
-    match Stored::deserialize(d)? {
-        Stored::Named(m) => Ok(m),
-        Stored::Listed(v) if v.is_empty() => Ok(LearnerMetrics::default()),
-        Stored::Listed(v) => match v[..] {
-            [critic_loss, policy_loss, bc_loss, proposal_bc_loss, kl_mean, kl_cov, temperature, alpha_mean, alpha_cov, q_mean] => {
-                Ok(LearnerMetrics { critic_loss, policy_loss, bc_loss, proposal_bc_loss, kl_mean, kl_cov, temperature, alpha_mean, alpha_cov, q_mean, kl_q_rel: 0.0 })
-            }
-            _ => Err(serde::de::Error::custom(format!("acc.metrics: {} values, expected 10 or none", v.len()))),
-        },
     }
 }
 
@@ -186,17 +163,7 @@ pub(super) fn measure(env: &mut Env, policy: &GaussianNet, learner_steps: u64, s
         actor_targets: (acc.episodes > 0).then(|| acc.targets / n),
         proposal_return: ret,
         proposal_targets: targets,
-        critic_loss: m.map(|m| m.critic_loss),
-        policy_loss: m.map(|m| m.policy_loss),
-        bc_loss: m.map(|m| m.bc_loss),
-        proposal_bc_loss: m.map(|m| m.proposal_bc_loss),
-        kl_mean: m.map(|m| m.kl_mean),
-        kl_cov: m.map(|m| m.kl_cov),
-        temperature: m.map(|m| m.temperature),
-        alpha_mean: m.map(|m| m.alpha_mean),
-        alpha_cov: m.map(|m| m.alpha_cov),
-        kl_q_rel: m.map(|m| m.kl_q_rel),
-        q_mean: m.map(|m| m.q_mean),
+        learner: m.into(),
         model_loss: (acc.model_steps > 0).then(|| acc.model_loss / acc.model_steps as f64),
         planned_fraction: (acc.acted > 0).then(|| acc.planned as f64 / acc.acted as f64),
         wall_s: state.wall_s + started.elapsed().as_secs_f64(),
@@ -247,14 +214,37 @@ pub(crate) fn net_episode(
 
 #[cfg(test)]
 mod tests {
-    use super::Accumulator;
+    use super::{Accumulator, RunState};
+    use crate::learning::LearnerMetric;
+
+    /// The committed pre-training checkpoints read back as they were
+    /// written: every curve field and every summed metric, by name.
+    #[test]
+    fn the_committed_checkpoints_read_back_field_for_field() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/pretrain/checkpoints");
+        let mut read = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path().join("state.json");
+            let text = std::fs::read_to_string(&path).unwrap();
+            let stored: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let state: RunState = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let again = serde_json::to_value(&state).unwrap();
+            assert_eq!(again["curve"], stored["curve"], "{}", path.display());
+            assert_eq!(again["acc"]["metrics"], stored["acc"]["metrics"], "{}", path.display());
+            let last = state.curve.last().unwrap();
+            assert_eq!(last.learner.get(LearnerMetric::CriticLoss), stored["curve"].as_array().unwrap().last().unwrap()["critic_loss"].as_f64());
+            read += 1;
+        }
+        assert!(read >= 2, "{read} checkpoints under {}", dir.display());
+    }
 
     /// A checkpoint from before the metrics had names still resumes.
     #[test]
     fn an_accumulator_of_the_listed_form_reads_back() {
         let old = r#"{"episodes":2,"ret":3.0,"targets":0.0,"steps":2,"metrics":[1,2,3,4,5,6,7,8,9,10]}"#;
         let acc: Accumulator = serde_json::from_str(old).unwrap();
-        assert_eq!((acc.metrics.critic_loss, acc.metrics.temperature, acc.metrics.q_mean), (1.0, 7.0, 10.0));
+        use crate::learning::LearnerMetric::{CriticLoss, QMean, Temperature};
+        assert_eq!((acc.metrics[CriticLoss], acc.metrics[Temperature], acc.metrics[QMean]), (1.0, 7.0, 10.0));
         let fresh: Accumulator = serde_json::from_str(r#"{"episodes":0,"ret":0.0,"targets":0.0,"steps":0,"metrics":[]}"#).unwrap();
         assert_eq!(fresh, Accumulator::default());
         let round: Accumulator = serde_json::from_str(&serde_json::to_string(&acc).unwrap()).unwrap();

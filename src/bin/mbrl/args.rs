@@ -286,9 +286,10 @@ pub enum Command {
         entry: EntryArgs,
         #[command(flatten)]
         select: SelectArgs,
-        /// A curve column: actor_return, proposal_return, critic_loss,
-        /// policy_loss, kl_mean, kl_cov, temperature, alpha_mean, model_loss,
-        /// env_steps_per_s, learner_steps_per_s, …
+        /// A curve column: actor_return, proposal_return, any learner metric
+        /// (critic_loss, policy_loss, kl_mean, temperature, …; the list in
+        /// src/learning/metrics.rs), model_loss, env_steps_per_s,
+        /// learner_steps_per_s, …
         #[arg(long, default_value = "actor_return")]
         metric: String,
         #[arg(long, default_value = "figures")]

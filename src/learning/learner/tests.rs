@@ -122,8 +122,10 @@ fn bc_raises_the_log_likelihood_of_its_data() {
     for _ in 0..150 {
         last = l.step(&fixed).unwrap();
     }
-    assert!(last.bc_loss < first.bc_loss - 0.3, "policy BC loss {} → {}", first.bc_loss, last.bc_loss);
-    assert!(last.proposal_bc_loss < first.proposal_bc_loss - 0.3, "proposal BC loss {} → {}", first.proposal_bc_loss, last.proposal_bc_loss);
+    let bc = |m: &LearnerMetrics| m[LearnerMetric::BcLoss];
+    assert!(bc(&last) < bc(&first) - 0.3, "policy BC loss {} → {}", bc(&first), bc(&last));
+    let proposal_bc = |m: &LearnerMetrics| m[LearnerMetric::ProposalBcLoss];
+    assert!(proposal_bc(&last) < proposal_bc(&first) - 0.3, "proposal BC loss {} → {}", proposal_bc(&first), proposal_bc(&last));
 }
 
 #[test]
@@ -143,5 +145,5 @@ fn the_critic_learns_the_return_of_a_constant_reward() {
     for _ in 0..800 {
         m = l.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
     }
-    assert!((m.q_mean - 10.0).abs() < 1.5, "Q = {}", m.q_mean);
+    assert!((m[LearnerMetric::QMean] - 10.0).abs() < 1.5, "Q = {}", m[LearnerMetric::QMean]);
 }
