@@ -390,6 +390,13 @@ struct PolicyTerms {
     alpha_cov: Tensor,
 }
 
+/// The metrics a step's tensors are logged as (`Losses::logged`): every
+/// declared metric but the mean target value, which is on the host already.
+const LOGGED: [LearnerMetric; COUNT - 1] = {
+    use LearnerMetric::*;
+    [CriticLoss, PolicyLoss, BcLoss, ProposalBcLoss, KlMean, KlCov, Temperature, AlphaMean, AlphaCov, KlQRel]
+};
+
 /// One step's losses (scalars, on the learner's device) and the values
 /// logged beside them, before the backward pass.
 pub struct Losses {
@@ -413,30 +420,16 @@ pub struct Losses {
 }
 
 impl Losses {
-    /// What the learner logs, each beside the metric it is declared as
-    /// (`learning::metrics`), the mean target value apart (already on the host).
-    fn logged(&self) -> [(LearnerMetric, &Tensor); COUNT - 1] {
-        use LearnerMetric::*;
-        [
-            (CriticLoss, &self.critic),
-            (PolicyLoss, &self.policy),
-            (BcLoss, &self.bc),
-            (ProposalBcLoss, &self.proposal_bc),
-            (KlMean, &self.kl_mean),
-            (KlCov, &self.kl_cov),
-            (Temperature, &self.eta),
-            (AlphaMean, &self.alpha_mean),
-            (AlphaCov, &self.alpha_cov),
-            (KlQRel, &self.kl_q_rel),
-        ]
+    /// The tensors logged as the metrics of `LOGGED`, in its order.
+    fn logged(&self) -> [&Tensor; COUNT - 1] {
+        [&self.critic, &self.policy, &self.bc, &self.proposal_bc, &self.kl_mean, &self.kl_cov, &self.eta, &self.alpha_mean, &self.alpha_cov, &self.kl_q_rel]
     }
 
     /// The logged values, read off the device in one transfer.
     pub fn metrics(&self) -> Result<LearnerMetrics> {
-        let logged = self.logged();
-        let flat = logged.iter().map(|(_, x)| x.flatten_all()?.narrow(0, 0, 1)).collect::<Result<Vec<_>>>()?;
+        let flat = self.logged().iter().map(|x| x.flatten_all()?.narrow(0, 0, 1)).collect::<Result<Vec<_>>>()?;
         let values = Tensor::cat(&flat, 0)?.to_vec1::<f32>()?;
-        let mut m: LearnerMetrics = logged.iter().zip(values).map(|((metric, _), v)| (*metric, f64::from(v))).collect();
+        let mut m: LearnerMetrics = LOGGED.into_iter().zip(values).map(|(metric, v)| (metric, f64::from(v))).collect();
         m[LearnerMetric::QMean] = self.q_mean;
         Ok(m)
     }

@@ -4,7 +4,7 @@
 //! step's values, their sums and means between curve points, the curve's
 //! columns, a catalogue's `metrics:` list, a figure's panel — reads that
 //! list. A new metric is that line plus its computation in the learner
-//! (`Losses::logged`).
+//! (`Losses::logged` and `LOGGED`).
 
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::ser::SerializeMap;
@@ -79,7 +79,8 @@ impl std::fmt::Display for LearnerMetric {
 }
 
 /// One learner step's values, or their sum or mean over steps. Written as a
-/// map by name; a metric a checkpoint predates reads 0.
+/// map by name; a metric a checkpoint predates reads 0, and a name no longer
+/// declared (a metric renamed or dropped) is left out, so old runs resume.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LearnerMetrics([f64; COUNT]);
 
@@ -145,8 +146,12 @@ impl<'de> Deserialize<'de> for LearnerMetrics {
             fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<LearnerMetrics, A::Error> {
                 let mut out = LearnerMetrics::default();
                 while let Some(name) = map.next_key::<String>()? {
-                    let m = LearnerMetric::named(&name).ok_or_else(|| de::Error::custom(unknown(&name)))?;
-                    out[m] = map.next_value()?;
+                    match LearnerMetric::named(&name) {
+                        Some(m) => out[m] = map.next_value()?,
+                        None => {
+                            map.next_value::<de::IgnoredAny>()?;
+                        }
+                    }
                 }
                 Ok(out)
             }
@@ -164,11 +169,6 @@ impl<'de> Deserialize<'de> for LearnerMetrics {
         }
         d.deserialize_any(Values)
     }
-}
-
-fn unknown(name: &str) -> String {
-    let names: Vec<&str> = LearnerMetric::ALL.iter().map(|m| m.name()).collect();
-    format!("unknown learner metric `{name}` (known: {})", names.join(", "))
 }
 
 /// A curve point's learner means since the previous point: none before the
@@ -255,8 +255,8 @@ mod tests {
         let listed: LearnerMetrics = serde_json::from_str("[1,2,3,4,5,6,7,8,9,10]").unwrap();
         assert_eq!((listed[LearnerMetric::CriticLoss], listed[LearnerMetric::QMean], listed[LearnerMetric::KlQRel]), (1.0, 10.0, 0.0));
         assert_eq!(serde_json::from_str::<LearnerMetrics>("[]").unwrap(), LearnerMetrics::default());
-        let err = serde_json::from_str::<LearnerMetrics>("{\"critic\":1}").unwrap_err().to_string();
-        assert!(err.contains("unknown learner metric `critic`") && err.contains("critic_loss"), "{err}");
+        let dropped: LearnerMetrics = serde_json::from_str("{\"critic\":1,\"kl_mean\":2}").unwrap();
+        assert_eq!(dropped, [(LearnerMetric::KlMean, 2.0)].into_iter().collect());
         assert!(serde_json::from_str::<LearnerMetrics>("[1,2]").is_err());
     }
 

@@ -223,8 +223,15 @@ mod tests {
     fn the_committed_checkpoints_read_back_field_for_field() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/pretrain/checkpoints");
         let mut read = 0;
+        // The committed checkpoints' folders are named by job id (16 hex
+        // digits); a run's `.tmp`, `.old` or set-aside folders are not.
+        let committed = |p: &std::path::Path| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.len() == 16 && n.bytes().all(|b| b.is_ascii_hexdigit()));
         for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path().join("state.json");
+            let folder = entry.unwrap().path();
+            let path = folder.join("state.json");
+            if !committed(&folder) || !path.exists() {
+                continue;
+            }
             let text = std::fs::read_to_string(&path).unwrap();
             let stored: serde_json::Value = serde_json::from_str(&text).unwrap();
             let state: RunState = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

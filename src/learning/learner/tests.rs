@@ -147,3 +147,11 @@ fn the_critic_learns_the_return_of_a_constant_reward() {
     }
     assert!((m[LearnerMetric::QMean] - 10.0).abs() < 1.5, "Q = {}", m[LearnerMetric::QMean]);
 }
+
+/// Each declared metric is logged once: the tensors' list and the mean target value cover them all.
+#[test]
+fn every_declared_metric_is_logged_once() {
+    let mut logged: Vec<LearnerMetric> = LOGGED.into_iter().chain([LearnerMetric::QMean]).collect();
+    logged.sort();
+    assert_eq!(logged, LearnerMetric::ALL.to_vec());
+}
