@@ -46,8 +46,8 @@ budgets:
     description: >-
       400, 1600 and 6400 model steps per action (SMC S = 40, 160, 640; CEM
       and MPPI S = 10, 40, 160 at I = 4), 3 episodes of 1000 steps (Ant GTTP
-      500): 450M simulator steps, about 50 minutes on 2 cores at the
-      bench's rates.
+      500): 450M simulator steps in the paper's world; 1 h 45 min on 2
+      cores here, beside other runs (docs/planners.md).
     episodes: 3
     episode_length: 1000
     per_column:
