@@ -14,6 +14,8 @@ figure:
   log_x: true
   metrics: [return]
   best_agent: {ant_walk_forward: 1580, ant_gttp: 650}
+  # Table 1's reading of the paper's episodes: 1000 steps, 500 on Ant GTTP.
+  paper_episode_length_per_column: {ant_gttp: 500}
 
 columns:
   - {id: ant_walk_forward, label: Ant walk forward, body: ant, task: walk_forward, near_optimal: 1580}

@@ -279,3 +279,24 @@ fn check_strict_fails_on_the_results_of_several_builds_or_a_dirty_one() {
     let (ok, err) = check(true);
     assert!(!ok && err.contains("`aaaa-dirty`, a build with uncommitted changes"), "{err}");
 }
+
+/// The best agent's line is scaled per column: to that column's episode
+/// length in the budget, from that column's length in the paper.
+#[test]
+fn the_best_agent_is_scaled_column_by_column() {
+    let yaml = FIG
+        .replace("best_agent: {fwd: 50}}", "best_agent: {fwd: 1000, gttp: 650}, paper_episode_length_per_column: {gttp: 250}}")
+        .replace(
+            "  - {id: fwd, label: Ant fwd, body: ant, task: walk_forward, near_optimal: 2000}",
+            "  - {id: fwd, label: Ant fwd, body: ant, task: walk_forward, near_optimal: 2000}\n  - {id: gttp, label: Ant GTTP, body: ant, task: gttp, near_optimal: 650}",
+        )
+        .replace("episode_length: 100}", "episode_length: 100, per_column: {gttp: {episode_length: 50}}}");
+    let entry = Entry::parse(&yaml, Path::new("fig.yaml")).unwrap();
+    let recs = records(&entry, |s| s.map_or(0.0, |s| (s as f64).ln()));
+    let figure = report::figure::render(&entry.plan("small").unwrap(), &recs).unwrap();
+    assert!(figure.markdown.contains("Ant fwd: the paper's best agent, scaled to 100 steps: 100."), "{}", figure.markdown);
+    assert!(figure.markdown.contains("Ant GTTP: the paper's best agent, scaled to 50 steps: 130."), "{}", figure.markdown);
+    let unknown = yaml.replace("paper_episode_length_per_column: {gttp: 250}", "paper_episode_length_per_column: {gtp: 250}");
+    let err = Entry::parse(&unknown, Path::new("fig.yaml")).unwrap_err().to_string();
+    assert!(err.contains("figure.paper_episode_length_per_column.gtp: no such column"), "{err}");
+}

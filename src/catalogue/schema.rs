@@ -153,6 +153,16 @@ pub struct FigureSpec {
     /// ... over episodes of this many steps; drawn scaled to the budget's length.
     #[serde(default = "thousand")]
     pub paper_episode_length: f64,
+    /// The paper's episode length of a column where it differs (Ant GTTP's 500 steps).
+    #[serde(default)]
+    pub paper_episode_length_per_column: BTreeMap<String, f64>,
+}
+
+impl FigureSpec {
+    /// The paper's episode length on column `col`, which its best agent's return is over.
+    pub fn paper_episode_length_of(&self, col: &str) -> f64 {
+        self.paper_episode_length_per_column.get(col).copied().unwrap_or(self.paper_episode_length)
+    }
 }
 
 fn yes() -> bool {

@@ -161,6 +161,15 @@ impl EntryFile {
             if !(f.paper_episode_length.is_finite() && f.paper_episode_length > 0.0) {
                 return Err(format!("figure.paper_episode_length: must be a positive number of steps, got {} (fix: e.g. 1000)", f.paper_episode_length));
             }
+            let columns = self.column_ids();
+            for (column, &v) in &f.paper_episode_length_per_column {
+                if !columns.contains(&column.as_str()) {
+                    return Err(format!("figure.paper_episode_length_per_column.{column}: no such column (fix: one of {})", columns.join(", ")));
+                }
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(format!("figure.paper_episode_length_per_column.{column}: must be a positive number of steps, got {v} (fix: e.g. 500)"));
+                }
+            }
         }
         Ok(())
     }

@@ -68,11 +68,12 @@ fn metric_of(m: Metric, c: &Cell) -> (f64, f64) {
     }
 }
 
-fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], steps: usize, cells: &BTreeMap<CellKey, Cell>) -> Vec<Panel> {
-    let scale = steps as f64 / spec.paper_episode_length;
+fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], budget: &EvalBudget, cells: &BTreeMap<CellKey, Cell>) -> Vec<Panel> {
     let mut out = vec![];
     for &metric in &spec.metrics {
         for col in columns {
+            let steps = budget.episode_length_for(col);
+            let scale = steps as f64 / spec.paper_episode_length_of(col);
             let label = entry.column(col).map_or(col.clone(), |c| c.label.clone());
             let mut panel = Panel {
                 title: label,
@@ -271,7 +272,7 @@ pub fn render(plan: &Plan, records: &[EpisodeRecord]) -> Result<Figure, Error> {
     let columns: Vec<String> = entry.budget_columns(b).iter().map(|c| c.id.clone()).collect();
     let all_cells = best_cells_by(records, Some(spec.x), spec.series_by);
     let cells: BTreeMap<CellKey, Cell> = all_cells.iter().filter(|(_, c)| c.complete()).map(|(k, c)| (k.clone(), c.clone())).collect();
-    let panels = panels(entry, spec, &columns, b.episode_length as usize, &cells);
+    let panels = panels(entry, spec, &columns, b, &cells);
     let markdown = numbers(entry, spec, budget, &columns, &all_cells, &panels);
     let csv = csv_text(
         &["column", "row", spec.x.label(), "series", "mean", "se", "targets_mean", "targets_se", "reached_fraction", "episodes", "planned_episodes"],
