@@ -406,7 +406,7 @@ claims:
     min_z: 3.0
     known_failure:
       small: "4 episodes of 150 steps: SMC with the pre-trained proposal adds 0.38 and 0.46 per step to the proposal alone on Ant walking (3.5 and 2.0 s.e.: the proposal alone varies from episode to episode, ± 11 and ± 35), but CEM at S = 100, I = 2 earns less than the proposal alone (-0.09 and -0.52 per step): two refits of 15 elites pull its plan away from the proposal's actions, which this budget does not resolve against the paper's I and S"
-      medium: "over 1000 steps ground-truth SMC with the `strong` proposal earns 829 ± 120 and 688 ± 83 on Ant walking against the proposal alone's 649 ± 60 and 543 ± 180 (the paper: 1064 and 1207 against 615 and 693): 0.14-0.18 per step more, under the 0.2 needed, at 0.7-1.3 s.e. over 5 episodes, with H = 10 and S = 250 where the paper plans with H = 30 and S = 2000. CEM with the proposal earns a third and a quarter of the proposal alone (216, 129): at sigma_init = 1 its candidates spread over the whole action range around one sampled proposal rollout (Alg. 3), and the budget does not sweep sigma_init (the paper's grid reaches 0.1)"
+      medium: "with the paper-world agents, ground-truth SMC with the proposal adds 1.21 and 0.84 per step to the proposal alone on Ant walking (1611 ± 10 against 399 ± 446, 1662 ± 94 against 825 ± 235), at 2.7 s.e. forward only because the task-agnostic proposal alone walks the wrong way in two of five episodes (-950, -382); CEM with the proposal at I = 2 earns 302 and 247, below the proposal alone: over 1000 steps two iterations stop it walking after the first hundred steps (docs/world.md, CEM over 1000 steps), and the budget runs this row at I = 2 as the small one does"
   - id: C2-vs-gaussian-planner
     text: >-
       The same planners with the pre-trained proposal beat them with the
@@ -420,7 +420,7 @@ claims:
     min_z: 3.0
     known_failure:
       small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant walking it passes (13.9 and 32.1 s.e.)"
-      medium: "the pre-trained proposal adds 0.32 and 0.15 per step to ground-truth SMC on Ant walking (829 against 507, 688 against 537; the 0.1 needed is met), but at 2.7 and 1.8 s.e. over 5 episodes (SMC with the proposal varies, ± 83-120); the committed OP3 proposals fall within about 20 steps (0.001 per step more)"
+      medium: "on Ant walking it passes with the paper-world agents: the proposal adds 1.00 and 1.02 per step to ground-truth SMC (1611 against 614, 1662 against 638; 49 and 11 s.e.); the OP3 columns are not yet run in the paper's world, and the committed OP3 proposals fall within about 20 steps"
   - id: C3
     text: >-
       A pre-trained learned model plans about as well as the ground truth when
