@@ -108,11 +108,6 @@ impl LearnerMetrics {
     pub fn divided_by(self, n: f64) -> Self {
         Self(self.0.map(|v| v / n))
     }
-
-    /// The metrics with their values, in declaration order.
-    pub fn iter(&self) -> impl Iterator<Item = (LearnerMetric, f64)> + '_ {
-        LearnerMetric::ALL.iter().map(|&m| (m, self[m]))
-    }
 }
 
 impl FromIterator<(LearnerMetric, f64)> for LearnerMetrics {
@@ -123,13 +118,32 @@ impl FromIterator<(LearnerMetric, f64)> for LearnerMetrics {
     }
 }
 
+/// Writes one value per declared metric, as a map by name.
+fn write_by_name<S: Serializer, T: Serialize>(s: S, value: impl Fn(LearnerMetric) -> T) -> Result<S::Ok, S::Error> {
+    let mut map = s.serialize_map(Some(COUNT))?;
+    for &m in LearnerMetric::ALL {
+        map.serialize_entry(m.name(), &value(m))?;
+    }
+    map.end()
+}
+
+/// Reads a map by name, handing each declared metric's value to `put` and
+/// leaving a name no longer declared (or, flattened, a field of the point's own).
+fn read_by_name<'de, A: MapAccess<'de>, T: Deserialize<'de>>(mut map: A, mut put: impl FnMut(LearnerMetric, T)) -> Result<(), A::Error> {
+    while let Some(name) = map.next_key::<String>()? {
+        match LearnerMetric::named(&name) {
+            Some(m) => put(m, map.next_value()?),
+            None => {
+                map.next_value::<de::IgnoredAny>()?;
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Serialize for LearnerMetrics {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut map = s.serialize_map(Some(COUNT))?;
-        for (m, v) in self.iter() {
-            map.serialize_entry(m.name(), &v)?;
-        }
-        map.end()
+        write_by_name(s, |m| self[m])
     }
 }
 
@@ -143,16 +157,9 @@ impl<'de> Deserialize<'de> for LearnerMetrics {
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
                 f.write_str("a map of learner metric names to numbers")
             }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<LearnerMetrics, A::Error> {
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<LearnerMetrics, A::Error> {
                 let mut out = LearnerMetrics::default();
-                while let Some(name) = map.next_key::<String>()? {
-                    match LearnerMetric::named(&name) {
-                        Some(m) => out[m] = map.next_value()?,
-                        None => {
-                            map.next_value::<de::IgnoredAny>()?;
-                        }
-                    }
-                }
+                read_by_name(map, |m, v| out[m] = v)?;
                 Ok(out)
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<LearnerMetrics, A::Error> {
@@ -195,11 +202,7 @@ impl From<Option<LearnerMetrics>> for LearnerMeans {
 
 impl Serialize for LearnerMeans {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut map = s.serialize_map(Some(COUNT))?;
-        for &m in LearnerMetric::ALL {
-            map.serialize_entry(m.name(), &self.get(m))?;
-        }
-        map.end()
+        write_by_name(s, |m| self.get(m))
     }
 }
 
@@ -213,16 +216,9 @@ impl<'de> Deserialize<'de> for LearnerMeans {
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
                 f.write_str("learner metric names with numbers or null")
             }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<LearnerMeans, A::Error> {
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<LearnerMeans, A::Error> {
                 let mut out = LearnerMeans::default();
-                while let Some(name) = map.next_key::<String>()? {
-                    match LearnerMetric::named(&name) {
-                        Some(m) => out.set(m, map.next_value()?),
-                        None => {
-                            map.next_value::<de::IgnoredAny>()?;
-                        }
-                    }
-                }
+                read_by_name(map, |m, v| out.set(m, v))?;
                 Ok(out)
             }
         }
