@@ -25,7 +25,7 @@ CHECK_FLAGS ?=
 CARGO ?= cargo
 
 PHONY_WORLD := world-suspects cem-sweep paper-ant
-.PHONY: $(PHONY_WORLD) all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error $(FIGURES) list claims bench poses clean-results help
+.PHONY: $(PHONY_WORLD) all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error aggregate $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -37,6 +37,7 @@ help:
 	@echo "make fig3 [BUDGET=small|small_op3|small_all|paper]  model and proposal transfer, render, check C8"
 	@echo "make pretrain [PRETRAIN_BUDGET=…]  train Table 1's agents and learned models, export assets/pretrained/<column>/"
 	@echo "make model-error                  the learned models' open-loop error, figures/model_error.png|svg|md"
+	@echo "make aggregate                    refit Ant walking's models on their planner's episodes (a deviation), assets/aggregated/, figures/aggregation.*"
 	@echo "make world-suspects | cem-sweep   the world's parts one at a time; ground-truth CEM's medium sweep (docs/world.md)"
 	@echo "make paper-ant                    Table 1's ground-truth Ant walking rows at the paper's H = 30, S = 2000 (hours)"
 	@echo "make fig17 | fig18 | fig19 [BUDGET=…] deterministic vs PETS-style stochastic models, ensembles (our reconstruction)"
@@ -170,6 +171,15 @@ pretrain: build
 model-error: build
 	nice $(BIN) pretrain experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET) --out $(PRETRAIN_OUT) --models-only
 	$(BIN) model-error
+
+# Data aggregation, a deviation from the paper (docs/deviations.md): the
+# committed models of the `strong` budget's `aggregate.columns`, refit on
+# their planner's own episodes in rounds, into assets/aggregated/ (Table 1's
+# `ag_*` rows), curves in figures/aggregation.*. A killed run resumes at its
+# first unfinished round; a made model is kept. About 25 minutes per column
+# on one core.
+aggregate: build
+	nice $(BIN) aggregate experiments/pretrain.yaml --budget $(PRETRAIN_BUDGET)
 
 # Run, tabulate, check. A rerun resumes: finished jobs are kept.
 table1: build

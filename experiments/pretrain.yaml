@@ -125,6 +125,33 @@ learning:
           op3_walk_forward: *op3_model
           op3_walk_backward: *op3_model
           op3_gttp: *op3_model
+      # Data aggregation (`make aggregate`; a deviation from the paper,
+      # docs/deviations.md): each round plans with SMC over the model as it
+      # is (Table 1 `medium`'s settings), with each proposal in turn, adds
+      # those episodes to the data and refits the model on them and on fresh
+      # episodes of the exported policy (the run keeps no replay); into
+      # assets/aggregated/, for Table 1's `ag_*` rows.
+      aggregate:
+        columns: [ant_walk_forward, ant_walk_backward]
+        rounds: 5
+        episodes: 6
+        episode_length: 1000
+        proposals: [pretrained, gaussian]
+        horizon: 10
+        samples: 250
+        temperature: 0.1
+        proposal_std: 1.0
+        policy_episodes: 48
+        policy_episode_length: 250
+        action_noise: [0.0, 0.5, 1.0]
+        steps: 1000
+        batch: 256
+        sequence: 10
+        learning_rate: 1.0e-4
+        held_out_every: 4
+        eval_every: 250
+        eval_windows: 512
+        eval_horizon: 20
     ci:
       description: "A smoke test of `mbrl pretrain`, minutes: Ant forward walking only, 6k steps."
       seeds: 1

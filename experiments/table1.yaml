@@ -134,6 +134,23 @@ rows:
       op3_walk_forward: [247, 12]
       op3_walk_backward: [473, 17]
       op3_gttp: [170, 7]
+  # The learned-model SMC rows again, over the model refit by data
+  # aggregation (`make aggregate`: a deviation from the paper, whose model
+  # learns from its agent's replay alone; docs/deviations.md). No paper
+  # values: the paper has no such row. Ant walking only, where the
+  # aggregated models are made.
+  - id: ag_smc_pretrained
+    model: aggregated
+    planner: smc
+    proposal: pretrained
+    needs: [learned_model, pretrained_proposal, data_aggregation]
+    columns: [ant_walk_forward, ant_walk_backward]
+  - id: ag_smc_gaussian
+    model: aggregated
+    planner: smc
+    proposal: gaussian
+    needs: [learned_model, data_aggregation]
+    columns: [ant_walk_forward, ant_walk_backward]
 
 # The planner grid of App. F.1. Only the keys a row's planner uses are swept:
 # no planner: proposal_std; SMC: + horizon, samples, temperature;
@@ -440,6 +457,19 @@ claims:
     known_failure:
       small: "Ant walking passes with the paper-world agents' tandem models (0.80 and 0.78: 202 against 254, 204 against 262 per 150 steps); Ant GTTP's model, learned from the open-plane GTTP agent's policy episodes (an agent that reaches no target), plans at 0.67 of the ground truth (46 ± 4 against 69 ± 16): docs/learned-model.md"
       medium: "with the paper-world agents' tandem models the learned model plans at 0.61 and 0.65 of the ground truth on Ant walking (985 ± 50 against 1611 ± 10, 1074 ± 169 against 1662 ± 94), near the paper's learned rows (1177, 1095) but against a ground truth half as much again as the paper's, and 2.5 and 1.3 times the proposal alone; Ant GTTP's open-plane model passes at 0.73 (153 ± 13 against 209 ± 18, where neither reaches a target): docs/learned-model.md, Table 1 at medium"
+  - id: C3-aggregated
+    text: >-
+      C3 over the model refit on its planner's own episodes (data
+      aggregation, a deviation: the paper's model learns from its agent's
+      replay alone): it fails if the learned model's return is outside
+      0.7-1.4 of the ground truth's on Ant walking.
+    kind: ratio
+    rows: [ag_smc_pretrained]
+    baseline: gt_smc_pretrained
+    columns: [ant_walk_forward, ant_walk_backward]
+    min_ratio: 0.7
+    max_ratio: 1.4
+    control: C1-ant
   - id: C4
     text: >-
       SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant

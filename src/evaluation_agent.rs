@@ -44,12 +44,13 @@ impl EvaluationAgent {
             ModelKind::GroundTruth => Box::new(
                 GroundTruth::for_current_pool(body.clone(), env.task().clone()).with_fall_termination(fall_termination.unwrap_or(false)),
             ),
-            ModelKind::Pretrained => {
+            ModelKind::Pretrained | ModelKind::Aggregated => {
                 if fall_termination == Some(true) {
                     // The fall test reads the root's height, which no observation holds.
                     return Err(Error::Job(format!("row {}: fall_termination is not available with the learned model (fix: drop it from this row's sweep)", job.row)));
                 }
-                Box::new(LearnedModel::pretrained(&pretrained_dir(&job.column), body.as_ref(), env.layout())?)
+                let dir = job.model.learned_dir(&job.column).expect("a learned model's kind");
+                Box::new(LearnedModel::pretrained(&dir, body.as_ref(), env.layout())?)
             }
             ModelKind::None => return Err(Error::Job(format!("row {}: a planner needs a model", job.row))),
         };

@@ -26,7 +26,6 @@ use crate::models::learned::ProprioIndex;
 use crate::models::{GroundTruth, LearnedModel, Model, RootView};
 use crate::runner::{agent_seed, derive_seed, episode_seed};
 use crate::planners::fill_rows;
-use crate::pretrained::pretrained_dir;
 use crate::proposals::Proposal;
 use crate::tasks::Reward;
 use crate::Error;
@@ -101,8 +100,8 @@ pub struct AuditOptions {
 /// Audits `job`'s learned model at `states` states, `every` steps apart, of its episode `episode`.
 pub fn audit(job: &EvalSpec, o: AuditOptions) -> Result<Audit, Error> {
     let AuditOptions { episode, states, every, actor, generator } = o;
-    if job.model != ModelKind::Pretrained {
-        return Err(Error::Job(format!("row {}: the audit needs a row that plans with the pre-trained model (its model is {:?})", job.row, job.model)));
+    if job.model.learned_dir(&job.column).is_none() {
+        return Err(Error::Job(format!("row {}: the audit needs a row that plans with a learned model (pre-trained or aggregated) (its model is {:?})", job.row, job.model)));
     }
     let settings = &job.params.settings;
     let (Some(horizon), Some(samples)) = (settings.count(Key::Horizon), settings.count(Key::Samples)) else {
@@ -112,7 +111,7 @@ pub fn audit(job: &EvalSpec, o: AuditOptions) -> Result<Audit, Error> {
     let task = job.task.make(body.as_ref())?;
     let mut env = Env::new(body.clone(), task.clone());
     let proposal = proposal_for(job, &env)?;
-    let mut learned = LearnedModel::pretrained(&pretrained_dir(&job.column), body.as_ref(), env.layout())?;
+    let mut learned = LearnedModel::pretrained(&job.model.learned_dir(&job.column).expect("checked above"), body.as_ref(), env.layout())?;
     let mut truth = GroundTruth::for_current_pool(body.clone(), task.clone());
     let reward = task.planner_reward();
     // The audit's own draws come from a stream apart from the agent's, so

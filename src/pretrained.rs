@@ -18,20 +18,34 @@ pub const MODEL_MANIFEST: &str = "model.json";
 /// `config_hash` and, where it has one, `git_rev`; `missing` for a manifest
 /// that is not there (the job then fails with the loader's own message).
 pub fn identity(column: &str, manifests: &[&str]) -> Option<String> {
-    if manifests.is_empty() {
+    let dir = pretrained_dir(column);
+    let parts: Vec<(String, PathBuf)> = manifests.iter().map(|m| (m.to_string(), dir.join(m))).collect();
+    identity_of(&parts)
+}
+
+/// [`identity`] of manifests anywhere: each `(label, path)` as
+/// `label=config_hash@git_rev`.
+pub fn identity_of(parts: &[(String, PathBuf)]) -> Option<String> {
+    if parts.is_empty() {
         return None;
     }
-    let dir = pretrained_dir(column);
-    let parts: Vec<String> = manifests
+    let parts: Vec<String> = parts
         .iter()
-        .map(|m| {
-            let text = std::fs::read_to_string(dir.join(m)).ok();
+        .map(|(label, path)| {
+            let text = std::fs::read_to_string(path).ok();
             let json: Option<serde_json::Value> = text.and_then(|t| serde_json::from_str(&t).ok());
             let field = |k: &str| json.as_ref().and_then(|j| j.get(k)).and_then(|v| v.as_str()).unwrap_or("missing").to_string();
-            format!("{m}={}@{}", field("config_hash"), field("git_rev"))
+            format!("{label}={}@{}", field("config_hash"), field("git_rev"))
         })
         .collect();
     Some(parts.join(","))
+}
+
+/// `$MBRL_AGGREGATED_DIR/<column>`, else `assets/aggregated/<column>`: the
+/// column's pre-trained model refit on its planner's own episodes (`mbrl
+/// aggregate`).
+pub fn aggregated_dir(column: &str) -> PathBuf {
+    std::env::var_os("MBRL_AGGREGATED_DIR").map(PathBuf::from).unwrap_or_else(|| crate::asset_dir().join("aggregated")).join(column)
 }
 
 /// The fix for a pre-trained file that cannot be used: the committed copy, or a new one.

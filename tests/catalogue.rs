@@ -18,18 +18,22 @@ fn error_of(text: &str) -> String {
 fn the_shipped_catalogue_is_valid_and_expands() {
     let entry = Entry::parse(GOOD, Path::new("experiments/table1.yaml")).unwrap();
     assert_eq!(entry.columns.len(), 6);
-    assert_eq!(entry.rows().len(), 10);
+    assert_eq!(entry.rows().len(), 12);
     let plan = entry.plan("small").unwrap();
     let small = plan.jobs.evaluation().unwrap();
-    // Every row (the Gaussian and the pre-trained proposal; no model, the
-    // ground truth and the pre-trained model) on all six columns, one setting each.
-    assert_eq!(small.len(), 10 * 6);
+    // Every row of the paper's (the Gaussian and the pre-trained proposal; no
+    // model, the ground truth and the pre-trained model) on all six columns,
+    // one setting each; the two rows over the aggregated model on Ant walking only.
+    assert_eq!(small.len(), 10 * 6 + 2 * 2);
+    let aggregated: Vec<&str> = small.iter().filter(|j| j.row.starts_with("ag_")).map(|j| j.column.as_str()).collect();
+    assert_eq!(aggregated, ["ant_walk_forward", "ant_walk_forward", "ant_walk_backward", "ant_walk_backward"]);
     let ant_cem = small.iter().find(|j| j.column == "ant_walk_forward" && j.row == "gt_cem_gaussian").unwrap();
     let p = &ant_cem.params.settings;
     assert_eq!((p.number(Key::EliteFraction), p.count(Key::Iterations), p.number(Key::InitStd)), (Some(0.15), Some(4), Some(1.0)));
     // `small_sweep`: Gaussian CEM (ground truth and pre-trained model) on the
-    // two Ant walking columns sweeps 2 E x 2 I x 2 σ_init.
-    assert_eq!(entry.plan("small_sweep").unwrap().jobs.len(), 10 * 6 + 2 * 2 * 7);
+    // two Ant walking columns sweeps 2 E x 2 I x 2 σ_init (and the two
+    // aggregated-model SMC rows run there once each).
+    assert_eq!(entry.plan("small_sweep").unwrap().jobs.len(), 10 * 6 + 2 * 2 * 7 + 2 * 2);
     let pretrained_cem: Vec<_> = small.iter().filter(|j| j.row == "gt_cem_pretrained").collect();
     assert_eq!(pretrained_cem.len(), 6, "one setting per column for CEM with the pre-trained proposal");
     assert!(pretrained_cem.iter().all(|j| j.params.settings.count(Key::Iterations) == Some(2) && j.params.settings.number(Key::EliteFraction) == Some(0.15)));
@@ -39,8 +43,9 @@ fn the_shipped_catalogue_is_valid_and_expands() {
     let paper = paper_plan.jobs.evaluation().unwrap();
     // Per column: Gaussian alone 3 (σ), SMC 3σ x 3τ = 9, CEM 3σ x 2E x 3I x 4σ_init = 72;
     // the pre-trained proposal has no σ to sweep: 1, 3τ, 2E x 3I x 4σ_init;
-    // the planner rows twice (ground truth and pre-trained model).
-    assert_eq!(paper.len(), 6 * (3 + 2 * (9 + 72)) + 6 * (1 + 2 * (3 + 24)));
+    // the planner rows twice (ground truth and pre-trained model); SMC over
+    // the aggregated model, 9 with the Gaussian and 3 with the proposal, on Ant walking.
+    assert_eq!(paper.len(), 6 * (3 + 2 * (9 + 72)) + 6 * (1 + 2 * (3 + 24)) + 2 * (9 + 3));
     assert!(paper.iter().all(|j| j.params.settings.count(Key::Horizon).is_none_or(|h| h == 30)));
 }
 
@@ -190,7 +195,7 @@ fn table1_medium_runs_every_row_at_the_papers_episode_lengths() {
     let entry = Entry::parse(GOOD, Path::new("experiments/table1.yaml")).unwrap();
     let plan = entry.plan("medium").unwrap();
     let jobs = plan.jobs.evaluation().unwrap();
-    assert_eq!(jobs.len(), 10 * 6);
+    assert_eq!(jobs.len(), 10 * 6 + 2 * 2, "the aggregated-model rows on Ant walking only");
     for j in jobs {
         assert_eq!(j.episodes, 5);
         assert_eq!(j.episode_length, if j.column == "ant_gttp" { 500 } else { 1000 }, "{}", j.column);
@@ -229,4 +234,14 @@ fn thresholds_and_reference_lines_that_are_not_numbers_are_refused() {
     let fig = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/fig7.yaml")).unwrap();
     let e = error_of(&fig.replacen("best_agent: {ant_gttp: 650}", "best_agent: {ant_gttp: .nan}", 1));
     assert!(e.contains("figure.best_agent.ant_gttp: must be a finite return"), "{e}");
+}
+
+#[test]
+fn a_row_kept_to_columns_the_entry_lacks_is_refused() {
+    let row = "    model: aggregated\n    planner: smc\n    proposal: gaussian\n    needs: [learned_model, data_aggregation]\n    columns: [ant_walk_forward, ant_walk_backward]";
+    assert!(GOOD.contains(row));
+    let e = error_of(&GOOD.replace(row, &row.replace("ant_walk_backward]", "ant_walk_backwards]")));
+    assert!(e.contains(".columns: no column `ant_walk_backwards`"), "{e}");
+    let e = error_of(&GOOD.replace(row, &row.replace("[ant_walk_forward, ant_walk_backward]", "[]")));
+    assert!(e.contains(".columns: an empty list runs the row nowhere"), "{e}");
 }

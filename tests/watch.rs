@@ -148,7 +148,7 @@ fn the_report_page_shows_tables_claims_figures_and_clips_in_a_browser() {
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(html.contains("<h2 id=\"table1\">") && html.contains("Claims of the paper") && html.contains("C1-ant"), "tables and claims");
     assert!(html.contains("(paper 615 ± 7)"), "the paper's numbers beside ours");
-    assert!(html.contains("Run records") && html.contains("1 of 60 jobs"), "the records behind the budget");
+    assert!(html.contains("Run records") && html.contains("1 of 64 jobs"), "the records behind the budget");
     let targets = links(&html);
     assert!(targets.iter().any(|t| t.ends_with("clips/ant.gif")) && targets.iter().any(|t| t.ends_with("pretrain.png")), "{targets:?}");
     for t in &targets {

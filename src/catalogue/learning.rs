@@ -131,6 +131,10 @@ pub struct LearningBudget {
     /// trained on data of each column's trained agent.
     #[serde(default)]
     pub model: Option<ModelPretraining>,
+    /// Data aggregation for those models (`mbrl aggregate`): refit on the
+    /// planner's own episodes over them.
+    #[serde(default)]
+    pub aggregate: Option<super::aggregation::Aggregation>,
 }
 
 /// How `make pretrain` trains each column's learned model: data from the
@@ -380,6 +384,9 @@ impl LearningSpec {
             per_column_counts(&at, "env_steps_per_column", steps, column_ids)?;
             let lengths = b.episode_length_per_column.iter().map(|(c, v)| (c, *v as u64));
             per_column_counts(&at, "episode_length_per_column", lengths, column_ids)?;
+            if let Some(agg) = &b.aggregate {
+                agg.validate(column_ids).map_err(|e| format!("{at}.{e}"))?;
+            }
             for c in b.reference.iter().flat_map(BTreeMap::keys) {
                 if !column_ids.contains(&c.as_str()) {
                     return Err(format!("{at}.reference.{c}: no such column (columns: {column_ids:?})"));

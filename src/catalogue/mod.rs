@@ -12,6 +12,7 @@
 //! - `plan`: a budget resolved once, its jobs expanded;
 //! - `selection`: the part of a plan `--rows`, `--columns`, `--series` and `--seeds` keep.
 
+mod aggregation;
 mod claims;
 mod learning;
 mod limits;
@@ -25,6 +26,7 @@ mod selection;
 mod sweep;
 mod validate;
 
+pub use aggregation::Aggregation;
 pub use claims::{Claim, ClaimKind};
 pub use learning::{
     learner_config, planning_config, BcWeights, LearningBudget, LearningSeries, LearningSpec, ModelColumnSettings, ModelPretraining, PlannerOverrides, ProposalTransfer,

@@ -170,7 +170,7 @@ impl Entry {
         let mut jobs = vec![];
         for col in self.budget_columns(budget).into_iter().filter(|c| column_needs(c).is_none()) {
             let sweep = budget.sweep_for(&grid.sweep, &col.id);
-            for row in &grid.rows {
+            for row in grid.rows.iter().filter(|r| r.runs_on(&col.id)) {
                 let row_sweep = match budget.per_row.get(&row.id) {
                     Some(over) => sweep.overridden_by(over),
                     None => sweep.clone(),
@@ -195,8 +195,14 @@ impl Entry {
         .into_iter()
         .filter_map(|(uses, m)| uses.then_some(m))
         .collect();
+        let dir = crate::pretrained::pretrained_dir(&col.id);
+        let mut parts: Vec<(String, std::path::PathBuf)> = manifests.iter().map(|m| (m.to_string(), dir.join(m))).collect();
+        if row.model == ModelKind::Aggregated {
+            let path = crate::pretrained::aggregated_dir(&col.id).join(crate::pretrained::MODEL_MANIFEST);
+            parts.push((format!("aggregated/{}", crate::pretrained::MODEL_MANIFEST), path));
+        }
         // Read once per cell, not once per setting.
-        let assets = crate::pretrained::identity(&col.id, &manifests);
+        let assets = crate::pretrained::identity_of(&parts);
         let settings = sweep.settings(row.planner).map_err(|e| self.error(format!("{e} (row `{}`, column `{}`)", row.id, col.id)))?;
         let world = budget.world_for(col).map_err(|e| self.error(format!("{e} (column `{}`)", col.id)))?;
         Ok(settings

@@ -213,6 +213,17 @@ pub struct Row {
     /// What the row is made of, for the reader (documentation only).
     #[serde(default)]
     pub needs: Vec<String>,
+    /// The columns the row runs on, where its parts exist for only some
+    /// (all when absent).
+    #[serde(default)]
+    pub columns: Option<Vec<String>>,
+}
+
+impl Row {
+    /// Whether the row runs on column `id`.
+    pub fn runs_on(&self, id: &str) -> bool {
+        self.columns.as_ref().is_none_or(|ids| ids.iter().any(|c| c == id))
+    }
 }
 
 /// A value the paper reports: `[mean, standard error]`, or a marker.

@@ -37,6 +37,12 @@ impl EntryFile {
             if let Some(col) = row.paper.keys().find(|c| !column_ids.contains(&c.as_str())) {
                 return Err(format!("rows[{i}].paper.{col}: no such column (columns: {column_ids:?})"));
             }
+            if let Some(col) = row.columns.iter().flatten().find(|c| !column_ids.contains(&c.as_str())) {
+                return Err(format!("rows[{i}].columns: no column `{col}` (columns: {column_ids:?})"));
+            }
+            if row.columns.as_ref().is_some_and(Vec::is_empty) {
+                return Err(format!("rows[{i}].columns: an empty list runs the row nowhere (fix: name its columns, or drop the key)"));
+            }
         }
         Ok(())
     }
@@ -105,7 +111,7 @@ impl EntryFile {
         let columns = self.columns.iter().filter(|c| b.columns.as_ref().is_none_or(|ids| ids.contains(&c.id)));
         for col in columns {
             let sweep = b.sweep_for(&self.sweep, &col.id);
-            for row in &self.rows {
+            for row in self.rows.iter().filter(|r| r.runs_on(&col.id)) {
                 let mut cell = b.per_row.get(&row.id).map_or_else(|| sweep.clone(), |over| sweep.overridden_by(over));
                 // As the plan makes it: a network proposal has no σ to sweep.
                 if row.proposal == ProposalKind::Pretrained {

@@ -27,6 +27,20 @@ pub enum ModelKind {
     None,
     GroundTruth,
     Pretrained,
+    /// The pre-trained model refit on its planner's own episodes (data
+    /// aggregation, `mbrl aggregate`: a deviation from the paper).
+    Aggregated,
+}
+
+impl ModelKind {
+    /// Where a learned model of this kind for `column` is, if it is one.
+    pub fn learned_dir(self, column: &str) -> Option<std::path::PathBuf> {
+        match self {
+            ModelKind::Pretrained => Some(crate::pretrained::pretrained_dir(column)),
+            ModelKind::Aggregated => Some(crate::pretrained::aggregated_dir(column)),
+            ModelKind::None | ModelKind::GroundTruth => None,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]

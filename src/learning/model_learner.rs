@@ -155,6 +155,20 @@ impl ModelLearner {
         Ok(learner)
     }
 
+    /// A learner that continues trained networks (a saved pre-trained
+    /// model's), with fresh Adam moments at `config`'s learning rate.
+    pub fn from_nets(body: &Arc<dyn Body>, dynamics: DynamicsNet, kinematics: Option<KinematicsNet>, config: &ModelConfig) -> Result<Self> {
+        let kinematics = kinematics.map(|net| (net, ExactKinematics::new(body.clone())));
+        Self::new(dynamics, kinematics, config)
+    }
+
+    /// The dynamics network's multi-step loss on `batch`, no update: a
+    /// held-out measure.
+    pub fn loss(&self, batch: &ModelBatch<'_>) -> Result<f64> {
+        let (states, actions) = self.tensors(batch)?;
+        Ok(self.dynamics.training_loss(&states, &actions)?.to_scalar::<f32>()? as f64)
+    }
+
     pub fn new(dynamics: DynamicsNet, kinematics: Option<(KinematicsNet, ExactKinematics)>, config: &ModelConfig) -> Result<Self> {
         let dynamics_opt = Adam::for_params(&dynamics.params, config.learning_rate, None)?;
         let kinematics = kinematics

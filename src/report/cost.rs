@@ -200,9 +200,9 @@ fn evaluation_cost(job: &EvalSpec, substeps: f64, rates: &Rates) -> JobCost {
             cost.physics_steps = steps;
             cost.add(steps as f64 * substeps, rates.physics(job.body, planner), || format!("{planner} on the {}", job.body.name()));
         }
-        ModelKind::Pretrained => {
+        ModelKind::Pretrained | ModelKind::Aggregated => {
             cost.model_steps = steps;
-            let hidden = pretrained_widths(&job.column);
+            let hidden = learned_widths(job);
             let rate = hidden.as_ref().and_then(|h| rates.learned(job.body, job.task, h));
             cost.add(steps as f64, rate, || format!("the learned model of {} ({})", job.column, hidden.map_or("no model.json".into(), |h| format!("{h:?}"))));
         }
@@ -211,13 +211,14 @@ fn evaluation_cost(job: &EvalSpec, substeps: f64, rates: &Rates) -> JobCost {
     cost
 }
 
-/// The hidden widths of a column's pre-trained model, from its `model.json`.
-fn pretrained_widths(column: &str) -> Option<Vec<usize>> {
+/// The hidden widths of the learned model `job` plans with, from its `model.json`.
+fn learned_widths(job: &EvalSpec) -> Option<Vec<usize>> {
     #[derive(serde::Deserialize)]
     struct Widths {
         hidden: Vec<usize>,
     }
-    crate::pretrained::read_manifest::<Widths>(&crate::pretrained::pretrained_dir(column).join("model.json")).ok().map(|w| w.hidden)
+    let dir = job.model.learned_dir(&job.column)?;
+    crate::pretrained::read_manifest::<Widths>(&dir.join(crate::pretrained::MODEL_MANIFEST)).ok().map(|w| w.hidden)
 }
 
 fn training_cost(job: &TrainSpec, substeps: f64, rates: &Rates) -> JobCost {

@@ -338,3 +338,18 @@ fn numbers(entry: &Entry, spec: &FigureSpec, budget: Named<'_, EvalBudget>, colu
     }
     md
 }
+
+/// The legend of `chart`'s labelled series at `position`, as every figure draws it.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>, position: SeriesLabelPosition) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(("sans-serif", 10))
+        .background_style(WHITE.mix(0.8))
+        .border_style(RGBColor(200, 200, 200))
+        .draw()
+        .map_err(|e| e.to_string())
+}

@@ -2,6 +2,7 @@
 //! SVG) and claim checks, each from a [`Plan`]. The report knows results,
 //! not planners.
 
+pub mod aggregation_figure;
 mod claim_checks;
 pub mod claims;
 pub mod cost;

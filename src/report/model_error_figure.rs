@@ -5,13 +5,12 @@
 //! Markdown.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::figure::{register_font, COLORS};
-use super::output::{Chart, Figure};
+use super::figure::{draw_legend, register_font, COLORS};
+use super::output::{Draw, Drawn, Figure};
 use crate::results::model_error::ALL_GROUPS;
 use crate::results::{ModelErrorRecord, Store};
 use crate::Error;
@@ -94,14 +93,7 @@ where
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
             chart.draw_series(DashedLineSeries::new(still.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 10))
-            .background_style(WHITE.mix(0.8))
-            .border_style(RGBColor(200, 200, 200))
-            .draw()
-            .map_err(err)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     }
     root.present().map_err(err)
 }
@@ -150,7 +142,7 @@ pub fn render(store: &Store) -> Result<Figure, Error> {
     let panels = panels(&records);
     let rows = panels.len().div_ceil(3) as u32;
     // The records themselves are the store's `model_error` file (Parquet and CSV).
-    Ok(Figure { chart: Box::new(ModelErrorChart { panels, size: (1500, 430 * rows + 40) }), markdown: markdown(&records), csv: None })
+    Ok(Figure { chart: Box::new(Drawn(ModelErrorChart { panels, size: (1500, 430 * rows + 40) })), markdown: markdown(&records), csv: None })
 }
 
 struct ModelErrorChart {
@@ -158,12 +150,15 @@ struct ModelErrorChart {
     size: (u32, u32),
 }
 
-impl Chart for ModelErrorChart {
-    fn draw_png(&self, path: &Path) -> Result<(), String> {
-        draw(BitMapBackend::new(path, self.size).into_drawing_area(), &self.panels)
+impl Draw for ModelErrorChart {
+    fn size(&self) -> (u32, u32) {
+        self.size
     }
 
-    fn draw_svg(&self, path: &Path) -> Result<(), String> {
-        draw(SVGBackend::new(path, self.size).into_drawing_area(), &self.panels)
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, &self.panels)
     }
 }

@@ -14,6 +14,29 @@ pub trait Chart {
     fn draw_svg(&self, path: &Path) -> Result<(), String>;
 }
 
+/// A chart drawn the same way on every backend, at a fixed size: wrapped in
+/// [`Drawn`], it is a [`Chart`].
+pub trait Draw {
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: plotters::prelude::DrawingBackend>(&self, root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
+}
+
+pub struct Drawn<T>(pub T);
+
+impl<T: Draw> Chart for Drawn<T> {
+    fn draw_png(&self, path: &Path) -> Result<(), String> {
+        use plotters::prelude::IntoDrawingArea;
+        self.0.draw(plotters::prelude::BitMapBackend::new(path, self.0.size()).into_drawing_area())
+    }
+
+    fn draw_svg(&self, path: &Path) -> Result<(), String> {
+        use plotters::prelude::IntoDrawingArea;
+        self.0.draw(plotters::prelude::SVGBackend::new(path, self.0.size()).into_drawing_area())
+    }
+}
+
 /// A table: its Markdown, its LaTeX, and its cells as CSV.
 pub struct Table {
     pub markdown: String,

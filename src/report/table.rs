@@ -65,6 +65,7 @@ fn kind_name(row: &Row) -> [String; 3] {
         ModelKind::None => "–",
         ModelKind::GroundTruth => "ground truth",
         ModelKind::Pretrained => "pre-trained",
+        ModelKind::Aggregated => "pre-trained + aggregated",
     };
     let planner = row.planner.label();
     let proposal = match row.proposal {
@@ -108,6 +109,8 @@ fn cell_texts(entry: &Entry, budget: Named<'_, EvalBudget>, best: &BTreeMap<(Str
                     let cell = best.get(&(row.id.clone(), col.id.clone()));
                     let ours = if let Some(needs) = needs {
                         Ours::Unavailable(format!("needs {needs}"))
+                    } else if !row.runs_on(&col.id) {
+                        Ours::Unavailable("not this row's column".into())
                     } else if let Some(c) = cell.filter(|c| !c.complete()) {
                         // A partial job never stands as a result: say how far it got.
                         Ours::Unavailable(format!("partial: {} of {} episodes", c.episodes, c.planned_episodes))

@@ -4,6 +4,7 @@
 //! kind's own work is read top to bottom in its file: `eval` (episodes of a
 //! fixed agent), `train` (a training run).
 
+pub mod aggregate;
 mod eval;
 pub mod pretrain;
 pub mod pretrain_model;

@@ -137,6 +137,7 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
         eval,
         sha256: crate::pretrained::weights_sums(dir, &[crate::models::learned::weights::MODEL_FILE])?,
         data: None,
+        aggregation: None,
     };
     write_manifest(dir, &manifest)?;
     Ok(manifest)

@@ -120,6 +120,7 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
             batch: tandem.batch,
             sequence: job.learner.sequence,
         }),
+        aggregation: None,
     };
     write_manifest(dir, &manifest)?;
     Ok(manifest)

@@ -163,6 +163,33 @@ pub enum Command {
         #[arg(long, value_enum)]
         device: Option<ComputeDevice>,
     },
+    /// Refit the pre-trained models on their planner's own episodes (data
+    /// aggregation, a deviation from the paper): the budget's `aggregate:` block.
+    Aggregate {
+        /// The learning entry whose budget holds the `aggregate:` block.
+        #[arg(default_value = "pretrain")]
+        entry: String,
+        #[arg(long, default_value = "strong")]
+        budget: String,
+        /// Override a budget key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+        set: Vec<Override>,
+        /// Only these of the block's columns (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        columns: Option<Vec<String>>,
+        /// Where `make pretrain` put the models and proposals.
+        #[arg(long, default_value = "assets/pretrained")]
+        pretrained: PathBuf,
+        #[arg(long, default_value = "assets/aggregated")]
+        out: PathBuf,
+        /// Where the curves go (`aggregation.png|svg|md`), drawn from the
+        /// block's columns whose models are made.
+        #[arg(long, default_value = "figures")]
+        figures: PathBuf,
+        /// Only draw the curves of the models already made.
+        #[arg(long)]
+        figure_only: bool,
+    },
     /// Render the entry's table (Markdown and LaTeX) from stored results.
     Table {
         #[command(flatten)]

@@ -68,6 +68,23 @@ fn real_main() -> Result<ExitCode> {
             runner::pretrain::pretrain_models(&plan, &out, &ctx.results)?;
             Ok(ExitCode::SUCCESS)
         }
+        Command::Aggregate { entry, budget, set, columns, pretrained, out, figures, figure_only } => {
+            let path = mbrl_amortize::catalogue::resolve(&entry, &ctx.experiments)?;
+            let entry = Entry::load_with(&path, &budget_list(&budget), &set)?;
+            let plan = entry.plan(&budget)?;
+            if !figure_only {
+                for m in runner::aggregate::aggregate(&plan, columns.as_deref(), &pretrained, &out, &ctx.results)? {
+                    let r = m.aggregation.as_ref().and_then(|a| a.rounds.last()).map(|r| r.returns()).unwrap_or_default();
+                    println!("{}: {} training steps of data, {} learner steps; last round's returns {r:?} -> {}", m.column, m.data_steps, m.learner_steps, out.join(&m.column).display());
+                }
+            }
+            let made: Vec<String> = runner::aggregate::block_columns(&plan)?.into_iter().filter(|c| out.join(c).join("model.json").exists()).collect();
+            let figure = report::aggregation_figure::render(&out, &made)?;
+            let written = Reports::figures(&figures).figure("aggregation", &figure)?;
+            println!("{}", figure.markdown);
+            eprintln!("wrote {}", paths(&written));
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Status { entry, select, json } => commands::status(&ctx, &entry, &select, json),
         Command::Slurm { entry: args, shards, partition, time, cpus_per_task, mem, submit } => {
             let entry = args.load(&ctx.experiments)?;

@@ -12,6 +12,7 @@ use crate::obs::ObsLayout;
 
 /// One episode of data: `steps + 1` observation rows, `steps` actions, and
 /// whether each step achieved a goal (the task observation jumps to a new target then).
+#[derive(Clone)]
 pub struct Episode {
     pub obs: Vec<f64>,
     pub proprio: Vec<f64>,

@@ -65,6 +65,75 @@ pub struct ModelManifest {
     /// those models learned from `data_episodes` of the exported policy).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub data: Option<ModelDataRecord>,
+    /// A model refit on its planner's own episodes (`mbrl aggregate`): the
+    /// rounds, over the model `data` describes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aggregation: Option<AggregationRecord>,
+}
+
+/// Data aggregation's record: the model it started from and each round.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AggregationRecord {
+    /// The pre-trained model's configuration hash, and its learner steps.
+    pub base_model: String,
+    pub base_learner_steps: u64,
+    /// Fresh episodes of the exported policy in the data (training and held out).
+    pub policy_episodes: usize,
+    /// The `aggregate:` block it ran with, as the catalogue gives it.
+    pub config: serde_json::Value,
+    pub rounds: Vec<AggregationRound>,
+}
+
+/// One round: the planner's episodes over the model as it was, the loss on
+/// them before the refit (the model's error where its planner goes), and the
+/// refit's curve.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct AggregationRound {
+    pub round: usize,
+    pub episodes: Vec<PlannerEpisode>,
+    /// None where the round's episodes hold no window of T steps.
+    pub loss_on_new: Option<f64>,
+    pub curve: Vec<HeldOutPoint>,
+    /// The refit's learner steps so far, and the training data's steps after this round.
+    pub learner_steps: u64,
+    pub train_steps: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerEpisode {
+    /// The proposal SMC planned with (its catalogue name).
+    pub proposal: String,
+    #[serde(rename = "return")]
+    pub ret: f64,
+    pub steps: usize,
+}
+
+impl AggregationRound {
+    /// Mean return per proposal, in the order first met.
+    pub fn returns(&self) -> Vec<(String, f64)> {
+        let mut out: Vec<(String, f64, usize)> = vec![];
+        for e in &self.episodes {
+            match out.iter_mut().find(|(p, _, _)| *p == e.proposal) {
+                Some((_, sum, n)) => {
+                    *sum += e.ret;
+                    *n += 1;
+                }
+                None => out.push((e.proposal.clone(), e.ret, 1)),
+            }
+        }
+        out.into_iter().map(|(p, sum, n)| (p, sum / n as f64)).collect()
+    }
+}
+
+/// The multi-step loss as the refit goes: the mean training loss since the
+/// last point, and on held-out windows of the policy's and the planner's
+/// episodes (none where no episode of theirs is held out yet).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeldOutPoint {
+    pub step: u64,
+    pub train: f64,
+    pub policy: Option<f64>,
+    pub planner: Option<f64>,
 }
 
 /// What a pre-trained model learns from.
