@@ -133,7 +133,7 @@ learning:
       # assets/aggregated/, for Table 1's `ag_*` rows.
       aggregate:
         columns: [ant_walk_forward, ant_walk_backward]
-        rounds: 5
+        rounds: 8
         episodes: 6
         episode_length: 1000
         proposals: [pretrained, gaussian]

@@ -470,6 +470,8 @@ claims:
     min_ratio: 0.7
     max_ratio: 1.4
     control: C1-ant
+    known_failure:
+      medium: "the refit models (`make aggregate`, 8 rounds) plan at 0.57 and 0.80 of the ground truth with the proposal (925 ± 59 against 1611 ± 10, 1329 ± 105 against 1662 ± 94): backward the refit lifts the tandem model's 0.65 past the range, forward it stays at the tandem model's 0.61 within the noise, against a ground truth half as much again as the paper's; with a Gaussian the refit models earn 0.30 and 0.24 of the ground truth (the tandem ones 0.04 and 0.06): docs/learned-model.md, Data aggregation"
   - id: C4
     text: >-
       SMC and CEM perform similarly (paper, ground truth + Gaussian, Ant

@@ -11,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{draw_legend, register_font, COLORS};
-use super::output::{Draw, Drawn, Figure};
+use super::output::{DrawPanels, Drawn, Figure, Panels};
 use crate::models::learned::weights::ModelManifest;
 use crate::Error;
 
@@ -41,54 +41,56 @@ fn panel(m: &ModelManifest) -> Panel {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel]) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled("Data aggregation: the refit's multi-step loss", ("sans-serif", 18)).map_err(err)?;
-    let areas = root.split_evenly((1, panels.len().max(1)));
-    for (area, panel) in areas.iter().zip(panels) {
-        let ys = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)).chain(panel.before.iter().map(|p| p.1)).filter(|y| y.is_finite());
-        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
-        let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-        let x_hi = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
-        let mut chart = ChartBuilder::on(area)
-            .caption(panel.title.as_str(), ("sans-serif", 14))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(0.0..x_hi, lo * 0.9..hi * 1.1)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("refit learner steps")
-            .y_desc("multi-step loss (eq. 20)")
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .light_line_style(RGBColor(240, 240, 240))
-            .label_style(("sans-serif", 11))
-            .draw()
-            .map_err(err)?;
-        for (k, (label, pts, dashed)) in panel.lines.iter().enumerate() {
-            let color = COLORS[k % COLORS.len()];
-            let series = if *dashed {
-                chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?
-            } else {
-                chart.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2))).map_err(err)?
-            };
-            series.label(*label).legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+impl DrawPanels for Panel {
+    fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Self]) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled("Data aggregation: the refit's multi-step loss", ("sans-serif", 18)).map_err(err)?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (area, panel) in areas.iter().zip(panels) {
+            let ys = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)).chain(panel.before.iter().map(|p| p.1)).filter(|y| y.is_finite());
+            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+            let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+            let x_hi = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
+            let mut chart = ChartBuilder::on(area)
+                .caption(panel.title.as_str(), ("sans-serif", 14))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(55)
+                .build_cartesian_2d(0.0..x_hi, lo * 0.9..hi * 1.1)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("refit learner steps")
+                .y_desc("multi-step loss (eq. 20)")
+                .x_label_formatter(&|x| format!("{x:.0}"))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .light_line_style(RGBColor(240, 240, 240))
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(err)?;
+            for (k, (label, pts, dashed)) in panel.lines.iter().enumerate() {
+                let color = COLORS[k % COLORS.len()];
+                let series = if *dashed {
+                    chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?
+                } else {
+                    chart.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2))).map_err(err)?
+                };
+                series.label(*label).legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+            }
+            let color = COLORS[3 % COLORS.len()];
+            chart
+                .draw_series(panel.before.iter().filter(|p| p.1.is_finite()).map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(err)?
+                .label("new episodes, before the refit")
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
+            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
-        let color = COLORS[3 % COLORS.len()];
-        chart
-            .draw_series(panel.before.iter().filter(|p| p.1.is_finite()).map(|&p| Circle::new(p, 4, color.filled())))
-            .map_err(err)?
-            .label("new episodes, before the refit")
-            .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
-        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        root.present().map_err(err)
     }
-    root.present().map_err(err)
 }
 
 fn markdown(manifests: &[ModelManifest]) -> String {
@@ -119,23 +121,5 @@ pub fn render(dir: &Path, columns: &[String]) -> Result<Figure, Error> {
     register_font()?;
     let panels: Vec<Panel> = manifests.iter().map(panel).collect();
     let size = (700 * panels.len().max(1) as u32, 470);
-    Ok(Figure { chart: Box::new(Drawn(AggregationChart { panels, size })), markdown: markdown(&manifests), csv: None })
-}
-
-struct AggregationChart {
-    panels: Vec<Panel>,
-    size: (u32, u32),
-}
-
-impl Draw for AggregationChart {
-    fn size(&self) -> (u32, u32) {
-        self.size
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
-    where
-        DB::ErrorType: 'static,
-    {
-        draw(root, &self.panels)
-    }
+    Ok(Figure { chart: Box::new(Drawn(Panels { panels, size })), markdown: markdown(&manifests), csv: None })
 }

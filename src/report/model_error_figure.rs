@@ -10,7 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{draw_legend, register_font, COLORS};
-use super::output::{Draw, Drawn, Figure};
+use super::output::{DrawPanels, Drawn, Figure, Panels};
 use crate::results::model_error::ALL_GROUPS;
 use crate::results::{ModelErrorRecord, Store};
 use crate::Error;
@@ -46,56 +46,58 @@ fn panels(records: &[ModelErrorRecord]) -> Vec<Panel> {
         .collect()
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel]) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled("Learned models: open-loop error on held-out episodes (solid: learned; dashed: no change)", ("sans-serif", 18)).map_err(err)?;
-    let cols = 3.min(panels.len().max(1));
-    let rows = panels.len().div_ceil(cols);
-    let areas = root.split_evenly((rows, cols));
-    for (area, panel) in areas.iter().zip(panels) {
-        let ys = panel.lines.iter().flat_map(|l| l.1.iter().chain(&l.2).map(|p| p.1));
-        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
-        let x_hi = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
-        let mut chart = ChartBuilder::on(area)
-            .caption(panel.title.as_str(), ("sans-serif", 14))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(1.0..x_hi, (lo * 0.8..hi * 1.25).log_scale())
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("steps ahead (open loop)")
-            .y_desc("squared error / var")
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .light_line_style(RGBColor(240, 240, 240))
-            .label_style(("sans-serif", 11))
-            .draw()
-            .map_err(err)?;
-        for (k, (group, learned, still)) in panel.lines.iter().enumerate() {
-            // The whole observation in the first colour, each group in its own after it.
-            let color = if k < COLORS.len() {
-                COLORS[k]
-            } else {
-                let (r, g, b) = Palette99::pick(3 * k).rgb();
-                RGBColor(r, g, b)
-            };
-            let width = if group == ALL_GROUPS { 3 } else { 1 };
+impl DrawPanels for Panel {
+    fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Self]) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled("Learned models: open-loop error on held-out episodes (solid: learned; dashed: no change)", ("sans-serif", 18)).map_err(err)?;
+        let cols = 3.min(panels.len().max(1));
+        let rows = panels.len().div_ceil(cols);
+        let areas = root.split_evenly((rows, cols));
+        for (area, panel) in areas.iter().zip(panels) {
+            let ys = panel.lines.iter().flat_map(|l| l.1.iter().chain(&l.2).map(|p| p.1));
+            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+            let x_hi = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
+            let mut chart = ChartBuilder::on(area)
+                .caption(panel.title.as_str(), ("sans-serif", 14))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(55)
+                .build_cartesian_2d(1.0..x_hi, (lo * 0.8..hi * 1.25).log_scale())
+                .map_err(err)?;
             chart
-                .draw_series(LineSeries::new(learned.iter().copied(), color.stroke_width(width)))
-                .map_err(err)?
-                .label(group.clone())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
-            chart.draw_series(DashedLineSeries::new(still.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?;
+                .configure_mesh()
+                .x_desc("steps ahead (open loop)")
+                .y_desc("squared error / var")
+                .x_label_formatter(&|x| format!("{x:.0}"))
+                .bold_line_style(RGBColor(215, 215, 215))
+                .light_line_style(RGBColor(240, 240, 240))
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(err)?;
+            for (k, (group, learned, still)) in panel.lines.iter().enumerate() {
+                // The whole observation in the first colour, each group in its own after it.
+                let color = if k < COLORS.len() {
+                    COLORS[k]
+                } else {
+                    let (r, g, b) = Palette99::pick(3 * k).rgb();
+                    RGBColor(r, g, b)
+                };
+                let width = if group == ALL_GROUPS { 3 } else { 1 };
+                chart
+                    .draw_series(LineSeries::new(learned.iter().copied(), color.stroke_width(width)))
+                    .map_err(err)?
+                    .label(group.clone())
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+                chart.draw_series(DashedLineSeries::new(still.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?;
+            }
+            draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         }
-        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+        root.present().map_err(err)
     }
-    root.present().map_err(err)
 }
 
 fn markdown(records: &[ModelErrorRecord]) -> String {
@@ -142,23 +144,5 @@ pub fn render(store: &Store) -> Result<Figure, Error> {
     let panels = panels(&records);
     let rows = panels.len().div_ceil(3) as u32;
     // The records themselves are the store's `model_error` file (Parquet and CSV).
-    Ok(Figure { chart: Box::new(Drawn(ModelErrorChart { panels, size: (1500, 430 * rows + 40) })), markdown: markdown(&records), csv: None })
-}
-
-struct ModelErrorChart {
-    panels: Vec<Panel>,
-    size: (u32, u32),
-}
-
-impl Draw for ModelErrorChart {
-    fn size(&self) -> (u32, u32) {
-        self.size
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
-    where
-        DB::ErrorType: 'static,
-    {
-        draw(root, &self.panels)
-    }
+    Ok(Figure { chart: Box::new(Drawn(Panels { panels, size: (1500, 430 * rows + 40) })), markdown: markdown(&records), csv: None })
 }

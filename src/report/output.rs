@@ -25,6 +25,32 @@ pub trait Draw {
 
 pub struct Drawn<T>(pub T);
 
+/// Panels of one kind that draw themselves together onto a root area.
+pub trait DrawPanels: Sized {
+    fn draw_panels<DB: plotters::prelude::DrawingBackend>(root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>, panels: &[Self]) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Panels at a fixed size: a [`Draw`].
+pub struct Panels<P> {
+    pub panels: Vec<P>,
+    pub size: (u32, u32),
+}
+
+impl<P: DrawPanels> Draw for Panels<P> {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn draw<DB: plotters::prelude::DrawingBackend>(&self, root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        P::draw_panels(root, &self.panels)
+    }
+}
+
 impl<T: Draw> Chart for Drawn<T> {
     fn draw_png(&self, path: &Path) -> Result<(), String> {
         use plotters::prelude::IntoDrawingArea;

@@ -110,7 +110,7 @@ fn cell_texts(entry: &Entry, budget: Named<'_, EvalBudget>, best: &BTreeMap<(Str
                     let ours = if let Some(needs) = needs {
                         Ours::Unavailable(format!("needs {needs}"))
                     } else if !row.runs_on(&col.id) {
-                        Ours::Unavailable("not this row's column".into())
+                        Ours::Unavailable("n/a".into())
                     } else if let Some(c) = cell.filter(|c| !c.complete()) {
                         // A partial job never stands as a result: say how far it got.
                         Ours::Unavailable(format!("partial: {} of {} episodes", c.episodes, c.planned_episodes))
