@@ -504,7 +504,7 @@ claims:
     # The paper's own gap is 2.1 s.e. over 100 episodes: meaningful at `paper`.
     known_failure:
       small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it; the committed Ant GTTP model also learned from a weak agent's data (it reaches no targets)"
-      medium: "SMC 158 ± 18 against CEM 171 ± 8 over 500 steps (the paper: 411 ± 15 against 365 ± 16): 5 episodes leave standard errors of 8-18 against the paper's gap of 46, and the committed Ant GTTP model learned from a weak agent's data (it reaches no targets)"
+      medium: "in the paper's world SMC 166 ± 11 against CEM 165 ± 9 over 500 steps (the paper: 411 ± 15 against 365 ± 16): 5 episodes leave standard errors of 9-11 against the paper's gap of 46, and the committed Ant GTTP model learned from a weak agent's data (it reaches no targets)"
   - id: C4-gttp-pretrained
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and
@@ -520,4 +520,4 @@ claims:
     # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
     known_failure:
       small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposal and model come from weak agents (the OP3's falls within about 20 steps; Ant GTTP's reaches no targets), where the paper's are near-optimal"
-      medium: "on Ant GTTP SMC is ahead by 0.057 per step (210 ± 18 against 182 ± 7 over 500 steps) but at 1.5 s.e. over 5 episodes; on OP3 GTTP both fall within about 20 steps (8 each), the committed OP3 proposal and model coming from an agent that falls"
+      medium: "in the paper's world CEM is ahead on Ant GTTP (226 ± 27 against SMC's 153 ± 13 over 500 steps), where neither reaches a target with the open-plane GTTP agent's model and proposal; on OP3 GTTP both fall within about 20 steps (8 each), the committed OP3 proposal and model coming from an agent that falls"
