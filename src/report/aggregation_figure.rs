@@ -11,7 +11,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{draw_legend, register_font, COLORS};
-use super::output::{DrawPanels, Drawn, Figure, Panels};
+use super::output::{DrawPanels, Figure, Panels};
 use crate::models::learned::weights::ModelManifest;
 use crate::Error;
 
@@ -121,5 +121,5 @@ pub fn render(dir: &Path, columns: &[String]) -> Result<Figure, Error> {
     register_font()?;
     let panels: Vec<Panel> = manifests.iter().map(panel).collect();
     let size = (700 * panels.len().max(1) as u32, 470);
-    Ok(Figure { chart: Box::new(Drawn(Panels { panels, size })), markdown: markdown(&manifests), csv: None })
+    Ok(Figure { chart: Box::new(Panels { panels, size }), markdown: markdown(&manifests), csv: None })
 }

@@ -10,7 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{draw_legend, register_font, COLORS};
-use super::output::{DrawPanels, Drawn, Figure, Panels};
+use super::output::{DrawPanels, Figure, Panels};
 use crate::results::model_error::ALL_GROUPS;
 use crate::results::{ModelErrorRecord, Store};
 use crate::Error;
@@ -144,5 +144,5 @@ pub fn render(store: &Store) -> Result<Figure, Error> {
     let panels = panels(&records);
     let rows = panels.len().div_ceil(3) as u32;
     // The records themselves are the store's `model_error` file (Parquet and CSV).
-    Ok(Figure { chart: Box::new(Drawn(Panels { panels, size: (1500, 430 * rows + 40) })), markdown: markdown(&records), csv: None })
+    Ok(Figure { chart: Box::new(Panels { panels, size: (1500, 430 * rows + 40) }), markdown: markdown(&records), csv: None })
 }

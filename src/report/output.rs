@@ -14,52 +14,29 @@ pub trait Chart {
     fn draw_svg(&self, path: &Path) -> Result<(), String>;
 }
 
-/// A chart drawn the same way on every backend, at a fixed size: wrapped in
-/// [`Drawn`], it is a [`Chart`].
-pub trait Draw {
-    fn size(&self) -> (u32, u32);
-    fn draw<DB: plotters::prelude::DrawingBackend>(&self, root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>
-    where
-        DB::ErrorType: 'static;
-}
-
-pub struct Drawn<T>(pub T);
-
-/// Panels of one kind that draw themselves together onto a root area.
+/// Panels of one kind that draw themselves together onto a root area, on
+/// whichever backend.
 pub trait DrawPanels: Sized {
     fn draw_panels<DB: plotters::prelude::DrawingBackend>(root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>, panels: &[Self]) -> Result<(), String>
     where
         DB::ErrorType: 'static;
 }
 
-/// Panels at a fixed size: a [`Draw`].
+/// Panels at a fixed size: a [`Chart`] on every backend.
 pub struct Panels<P> {
     pub panels: Vec<P>,
     pub size: (u32, u32),
 }
 
-impl<P: DrawPanels> Draw for Panels<P> {
-    fn size(&self) -> (u32, u32) {
-        self.size
-    }
-
-    fn draw<DB: plotters::prelude::DrawingBackend>(&self, root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>
-    where
-        DB::ErrorType: 'static,
-    {
-        P::draw_panels(root, &self.panels)
-    }
-}
-
-impl<T: Draw> Chart for Drawn<T> {
+impl<P: DrawPanels> Chart for Panels<P> {
     fn draw_png(&self, path: &Path) -> Result<(), String> {
         use plotters::prelude::IntoDrawingArea;
-        self.0.draw(plotters::prelude::BitMapBackend::new(path, self.0.size()).into_drawing_area())
+        P::draw_panels(plotters::prelude::BitMapBackend::new(path, self.size).into_drawing_area(), &self.panels)
     }
 
     fn draw_svg(&self, path: &Path) -> Result<(), String> {
         use plotters::prelude::IntoDrawingArea;
-        self.0.draw(plotters::prelude::SVGBackend::new(path, self.0.size()).into_drawing_area())
+        P::draw_panels(plotters::prelude::SVGBackend::new(path, self.size).into_drawing_area(), &self.panels)
     }
 }
 

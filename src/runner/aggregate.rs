@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::pretrain_model::{collect_data, exported_policy, write_manifest};
+use super::pretrain_model::{batch_of, collect_data, exported_policy, windows, write_manifest};
 use super::GIT_REV;
 use crate::bodies::{clip_unit, Body};
 use crate::catalogue::{Aggregation, Budget, Column, ModelPretraining, Named, Plan};
@@ -25,7 +25,7 @@ use rayon::prelude::*;
 use crate::env::Env;
 use crate::evaluation_agent::EvaluationAgent;
 use crate::job::{Key, ProposalKind, SettingValue, Settings};
-use crate::learning::{checkpoint, ModelBatch, ModelConfig, ModelLearner};
+use crate::learning::{checkpoint, ModelConfig, ModelLearner};
 use crate::models::learned::open_loop::{open_loop_error, Episode};
 use crate::models::learned::weights::{load_model_manifest, read_nets, save_model, AggregationRecord, AggregationRound, HeldOutPoint, ModelManifest, PlannerEpisode, MODEL_FILE};
 use crate::models::learned::LearnedModel;
@@ -82,12 +82,18 @@ impl Data {
     }
 }
 
+/// `plan`'s budget's `aggregate:` block.
+fn block<'a>(plan: &Plan<'a>) -> Result<&'a Aggregation, Error> {
+    let (entry, budget) = (plan.entry, plan.budget.name());
+    let Budget::Learning(Named { spec: b, .. }) = plan.budget else {
+        return Err(entry.error("data aggregation needs a learning entry (fix: experiments/pretrain.yaml)".into()));
+    };
+    b.aggregate.as_ref().ok_or_else(|| entry.error(format!("learning.budgets.{budget}.aggregate: absent, so there is nothing to aggregate (fix: the `strong` budget has one)")))
+}
+
 /// The columns `plan`'s budget's `aggregate:` block names.
 pub fn block_columns(plan: &Plan) -> Result<Vec<String>, Error> {
-    match plan.budget {
-        Budget::Learning(Named { spec: b, .. }) => Ok(b.aggregate.as_ref().map(|a| a.columns.clone()).unwrap_or_default()),
-        Budget::Evaluation(_) => Err(plan.entry.error("data aggregation needs a learning entry (fix: experiments/pretrain.yaml)".into())),
-    }
+    Ok(block(plan)?.columns.clone())
 }
 
 /// Refits the pre-trained model of every column that `plan`'s budget's
@@ -96,12 +102,7 @@ pub fn block_columns(plan: &Plan) -> Result<Vec<String>, Error> {
 /// checkpointed under the entry's results, `aggregate/<column>`.
 pub fn aggregate(plan: &Plan, only: Option<&[String]>, pretrained: &Path, out: &Path, results_root: &Path) -> Result<Vec<ModelManifest>, Error> {
     let (entry, budget) = (plan.entry, plan.budget.name());
-    let Budget::Learning(Named { spec: b, .. }) = plan.budget else {
-        return Err(entry.error("data aggregation needs a learning entry (fix: experiments/pretrain.yaml)".into()));
-    };
-    let Some(cfg) = &b.aggregate else {
-        return Err(entry.error(format!("learning.budgets.{budget}.aggregate: absent, so there is nothing to aggregate (fix: the `strong` budget has one)")));
-    };
+    let cfg = block(plan)?;
     if let Some(c) = only.into_iter().flatten().find(|c| !cfg.columns.contains(c)) {
         return Err(entry.error(format!("learning.budgets.{budget}.aggregate.columns: `{c}` is not one of them ({})", cfg.columns.join(", "))));
     }
@@ -307,19 +308,6 @@ fn plan_episode(env: &mut Env, agent: &mut EvaluationAgent, seed: u64, length: u
     (e, ret)
 }
 
-/// Every window of T steps in `episodes` (episode, start).
-fn windows(episodes: &[Episode], t: usize) -> Vec<(usize, usize)> {
-    episodes.iter().enumerate().flat_map(|(i, e)| (0..(e.steps() + 1).saturating_sub(t - 1)).map(move |s| (i, s))).collect()
-}
-
-fn batch_of<'a>(episodes: &'a [Episode], picks: &[(usize, usize)], t: usize, p: usize, a: usize) -> ModelBatch<'a> {
-    ModelBatch {
-        states: picks.iter().map(|&(i, s)| &episodes[i].proprio[s * p..(s + t) * p]).collect(),
-        actions: picks.iter().map(|&(i, s)| &episodes[i].actions[s * a..(s + t - 1) * a]).collect(),
-        steps: t,
-    }
-}
-
 /// The multi-step loss on up to `eval_windows` windows of `episodes`, the
 /// same windows for the same episodes (drawn from `seed`), in batches.
 fn held_out_loss(learner: &ModelLearner, episodes: &[Episode], cfg: &Aggregation, seed: u64) -> candle_core::Result<Option<f64>> {
@@ -336,7 +324,7 @@ fn held_out_loss(learner: &ModelLearner, episodes: &[Episode], cfg: &Aggregation
     }
     let (mut sum, mut n) = (0.0, 0);
     for chunk in all[..keep].chunks(cfg.batch.max(1)) {
-        sum += learner.loss(&batch_of(episodes, chunk, t, layout.proprio_len, layout.action_len))? * chunk.len() as f64;
+        sum += learner.loss(&batch_of(episodes, chunk, t, layout))? * chunk.len() as f64;
         n += chunk.len();
     }
     Ok(Some(sum / n as f64))
@@ -347,11 +335,14 @@ fn held_out_loss(learner: &ModelLearner, episodes: &[Episode], cfg: &Aggregation
 fn refit(learner: &mut ModelLearner, data: &Data, cfg: &Aggregation, rng: &mut ChaCha8Rng, column: &str) -> candle_core::Result<Vec<HeldOutPoint>> {
     let (t, layout) = (cfg.sequence, learner.dynamics.layout().clone());
     let all = windows(&data.train, t);
+    if all.is_empty() {
+        return Err(candle_core::Error::Msg(format!("no training window of {t} steps in the data")));
+    }
     let mut curve = vec![];
     let mut recent = vec![];
     for step in 0..cfg.steps {
         let picks: Vec<(usize, usize)> = (0..cfg.batch).map(|_| all[rng.random_range(0..all.len())]).collect();
-        let m = learner.step(&batch_of(&data.train, &picks, t, layout.proprio_len, layout.action_len))?;
+        let m = learner.step(&batch_of(&data.train, &picks, t, &layout))?;
         recent.push(m.dynamics_loss);
         if (step + 1) % cfg.eval_every == 0 || step + 1 == cfg.steps {
             let train = recent.iter().sum::<f64>() / recent.len() as f64;

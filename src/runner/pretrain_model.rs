@@ -108,8 +108,7 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
 
     // 3. The multi-step loss over windows of T steps drawn uniformly.
     let t = cfg.learner.sequence;
-    let windows: Vec<(usize, usize)> =
-        train.iter().enumerate().flat_map(|(i, e)| (0..(e.steps() + 1).saturating_sub(t - 1)).map(move |s| (i, s))).collect();
+    let windows = windows(&train, t);
     if windows.is_empty() {
         return Err(Error::Job(format!("{}: no training window of {t} steps in the data", col.id)));
     }
@@ -182,20 +181,30 @@ pub(super) fn collect_data(env: &mut Env, policy: &GaussianNet, cfg: &ModelPretr
     Ok(episodes)
 }
 
+/// Every window of `t` steps in `episodes`: (episode, first step).
+pub(super) fn windows(episodes: &[Episode], t: usize) -> Vec<(usize, usize)> {
+    episodes.iter().enumerate().flat_map(|(i, e)| (0..(e.steps() + 1).saturating_sub(t - 1)).map(move |s| (i, s))).collect()
+}
+
+/// The windows `picks` of `t` steps of `episodes`, as the model learner reads them.
+pub(super) fn batch_of<'a>(episodes: &'a [Episode], picks: &[(usize, usize)], t: usize, layout: &DynamicsLayout) -> ModelBatch<'a> {
+    let (p, a) = (layout.proprio_len, layout.action_len);
+    ModelBatch {
+        states: picks.iter().map(|&(i, s)| &episodes[i].proprio[s * p..(s + t) * p]).collect(),
+        actions: picks.iter().map(|&(i, s)| &episodes[i].actions[s * a..(s + t - 1) * a]).collect(),
+        steps: t,
+    }
+}
+
 /// `cfg.steps` steps of the multi-step loss over windows of T steps drawn
 /// uniformly; returns the mean loss of the last 100.
 fn train_model(learner: &mut ModelLearner, cfg: &ModelPretraining, train: &[Episode], windows: &[(usize, usize)], layout: &DynamicsLayout, column: &str, rng: &mut ChaCha8Rng) -> Result<f64, Error> {
     let nn = |e: candle_core::Error| Error::Job(format!("{column}: {e}"));
-    let (t, p, a) = (cfg.learner.sequence, layout.proprio_len, layout.action_len);
+    let t = cfg.learner.sequence;
     let mut recent = vec![];
     for step in 0..cfg.steps {
         let picks: Vec<(usize, usize)> = (0..cfg.learner.batch).map(|_| windows[rng.random_range(0..windows.len())]).collect();
-        let batch = ModelBatch {
-            states: picks.iter().map(|&(i, s)| &train[i].proprio[s * p..(s + t) * p]).collect(),
-            actions: picks.iter().map(|&(i, s)| &train[i].actions[s * a..(s + t - 1) * a]).collect(),
-            steps: t,
-        };
-        let m = learner.step(&batch).map_err(nn)?;
+        let m = learner.step(&batch_of(train, &picks, t, layout)).map_err(nn)?;
         recent.push(m.dynamics_loss);
         if recent.len() > 100 {
             recent.remove(0);
