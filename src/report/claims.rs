@@ -305,11 +305,13 @@ pub fn write_claims(checked: &[CheckedEntry], budgets: &[String], root: &Path, s
     let io = |p: &Path, e: std::io::Error| Error::Results(format!("{}: {e}", p.display()));
     let (mut all, mut written) = (String::new(), vec![]);
     for c in checked {
-        let md = claims_markdown(c.entry, &c.results) + &super::revisions_note(&c.revisions);
+        let set = crate::results::OverrideSet::of(&c.entry.overrides);
+        let md = super::with_overrides_line(&claims_markdown(c.entry, &c.results), &set) + &super::revisions_note(&c.revisions);
         if c.entry.status().runnable() {
             let dir = root.join(&c.entry.id);
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-            let path = dir.join("claims.md");
+            // A check under overrides writes beside the plain one, not over it.
+            let path = dir.join(set.file_stem("claims") + ".md");
             std::fs::write(&path, &md).map_err(|e| io(&path, e))?;
         }
         all.push_str(&md);

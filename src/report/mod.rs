@@ -22,7 +22,7 @@ pub use claims::{check, check_curves, check_episodes, check_without_results, cla
 pub use output::{Chart, Figure, Report, Reports, Table};
 
 use crate::catalogue::{Content, Jobs, Plan};
-use crate::results::Store;
+use crate::results::{OverrideSet, Store};
 use crate::Error;
 
 /// The git revisions whose stored results a plan's reports combine, sorted.
@@ -69,6 +69,11 @@ pub fn table(plan: &Plan, store: &Store) -> Result<Table, Error> {
             let records = store.load_episodes(jobs)?;
             let mut table = table::render(plan, &records, &store.failures(jobs))?;
             table.markdown += &revisions_note(&episode_revisions(&records));
+            let set = OverrideSet::of(&plan.entry.overrides);
+            if !set.is_empty() {
+                table.markdown = with_overrides_line(&table.markdown, &set);
+                table.latex = format!("% Overrides: {}\n{}", set.flags(), table.latex);
+            }
             Ok(table)
         }
         Jobs::Training(_) => Err(Error::Results(format!("{} is a learning entry: it has curves, not a table (fix: `mbrl figure`)", plan.entry.id))),
@@ -87,7 +92,15 @@ pub fn figure(plan: &Plan, store: &Store) -> Result<Figure, Error> {
         _ => return Err(Error::Results(format!("{} is a table: it has no figure (fix: `mbrl table`)", plan.entry.id))),
     };
     figure.markdown += &revisions_note(&revs);
+    figure.markdown = with_overrides_line(&figure.markdown, &OverrideSet::of(&plan.entry.overrides));
     Ok(figure)
+}
+
+/// `markdown` with the line naming `set` after its title (its first
+/// paragraph); unchanged for no overrides.
+pub fn with_overrides_line(markdown: &str, set: &OverrideSet) -> String {
+    let at = markdown.find("\n\n").map_or(0, |i| i + 2);
+    format!("{}{}{}", &markdown[..at], set.header_line(), &markdown[at..])
 }
 
 use std::collections::BTreeMap;

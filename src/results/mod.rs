@@ -11,6 +11,7 @@ pub(crate) mod integrity;
 pub mod live_curves;
 pub mod lock;
 pub mod model_error;
+pub mod override_sets;
 pub mod run_record;
 pub mod traces;
 
@@ -18,6 +19,7 @@ pub use curves::CurvePoint;
 pub use episodes::EpisodeRecord;
 pub use lock::{Claim, Lock};
 pub use model_error::ModelErrorRecord;
+pub use override_sets::OverrideSet;
 pub use run_record::{RunEntry, RunRecord};
 
 use std::io::Write;

@@ -235,7 +235,8 @@ fn record_run<J: Job>(label: &RunLabel, job: &J, store: &Store, started: (String
 
 /// Runs `jobs` on the rayon pool, each with its panics caught and its
 /// failure noted (a success clears an old note), and its run recorded.
-/// Bars on a terminal; without one (CI logs, `| tee`) one line per finished job.
+/// One line per finished job; on a terminal above the bars, without one
+/// (CI logs, `| tee`) the lines alone.
 pub fn run_all<J: RunJob>(label: &RunLabel, jobs: &[J], store: &Store, opts: &RunOptions) -> (RunSummary, Vec<J::Output>) {
     let (entry, run_label) = (&label.entry, label);
     let terminal = std::io::stderr().is_terminal();
@@ -257,13 +258,18 @@ pub fn run_all<J: RunJob>(label: &RunLabel, jobs: &[J], store: &Store, opts: &Ru
             let outcome = claim_and_run(run_label, job, &ctx, &multi);
             jobs_bar.inc(1);
             let left = jobs.len() - 1 - finished.fetch_add(1, Ordering::SeqCst);
-            if log_lines {
+            if opts.progress {
                 let what = match &outcome {
                     JobOutcome::Ran(ran) => ran.summary.clone(),
                     JobOutcome::Failed(_, e) => format!("FAILED: {e}"),
                     JobOutcome::Held(holder) => format!("held by {holder}, left to it"),
                 };
-                eprintln!("{entry}: {label}: {what}, {:.1} s, {left} jobs left", started.elapsed().as_secs_f64());
+                let line = format!("{entry}: {label}: {what}, {:.1} s, {left} jobs left", started.elapsed().as_secs_f64());
+                // On a terminal the line goes above the bars, which redraw below it.
+                match log_lines {
+                    true => eprintln!("{line}"),
+                    false => multi.suspend(|| eprintln!("{line}")),
+                }
             }
             outcome
         })

@@ -383,6 +383,9 @@ pub enum Command {
         /// The budget of a side given as a folder.
         #[arg(long, default_value = "small")]
         budget: String,
+        /// Compare both sides' runs under these overrides (repeatable; one entry only).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+        set: Vec<Override>,
     },
     /// Along each stored episode of a table's jobs: reward per step by
     /// tenth of the episode, uprightness, flips and sideways drift.

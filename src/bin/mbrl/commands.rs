@@ -9,6 +9,7 @@ use mbrl_amortize::bodies::BodyKind;
 use mbrl_amortize::catalogue::{column_needs, Entry, Plan};
 use mbrl_amortize::nets::ComputeDevice;
 use mbrl_amortize::report::{self, Reports};
+use mbrl_amortize::results::{override_sets, OverrideSet};
 use mbrl_amortize::runner::{self, RunOptions};
 
 use crate::args::{BenchPart, EntryArgs, SelectArgs};
@@ -63,32 +64,68 @@ pub fn run(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs, dry_run: bool, devi
 pub fn status(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs, json: bool) -> Result<ExitCode> {
     let entry = args.load(&ctx.experiments)?;
     let plan = entry.plan(&args.budget)?.select(&select.selection())?;
-    let cells = report::status::progress(&plan, &ctx.store(&entry))?;
+    let store = ctx.store(&entry);
+    let cells = report::status::progress(&plan, &store)?;
+    let (shown, sets) = override_sets(&entry, &store, &args.budget)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&report::status::json(&plan, &cells))?);
+        let mut value = report::status::json(&plan, &cells);
+        value["overrides"] = serde_json::json!(shown.overrides);
+        value["override_sets"] = sets.iter().map(|s| serde_json::json!({"overrides": s.overrides, "flags": s.flags(), "jobs": s.jobs})).collect();
+        println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
-        println!("{}", report::status::markdown(&plan, &cells));
+        println!("{}", report::with_overrides_line(&report::status::markdown(&plan, &cells), &shown));
+        let others: Vec<OverrideSet> = sets.into_iter().filter(|s| s.overrides != shown.overrides).collect();
+        print!("{}", override_sets::markdown(&others, &args.budget, &format!("mbrl status {} --budget {}", entry.id, args.budget)));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The override set `entry` was read with, and every set stored for it at
+/// `budget` (runs of their own: see `results::override_sets`).
+fn override_sets(entry: &Entry, store: &mbrl_amortize::results::Store, budget: &str) -> Result<(OverrideSet, Vec<OverrideSet>)> {
+    Ok((OverrideSet::of(&entry.overrides), store.override_sets(&entry.id, budget)?))
+}
+
+/// On stderr: the override sets stored for `entry` at `budget` other than
+/// the one shown, and the command that shows one (`table` reads `mbrl
+/// table table1 --budget small`).
+fn note_other_sets(entry: &Entry, store: &mbrl_amortize::results::Store, budget: &str, command: &str) -> Result<()> {
+    let (shown, sets) = override_sets(entry, store, budget)?;
+    let others: Vec<OverrideSet> = sets.into_iter().filter(|s| s.overrides != shown.overrides).collect();
+    let command = match command {
+        "diff" => format!("mbrl diff … --entry {}", entry.id),
+        c => format!("mbrl {c} {} --budget {budget}", entry.id),
+    };
+    let text = override_sets::markdown(&others, budget, &command);
+    if !text.is_empty() {
+        eprint!("{text}");
+    }
+    Ok(())
 }
 
 /// `table`: Markdown, LaTeX and CSV into the entry's results folder.
 pub fn table(ctx: &Ctx, args: &EntryArgs) -> Result<ExitCode> {
     let entry = args.load(&ctx.experiments)?;
-    let table = report::table(&entry.plan(&args.budget)?, &ctx.store(&entry))?;
-    let written = Reports::tables(&ctx.results.join(&entry.id)).table(&entry.id, &table)?;
+    let store = ctx.store(&entry);
+    let table = report::table(&entry.plan(&args.budget)?, &store)?;
+    // A table under overrides is written beside the plain one, never over it.
+    let name = OverrideSet::of(&entry.overrides).file_stem(&entry.id);
+    let written = Reports::tables(&ctx.results.join(&entry.id)).table(&name, &table)?;
     println!("{}", table.markdown);
     eprintln!("wrote {}", paths(&written));
+    note_other_sets(&entry, &store, &args.budget, "table")?;
     Ok(ExitCode::SUCCESS)
 }
 
 /// `figure`: PNG, SVG and the numbers into `out`.
 pub fn figure(ctx: &Ctx, args: &EntryArgs, out: &Path) -> Result<ExitCode> {
     let entry = args.load(&ctx.experiments)?;
-    let figure = report::figure(&entry.plan(&args.budget)?, &ctx.store(&entry))?;
-    let written = Reports::figures(out).figure(&entry.id, &figure)?;
+    let store = ctx.store(&entry);
+    let figure = report::figure(&entry.plan(&args.budget)?, &store)?;
+    let written = Reports::figures(out).figure(&OverrideSet::of(&entry.overrides).file_stem(&entry.id), &figure)?;
     println!("{}", figure.markdown);
     eprintln!("wrote {}", paths(&written));
+    note_other_sets(&entry, &store, &args.budget, "figure")?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -114,13 +151,21 @@ pub fn report_page(ctx: &Ctx, budgets: &[String], figures: &Path, out: Option<Pa
 }
 
 /// `diff A B`: each side a results folder (at `budget`) or a budget (in the results folder).
-pub fn diff(ctx: &Ctx, a: &str, b: &str, entry: Option<&str>, budget: &str) -> Result<ExitCode> {
+pub fn diff(ctx: &Ctx, a: &str, b: &str, entry: Option<&str>, budget: &str, set: &[mbrl_amortize::catalogue::Override]) -> Result<ExitCode> {
     let side = |s: &str| match Path::new(s).is_dir() {
         true => report::diff::Side { root: PathBuf::from(s), budget: budget.to_string() },
         false => report::diff::Side { root: ctx.results.clone(), budget: s.to_string() },
     };
-    let (entries, _) = entries_named(entry, &ctx.experiments, &[], &[])?;
-    println!("{}", report::diff::diff(&entries, &side(a), &side(b))?);
+    let (a, b) = (side(a), side(b));
+    let budgets = if set.is_empty() { vec![] } else { vec![a.budget.clone(), b.budget.clone()] };
+    let (entries, _) = entries_named(entry, &ctx.experiments, &budgets, set)?;
+    println!("{}", report::diff::diff(&entries, &a, &b)?);
+    for e in &entries {
+        for s in [&a, &b] {
+            let store = mbrl_amortize::results::Store::new(&s.root, e.store_name());
+            note_other_sets(e, &store, &s.budget, "diff")?;
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -175,6 +220,11 @@ pub fn check(entries: &[Entry], all: bool, budgets: &[String], results: &Path, j
     let (markdown, written) = report::claims::write_claims(&checked, budgets, results, all)?;
     for path in written {
         eprintln!("wrote {}", path.display());
+    }
+    if !all {
+        for (entry, budget) in entries.iter().zip(budgets.first()) {
+            note_other_sets(entry, &mbrl_amortize::results::Store::new(results, entry.store_name()), budget, "check")?;
+        }
     }
     if json {
         println!("{}", serde_json::to_string_pretty(&report::claims::json(&checked))?);

@@ -143,7 +143,7 @@ fn real_main() -> Result<ExitCode> {
             commands::render(&plan, &RenderAgent { row, column, series, seed }, &options, out, check, &ctx.results)
         }
         Command::Report { budget, figures, out } => commands::report_page(&ctx, &budget_list(&budget), &figures, out),
-        Command::Diff { a, b, entry, budget } => commands::diff(&ctx, &a, &b, entry.as_deref(), &budget),
+        Command::Diff { a, b, entry, budget, set } => commands::diff(&ctx, &a, &b, entry.as_deref(), &budget, &set),
         Command::Traces { entry: args, select } => {
             let entry = args.load(&ctx.experiments)?;
             let plan = entry.plan(&args.budget)?.select(&select.selection())?;
