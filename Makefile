@@ -25,12 +25,13 @@ CHECK_FLAGS ?=
 CARGO ?= cargo
 
 PHONY_WORLD := world-suspects cem-sweep paper-ant
-.PHONY: $(PHONY_WORLD) all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error aggregate $(FIGURES) list claims bench poses clean-results help
+.PHONY: $(PHONY_WORLD) install all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error aggregate $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
 help:
-	@echo "make table1 [BUDGET=small|paper]  run Table 1, render results/table1/table1.md, check the claims"
+	@echo "make table1 [BUDGET=small|medium|paper] run Table 1, render results/table1/table1.md, check the claims"
+	@echo "make install                      put mbrl on the PATH (cargo install --path .); run it from the repository root"
 	@echo "make fig7 | fig8 | fig9 [BUDGET=…] run a figure, render figures/figN.png|svg|md|csv, check its claims"
 	@echo "make fig2 | fig13 [BUDGET=…]      train the four series (small: CI-sized; small_all: all four), render the learning curves, check C6"
 	@echo "make fig10 | fig11 | fig12 [BUDGET=…] the planning ablations (S, H, p_plan, value bootstrapping), render, check C7"
@@ -95,6 +96,12 @@ assets setup: $(MUJOCO_LIB)/libmujoco.so $(ANT_XML) $(SUITE_XMLS) $(FONT)
 
 build: assets
 	$(CARGO) build --release
+
+# `mbrl` on the PATH (cargo's bin folder, ~/.cargo/bin): the binary finds
+# MuJoCo's library through its rpath; it reads `experiments/` and writes
+# `results/` under the folder it runs in (or `--experiments`, `--results`).
+install: assets
+	$(CARGO) install --path . --locked
 
 # The tests render a clip (EGL, Mesa's software renderer without a GPU) and
 # screenshot the report page (Chromium): Debian's packages, installed when

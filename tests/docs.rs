@@ -7,6 +7,10 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 const README_MAX_LINES: usize = 200;
+/// Five minutes of reading at about 230 words a minute.
+const README_MAX_WORDS: usize = 1150;
+/// The opening paragraph says what the harness is in at most this many sentences.
+const README_OPENING_SENTENCES: usize = 2;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -124,6 +128,20 @@ fn readme_is_short() {
         lines <= README_MAX_LINES,
         "README.md has {lines} lines, more than {README_MAX_LINES}: move the detail into docs/ and link to it"
     );
+}
+
+#[test]
+fn readme_reads_in_five_minutes_and_opens_with_what_it_is() {
+    let text = read(&root().join("README.md"));
+    let words = text.split_whitespace().count();
+    assert!(words <= README_MAX_WORDS, "README.md has {words} words, more than {README_MAX_WORDS} (five minutes' reading): move the detail into docs/");
+    let opening = text.lines().skip_while(|l| l.starts_with('#') || l.trim().is_empty()).take_while(|l| !l.trim().is_empty()).collect::<Vec<_>>().join(" ");
+    let sentences = opening.matches(". ").count() + usize::from(opening.trim_end().ends_with('.'));
+    assert!(
+        (1..=README_OPENING_SENTENCES).contains(&sentences),
+        "README.md's opening paragraph has {sentences} sentences, not 1-{README_OPENING_SENTENCES}: {opening}"
+    );
+    assert!(text.contains("make install"), "README.md does not say how to put `mbrl` on the PATH (`make install`)");
 }
 
 #[test]
