@@ -91,7 +91,7 @@ fn slurm_writes_an_array_of_shards_and_a_dependent_check() {
     // Overrides reach every task and the finishing job.
     let set = mbrl(&["--results", dir.path().to_str().unwrap(), "slurm", "tests/fixtures/slurm.yaml", "--shards", "2", "--set", "episodes=1"]);
     assert!(set.status.success(), "{}", String::from_utf8_lossy(&set.stderr));
-    let overridden = std::fs::read_dir(dir.path().join("slurm_test/slurm")).unwrap().map(|e| e.unwrap().path()).find(|p| p.file_name().unwrap().to_string_lossy().starts_with("small+")).expect("a folder of its own");
+    let overridden = std::fs::read_dir(dir.path().join("slurm_test/slurm")).unwrap().map(|e| e.unwrap().path()).find(|p| p.file_name().unwrap() == "small@episodes=1").expect("a folder of its own");
     for script in ["array.sbatch", "finish.sbatch"] {
         let text = std::fs::read_to_string(overridden.join(script)).unwrap();
         assert!(text.contains("--set 'episodes=1'"), "{script}: {text}");

@@ -63,14 +63,8 @@ pub fn write_scripts(catalogue: &Path, plan: &Plan, opts: &SlurmOptions, results
     if opts.shards == 0 || opts.cpus_per_task == 0 {
         return Err(Error::Job("--shards and --cpus-per-task must be at least 1".into()));
     }
-    // Scripts of an overridden plan get a folder of their own.
-    let folder = match entry.overrides.is_empty() {
-        true => budget.to_string(),
-        false => {
-            let sets: Vec<String> = entry.overrides.iter().map(|o| o.to_string()).collect();
-            format!("{budget}+{:08x}", crate::runner::derive_seed(&sets.iter().map(String::as_str).collect::<Vec<_>>()) as u32)
-        }
-    };
+    // Scripts of an overridden plan get a folder of their own, named by the set.
+    let folder = crate::results::OverrideSet::of(&entry.overrides).file_stem(budget);
     let dir = results.join(entry.store_name()).join("slurm").join(folder);
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).map_err(|e| Error::Results(format!("{}: {e}", logs.display())))?;
