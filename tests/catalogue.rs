@@ -166,7 +166,7 @@ fn an_unknown_metric_is_refused_when_the_file_is_read() {
 fn a_budget_the_entry_lacks_is_named_with_the_ones_it_has() {
     let entry = Entry::parse(GOOD, Path::new("experiments/table1.yaml")).unwrap();
     let e = entry.plan("smal").unwrap_err().to_string();
-    assert!(e.contains("experiments/table1.yaml") && e.contains("budgets.smal") && e.contains("\"small\""), "{e}");
+    assert!(e.contains("experiments/table1.yaml") && e.contains("budgets.smal") && e.contains("did you mean `small`?"), "{e}");
 }
 
 #[test]

@@ -108,7 +108,7 @@ fn render_writes_a_two_second_clip_whose_frames_show_the_body_moving() {
 
     let out = mbrl(&["render", "table1", "--row", "nope", "--column", "ant_gttp", "--out", gttp.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("gt_smc_pretrained/ant_gttp"), "the valid row/column pairs: {err}");
+    assert!(!out.status.success() && err.contains("no row `nope`") && err.contains("gt_smc_pretrained"), "the valid rows: {err}");
     let out = mbrl(&["--results", dir.path().to_str().unwrap(), "render", "fig2", "--series", "mpo", "--column", "ant_gttp", "--out", gttp.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("no checkpoint"), "{}", String::from_utf8_lossy(&out.stderr));
     let out = Command::new(env!("CARGO_BIN_EXE_mbrl"))

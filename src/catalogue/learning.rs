@@ -9,6 +9,7 @@ use crate::bodies::BodyKind;
 use crate::job::{LearnerConfig, ModelConfig, ModelTransfer, PlannerKind, PlanningConfig, SettingValue, TaskKind};
 use crate::learning::curve::Metric;
 use crate::nets::ComputeDevice;
+use crate::text::known_names;
 use crate::models::learned::weights::ModelData;
 
 /// Series, axes and settings of a learning-curve entry, as the paper gives them.
@@ -45,7 +46,7 @@ impl LearningSpec {
 fn per_column_counts<'a>(at: &str, field: &str, counts: impl Iterator<Item = (&'a String, u64)>, column_ids: &[&str]) -> Result<(), String> {
     for (c, n) in counts {
         if !column_ids.contains(&c.as_str()) {
-            return Err(format!("{at}.{field}.{c}: no such column (columns: {column_ids:?})"));
+            return Err(format!("{at}.{field}.{c}: no such column {}", known_names(c, "columns", column_ids)));
         }
         if n == 0 {
             return Err(format!("{at}.{field}.{c}: must be at least 1 (fix: a positive number)"));
@@ -377,7 +378,7 @@ impl LearningSpec {
             super::limits::check_unique(&format!("{at}.series"), b.series.iter().flatten().map(String::as_str))?;
             for c in b.columns.iter().flatten() {
                 if !column_ids.contains(&c.as_str()) {
-                    return Err(format!("{at}.columns: no column `{c}` (columns: {column_ids:?})"));
+                    return Err(format!("{at}.columns: no column `{c}` {}", known_names(c, "columns", column_ids)));
                 }
             }
             let steps = b.env_steps_per_column.iter().map(|(c, v)| (c, *v));
@@ -389,12 +390,12 @@ impl LearningSpec {
             }
             for c in b.reference.iter().flat_map(BTreeMap::keys) {
                 if !column_ids.contains(&c.as_str()) {
-                    return Err(format!("{at}.reference.{c}: no such column (columns: {column_ids:?})"));
+                    return Err(format!("{at}.reference.{c}: no such column {}", known_names(c, "columns", column_ids)));
                 }
             }
             for (c, ms) in &b.anneal_steps {
                 if !column_ids.contains(&c.as_str()) {
-                    return Err(format!("{at}.anneal_steps.{c}: no such column (columns: {column_ids:?})"));
+                    return Err(format!("{at}.anneal_steps.{c}: no such column {}", known_names(c, "columns", column_ids)));
                 }
                 if ms.is_empty() || ms.contains(&0) {
                     return Err(format!("{at}.anneal_steps.{c}: expected a non-empty list of positive learner-step counts, got {ms:?}"));
@@ -402,7 +403,7 @@ impl LearningSpec {
             }
             for s in b.series.iter().flatten() {
                 if !series_ids.contains(&s.as_str()) {
-                    return Err(format!("{at}.series: no series `{s}` (series: {series_ids:?})"));
+                    return Err(format!("{at}.series: no series `{s}` {}", known_names(s, "series", &series_ids)));
                 }
             }
             learner_config(&b.learner, TaskKind::WalkForward).map_err(|e| format!("{at}.learner: {e}"))?;
@@ -430,8 +431,8 @@ impl LearningSpec {
 
 /// The learner's settings: the paper's defaults, the task's rate limit, then `overrides`.
 pub fn learner_config(overrides: &serde_yaml::Mapping, task: TaskKind) -> Result<LearnerConfig, String> {
-    let mut config: LearnerConfig = serde_yaml::from_value(serde_yaml::Value::Mapping(overrides.clone()))
-        .map_err(|e| format!("{e} (fix: a field of the learner's settings, see experiments/README.md)"))?;
+    let mut config: LearnerConfig = super::wording::from_value(serde_yaml::Value::Mapping(overrides.clone()))
+        .map_err(|e| format!("{e} (the learner's settings: experiments/README.md)"))?;
     if !overrides.contains_key("actor_steps_per_learner_step") {
         config.actor_steps_per_learner_step = if task == TaskKind::Gttp { 16.0 } else { 8.0 };
     }

@@ -25,6 +25,7 @@ mod schema;
 mod selection;
 mod sweep;
 mod validate;
+mod wording;
 
 pub use aggregation::Aggregation;
 pub use claims::{Claim, ClaimKind};
@@ -67,7 +68,7 @@ impl Entry {
     /// takes them on the entry it draws, whose budgets it runs.
     pub fn parse_with(text: &str, path: &Path, budgets: &[String], overrides: &[Override]) -> Result<Self, Error> {
         let err = |msg: String| Error::Catalogue { file: path.display().to_string(), msg };
-        let file: EntryFile = serde_yaml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let file: EntryFile = serde_yaml::from_str(text).map_err(|e| err(wording::plain(&e.to_string())))?;
         let runs = match &file.panels_of {
             None => None,
             Some(panels) => {
@@ -92,7 +93,7 @@ impl Entry {
     pub fn load_dir(dir: &Path) -> Result<Vec<Self>, Error> {
         let err = |msg: String| Error::Catalogue { file: dir.display().to_string(), msg };
         let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|e| err(e.to_string()))?
+            .map_err(|e| err(missing_catalogue(e)))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
             .collect();
@@ -120,17 +121,11 @@ impl Entry {
 /// An entry file with `overrides` set in its budgets, read as the file is.
 fn read_file(text: &str, budgets: &[String], overrides: &[Override]) -> Result<EntryFile, String> {
     if overrides.is_empty() {
-        return serde_yaml::from_str(text).map_err(|e| e.to_string());
+        return serde_yaml::from_str(text).map_err(|e| wording::plain(&e.to_string()));
     }
-    let mut doc: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| e.to_string())?;
+    let mut doc: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| wording::plain(&e.to_string()))?;
     overrides::apply(&mut doc, budgets, overrides)?;
-    // A `Value` keeps no path of its own, as a file's text does: without
-    // one, a bad value in an override would be named by its type alone.
-    serde_path_to_error::deserialize(doc).map_err(|e| {
-        let at = e.path().to_string();
-        let msg = if at == "." { e.into_inner().to_string() } else { format!("{at}: {}", e.into_inner()) };
-        with_overrides(msg, overrides)
-    })
+    wording::from_value(doc).map_err(|msg| with_overrides(msg, overrides))
 }
 
 /// An error about an entry read with overrides names them: the file alone no longer says what was read.
@@ -140,6 +135,17 @@ fn with_overrides(msg: String, overrides: &[Override]) -> String {
     } else {
         format!("{msg} (with {})", overrides::describe(overrides))
     }
+}
+
+/// Why a catalogue folder cannot be read; where it is missing, the fix: a
+/// relative `experiments` is looked up where `mbrl` runs, the repository root.
+fn missing_catalogue(e: std::io::Error) -> String {
+    if e.kind() != std::io::ErrorKind::NotFound {
+        return e.to_string();
+    }
+    let built_with = crate::experiments_dir();
+    let this_one = if built_with.is_dir() { format!(", e.g. `--experiments {}`", built_with.display()) } else { String::new() };
+    format!("no such folder (fix: run mbrl from the repository root, which holds `experiments/`, or name the catalogue folder with `--experiments DIR`{this_one})")
 }
 
 /// The file an entry named on the command line is read from: `name` itself
@@ -162,7 +168,8 @@ pub fn resolve(name: &str, dir: &Path) -> Result<PathBuf, Error> {
         Some(e) => Ok(e.source.clone()),
         None => {
             let ids: Vec<&str> = entries.iter().map(|e| e.id.as_str()).collect();
-            Err(err(format!("no entry of that id in {} (entries: {}) (fix: one of them, or the path of a YAML file)", dir.display(), ids.join(", "))))
+            let known = crate::text::known_names(name, "entries", &ids);
+            Err(err(format!("no entry of that id in {} {known} (fix: one of them, or the path of a YAML file)", dir.display())))
         }
     }
 }

@@ -14,6 +14,8 @@ use std::str::FromStr;
 
 use serde_yaml::{Mapping, Value};
 
+use crate::text::known_names;
+
 /// One `--set key=value`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Override {
@@ -102,7 +104,7 @@ fn apply_one(doc: &mut Value, budget: &str, o: &Override) -> Result<(), String> 
     let budgets = budgets.and_then(Value::as_mapping_mut).ok_or("the entry has no budgets")?;
     let mut names: Vec<String> = budgets.keys().filter_map(|k| k.as_str().map(str::to_string)).collect();
     names.sort();
-    let root = budgets.get_mut(budget).ok_or_else(|| format!("no budget `{budget}` (budgets: {})", names.join(", ")))?;
+    let root = budgets.get_mut(budget).ok_or_else(|| format!("no budget `{budget}` {}", known_names(budget, "budgets", &names)))?;
     set_path(root, &o.path, o.value.clone())
 }
 
@@ -114,7 +116,7 @@ fn set_series(doc: &mut Value, path: &[String], value: &Value) -> Result<(), Str
     }
     let series = doc.get_mut("learning").and_then(|l| l.get_mut("series")).and_then(Value::as_sequence_mut).ok_or("the entry lists no series")?;
     let ids: Vec<String> = series.iter().filter_map(|s| s.get("id").and_then(Value::as_str).map(str::to_string)).collect();
-    let item = series.iter_mut().find(|s| s.get("id").and_then(Value::as_str) == Some(id)).ok_or_else(|| format!("no series `{id}` (series: {})", ids.join(", ")))?;
+    let item = series.iter_mut().find(|s| s.get("id").and_then(Value::as_str) == Some(id)).ok_or_else(|| format!("no series `{id}` {}", known_names(id, "series", &ids)))?;
     let item = item.as_mapping_mut().ok_or("a series is not a mapping")?;
     let settings = item.entry(Value::from("settings")).or_insert_with(|| Value::Mapping(Mapping::new()));
     set_path(settings, key, value.clone())

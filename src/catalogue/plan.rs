@@ -149,7 +149,8 @@ impl Entry {
             return Err(Error::NotBuilt(format!("{} does not run in this build: it leaves out every column ({})", self.id, needs.join(", "))));
         }
         let no_budget = |at: &str| {
-            self.error(format!("{at}.{budget_name}: no such budget (budgets: {:?})", self.budget_names()))
+            let known = crate::text::known_names(budget_name, "budgets", &self.budget_names());
+            self.error(format!("{at}.{budget_name}: no such budget {known} (fix: `--budget` one of them; `mbrl list {}` describes each)", self.id))
         };
         let (budget, jobs) = match (self.grid(), self.learning()) {
             (Some(grid), _) => {

@@ -7,6 +7,7 @@ use std::collections::BTreeSet;
 
 use super::plan::{Jobs, Plan};
 use crate::job::{EvalSpec, TrainSpec};
+use crate::text::known_names;
 use crate::Error;
 
 /// What to keep of a plan; `None` keeps every value of that key.
@@ -93,17 +94,27 @@ impl<'a> Plan<'a> {
         Ok(self)
     }
 
-    /// The one evaluation job of (`row`, `column`) with a single setting.
+    /// The one evaluation job of (`row`, `column`) with a single setting;
+    /// an unknown row or column is named with the plan's, and the nearest.
     pub fn cell_job(&self, row: &str, column: &str) -> Result<&EvalSpec, Error> {
         let jobs = self.jobs.evaluation().ok_or_else(|| self.entry.error("a learning entry has no planning rows".into()))?;
-        let pairs: BTreeSet<String> = jobs.iter().map(|j| format!("{}/{}", j.row, j.column)).collect();
+        let budget = self.budget.name();
+        let rows: BTreeSet<&str> = jobs.iter().map(|j| j.row.as_str()).collect();
+        let columns: BTreeSet<&str> = jobs.iter().map(|j| j.column.as_str()).collect();
+        let (rows, columns): (Vec<&str>, Vec<&str>) = (rows.into_iter().collect(), columns.into_iter().collect());
+        if !rows.contains(&row) {
+            return Err(self.entry.error(format!("--row: no row `{row}` at budget `{budget}` {} (its columns: {})", known_names(row, "rows", &rows), columns.join(", "))));
+        }
+        if !columns.contains(&column) {
+            return Err(self.entry.error(format!("--column: no column `{column}` at budget `{budget}` {}", known_names(column, "columns", &columns))));
+        }
         let mut cell = jobs.iter().filter(|j| j.row == row && j.column == column);
         let job = cell.next().ok_or_else(|| {
-            let pairs = pairs.into_iter().collect::<Vec<_>>().join(", ");
-            self.entry.error(format!("no job of row `{row}` on column `{column}` at budget `{}` (row/column pairs: {pairs})", self.budget.name()))
+            let runs_on: Vec<&str> = jobs.iter().filter(|j| j.row == row).map(|j| j.column.as_str()).collect::<BTreeSet<_>>().into_iter().collect();
+            self.entry.error(format!("row `{row}` does not run on column `{column}` at budget `{budget}` (fix: one of its columns: {})", runs_on.join(", ")))
         })?;
         if cell.next().is_some() {
-            return Err(self.entry.error(format!("row `{row}` on `{column}` sweeps several settings at budget `{}`; {}", self.budget.name(), "pick one (fix: --set sweep.<key>=[value])")));
+            return Err(self.entry.error(format!("row `{row}` on `{column}` sweeps several settings at budget `{budget}`; pick one (fix: --set sweep.<key>=[value])")));
         }
         Ok(job)
     }
@@ -114,7 +125,8 @@ fn checked<'s>(flag: &str, wanted: &Option<Vec<String>>, present: impl Iterator<
     let Some(wanted) = wanted else { return Ok(None) };
     let present: BTreeSet<&str> = present.collect();
     if let Some(w) = wanted.iter().find(|w| !present.contains(w.as_str())) {
-        return Err(format!("{flag}: `{w}` is not in the plan (it has: {})", present.into_iter().collect::<Vec<_>>().join(", ")));
+        let present: Vec<&str> = present.into_iter().collect();
+        return Err(format!("{flag}: `{w}` is not in the plan {}", known_names(w, "it has", &present)));
     }
     Ok(Some(wanted.clone()))
 }

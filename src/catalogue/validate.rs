@@ -9,6 +9,7 @@ use super::schema::{Content, Entry, EntryFile, EntryKind, EvalBudget, Grid, Pane
 use super::sweep::{Sweep, MAX_SETTINGS};
 use super::limits::{check_count, check_unique, MAX_EPISODES, MAX_EPISODE_LENGTH, MAX_JOBS};
 use crate::job::ProposalKind;
+use crate::text::known_names;
 
 impl EntryFile {
     /// Every check, in the order a reader meets the fields.
@@ -35,10 +36,10 @@ impl EntryFile {
         let column_ids = self.column_ids();
         for (i, row) in self.rows.iter().enumerate() {
             if let Some(col) = row.paper.keys().find(|c| !column_ids.contains(&c.as_str())) {
-                return Err(format!("rows[{i}].paper.{col}: no such column (columns: {column_ids:?})"));
+                return Err(format!("rows[{i}].paper.{col}: no such column {}", known_names(col, "columns", &column_ids)));
             }
             if let Some(col) = row.columns.iter().flatten().find(|c| !column_ids.contains(&c.as_str())) {
-                return Err(format!("rows[{i}].columns: no column `{col}` (columns: {column_ids:?})"));
+                return Err(format!("rows[{i}].columns: no column `{col}` {}", known_names(col, "columns", &column_ids)));
             }
             if row.columns.as_ref().is_some_and(Vec::is_empty) {
                 return Err(format!("rows[{i}].columns: an empty list runs the row nowhere (fix: name its columns, or drop the key)"));
@@ -56,19 +57,19 @@ impl EntryFile {
             check_count(&format!("budgets.{name}.episode_length"), b.episode_length, MAX_EPISODE_LENGTH, "a positive number of steps")?;
             check_unique(&format!("budgets.{name}.columns"), b.columns.iter().flatten().map(String::as_str))?;
             if let Some((j, c)) = b.columns.iter().flatten().enumerate().find(|(_, c)| !column_ids.contains(&c.as_str())) {
-                return Err(format!("budgets.{name}.columns[{j}]: no column `{c}` (columns: {column_ids:?})"));
+                return Err(format!("budgets.{name}.columns[{j}]: no column `{c}` {}", known_names(c, "columns", &column_ids)));
             }
             b.sweep.check(&format!("budgets.{name}.sweep"))?;
             for (r, over) in &b.per_row {
                 if !self.rows.iter().any(|row| &row.id == r) {
                     let ids: Vec<&str> = self.rows.iter().map(|r| r.id.as_str()).collect();
-                    return Err(format!("budgets.{name}.per_row.{r}: no such row (rows: {ids:?})"));
+                    return Err(format!("budgets.{name}.per_row.{r}: no such row {}", known_names(r, "rows", &ids)));
                 }
                 over.check(&format!("budgets.{name}.per_row.{r}"))?;
             }
             for (c, cb) in &b.per_column {
                 if !column_ids.contains(&c.as_str()) {
-                    return Err(format!("budgets.{name}.per_column.{c}: no such column (columns: {column_ids:?})"));
+                    return Err(format!("budgets.{name}.per_column.{c}: no such column {}", known_names(c, "columns", &column_ids)));
                 }
                 if let Some(len) = cb.episode_length {
                     check_count(&format!("budgets.{name}.per_column.{c}.episode_length"), len, MAX_EPISODE_LENGTH, "a positive number of steps")?;
@@ -78,7 +79,7 @@ impl EntryFile {
             for (r, n) in &b.episodes_per_row {
                 if !self.rows.iter().any(|row| &row.id == r) {
                     let ids: Vec<&str> = self.rows.iter().map(|r| r.id.as_str()).collect();
-                    return Err(format!("budgets.{name}.episodes_per_row.{r}: no such row (rows: {ids:?})"));
+                    return Err(format!("budgets.{name}.episodes_per_row.{r}: no such row {}", known_names(r, "rows", &ids)));
                 }
                 check_count(&format!("budgets.{name}.episodes_per_row.{r}"), *n, MAX_EPISODES, "a positive count of episodes")?;
             }
@@ -170,7 +171,7 @@ impl EntryFile {
             let columns = self.column_ids();
             for (column, &v) in &f.paper_episode_length_per_column {
                 if !columns.contains(&column.as_str()) {
-                    return Err(format!("figure.paper_episode_length_per_column.{column}: no such column (fix: one of {})", columns.join(", ")));
+                    return Err(format!("figure.paper_episode_length_per_column.{column}: no such column {}", known_names(column, "columns", &columns)));
                 }
                 if !(v.is_finite() && v > 0.0) {
                     return Err(format!("figure.paper_episode_length_per_column.{column}: must be a positive number of steps, got {v} (fix: e.g. 500)"));
@@ -207,23 +208,23 @@ impl EntryFile {
                 }
                 Some(c) if !self.claims.iter().any(|o| &o.id == c && o.id != claim.id) => {
                     let ids: Vec<&str> = self.claims.iter().map(|c| c.id.as_str()).collect();
-                    return Err(format!("claims[{i}].control: no other claim `{c}` in this entry (claims: {ids:?})"));
+                    return Err(format!("claims[{i}].control: no other claim `{c}` in this entry {}", known_names(c, "claims", &ids)));
                 }
                 _ => {}
             }
             if let Some(b) = claim.known_failure.iter().flat_map(|k| k.keys()).find(|b| !budgets.contains(b)) {
-                return Err(format!("claims[{i}].known_failure.{b}: no budget `{b}`"));
+                return Err(format!("claims[{i}].known_failure.{b}: no budget `{b}` {}", known_names(b, "budgets", &budgets)));
             }
             if let Some((j, b)) = claim.budgets.iter().flatten().enumerate().find(|(_, b)| !budgets.contains(b)) {
-                return Err(format!("claims[{i}].budgets[{j}]: no budget `{b}` (budgets: {budgets:?})"));
+                return Err(format!("claims[{i}].budgets[{j}]: no budget `{b}` {}", known_names(b, "budgets", &budgets)));
             }
             if let Some(r) = claim.rows_and_baseline().find(|r| !row_ids.contains(r)) {
                 // A learning entry's claims name its series.
                 let rows = if self.learning.is_some() { "series" } else { "rows" };
-                return Err(format!("claims[{i}] ({}): no row `{r}` ({rows}: {row_ids:?})", claim.id));
+                return Err(format!("claims[{i}] ({}): no row `{r}` {}", claim.id, known_names(r, rows, &row_ids)));
             }
             if let Some(c) = claim.columns.iter().find(|c| !column_ids.contains(&c.as_str())) {
-                return Err(format!("claims[{i}] ({}): no column `{c}` (columns: {column_ids:?})", claim.id));
+                return Err(format!("claims[{i}] ({}): no column `{c}` {}", claim.id, known_names(c, "columns", &column_ids)));
             }
         }
         Ok(())
@@ -258,7 +259,7 @@ fn panels_learning(of: &PanelsOf, other: &Entry) -> Result<LearningSpec, String>
     check_unique("panels_of.columns", of.columns.iter().map(String::as_str))?;
     if let Some(id) = of.columns.iter().find(|id| other.column(id).is_none()) {
         let ids: Vec<&str> = other.columns.iter().map(|c| c.id.as_str()).collect();
-        return Err(format!("panels_of.columns: `{}` has no column `{id}` (columns: {ids:?})", other.id));
+        return Err(format!("panels_of.columns: `{}` has no column `{id}` {}", other.id, known_names(id, "columns", &ids)));
     }
     learning.metrics = of.metrics.clone();
     for budget in learning.budgets.values_mut() {
