@@ -297,20 +297,23 @@ pub fn any_failed(checked: &[CheckedEntry]) -> bool {
     checked.iter().flat_map(|c| &c.results).any(|(_, r)| r.verdict == Verdict::Fail)
 }
 
-/// Writes `<root>/<entry>/claims.md` for every runnable entry, and with
-/// `summary` (a folder was checked) `<root>/claims.md`: the one-line-per-claim
-/// summary, then every entry's claims. Returns the Markdown of all, and the
-/// files written.
+/// Writes `<root>/<entry>/claims.md` for a runnable entry that was named
+/// (not `summary`) or has results under `root`, and with `summary` (a folder
+/// was checked) `<root>/claims.md`: the one-line-per-claim summary, then
+/// every entry's claims. An entry of a folder with nothing run gets no
+/// folder of its own. Returns the Markdown of all, and the files written.
 pub fn write_claims(checked: &[CheckedEntry], budgets: &[String], root: &Path, summary: bool) -> Result<(String, Vec<std::path::PathBuf>), Error> {
     let io = |p: &Path, e: std::io::Error| Error::Results(format!("{}: {e}", p.display()));
     let (mut all, mut written) = (String::new(), vec![]);
     for c in checked {
         let md = claims_markdown(c.entry, &c.results) + &super::revisions_note(&c.revisions);
-        if c.entry.status().runnable() {
+        let has_results = root.join(c.entry.store_name()).is_dir();
+        if c.entry.status().runnable() && (!summary || has_results) {
             let dir = root.join(&c.entry.id);
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
             let path = dir.join("claims.md");
             std::fs::write(&path, &md).map_err(|e| io(&path, e))?;
+            written.push(path);
         }
         all.push_str(&md);
     }

@@ -100,11 +100,27 @@ pub fn diff(entries: &[Entry], a: &Side, b: &Side) -> Result<String, Error> {
     }
     let mut out = format!("# Results: A = {}, B = {}\n\n", a.label(), b.label());
     let (mut same, mut compared) = (0usize, 0usize);
-    let mut lines = String::new();
+    let (mut lines, mut unrun) = (String::new(), vec![]);
     for entry in entries.iter().filter(|e| e.status().runnable() && e.has_budget(&a.budget) && e.has_budget(&b.budget)) {
         let (plan_a, plan_b) = (entry.plan(&a.budget)?, entry.plan(&b.budget)?);
         let (store_a, store_b) = (Store::new(&a.root, entry.store_name()), Store::new(&b.root, entry.store_name()));
         let (va, vb) = (values(&plan_a, &store_a)?, values(&plan_b, &store_b)?);
+        // A side with nothing stored is said so, not compared cell by cell
+        // as if every one of its cells differed.
+        match (va.is_empty(), vb.is_empty()) {
+            (true, true) => {
+                unrun.push(entry.id.as_str());
+                continue;
+            }
+            (false, false) => {}
+            (a_empty, _) => {
+                let ((name, side), other, n) = if a_empty { (("A", a), "B", vb.len()) } else { (("B", b), "A", va.len()) };
+                let results = if a.root == b.root { String::new() } else { format!(" --results {}", side.root.display()) };
+                let (id, label) = (&entry.id, side.label());
+                let _ = writeln!(out, "- {id}: no results on {name} ({label}); its {n} values on {other} are not compared (fix: `mbrl{results} run {id} --budget {}`)", side.budget);
+                continue;
+            }
+        }
         let keys: BTreeSet<&String> = va.keys().chain(vb.keys()).collect();
         for k in keys {
             let (x, y) = (va.get(k).copied(), vb.get(k).copied());
@@ -123,6 +139,9 @@ pub fn diff(entries: &[Entry], a: &Side, b: &Side) -> Result<String, Error> {
         if !ra.is_empty() && !rb.is_empty() && ra != rb {
             let _ = writeln!(out, "- {}: revisions A {}, B {}", entry.id, ra.join(", "), rb.join(", "));
         }
+    }
+    if !unrun.is_empty() {
+        let _ = writeln!(out, "- no results on either side: {}", unrun.join(", "));
     }
     let _ = writeln!(out, "\n## Cells and curve end points\n\n{} of {compared} agree (a learning entry's line: the mean final actor return over its complete seeds).\n", same);
     if !lines.is_empty() {

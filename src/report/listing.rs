@@ -55,9 +55,10 @@ pub struct BudgetLine {
     pub env_steps: u64,
     pub learner_steps: u64,
     /// Estimated wall time on this machine's cores and on a 16-core node,
-    /// of the parts `make bench` measured a rate for.
-    pub seconds_here: f64,
-    pub seconds_16_cores: f64,
+    /// of the parts `make bench` measured a rate for; none (JSON `null`)
+    /// where it measured none.
+    pub seconds_here: Option<f64>,
+    pub seconds_16_cores: Option<f64>,
     /// Whether every part of every job had a rate (else the estimates are lower bounds).
     pub fully_measured: bool,
 }
@@ -68,14 +69,17 @@ pub fn budgets(entry: &Entry, rates: &Rates, cores: usize) -> Result<Vec<BudgetL
     for name in entry.budget_names() {
         let plan = entry.plan(name)?;
         let costs = plan_cost(&plan, rates)?;
+        // Nothing measured is no estimate, not an estimate of 0 s.
+        let measured = costs.iter().any(|c| c.seconds > 0.0) || costs.iter().all(|c| c.unmeasured.is_empty());
+        let wall = |cores: usize| measured.then(|| wall_on(&costs, cores));
         lines.push(BudgetLine {
             name: name.to_string(),
             description: plan.budget.description().split_whitespace().collect::<Vec<_>>().join(" "),
             jobs: plan.jobs.len(),
             env_steps: costs.iter().map(|c| c.env_steps).sum(),
             learner_steps: costs.iter().map(|c| c.learner_steps).sum(),
-            seconds_here: wall_on(&costs, cores),
-            seconds_16_cores: wall_on(&costs, 16),
+            seconds_here: wall(cores),
+            seconds_16_cores: wall(16),
             fully_measured: costs.iter().all(|c| c.unmeasured.is_empty()),
         });
     }
@@ -84,10 +88,10 @@ pub fn budgets(entry: &Entry, rates: &Rates, cores: usize) -> Result<Vec<BudgetL
 
 /// The budgets as a Markdown table, then each description.
 pub fn budgets_text(entry: &Entry, lines: &[BudgetLine], cores: usize) -> String {
-    let cost = |s: f64, full: bool| match (s > 0.0, full) {
-        (false, _) => "not measured".to_string(),
-        (true, true) => crate::text::duration(s),
-        (true, false) => format!("≥ {}", crate::text::duration(s)),
+    let cost = |s: Option<f64>, full: bool| match (s, full) {
+        (None, _) => "not measured".to_string(),
+        (Some(s), true) => crate::text::duration(s),
+        (Some(s), false) => format!("≥ {}", crate::text::duration(s)),
     };
     let mut out = format!("# {}: {}\n\nFile: {}\n\n| budget | jobs | env steps | learner steps | est. here ({cores} cores) | est. 16 cores |\n|---|---|---|---|---|---|\n", entry.id, entry.title, entry.source.display());
     for l in lines {

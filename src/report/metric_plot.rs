@@ -64,6 +64,12 @@ pub fn render(plan: &Plan, store: &Store, metric: &str) -> Result<Figure, Error>
     let Jobs::Training(jobs) = &plan.jobs else {
         return Err(plan.entry.error("`plot` draws a learning entry's stored metrics; a table or figure has no curves (fix: `mbrl figure`)".into()));
     };
+    // A name this build never stores is refused before any file is read:
+    // no run would make it.
+    let known = jobs.first().map(crate::results::live_curves::metric_names).unwrap_or_default();
+    if !known.iter().any(|m| m == metric) {
+        return Err(plan.entry.error(format!("--metric: no metric `{metric}` in a training run's curve {}", crate::text::known_names(metric, "metrics", &known))));
+    }
     let mut by_line: BTreeMap<(String, String), (Vec<Run>, Vec<&TrainSpec>)> = BTreeMap::new();
     for job in jobs {
         let points = store.metric(job, metric)?;

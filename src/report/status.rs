@@ -17,9 +17,10 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// The cell's counts as JSON, under its row (or series) and column.
-    fn json(&self, row: &str, column: &str) -> serde_json::Value {
-        serde_json::json!({"row": row, "column": column, "done": self.done, "started": self.started, "failed": self.failed, "left": self.left})
+    /// The cell's counts as JSON, under its row (`label` `row`) or series
+    /// (`series`) and its column.
+    fn json(&self, label: &str, row: &str, column: &str) -> serde_json::Value {
+        serde_json::json!({label: row, "column": column, "done": self.done, "started": self.started, "failed": self.failed, "left": self.left})
     }
 
     pub fn total(&self) -> usize {
@@ -73,8 +74,13 @@ pub fn markdown(plan: &Plan, cells: &[((String, String), Progress)]) -> String {
     out
 }
 
-/// The progress as JSON: the entry, the budget, each cell's counts and the totals.
+/// The progress as JSON: the entry, the budget, each cell's counts (under
+/// `row` for a table or figure, `series` for a learning entry) and the totals.
 pub fn json(plan: &Plan, cells: &[((String, String), Progress)]) -> serde_json::Value {
+    let label = match plan.jobs {
+        Jobs::Evaluation(_) => "row",
+        Jobs::Training(_) => "series",
+    };
     let mut all = Progress::default();
     for (_, p) in cells {
         all.done += p.done;
@@ -85,7 +91,7 @@ pub fn json(plan: &Plan, cells: &[((String, String), Progress)]) -> serde_json::
     serde_json::json!({
         "entry": plan.entry.id,
         "budget": plan.budget.name(),
-        "cells": cells.iter().map(|((r, c), p)| p.json(r, c)).collect::<Vec<_>>(),
+        "cells": cells.iter().map(|((r, c), p)| p.json(label, r, c)).collect::<Vec<_>>(),
         "all": {"done": all.done, "started": all.started, "failed": all.failed, "left": all.left, "jobs": all.total()},
     })
 }

@@ -26,6 +26,20 @@ fn live_frame(job: &TrainSpec, points: &[CurvePoint], git_rev: &str) -> PolarsRe
     Ok(df)
 }
 
+/// A curve's numbers, by their column names: every column but the labels.
+/// One never measured (a series that does not plan has no model loss) reads
+/// as text from CSV, and is a number all the same.
+fn numeric_columns(df: &DataFrame) -> Vec<String> {
+    const LABELS: [&str; 7] = ["entry", "job_id", "series", "column", "body", "task", "git_rev"];
+    df.get_column_names().iter().map(|c| c.to_string()).filter(|c| !LABELS.contains(&c.as_str())).collect()
+}
+
+/// The metrics this build stores of a training job (`mbrl plot --metric`):
+/// its live file's numeric columns.
+pub fn metric_names(job: &TrainSpec) -> Vec<String> {
+    live_frame(job, &[], "").map(|df| numeric_columns(&df)).unwrap_or_default()
+}
+
 impl Store {
     pub fn live_path(&self, id: &str) -> PathBuf {
         self.dir.join(LIVE_FOLDER).join(format!("{id}.csv"))
@@ -70,12 +84,9 @@ impl Store {
                 None => return Ok(vec![]),
             }
         };
-        // Every column but the labels is a number; one never measured (a
-        // series that does not plan has no model loss) reads as text from CSV.
-        const LABELS: [&str; 7] = ["entry", "job_id", "series", "column", "body", "task", "git_rev"];
-        let numeric: Vec<String> = df.get_column_names().iter().map(|c| c.to_string()).filter(|c| !LABELS.contains(&c.as_str())).collect();
+        let numeric = numeric_columns(&df);
         if !numeric.iter().any(|n| n == metric) {
-            return Err(Error::Results(format!("{}: no metric `{metric}` (metrics: {})", path.display(), numeric.join(", "))));
+            return Err(Error::Results(format!("{}: no metric `{metric}` {}", path.display(), crate::text::known_names(metric, "metrics", &numeric))));
         }
         let column = |name: &str| -> PolarsResult<Vec<Option<f64>>> {
             let c = df.column(name)?.cast_with_options(&DataType::Float64, polars::chunked_array::cast::CastOptions::NonStrict)?;

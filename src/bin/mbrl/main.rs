@@ -25,12 +25,37 @@ use mbrl_amortize::tasks::poses::{self, PoseSet};
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
+    on_closed_pipe(OnClosedPipe::End);
     match real_main() {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// What a write into a pipe whose reader has gone does to the process.
+#[derive(Clone, Copy)]
+enum OnClosedPipe {
+    /// Ends it, quietly, as it ends any Unix filter (`mbrl check --json |
+    /// head`). Rust starts with SIGPIPE ignored, so `println!` would panic
+    /// on the broken pipe instead (exit 101).
+    End,
+    /// A write error, for a process that writes into a child's pipe and
+    /// reports the child's failure itself.
+    Error,
+}
+
+fn on_closed_pipe(what: OnClosedPipe) {
+    let disposition = match what {
+        OnClosedPipe::End => libc::SIG_DFL,
+        OnClosedPipe::Error => libc::SIG_IGN,
+    };
+    // SAFETY: called on the main thread before the command's work starts;
+    // it sets one of the two dispositions a process has for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, disposition);
     }
 }
 
@@ -137,6 +162,9 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Plot { entry, select, metric, out } => commands::plot(&ctx, &entry, &select, &metric, &out),
         Command::Render { entry: args, row, column, series, seed, episode, seconds, width, height, fps, out, check } => {
+            // Frames go into ffmpeg's stdin: an ffmpeg that stops early is
+            // reported with its own message, not by a silent end.
+            on_closed_pipe(OnClosedPipe::Error);
             let entry = args.load(&ctx.experiments)?;
             let plan = entry.plan(&args.budget)?;
             let options = mbrl_amortize::render::RenderOptions { episode, seconds, width, height, fps };
