@@ -20,22 +20,6 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).to_string()
 }
 
-/// A one-cell table with two budgets (the Gaussian proposal alone on Ant
-/// walking, one episode of 20 steps at `small`, two at `twice`) in a
-/// catalogue folder under `dir`: that folder and a results folder beside it.
-fn tiny_catalogue(dir: &Path) -> (String, String) {
-    let cat = dir.join("experiments");
-    std::fs::create_dir_all(&cat).unwrap();
-    std::fs::write(
-        cat.join("tiny.yaml"),
-        "entry: tiny\ntitle: One cell\ncolumns: [{id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}]\n\
-         rows: [{id: gaussian, model: none, planner: none, proposal: gaussian}]\nsweep: {proposal_std: [1.0]}\n\
-         budgets: {small: {description: one episode, episodes: 1, episode_length: 20}, twice: {description: two episodes, episodes: 2, episode_length: 20}}\n",
-    )
-    .unwrap();
-    (cat.to_str().unwrap().to_string(), dir.join("results").to_str().unwrap().to_string())
-}
-
 #[test]
 fn set_changes_the_jobs_and_their_ids_and_an_unknown_key_lists_the_valid_ones() {
     let plain = stdout(&mbrl(&["jobs", "fig2", "--budget", "small"]));
@@ -107,7 +91,7 @@ fn json_lists_entries_budgets_status_and_claims() {
 #[test]
 fn every_job_records_its_configuration_and_where_it_ran_and_tables_name_the_revision() {
     let dir = common::tempdir().unwrap();
-    let (cat, res) = tiny_catalogue(dir.path());
+    let (cat, res) = common::tiny_catalogue(dir.path());
     let (cat, res) = (cat.as_str(), res.as_str());
     let run = |extra: &[&str]| stdout(&mbrl(&[&["--experiments", cat, "--results", res, "--threads", "1", "run", "tiny", "--quiet"], extra].concat()));
     // A failed run, its retry, and a rerun that finds the job complete (and adds nothing).
@@ -144,7 +128,7 @@ fn every_job_records_its_configuration_and_where_it_ran_and_tables_name_the_revi
 #[test]
 fn diff_shows_the_cells_that_differ_between_two_budgets_or_folders() {
     let dir = common::tempdir().unwrap();
-    let (cat, res) = tiny_catalogue(dir.path());
+    let (cat, res) = common::tiny_catalogue(dir.path());
     let (cat, res) = (cat.as_str(), res.as_str());
     for budget in ["small", "twice"] {
         stdout(&mbrl(&["--experiments", cat, "--results", res, "run", "tiny", "--budget", budget, "--quiet"]));

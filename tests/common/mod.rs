@@ -136,3 +136,20 @@ pub fn csv_rows_without_wall(path: &Path) -> Vec<String> {
     let wall = header.iter().position(|&h| h == "wall_s").expect("a wall_s column");
     lines.map(|l| l.split(',').enumerate().filter(|&(i, _)| i != wall).map(|(_, v)| v).collect::<Vec<_>>().join(",")).collect()
 }
+
+/// A one-cell table with two budgets (the Gaussian proposal alone on Ant
+/// walking, one episode of 20 steps at `small`, two at `twice`) in a
+/// catalogue folder under `dir`: that folder and a results folder beside it.
+#[allow(dead_code)]
+pub fn tiny_catalogue(dir: &Path) -> (String, String) {
+    let cat = dir.join("experiments");
+    std::fs::create_dir_all(&cat).unwrap();
+    std::fs::write(
+        cat.join("tiny.yaml"),
+        "entry: tiny\ntitle: One cell\ncolumns: [{id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}]\n\
+         rows: [{id: gaussian, model: none, planner: none, proposal: gaussian}]\nsweep: {proposal_std: [1.0]}\n\
+         budgets: {small: {description: one episode, episodes: 1, episode_length: 20}, twice: {description: two episodes, episodes: 2, episode_length: 20}}\n",
+    )
+    .unwrap();
+    (cat.to_str().unwrap().to_string(), dir.join("results").to_str().unwrap().to_string())
+}
