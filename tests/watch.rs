@@ -121,47 +121,28 @@ fn render_writes_a_two_second_clip_whose_frames_show_the_body_moving() {
     assert!(!out.status.success() && err.contains("libegl1 libegl-mesa0 libgl1-mesa-dri"), "names the packages: {err}");
 }
 
-/// The `src` and `href` targets of a page's tags, other than anchors.
-fn links(html: &str) -> Vec<String> {
-    let mut out = vec![];
-    for attr in ["src=\"", "href=\""] {
-        for part in html.split(attr).skip(1) {
-            let target = &part[..part.find('"').unwrap()];
-            if !target.starts_with('#') {
-                out.push(target.to_string());
-            }
-        }
-    }
-    out
+/// The values of `attr` (`src`, `href`, `alt`) in a page's tags, other than anchors.
+fn attrs(html: &str, attr: &str) -> Vec<String> {
+    let key = format!(" {attr}=\"");
+    html.split(&key).skip(1).map(|part| part[..part.find('"').unwrap()].to_string()).filter(|t| !t.starts_with('#')).collect()
 }
 
-#[test]
-fn the_report_page_shows_tables_claims_figures_and_clips_in_a_browser() {
-    let dir = common::tempdir().unwrap();
-    let (d, res, figures) = (dir.path(), dir.path().join("results"), dir.path().join("figures"));
-    let (res_s, fig_s) = (res.to_str().unwrap(), figures.to_str().unwrap());
-    ok(mbrl(&["--results", res_s, "run", "table1", "--rows", "gaussian", "--columns", "ant_walk_forward", "--quiet"]));
-    ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_walk_forward", "--seconds", "0.5", "--out", figures.join("clips/ant.gif").to_str().unwrap()]));
-    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("figures/pretrain.png"), figures.join("pretrain.png")).unwrap();
-    let page = res.join("index.html");
-    ok(mbrl(&["--results", res_s, "report", "--budget", "small", "--figures", fig_s]));
-    let html = std::fs::read_to_string(&page).unwrap();
-    assert!(html.contains("<h2 id=\"table1\">") && html.contains("Claims of the paper") && html.contains("C1-ant"), "tables and claims");
-    assert!(html.contains("(paper 615 ± 7)"), "the paper's numbers beside ours");
-    assert!(html.contains("Run records") && html.contains("1 of 64 jobs"), "the records behind the budget");
-    let targets = links(&html);
-    assert!(targets.iter().any(|t| t.ends_with("clips/ant.gif")) && targets.iter().any(|t| t.ends_with("pretrain.png")), "{targets:?}");
-    for t in &targets {
-        assert!(res.join(t).exists(), "the page links {t}, which does not exist");
-    }
-    let shot = d.join("page.png");
-    let chromium = Command::new("chromium")
-        .args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars"])
-        .arg(format!("--user-data-dir={}", d.join("chromium").display()))
+/// Headless Chromium's arguments (Debian's package: `scripts/system-deps.sh report`).
+fn chromium(profile: &Path) -> Command {
+    let mut c = Command::new("chromium");
+    c.args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars"]);
+    c.arg(format!("--user-data-dir={}", profile.display()));
+    c
+}
+
+/// A screenshot of `page`, checked to be neither blank nor black.
+fn screenshot(page: &Path, dir: &Path) {
+    let shot = dir.join("page.png");
+    let out = chromium(&dir.join("chromium"))
         .args(["--window-size=1280,1600", &format!("--screenshot={}", shot.display()), &format!("file://{}", page.display())])
         .output()
         .expect("Debian's chromium (scripts/system-deps.sh report installs it)");
-    assert!(chromium.status.success(), "{}", String::from_utf8_lossy(&chromium.stderr));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size()];
@@ -170,4 +151,113 @@ fn the_report_page_shows_tables_claims_figures_and_clips_in_a_browser() {
     let dark = px.chunks(info.color_type.samples()).filter(|p| p[..3].iter().all(|c| *c < 128)).count();
     let share = dark as f64 / (px.len() / info.color_type.samples()) as f64;
     assert!(share > 0.005 && share < 0.9, "the screenshot is blank or black: {share:.4} of its pixels dark");
+}
+
+/// Loads every image `srcs` names (relative to `dir`) in Chromium; the ones that failed to load.
+fn images_failing_in_a_browser(dir: &Path, srcs: &[String]) -> Vec<String> {
+    let list = serde_json::to_string(srcs).unwrap();
+    let probe = dir.join("probe.html");
+    std::fs::write(
+        &probe,
+        format!(
+            "<html><body><script>const s={list};let ok=0,bad=[];const done=()=>{{if(ok+bad.length==s.length)document.body.setAttribute('data-result','loaded '+ok+' failed ['+bad.join(',')+']')}};\
+             for(const src of s){{const i=new Image();i.onload=()=>{{ok++;done()}};i.onerror=()=>{{bad.push(src);done()}};i.src=src}}</script></body></html>"
+        ),
+    )
+    .unwrap();
+    let out = chromium(&dir.join("chromium-probe")).args(["--dump-dom", "--virtual-time-budget=10000", &format!("file://{}", probe.display())]).output().unwrap();
+    std::fs::remove_file(&probe).unwrap();
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let result = dom.split("data-result=\"").nth(1).unwrap_or_else(|| panic!("the probe did not finish: {dom}"));
+    let result = &result[..result.find('"').unwrap()];
+    let loaded: usize = result.split(' ').nth(1).unwrap().parse().unwrap();
+    let failed: Vec<String> = result[result.find('[').unwrap() + 1..result.len() - 1].split(',').filter(|f| !f.is_empty()).map(String::from).collect();
+    assert_eq!(loaded + failed.len(), srcs.len(), "{result}");
+    failed
+}
+
+/// The page's verdict counts (`data-kind` → count).
+fn page_counts(html: &str) -> std::collections::BTreeMap<String, usize> {
+    html.split("data-kind=\"")
+        .skip(1)
+        .map(|p| {
+            let kind = p[..p.find('"').unwrap()].to_string();
+            let n = p.split("<b>").nth(1).unwrap();
+            (kind, n[..n.find('<').unwrap()].parse().unwrap())
+        })
+        .collect()
+}
+
+/// `check --json`'s verdict counts at `budget`, named as the page's badges are.
+fn check_counts(res: &str, budget: &str) -> std::collections::BTreeMap<String, usize> {
+    let out = mbrl(&["--results", res, "check", "--budget", budget, "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stderr)));
+    let mut counts = std::collections::BTreeMap::new();
+    for c in json["claims"].as_array().unwrap() {
+        let kind = match c["verdict"].as_str().unwrap() {
+            "pass" => "pass",
+            "fail" => "fail",
+            "known_fail" => "known",
+            "unsupported" => "unsupported",
+            _ => "undecided",
+        };
+        *counts.entry(kind.to_string()).or_insert(0) += 1;
+    }
+    counts
+}
+
+#[test]
+fn the_report_page_shows_tables_claims_figures_and_clips_in_a_browser() {
+    let dir = common::tempdir().unwrap();
+    let (d, res, figures) = (dir.path(), dir.path().join("results"), dir.path().join("figures"));
+    let (res_s, fig_s) = (res.to_str().unwrap(), figures.to_str().unwrap());
+    ok(mbrl(&["--results", res_s, "run", "table1", "--rows", "gaussian", "--columns", "ant_walk_forward", "--quiet"]));
+    let clip = figures.join("clips/ant_walk_forward_gaussian_small.gif");
+    ok(mbrl(&["--results", res_s, "render", "table1", "--row", "gaussian", "--column", "ant_walk_forward", "--seconds", "0.5", "--out", clip.to_str().unwrap()]));
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("figures/pretrain.png"), figures.join("pretrain.png")).unwrap();
+    ok(mbrl(&["--results", res_s, "report", "--budget", "small", "--figures", fig_s]));
+    let html = std::fs::read_to_string(res.join("index.html")).unwrap();
+    assert!(html.contains("<h2>table1: MPC with fixed proposals</h2>") && html.contains("Claims of the paper") && html.contains("C1-ant"), "tables and claims");
+    assert!(html.contains("(paper 615 ± 7)"), "the paper's numbers beside ours");
+    assert!(html.contains("Run records") && html.contains("1 of 64 jobs"), "the records behind the budget");
+    assert!(html.contains("src=\"report/table1_small.png\""), "Table 1's chart of ours against the paper's");
+    assert!(html.contains("Agent <b>gaussian</b> on <b>Ant fwd</b> (table1), budget <code>small</code>: return <b>"), "the clip's caption: agent, task, budget, return");
+
+    // One heading per section: the table's own title is not repeated under it.
+    assert_eq!(html.matches("MPC with fixed proposals").count(), 1, "the entry's title once");
+    // The best settings folded away, and nowhere else.
+    assert_eq!(html.matches("Best settings").count(), html.matches("<details><summary>Best settings (").count());
+    let folded = html.split("<details><summary>Best settings (").nth(1).expect("best settings in <details>");
+    assert!(folded[..folded.find("</details>").unwrap()].contains("<th>Setting</th>"), "the settings table inside <details>");
+    // A claim no run at this budget can decide is said so once, in its group.
+    assert!(!html.contains("not runnable yet"), "no row reads `not runnable yet`");
+    assert!(html.contains("not decidable at these budgets") && html.matches("C6-early-op3").count() == 1, "fig2's OP3 claim, once");
+
+    // The summary's counts are the claims' verdicts.
+    let (page, check) = (page_counts(&html), check_counts(res_s, "small"));
+    for kind in ["pass", "fail", "known", "unsupported"] {
+        assert_eq!(page.get(kind), check.get(kind), "{kind}: {page:?} against {check:?}");
+    }
+    let undecided: usize = ["pending", "never", "build"].iter().filter_map(|k| page.get(*k)).sum();
+    assert_eq!(Some(&undecided), check.get("undecided"), "{page:?} against {check:?}");
+
+    // Every link and image relative, inside results/, alt texts without paths.
+    let (srcs, hrefs, alts) = (attrs(&html, "src"), attrs(&html, "href"), attrs(&html, "alt"));
+    assert!(srcs.iter().any(|t| t.ends_with("clips/ant_walk_forward_gaussian_small.gif")) && srcs.iter().any(|t| t.ends_with("pretrain.png")), "{srcs:?}");
+    for t in srcs.iter().chain(&hrefs) {
+        assert!(!t.starts_with('/') && !t.contains(':') && !t.split('/').any(|c| c == ".."), "{t}: absolute or outside results/");
+    }
+    for alt in &alts {
+        assert!(!alt.contains('/'), "an alt text with a path: {alt}");
+    }
+    // Copied alone, the folder keeps every image: on disk and in a browser.
+    let copied = d.join("elsewhere/results");
+    std::fs::create_dir_all(copied.parent().unwrap()).unwrap();
+    assert!(Command::new("cp").arg("-r").arg(&res).arg(&copied).status().unwrap().success());
+    std::fs::remove_dir_all(&figures).unwrap();
+    for t in srcs.iter().chain(&hrefs) {
+        assert!(copied.join(t).exists(), "the copied page links {t}, which does not exist");
+    }
+    assert_eq!(images_failing_in_a_browser(&copied, &srcs), Vec::<String>::new(), "images that do not load in the copy");
+    screenshot(&copied.join("index.html"), d);
 }

@@ -14,6 +14,9 @@ pub mod metric_plot;
 pub mod model_error_figure;
 pub mod output;
 pub mod page;
+mod page_chart;
+pub mod page_claims;
+mod page_clips;
 pub mod status;
 pub mod table;
 pub mod traces;
@@ -39,7 +42,7 @@ pub fn revisions(plan: &Plan, store: &Store) -> Result<Vec<String>, Error> {
 }
 
 /// The revisions of episodes already read, sorted.
-fn episode_revisions(records: &[EpisodeRecord]) -> Vec<String> {
+pub(crate) fn episode_revisions(records: &[EpisodeRecord]) -> Vec<String> {
     let mut revs: Vec<String> = records.iter().map(|r| r.git_rev.clone()).collect();
     revs.sort();
     revs.dedup();

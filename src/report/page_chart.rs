@@ -1,0 +1,159 @@
+//! The report page's chart of a table: one panel per column, each row's
+//! best cell (ours, ±1 s.e.) beside the paper's value (±1 s.e.), the
+//! paper's scaled to this budget's episode length where the two differ
+//! (returns add up over steps, so a shorter episode earns less).
+
+use std::collections::BTreeMap;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::figure::{draw_legend, register_font, COLORS};
+use super::output::{DrawPanels, Figure, Panels};
+use super::Cell;
+use crate::catalogue::{Entry, EvalBudget, Reported};
+use crate::Error;
+
+/// The budget whose episode lengths the paper's numbers are over.
+const PAPER_BUDGET: &str = "paper";
+
+/// One row on one column: ours and the paper's (mean, s.e.), either may be missing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RowPoint {
+    pub label: String,
+    pub ours: Option<(f64, f64)>,
+    pub paper: Option<(f64, f64)>,
+}
+
+/// One column's panel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColumnPanel {
+    pub title: String,
+    pub rows: Vec<RowPoint>,
+}
+
+/// The paper's episode length on `column`, and ours at `budget`.
+fn lengths(entry: &Entry, budget: &EvalBudget, column: &str) -> (Option<usize>, usize) {
+    let paper = entry.grid().and_then(|g| g.budgets.get(PAPER_BUDGET)).map(|b| b.episode_length_for(column));
+    (paper, budget.episode_length_for(column))
+}
+
+/// The panels of a table at `budget` over its best complete cells: a
+/// column where no row has a complete cell has none.
+pub fn panels(entry: &Entry, budget: &EvalBudget, best: &BTreeMap<(String, String), Cell>) -> Vec<ColumnPanel> {
+    let mut out = vec![];
+    for col in entry.budget_columns(budget) {
+        let (paper_len, ours_len) = lengths(entry, budget, &col.id);
+        let scale = paper_len.map_or(1.0, |p| ours_len as f64 / p as f64);
+        let rows: Vec<RowPoint> = entry
+            .rows()
+            .iter()
+            .filter(|r| r.runs_on(&col.id))
+            .map(|r| RowPoint {
+                label: r.label.clone().unwrap_or_else(|| r.id.clone()),
+                ours: best.get(&(r.id.clone(), col.id.clone())).filter(|c| c.complete()).map(|c| (c.mean, c.se.unwrap_or(0.0))),
+                paper: match r.paper.get(&col.id) {
+                    Some(Reported::MeanSe([m, s])) => Some((m * scale, s * scale)),
+                    _ => None,
+                },
+            })
+            .filter(|p| p.ours.is_some())
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let title = match paper_len {
+            Some(p) if p != ours_len => format!("{}: {ours_len} steps (paper's × {ours_len}/{p})", col.label),
+            Some(_) => format!("{}: {ours_len} steps", col.label),
+            None => format!("{}: {ours_len} steps (paper's as reported)", col.label),
+        };
+        out.push(ColumnPanel { title, rows });
+    }
+    out
+}
+
+/// The chart of `panels`, two to a line, or none without panels.
+pub fn figure(panels: Vec<ColumnPanel>) -> Result<Option<Figure>, Error> {
+    if panels.is_empty() {
+        return Ok(None);
+    }
+    register_font()?;
+    let per_row = panels.iter().map(|p| p.rows.len()).max().unwrap_or(1) as u32;
+    let lines = panels.len().div_ceil(2) as u32;
+    let size = (1200, lines * (90 + 22 * per_row));
+    Ok(Some(Figure { chart: Box::new(Panels { panels, size }), markdown: String::new(), csv: None }))
+}
+
+/// The x range over every bar of a panel, with 0 and a margin.
+fn x_range(panel: &ColumnPanel) -> (f64, f64) {
+    let bars = panel.rows.iter().flat_map(|r| [r.ours, r.paper]).flatten();
+    let (lo, hi) = bars.fold((0.0f64, 0.0f64), |(lo, hi), (m, s)| (lo.min(m - s), hi.max(m + s)));
+    let pad = ((hi - lo) * 0.05).max(1.0);
+    (lo - pad, hi + pad)
+}
+
+impl DrawPanels for ColumnPanel {
+    fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Self]) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(err)?;
+        let areas = root.split_evenly((panels.len().div_ceil(2), 2));
+        let (ours_color, paper_color) = (COLORS[0], RGBColor(90, 90, 90));
+        for (area, panel) in areas.iter().zip(panels) {
+            let n = panel.rows.len();
+            // Row k from the top at y = n - 1 - k; ours just above, the paper's just below.
+            let y_of = |k: usize| (n - 1 - k) as f64;
+            let (x_lo, x_hi) = x_range(panel);
+            let mut chart = ChartBuilder::on(area)
+                .caption(panel.title.as_str(), ("sans-serif", 15))
+                .margin(8)
+                .x_label_area_size(32)
+                .y_label_area_size(150)
+                .build_cartesian_2d(x_lo..x_hi, -0.6..(n as f64 - 0.4))
+                .map_err(err)?;
+            let label = |y: &f64| {
+                let k = y.round();
+                match (y - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < n {
+                    true => panel.rows[n - 1 - k as usize].label.clone(),
+                    false => String::new(),
+                }
+            };
+            chart
+                .configure_mesh()
+                .disable_y_mesh()
+                .y_labels(n + 1)
+                .y_label_formatter(&label)
+                .x_desc("episode return")
+                .x_label_formatter(&|x| format!("{x:.0}"))
+                .label_style(("sans-serif", 11))
+                .light_line_style(RGBColor(238, 238, 238))
+                .draw()
+                .map_err(err)?;
+            let bar = |y: f64, (m, s): (f64, f64), style: ShapeStyle| ErrorBar::new_horizontal(y, m - s, m, m + s, style, 8);
+            let ours = panel.rows.iter().enumerate().filter_map(|(k, r)| r.ours.map(|v| bar(y_of(k) + 0.15, v, ours_color.filled().stroke_width(2))));
+            chart.draw_series(ours).map_err(err)?.label("ours").legend(move |(x, y)| Circle::new((x + 8, y), 4, ours_color.filled()));
+            let paper = panel.rows.iter().enumerate().filter_map(|(k, r)| r.paper.map(|v| bar(y_of(k) - 0.15, v, paper_color.stroke_width(2))));
+            chart.draw_series(paper).map_err(err)?.label("paper").legend(move |(x, y)| Circle::new((x + 8, y), 4, paper_color.stroke_width(2)));
+            draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+        }
+        root.present().map_err(err)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panel_spans_every_bar_and_zero() {
+        let panel = ColumnPanel {
+            title: "t".into(),
+            rows: vec![RowPoint { label: "a".into(), ours: Some((100.0, 10.0)), paper: Some((300.0, 20.0)) }, RowPoint { label: "b".into(), ours: Some((-50.0, 5.0)), paper: None }],
+        };
+        let (lo, hi) = x_range(&panel);
+        assert!(lo < -55.0 && hi > 320.0, "{lo}..{hi}");
+        assert!(lo > -80.0 && hi < 350.0, "a margin of 5 %: {lo}..{hi}");
+    }
+}
