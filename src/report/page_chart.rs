@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::figure::{draw_legend, register_font, COLORS};
+use super::figure::{register_font, COLORS};
 use super::output::{DrawPanels, Figure, Panels};
 use super::Cell;
 use crate::catalogue::{Entry, EvalBudget, Reported};
@@ -80,8 +80,21 @@ pub fn figure(panels: Vec<ColumnPanel>) -> Result<Option<Figure>, Error> {
     register_font()?;
     let per_row = panels.iter().map(|p| p.rows.len()).max().unwrap_or(1) as u32;
     let lines = panels.len().div_ceil(2) as u32;
-    let size = (1200, lines * (90 + 22 * per_row));
+    let size = (1200, LEGEND_HEIGHT + lines * (90 + 22 * per_row));
     Ok(Some(Figure { chart: Box::new(Panels { panels, size }), markdown: String::new(), csv: None }))
+}
+
+/// The strip above the panels that holds the one legend (a legend inside
+/// a panel would cover the bars of its lowest rows).
+const LEGEND_HEIGHT: u32 = 28;
+
+/// The legend: ours filled, the paper's hollow.
+fn legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ours: RGBColor, paper: RGBColor) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let font = ("sans-serif", 14).into_font();
+    area.draw(&Circle::new((20, 14), 5, ours.filled()))?;
+    area.draw(&Text::new("ours (best setting of the sweep)", (32, 6), font.clone()))?;
+    area.draw(&Circle::new((320, 14), 6, paper.stroke_width(2)))?;
+    area.draw(&Text::new("the paper's; bars ±1 standard error", (332, 6), font))
 }
 
 /// The x range over every bar of a panel, with 0 and a margin.
@@ -99,8 +112,10 @@ impl DrawPanels for ColumnPanel {
     {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(err)?;
-        let areas = root.split_evenly((panels.len().div_ceil(2), 2));
         let (ours_color, paper_color) = (COLORS[0], RGBColor(90, 90, 90));
+        let (head, body) = root.split_vertically(LEGEND_HEIGHT);
+        legend(&head, ours_color, paper_color).map_err(err)?;
+        let areas = body.split_evenly((panels.len().div_ceil(2), 2));
         for (area, panel) in areas.iter().zip(panels) {
             let n = panel.rows.len();
             // Row k from the top at y = n - 1 - k; ours just above, the paper's just below.
@@ -129,14 +144,15 @@ impl DrawPanels for ColumnPanel {
                 .x_label_formatter(&|x| format!("{x:.0}"))
                 .label_style(("sans-serif", 11))
                 .light_line_style(RGBColor(238, 238, 238))
+                .max_light_lines(1)
                 .draw()
                 .map_err(err)?;
-            let bar = |y: f64, (m, s): (f64, f64), style: ShapeStyle| ErrorBar::new_horizontal(y, m - s, m, m + s, style, 8);
-            let ours = panel.rows.iter().enumerate().filter_map(|(k, r)| r.ours.map(|v| bar(y_of(k) + 0.15, v, ours_color.filled().stroke_width(2))));
-            chart.draw_series(ours).map_err(err)?.label("ours").legend(move |(x, y)| Circle::new((x + 8, y), 4, ours_color.filled()));
-            let paper = panel.rows.iter().enumerate().filter_map(|(k, r)| r.paper.map(|v| bar(y_of(k) - 0.15, v, paper_color.stroke_width(2))));
-            chart.draw_series(paper).map_err(err)?.label("paper").legend(move |(x, y)| Circle::new((x + 8, y), 4, paper_color.stroke_width(2)));
-            draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+            // The error bar's width is its marker's diameter: the paper's hollow one a little larger, to stay hollow.
+            let bar = |y: f64, (m, s): (f64, f64), style: ShapeStyle, width| ErrorBar::new_horizontal(y, m - s, m, m + s, style, width);
+            let ours = panel.rows.iter().enumerate().filter_map(|(k, r)| r.ours.map(|v| bar(y_of(k) + 0.15, v, ours_color.filled().stroke_width(2), 8)));
+            chart.draw_series(ours).map_err(err)?;
+            let paper = panel.rows.iter().enumerate().filter_map(|(k, r)| r.paper.map(|v| bar(y_of(k) - 0.15, v, paper_color.stroke_width(2), 11)));
+            chart.draw_series(paper).map_err(err)?;
         }
         root.present().map_err(err)
     }
