@@ -68,4 +68,13 @@ fn a_run_under_overrides_is_listed_shown_and_written_under_its_own_name() {
     let claims = std::fs::read_to_string(tables.join("claims@episode_length=15,episodes=2.md")).unwrap();
     assert!(claims.contains(&format!("Overrides: `{FLAGS}`")), "{claims}");
     assert!(!tables.join("claims.md").exists(), "a check under overrides wrote the plain run's claims file");
+
+    // The report page shows the set's table under the plain run's, headed by its flags.
+    let figures = dir.path().join("no-figures");
+    std::fs::create_dir_all(&figures).unwrap();
+    ok(mbrl(cat, res, &["report", "--budget", "small", "--figures", figures.to_str().unwrap()]));
+    let page = std::fs::read_to_string(Path::new(res).join("index.html")).unwrap();
+    let (plain, under) = page.split_once(&format!("<h4>Under <code>{FLAGS}</code> (1 job)</h4>")).unwrap_or_else(|| panic!("no section for the set: {page}"));
+    assert!(plain.contains("over 1 episodes of 20 steps"), "the plain run's table comes first");
+    assert!(under.contains("over 2 episodes of 15 steps"), "the set's table is shown under its heading");
 }

@@ -15,9 +15,9 @@ use super::claims::check_entries;
 use super::output::{Png, Reports};
 use super::status::progress;
 use super::{best_cells, page_chart, page_claims, page_clips};
-use crate::catalogue::{Budget, Entry, Jobs, Plan};
+use crate::catalogue::{Budget, Entry, Jobs, Override, Plan};
 use crate::job::Job;
-use crate::results::{RunRecord, Store};
+use crate::results::{OverrideSet, RunRecord, Store};
 use crate::Error;
 
 /// The folder beside the page that holds every image it shows.
@@ -152,19 +152,39 @@ impl Writer<'_> {
         let store = Store::new(self.opts.results, entry.store_name());
         let mut out = String::new();
         for budget in self.opts.budgets.iter().filter(|b| entry.has_budget(b)) {
-            let plan = entry.plan(budget)?;
-            let cells = progress(&plan, &store)?;
-            if cells.iter().all(|(_, p)| p.done + p.started == 0) {
+            let sets = store.override_sets(&entry.id, budget)?;
+            let plain = self.budget_part(entry, budget, &store)?;
+            if plain.is_none() && sets.is_empty() {
                 continue;
             }
             let _ = writeln!(out, "<h3>Budget <code>{}</code></h3>", escape(budget));
-            out += &match &plan.jobs {
-                Jobs::Evaluation(jobs) if entry.kind() == crate::catalogue::EntryKind::Table => self.table_part(&plan, jobs, &store)?,
-                _ => self.figure_part(&plan, &store),
-            };
-            out += &self.records_line(plan.jobs.len(), &job_ids(&plan), &store);
+            out += &plain.unwrap_or_else(|| note("nothing stored without overrides"));
+            // Each override set is a run of its own, shown under the plain one.
+            for set in sets {
+                let _ = writeln!(out, "<h4>Under <code>{}</code> ({} job{})</h4>", escape(&set.flags()), set.jobs, if set.jobs == 1 { "" } else { "s" });
+                let overridden = set.overrides.iter().map(|o| o.parse()).collect::<Result<Vec<Override>, String>>().map_err(Error::Results).and_then(|o| Entry::load_with(&entry.source, std::slice::from_ref(budget), &o));
+                out += &match overridden {
+                    Ok(e) => self.budget_part(&e, budget, &store)?.unwrap_or_else(|| note("nothing stored under these overrides")),
+                    Err(e) => note(&format!("these overrides no longer read against the catalogue: {e}")),
+                };
+            }
         }
         Ok(out)
+    }
+
+    /// `entry` at `budget` (read with its overrides), or none when nothing of it is stored.
+    fn budget_part(&mut self, entry: &Entry, budget: &str, store: &Store) -> Result<Option<String>, Error> {
+        let plan = entry.plan(budget)?;
+        let cells = progress(&plan, store)?;
+        if cells.iter().all(|(_, p)| p.done + p.started == 0) {
+            return Ok(None);
+        }
+        let mut out = match &plan.jobs {
+            Jobs::Evaluation(jobs) if entry.kind() == crate::catalogue::EntryKind::Table => self.table_part(&plan, jobs, store)?,
+            _ => self.figure_part(&plan, store),
+        };
+        out += &self.records_line(plan.jobs.len(), &job_ids(&plan), store);
+        Ok(Some(out))
     }
 
     /// A table at one budget: its chart, the table, its best settings folded away.
@@ -179,7 +199,7 @@ impl Writer<'_> {
         let mut out = String::new();
         match page_chart::figure(page_chart::panels(entry, b.spec, &best_cells(&records))) {
             Ok(Some(chart)) => {
-                let name = format!("{}_{budget}", entry.id);
+                let name = OverrideSet::of(&entry.overrides).file_stem(&format!("{}_{budget}", entry.id));
                 match Reports::new(vec![Box::new(Png(self.assets()))]).figure(&name, &chart) {
                     Ok(files) => {
                         let alt = format!("{} at budget {budget}: our best cell of each row against the paper's, per column, ±1 s.e.", entry.id);
@@ -210,7 +230,8 @@ impl Writer<'_> {
             Err(e) => return note(&format!("no figure at this budget: {e}")),
         };
         let mut out = String::new();
-        match Reports::new(vec![Box::new(Png(self.assets()))]).figure(&format!("{}_{budget}", entry.id), &figure) {
+        let name = OverrideSet::of(&entry.overrides).file_stem(&format!("{}_{budget}", entry.id));
+        match Reports::new(vec![Box::new(Png(self.assets()))]).figure(&name, &figure) {
             Ok(files) => {
                 self.drawn.push(entry.id.clone());
                 let img = self.img(files[0].clone(), &format!("{} at budget {budget}: {}", entry.id, entry.title));
