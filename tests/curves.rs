@@ -133,6 +133,50 @@ fn the_markdown_has_the_mean_and_standard_error_over_two_seeds() {
     assert!(svg.contains("policy&apos;s mean action alone") || svg.contains("policy's mean action alone"), "no legend in the SVG");
 }
 
+/// The (x, y) of an SVG text element whose content is `text`.
+fn svg_text_at(svg: &str, text: &str) -> (f64, f64) {
+    // plotters writes a text element's content on a line of its own.
+    let end = svg.find(&format!(">\n{text}\n</text>")).unwrap_or_else(|| panic!("no text `{text}` in the SVG"));
+    let tag = &svg[svg[..end].rfind("<text").unwrap()..end];
+    let attr = |name: &str| {
+        let from = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        tag[from..from + tag[from..].find('"').unwrap()].parse::<f64>().unwrap()
+    };
+    (attr("x"), attr("y"))
+}
+
+#[test]
+fn six_panels_are_a_grid_of_three_rows_of_two_at_the_read_width_in_column_order() {
+    let labels = ["Ant GTTP", "Ant fwd", "Ant bwd", "OP3 GTTP", "OP3 fwd", "OP3 bwd"];
+    let yaml = ENTRY.replace("[actor_return, proposal_return, targets_reached]", "[actor_return, proposal_return]").replace(
+        "  - {id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}\n",
+        "  - {id: ant_walk_forward, label: Ant fwd, body: ant, task: walk_forward}\n  - {id: ant_walk_backward, label: Ant bwd, body: ant, task: walk_backward}\n  - {id: op3_gttp, label: OP3 GTTP, body: op3, task: gttp}\n  - {id: op3_walk_forward, label: OP3 fwd, body: op3, task: walk_forward}\n  - {id: op3_walk_backward, label: OP3 bwd, body: op3, task: walk_backward}\n",
+    );
+    let (entry, dir) = (Entry::parse(&yaml, Path::new("curvetest.yaml")).unwrap(), common::tempdir().unwrap());
+    assert_eq!(entry.columns.len(), 6);
+    let store = store_curves(&entry, &dir.path().join("results"));
+    let figure = report::figure(&entry.plan("small").unwrap(), &store).unwrap();
+    Reports::figures(&dir.path().join("figures")).figure(&entry.id, &figure).unwrap();
+    let png = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(dir.path().join("figures/curvetest.png")).unwrap())).read_info().unwrap();
+    let (width, height) = (png.info().width, png.info().height);
+    // Read at 1000 px, the figure is not scaled down: its smallest text keeps its size.
+    assert!(width <= report::layout::READ_WIDTH, "{width} px wide");
+    assert!(height > 3 * report::layout::PANEL_HEIGHT && height < 4 * report::layout::PANEL_HEIGHT, "three rows of panels: {height} px");
+    // Each column's panel in the catalogue's order: left, right, then the next row.
+    let svg = std::fs::read_to_string(dir.path().join("figures/curvetest.svg")).unwrap();
+    let at: Vec<(f64, f64)> = labels.iter().map(|l| svg_text_at(&svg, &format!("{l}: episode return"))).collect();
+    for (k, (x, y)) in at.iter().enumerate() {
+        let (row, col) = (k / 2, k % 2);
+        assert!((*x < 500.0) == (col == 0), "{} in column {col}: x = {x}", labels[k]);
+        if k >= 2 {
+            assert!(*y > at[k - 2].1 + 300.0, "{} a row below {}: y {y} vs {}", labels[k], labels[k - 2], at[k - 2].1);
+        }
+        if col == 1 {
+            assert_eq!(*y, at[k - 1].1, "{} beside {} in row {row}", labels[k], labels[k - 1]);
+        }
+    }
+}
+
 #[test]
 fn a_partial_curve_is_reported_and_not_counted() {
     let (md, _dir) = rendered();

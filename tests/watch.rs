@@ -90,6 +90,62 @@ fn gif_frames(path: &Path) -> usize {
     n
 }
 
+/// A GIF's first frame: width, height and RGBA pixels.
+fn gif_first_frame(path: &Path) -> (usize, usize, Vec<u8>) {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    let frame = decoder.read_next_frame().unwrap().unwrap();
+    (frame.width as usize, frame.height as usize, frame.buffer.to_vec())
+}
+
+/// The mean absolute channel difference of two RGBA frames over the pixels `inside` picks by (x, y).
+fn difference_where(a: &[u8], b: &[u8], width: usize, inside: impl Fn(usize, usize) -> bool) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (i, (p, q)) in a.chunks_exact(4).zip(b.chunks_exact(4)).enumerate() {
+        if inside(i % width, i / width) {
+            sum += p[..3].iter().zip(&q[..3]).map(|(x, y)| (*x as f64 - *y as f64).abs()).sum::<f64>() / 3.0;
+            n += 1;
+        }
+    }
+    sum / n.max(1) as f64
+}
+
+/// Pixels of the walking direction's magenta arrow (no model part has the colour).
+fn arrow_pixels(rgba: &[u8]) -> usize {
+    rgba.chunks_exact(4).filter(|p| p[0] > 170 && p[1] < 100 && p[2] > 120).count()
+}
+
+#[test]
+fn a_clip_has_the_overlay_in_its_corner_and_the_walking_direction_on_the_floor() {
+    let dir = common::tempdir().unwrap();
+    let clip = |column: &str, overlay: bool| {
+        let path = dir.path().join(format!("{column}_{overlay}.gif"));
+        let mut args = vec!["render", "table1", "--row", "gaussian", "--column", column, "--seconds", "0.2", "--width", "400", "--height", "300", "--out", path.to_str().unwrap()];
+        if !overlay {
+            args.push("--no-overlay");
+        }
+        ok(mbrl(&args));
+        gif_first_frame(&path)
+    };
+    let (w, h, with) = clip("ant_walk_forward", true);
+    let (_, _, without) = clip("ant_walk_forward", false);
+    assert_eq!((w, h), (400, 300));
+    // The overlay's box (top left, three lines of text): changed, and holding white text.
+    let in_box = |x: usize, y: usize| x < 120 && y < 60;
+    let box_change = difference_where(&with, &without, w, in_box);
+    let elsewhere = difference_where(&with, &without, w, |x, y| y > 120 || x > 250);
+    assert!(box_change > 10.0 && elsewhere < 2.0, "the overlay changes its corner ({box_change:.1}) and nothing else ({elsewhere:.1})");
+    let white = with.chunks_exact(4).enumerate().filter(|(i, p)| in_box(i % w, i / w) && p[..3].iter().all(|c| *c > 225)).count();
+    let white_before = without.chunks_exact(4).enumerate().filter(|(i, p)| in_box(i % w, i / w) && p[..3].iter().all(|c| *c > 225)).count();
+    assert!(white > 40 && white_before == 0, "white text in the corner: {white} pixels with the overlay, {white_before} without");
+    // Walking draws its direction's arrow; go-to-target-pose has none (its target is the ghost).
+    let walking = arrow_pixels(&without);
+    let (_, _, gttp) = clip("ant_gttp", false);
+    let gttp = arrow_pixels(&gttp);
+    assert!(walking > 50 && gttp == 0, "arrow pixels: {walking} walking, {gttp} on GTTP");
+}
+
 #[test]
 fn render_writes_a_two_second_clip_whose_frames_show_the_body_moving() {
     let dir = common::tempdir().unwrap();

@@ -1,8 +1,11 @@
 //! Frames of a body through MuJoCo's offscreen renderer: a camera that
-//! tracks the body's root, and on go-to-target-pose the target pose drawn
-//! as a translucent green ghost where it stands in the world.
+//! tracks the body's root, and the task's goal in the scene: on
+//! go-to-target-pose the target pose as a translucent green ghost where it
+//! stands in the world, on walking an arrow on the floor ahead of the body
+//! pointing the way it is rewarded for going (as MJPC's and dm_control's
+//! viewers mark a task's target).
 
-use mujoco_rs::mujoco_c::{mjtCatBit, mjv_addGeoms};
+use mujoco_rs::mujoco_c::{mjtCatBit, mjv_addGeoms, mjv_connector};
 use mujoco_rs::prelude::*;
 
 use super::egl::GlContext;
@@ -14,6 +17,25 @@ use crate::Error;
 const TILE: f64 = 0.5;
 const TILE_SPAN: i64 = 10;
 const TILES: usize = (2 * TILE_SPAN * TILE_SPAN) as usize;
+
+/// The arrow marking a walking task's direction: where it starts and ends
+/// ahead of the body's root (m), its shaft's width, and its colour (a
+/// magenta no model part has).
+const ARROW_FROM: f64 = 0.7;
+const ARROW_TO: f64 = 2.0;
+const ARROW_WIDTH: f64 = 0.1;
+pub const ARROW_RGBA: [f32; 4] = [0.95, 0.1, 0.75, 1.0];
+
+/// What a frame shows of the task's goal.
+#[derive(Clone, Copy, Debug)]
+pub enum Marker<'a> {
+    /// Nothing (the Suite's tasks).
+    None,
+    /// Go-to-target-pose: the target configuration, drawn as a ghost.
+    Pose(&'a [f64]),
+    /// Walking: the rewarded direction in the world frame, drawn as an arrow.
+    Direction([f64; 3]),
+}
 
 /// One RGB frame, rows top to bottom.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,19 +91,20 @@ impl Camera {
         self.camera.distance = metres;
     }
 
-    /// A frame of the body in `data`'s pose, with the target configuration
-    /// `target_qpos` drawn as a ghost where one is given.
-    pub fn frame(&mut self, data: &Data, target_qpos: Option<&[f64]>) -> Result<Frame, Error> {
+    /// A frame of the body in `data`'s pose, with the task's goal `marker`.
+    pub fn frame(&mut self, data: &Data, marker: Marker<'_>) -> Result<Frame, Error> {
         self._gl.make_current()?;
         self.pose.qpos_mut().copy_from_slice(data.qpos());
         // Positions, and the lights and cameras placed from them (the
         // walker's and humanoid's lights track the body).
         self.pose.forward();
         self.scene.update(&mut self.pose, &self.option, &MjvPerturb::default(), &mut self.camera);
-        if let Some(q) = target_qpos {
-            self.add_ghost(q);
-        }
         let root = self.pose.xpos()[self.root];
+        match marker {
+            Marker::Pose(q) => self.add_ghost(q),
+            Marker::Direction(d) => self.add_arrow(root, d),
+            Marker::None => {}
+        }
         self.add_floor_tiles(root[0], root[1]);
         self.light_up();
         let viewport = MjrRectangle::new(0, 0, self.width as i32, self.height as i32);
@@ -108,6 +131,24 @@ impl Camera {
                     return;
                 }
             }
+        }
+    }
+
+    /// An arrow on the floor ahead of `root` along `direction` (its
+    /// horizontal part), lit by its own emission so it reads in any light.
+    fn add_arrow(&mut self, root: [f64; 3], direction: [f64; 3]) {
+        let norm = direction[0].hypot(direction[1]);
+        if norm < 1e-9 {
+            return;
+        }
+        let (dx, dy) = (direction[0] / norm, direction[1] / norm);
+        let at = |d: f64| [root[0] + d * dx, root[1] + d * dy, 0.02];
+        let (from, to) = (at(ARROW_FROM), at(ARROW_TO));
+        // SAFETY: a decoration with no material, texture or model object;
+        // mjv_connector sets its type, size, position and frame from the two points.
+        if let Ok(geom) = unsafe { self.scene.try_create_geom(MjtGeom::mjGEOM_ARROW, None, None, None, Some(ARROW_RGBA)) } {
+            unsafe { mjv_connector(geom, MjtGeom::mjGEOM_ARROW as i32, ARROW_WIDTH, &from, &to) };
+            geom.emission = 0.6;
         }
     }
 

@@ -93,7 +93,7 @@ fn gif(frames: &[Frame], fps: u32, first: &Frame, path: &Path) -> Result<(), Err
     encoder.set_repeat(gif::Repeat::Infinite).map_err(err)?;
     let delay = (100 / fps.max(1)) as u16;
     for f in frames {
-        let mut frame = gif::Frame::from_rgb_speed(w, h, &f.rgb, 10);
+        let mut frame = gif::Frame::from_rgb_speed(w, h, &f.rgb, 1);
         frame.delay = delay;
         encoder.write_frame(&frame).map_err(err)?;
     }

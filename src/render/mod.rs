@@ -3,7 +3,9 @@
 //! simulator or the learned model), or a training checkpoint's policy
 //! acting with its mean action. Frames come from MuJoCo's offscreen
 //! renderer on a headless EGL context (`egl`), through a camera that tracks
-//! the body (`camera`), and go to MP4 or GIF (`encode`).
+//! the body and marks the task's goal (`camera`), with the time, the return
+//! so far, the agent and the task drawn over them (`overlay`), and go to MP4
+//! or GIF (`encode`).
 //!
 //! The episode is the one the runner plays for that job and index (the same
 //! initial state and the agent's same random stream), cut to `seconds`.
@@ -11,13 +13,15 @@
 pub mod camera;
 pub mod egl;
 pub mod encode;
+pub mod overlay;
 
 use std::path::Path;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-pub use camera::{Camera, Frame};
+pub use camera::{Camera, Frame, Marker};
+pub use overlay::Caption;
 
 use crate::env::Env;
 use crate::evaluation_agent::EvaluationAgent;
@@ -49,6 +53,8 @@ pub struct RenderOptions {
     pub height: usize,
     /// Frames per simulated second (a frame every so many control steps).
     pub fps: u32,
+    /// The agent and task the overlay names; none draws no overlay.
+    pub caption: Option<Caption>,
 }
 
 /// A rendered episode.
@@ -118,14 +124,21 @@ pub fn render(agent: &Agent, opts: &RenderOptions) -> Result<Clip, Error> {
     env.reset(seed);
     let mut action = vec![0.0; env.body().action_len()];
     let (mut frames, mut ret, mut done) = (vec![], 0.0, 0);
-    frames.push(camera.frame(env.data(), target_qpos(&env).as_deref())?);
+    let mut shoot = |env: &Env, done: usize, ret: f64| -> Result<Frame, Error> {
+        let mut frame = camera.frame(env.data(), marker(env.goal()))?;
+        if let Some(caption) = &opts.caption {
+            overlay::draw(&mut frame, caption, done as f64 * dt, ret)?;
+        }
+        Ok(frame)
+    };
+    frames.push(shoot(&env, 0, 0.0)?);
     while done < steps {
         actor.act(&env, &mut action)?;
         let step = env.step(&action);
         ret += step.reward;
         done += 1;
         if done % every == 0 {
-            frames.push(camera.frame(env.data(), target_qpos(&env).as_deref())?);
+            frames.push(shoot(&env, done, ret)?);
         }
         if step.terminated {
             break;
@@ -134,11 +147,12 @@ pub fn render(agent: &Agent, opts: &RenderOptions) -> Result<Clip, Error> {
     Ok(Clip { frames, fps: (1.0 / (every as f64 * dt)).round() as u32, steps: done, ret })
 }
 
-/// The target configuration of a go-to-target-pose episode, if it is one.
-fn target_qpos(env: &Env) -> Option<Vec<f64>> {
-    match env.goal() {
-        Goal::Pose(t) => Some(t.qpos.clone()),
-        _ => None,
+/// What the scene shows of `goal`: the target pose's ghost, the walking direction's arrow.
+pub fn marker(goal: &Goal) -> Marker<'_> {
+    match goal {
+        Goal::Pose(t) => Marker::Pose(&t.qpos),
+        Goal::Direction(d) => Marker::Direction(*d),
+        Goal::None => Marker::None,
     }
 }
 

@@ -10,15 +10,16 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::figure::{draw_legend, register_font, COLORS};
-use super::output::{DrawPanels, Figure, Panels};
+use super::figure::{register_font, COLORS};
+use super::layout::{chart_builder, style_mesh, LegendItem, LegendStroke};
+use super::output::{DrawPanel, Figure, Panels};
 use crate::models::learned::weights::ModelManifest;
 use crate::Error;
 
 struct Panel {
     title: String,
-    /// (label, points, dashed)
-    lines: Vec<(&'static str, Vec<(f64, f64)>, bool)>,
+    /// The points of each of [`LINES`], in its order.
+    lines: [Vec<(f64, f64)>; 3],
     /// Each round's loss on its new episodes, at the step its refit began.
     before: Vec<(f64, f64)>,
 }
@@ -36,60 +37,46 @@ fn panel(m: &ModelManifest) -> Panel {
     }
     Panel {
         title: m.column.clone(),
-        lines: vec![("training windows", points(|p| Some(p.train)), true), ("held out: policy's episodes", points(|p| p.policy), false), ("held out: planner's episodes", points(|p| p.planner), false)],
+        lines: [points(|p| Some(p.train)), points(|p| p.policy), points(|p| p.planner)],
         before,
     }
 }
 
-impl DrawPanels for Panel {
-    fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Self]) -> Result<(), String>
+/// The refit's lines, in their colours and strokes (every panel draws the same).
+const LINES: [(&str, LegendStroke); 3] = [("training windows", LegendStroke::Dashed), ("held out: policy's episodes", LegendStroke::Solid), ("held out: planner's episodes", LegendStroke::Solid)];
+/// The colour of each round's loss on its new episodes.
+const BEFORE: RGBColor = COLORS[3];
+
+fn legend() -> Vec<LegendItem> {
+    let mut items: Vec<LegendItem> = LINES.iter().enumerate().map(|(k, (label, stroke))| LegendItem { label: label.to_string(), color: COLORS[k], stroke: *stroke }).collect();
+    items.push(LegendItem { label: "new episodes, before the refit".into(), color: BEFORE, stroke: LegendStroke::Dot });
+    items
+}
+
+impl DrawPanel for Panel {
+    fn draw_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
     where
         DB::ErrorType: 'static,
     {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(err)?;
-        let root = root.titled("Data aggregation: the refit's multi-step loss", ("sans-serif", 18)).map_err(err)?;
-        let areas = root.split_evenly((1, panels.len().max(1)));
-        for (area, panel) in areas.iter().zip(panels) {
-            let ys = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.1)).chain(panel.before.iter().map(|p| p.1)).filter(|y| y.is_finite());
-            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
-            let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-            let x_hi = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
-            let mut chart = ChartBuilder::on(area)
-                .caption(panel.title.as_str(), ("sans-serif", 14))
-                .margin(10)
-                .x_label_area_size(35)
-                .y_label_area_size(55)
-                .build_cartesian_2d(0.0..x_hi, lo * 0.9..hi * 1.1)
-                .map_err(err)?;
-            chart
-                .configure_mesh()
-                .x_desc("refit learner steps")
-                .y_desc("multi-step loss (eq. 20)")
-                .x_label_formatter(&|x| format!("{x:.0}"))
-                .bold_line_style(RGBColor(215, 215, 215))
-                .light_line_style(RGBColor(240, 240, 240))
-                .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(err)?;
-            for (k, (label, pts, dashed)) in panel.lines.iter().enumerate() {
-                let color = COLORS[k % COLORS.len()];
-                let series = if *dashed {
-                    chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?
-                } else {
-                    chart.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2))).map_err(err)?
-                };
-                series.label(*label).legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+        let ys = self.lines.iter().flatten().map(|p| p.1).chain(self.before.iter().map(|p| p.1)).filter(|y| y.is_finite());
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+        let x_hi = self.lines.iter().flatten().map(|p| p.0).fold(1.0, f64::max);
+        let mut chart = chart_builder(area, &self.title).build_cartesian_2d(0.0..x_hi, lo * 0.9..hi * 1.1).map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        style_mesh(&mut mesh);
+        mesh.x_desc("refit learner steps").y_desc("multi-step loss (eq. 20)").x_labels(6).x_label_formatter(&|x| super::learning_curves::steps_text(*x)).draw().map_err(err)?;
+        for (k, (pts, (_, stroke))) in self.lines.iter().zip(LINES).enumerate() {
+            let color = COLORS[k % COLORS.len()];
+            match stroke {
+                LegendStroke::Dashed => chart.draw_series(DashedLineSeries::new(pts.iter().copied(), 5, 4, color.stroke_width(1))).map(|_| ()),
+                _ => chart.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2))).map(|_| ()),
             }
-            let color = COLORS[3 % COLORS.len()];
-            chart
-                .draw_series(panel.before.iter().filter(|p| p.1.is_finite()).map(|&p| Circle::new(p, 4, color.filled())))
-                .map_err(err)?
-                .label("new episodes, before the refit")
-                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
-            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+            .map_err(err)?;
         }
-        root.present().map_err(err)
+        chart.draw_series(self.before.iter().filter(|p| p.1.is_finite()).map(|&p| Circle::new(p, 4, BEFORE.filled()))).map_err(err)?;
+        Ok(())
     }
 }
 
@@ -120,6 +107,6 @@ pub fn render(dir: &Path, columns: &[String]) -> Result<Figure, Error> {
     }
     register_font()?;
     let panels: Vec<Panel> = manifests.iter().map(panel).collect();
-    let size = (700 * panels.len().max(1) as u32, 470);
-    Ok(Figure { chart: Box::new(Panels { panels, size }), markdown: markdown(&manifests), csv: None })
+    let title = "Data aggregation: the refit's multi-step loss".to_string();
+    Ok(Figure { chart: Box::new(Panels { title, panels, legend: legend() }), markdown: markdown(&manifests), csv: None })
 }

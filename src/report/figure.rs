@@ -1,17 +1,19 @@
 //! Figures (Figs. 7-9 style): a metric against a swept hyper-parameter, one
 //! panel per column and metric, ±1 s.e. error bars, proposal-alone baselines
-//! as horizontal lines and the paper's best agent as a dashed line. Written as
+//! as horizontal lines and the paper's best agent as a dashed line, in the
+//! figures' grid (`layout`). Written as
 //! PNG and SVG, with the numbers beside them as Markdown.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::output::{csv_text, Chart, Figure};
+use super::layout::{chart_builder, draw_panel_legend, style_mesh};
+use super::output::{csv_text, DrawPanel, Figure, Panels};
 use super::{best_cells_by, Cell, CellKey};
 use crate::catalogue::{Budget, Entry, EvalBudget, FigureMetric as Metric, FigureSpec, Named, Plan};
 use crate::results::EpisodeRecord;
@@ -50,6 +52,32 @@ struct Panel {
     baselines: Vec<(String, f64, RGBColor)>,
     /// The paper's best-agent return scaled to this budget's episode length, and that length.
     best_agent: Option<(f64, usize)>,
+    /// The x axis every panel shares.
+    x: XAxis,
+}
+
+/// The swept setting's axis: its label, scale, range and the sampled values as ticks.
+#[derive(Clone)]
+struct XAxis {
+    label: String,
+    log: bool,
+    range: (f64, f64),
+    ticks: Vec<f64>,
+}
+
+impl XAxis {
+    /// The axis over every panel's sampled x values: ticks and grid lines
+    /// at those values only, as a matplotlib plot with explicit ticks (no
+    /// crowded minor labels on a log axis).
+    fn of(spec: &FigureSpec, panels: &[Panel]) -> Self {
+        let xs: Vec<f64> = panels.iter().flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))).collect();
+        let mut ticks = xs.clone();
+        ticks.sort_by(f64::total_cmp);
+        ticks.dedup();
+        let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        let range = if xs.is_empty() { (1.0, 10.0) } else if spec.log_x { (lo / 1.5, hi * 1.5) } else { (lo - 1.0, hi + 1.0) };
+        XAxis { label: spec.x.label().to_string(), log: spec.log_x, range, ticks }
+    }
 }
 
 pub(crate) const COLORS: [RGBColor; 6] = [
@@ -86,6 +114,7 @@ fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], budget: &EvalBud
                 best_agent: (metric == Metric::Return)
                     .then(|| spec.best_agent.get(col).map(|v| (v * scale, steps)))
                     .flatten(),
+                x: XAxis { label: String::new(), log: false, range: (1.0, 10.0), ticks: vec![] },
             };
             for (i, row) in entry.rows().iter().enumerate() {
                 let color = COLORS[i % COLORS.len()];
@@ -117,6 +146,8 @@ fn panels(entry: &Entry, spec: &FigureSpec, columns: &[String], budget: &EvalBud
             out.push(panel);
         }
     }
+    let x = XAxis::of(spec, &out);
+    out.iter_mut().for_each(|p| p.x = x.clone());
     out
 }
 
@@ -178,43 +209,27 @@ fn dashes(x_lo: f64, x_hi: f64, y: f64, log_x: bool) -> Vec<Vec<(f64, f64)>> {
     (0..n).filter(|i| i % 2 == 0).map(|i| vec![(at(i), y), (at(i + 1), y)]).collect()
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, spec: &FigureSpec, title: &str, panels: &[Panel], cols: usize) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
-    let rows = panels.len().div_ceil(cols);
-    let areas = root.split_evenly((rows, cols));
-    let xs: Vec<f64> = panels.iter().flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))).collect();
-    // Ticks and grid lines at the sampled x values only, as a matplotlib plot
-    // with explicit ticks: no crowded minor labels on a log axis.
-    let mut ticks = xs.clone();
-    ticks.sort_by(f64::total_cmp);
-    ticks.dedup();
-    let (x_lo, x_hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-    let (x_lo, x_hi) = if xs.is_empty() { (1.0, 10.0) } else if spec.log_x { (x_lo / 1.5, x_hi * 1.5) } else { (x_lo - 1.0, x_hi + 1.0) };
-    for (area, panel) in areas.iter().zip(panels) {
-        let (lo, hi, pad, y_decimals) = y_range(panel);
-        let mut builder = ChartBuilder::on(area);
-        builder.caption(panel.title.as_str(), ("sans-serif", 15)).margin(10).x_label_area_size(35).y_label_area_size(55);
+impl DrawPanel for Panel {
+    fn draw_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let (lo, hi, pad, y_decimals) = y_range(self);
+        let (x_lo, x_hi) = self.x.range;
+        let mut builder = chart_builder(area, &self.title);
         macro_rules! plot {
             ($chart:expr) => {{
                 let mut chart = $chart;
-                chart
-                    .configure_mesh()
-                    .x_desc(spec.x.label())
-                    .y_desc(panel.y_label.as_str())
-                    .light_line_style(RGBColor(235, 235, 235))
-                    // One light line between labelled ones, as a plain matplotlib grid.
-                    .max_light_lines(1)
+                let mut mesh = chart.configure_mesh();
+                style_mesh(&mut mesh);
+                mesh.x_desc(self.x.label.as_str())
+                    .y_desc(self.y_label.as_str())
                     .x_label_formatter(&|x| format!("{x:.0}"))
                     .y_label_formatter(&|y| format!("{y:.y_decimals$}"))
-                    .label_style(("sans-serif", 12))
                     .draw()
                     .map_err(err)?;
-                for s in &panel.series {
+                for s in &self.series {
                     let color = s.color;
                     chart
                         .draw_series(LineSeries::new(s.points.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
@@ -225,7 +240,7 @@ where
                         .draw_series(s.points.iter().map(|p| ErrorBar::new_vertical(p.0, p.1 - p.2, p.1, p.1 + p.2, color.filled(), 8)))
                         .map_err(err)?;
                 }
-                for (label, y, color) in &panel.baselines {
+                for (label, y, color) in &self.baselines {
                     let (color, y) = (*color, *y);
                     chart
                         .draw_series(LineSeries::new(vec![(x_lo, y), (x_hi, y)], color.stroke_width(1)))
@@ -233,32 +248,26 @@ where
                         .label(label.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(1)));
                 }
-                if let Some((y, steps)) = panel.best_agent {
+                if let Some((y, steps)) = self.best_agent {
                     chart
-                        .draw_series(dashes(x_lo, x_hi, y, spec.log_x).into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(1))))
+                        .draw_series(dashes(x_lo, x_hi, y, self.x.log).into_iter().map(|s| PathElement::new(s, BLACK.stroke_width(1))))
                         .map_err(err)?
                         .label(format!("best agent (paper), scaled to {steps} steps"))
                         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 6, y), (x + 9, y), (x + 15, y)], BLACK.stroke_width(1)));
                 }
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 11))
-                    .position(SeriesLabelPosition::UpperLeft)
-                    .draw()
-                    .map_err(err)?;
+                draw_panel_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
             }};
         }
-        if spec.log_x {
-            let x_axis = Ticks { inner: plotters::coord::combinators::LogCoord::<f64>::from((x_lo..x_hi).log_scale()), points: ticks.clone() };
+        let ticks = self.x.ticks.clone();
+        if self.x.log {
+            let x_axis = Ticks { inner: plotters::coord::combinators::LogCoord::<f64>::from((x_lo..x_hi).log_scale()), points: ticks };
             plot!(builder.build_cartesian_2d(x_axis, (lo - pad)..(hi + pad)).map_err(err)?);
         } else {
-            let x_axis = Ticks { inner: plotters::coord::types::RangedCoordf64::from(x_lo..x_hi), points: ticks.clone() };
+            let x_axis = Ticks { inner: plotters::coord::types::RangedCoordf64::from(x_lo..x_hi), points: ticks };
             plot!(builder.build_cartesian_2d(x_axis, (lo - pad)..(hi + pad)).map_err(err)?);
         }
+        Ok(())
     }
-    root.present().map_err(err)
 }
 
 /// A figure entry's chart and numbers from its results: only complete
@@ -283,30 +292,8 @@ pub fn render(plan: &Plan, records: &[EpisodeRecord]) -> Result<Figure, Error> {
             vec![k.column.clone(), k.row.clone(), opt(k.x), opt(k.series), c.mean.to_string(), se, t, ts, r, c.episodes.to_string(), c.planned_episodes.to_string()]
         }),
     );
-    let cols = columns.len().max(1);
-    let rows = panels.len().div_ceil(cols);
-    let size = ((520 * cols as u32).max(900), 400 * rows as u32 + 40);
     let title = format!("{}: {} (budget {budget})", entry.id, entry.title);
-    Ok(Figure { chart: Box::new(FigureChart { spec: spec.clone(), title, panels, cols, size }), markdown, csv: Some(csv) })
-}
-
-/// The figure as plotters draws it.
-struct FigureChart {
-    spec: FigureSpec,
-    title: String,
-    panels: Vec<Panel>,
-    cols: usize,
-    size: (u32, u32),
-}
-
-impl Chart for FigureChart {
-    fn draw_png(&self, path: &Path) -> Result<(), String> {
-        draw(BitMapBackend::new(path, self.size).into_drawing_area(), &self.spec, &self.title, &self.panels, self.cols)
-    }
-
-    fn draw_svg(&self, path: &Path) -> Result<(), String> {
-        draw(SVGBackend::new(path, self.size).into_drawing_area(), &self.spec, &self.title, &self.panels, self.cols)
-    }
+    Ok(Figure { chart: Box::new(Panels { title, panels, legend: vec![] }), markdown, csv: Some(csv) })
 }
 
 /// The figure's numbers: every cell, then what a panel lacks and its reference.
@@ -337,19 +324,4 @@ fn numbers(entry: &Entry, spec: &FigureSpec, budget: Named<'_, EvalBudget>, colu
         }
     }
     md
-}
-
-/// The legend of `chart`'s labelled series at `position`, as every figure draws it.
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>, position: SeriesLabelPosition) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    chart
-        .configure_series_labels()
-        .position(position)
-        .label_font(("sans-serif", 10))
-        .background_style(WHITE.mix(0.8))
-        .border_style(RGBColor(200, 200, 200))
-        .draw()
-        .map_err(|e| e.to_string())
 }

@@ -6,16 +6,14 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
-
 use plotters::coord::Shift;
-use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::figure::{register_font, COLORS};
 use super::mean_se;
-use super::output::{csv_text, Chart, Figure};
+use super::layout::{chart_builder, font, style_mesh, LegendItem, LegendStroke};
+use super::output::{csv_text, DrawPanel, Figure, Panels};
 use crate::catalogue::{Budget, Entry, Jobs, LearningBudget, LearningSpec, Named, Plan};
 use crate::job::{TaskKind, TrainSpec};
 use crate::learning::curve::{Metric, MetricGroup, Stroke};
@@ -149,12 +147,13 @@ struct Panel {
     lines: Vec<DrawnLine>,
     /// The paper's reference level, with its label.
     reference: Option<(String, f64)>,
+    /// The env steps every panel spans, so that panels line up.
+    x_range: (f64, f64),
 }
 
-/// Panels by (metric group, column): rows are metric groups, columns the
-/// entry's columns; a group without data in a column leaves its cell empty,
-/// and a group without data anywhere has no row.
-fn panels(entry: &Entry, spec: &LearningSpec, reference: &BTreeMap<String, f64>, columns: &[&str], lines: &[Line], aggs: &[Aggregate]) -> Vec<Vec<Option<Panel>>> {
+/// Panels by metric group, then column, in that reading order: a group
+/// without data in a column has no panel there.
+fn panels(entry: &Entry, spec: &LearningSpec, reference: &BTreeMap<String, f64>, columns: &[&str], lines: &[Line], aggs: &[Aggregate]) -> Vec<Panel> {
     let mut groups: Vec<(MetricGroup, Vec<Metric>)> = vec![];
     for &m in &spec.metrics {
         match groups.iter_mut().find(|g| g.0 == m.group()) {
@@ -162,42 +161,36 @@ fn panels(entry: &Entry, spec: &LearningSpec, reference: &BTreeMap<String, f64>,
             None => groups.push((m.group(), vec![m])),
         }
     }
-    let mut rows = vec![];
+    let mut out = vec![];
     for (key, metrics) in groups {
         let y_label = key.axis_label();
-        let row: Vec<Option<Panel>> = columns
-            .iter()
-            .map(|&col| {
-                let column = entry.column(col)?;
-                let mut drawn = vec![];
-                for agg in aggs.iter().filter(|a| a.column == col) {
-                    for &m in metrics.iter().filter(|m| applies_to(**m, column.task)) {
-                        let points: Vec<(f64, f64, f64)> = agg
-                            .steps
-                            .iter()
-                            .zip(&agg.stats[&m])
-                            .filter_map(|(s, stat)| stat.map(|st| (*s as f64, st.mean, st.se.unwrap_or(0.0))))
-                            .collect();
-                        if !points.is_empty() {
-                            drawn.push(DrawnLine { color: lines[agg.line].color, stroke: m.stroke(), points });
-                        }
+        for &col in columns {
+            let Some(column) = entry.column(col) else { continue };
+            let mut drawn = vec![];
+            for agg in aggs.iter().filter(|a| a.column == col) {
+                for &m in metrics.iter().filter(|m| applies_to(**m, column.task)) {
+                    let points: Vec<(f64, f64, f64)> =
+                        agg.steps.iter().zip(&agg.stats[&m]).filter_map(|(s, stat)| stat.map(|st| (*s as f64, st.mean, st.se.unwrap_or(0.0)))).collect();
+                    if !points.is_empty() {
+                        drawn.push(DrawnLine { color: lines[agg.line].color, stroke: m.stroke(), points });
                     }
                 }
-                (!drawn.is_empty()).then(|| Panel {
+            }
+            if !drawn.is_empty() {
+                out.push(Panel {
                     title: format!("{}: {}", column.label, y_label),
                     y_label: y_label.to_string(),
                     lines: drawn,
-                    reference: (key == MetricGroup::Return)
-                        .then(|| reference.get(col).map(|v| (format!("reference (paper) {v}"), *v)))
-                        .flatten(),
-                })
-            })
-            .collect();
-        if row.iter().any(Option::is_some) {
-            rows.push(row);
+                    reference: (key == MetricGroup::Return).then(|| reference.get(col).map(|v| (format!("reference (paper) {v}"), *v))).flatten(),
+                    x_range: (0.0, 1.0),
+                });
+            }
         }
     }
-    rows
+    let xs = || out.iter().flat_map(|p| p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0)));
+    let x_range = (xs().fold(0.0, f64::min), xs().fold(1.0, f64::max));
+    out.iter_mut().for_each(|p| p.x_range = x_range);
+    out
 }
 
 /// Env steps as axis text: 0, 5k, 30k, 1.5M.
@@ -215,70 +208,15 @@ pub(super) fn steps_text(x: f64) -> String {
 
 const GREY: RGBColor = RGBColor(120, 120, 120);
 
-/// A legend entry: its sample stroke, colour and text.
-struct LegendItem {
-    label: String,
-    color: RGBColor,
-    stroke: LegendStroke,
-}
-
-#[derive(Clone, Copy)]
-enum LegendStroke {
-    Solid,
-    Dashed,
-    Dotted,
-}
-
-/// Height of one legend line, and the width given to each entry.
-const LEGEND_LINE: u32 = 24;
-const LEGEND_ENTRY: u32 = 330;
-
-fn legend_rows(items: usize, width: u32) -> u32 {
-    let per_row = (width / LEGEND_ENTRY).max(1) as usize;
-    items.div_ceil(per_row) as u32
-}
-
-/// The shared legend, in a strip below the panels: colours name the lines,
-/// strokes what was measured, so no legend covers a curve.
-fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, items: &[LegendItem]) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let width = area.dim_in_pixel().0;
-    let per_row = (width / LEGEND_ENTRY).max(1) as usize;
-    let font = ("sans-serif", 13).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
-    for (i, item) in items.iter().enumerate() {
-        let x = 20 + (i % per_row) as i32 * LEGEND_ENTRY as i32;
-        let y = (LEGEND_LINE / 2 + (i / per_row) as u32 * LEGEND_LINE) as i32 + 4;
-        let sample = vec![(x, y), (x + 36, y)];
-        let style = item.color.stroke_width(2);
-        match item.stroke {
-            LegendStroke::Solid => area.draw(&PathElement::new(sample, style))?,
-            LegendStroke::Dashed => area.draw(&DashedPathElement::new(sample, 7, 5, style))?,
-            LegendStroke::Dotted => area.draw(&DashedPathElement::new(sample, 2, 4, item.color.stroke_width(2)))?,
-        }
-        area.draw(&Text::new(item.label.clone(), (x + 44, y), font.clone()))?;
-    }
-    Ok(())
-}
-
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, rows: &[Vec<Option<Panel>>], legend: &[LegendItem]) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
-    let (width, height) = root.dim_in_pixel();
-    let legend_height = legend_rows(legend.len(), width) * LEGEND_LINE + 12;
-    let (grid, legend_area) = root.split_vertically(height - legend_height);
-    draw_legend(&legend_area, legend).map_err(err)?;
-    let cols = rows.first().map_or(1, Vec::len);
-    let areas = grid.split_evenly((rows.len(), cols));
-    let all = rows.iter().flatten().flatten();
-    let x_hi = all.clone().flat_map(|p| p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0))).fold(1.0, f64::max);
-    let x_lo = all.flat_map(|p| p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0))).fold(0.0, f64::min);
-    for (area, panel) in areas.iter().zip(rows.iter().flatten()) {
-        let Some(panel) = panel else { continue };
-        let mut ys: Vec<f64> = panel.lines.iter().flat_map(|l| l.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])).collect();
-        ys.extend(panel.reference.as_ref().map(|r| r.1));
+impl DrawPanel for Panel {
+    fn draw_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let (x_lo, x_hi) = self.x_range;
+        let mut ys: Vec<f64> = self.lines.iter().flat_map(|l| l.points.iter().flat_map(|q| [q.1 - q.2, q.1 + q.2])).collect();
+        ys.extend(self.reference.as_ref().map(|r| r.1));
         let (mut lo, mut hi) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
         // A flat panel (e.g. no target ever reached) still gets a readable axis.
         if hi - lo < 1.0 {
@@ -286,29 +224,19 @@ where
         }
         let pad = (hi - lo) * 0.08;
         let y_decimals = if hi - lo < 5.0 { 2 } else { 0 };
-        let mut chart = ChartBuilder::on(area)
-            .caption(panel.title.as_str(), ("sans-serif", 15))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad))
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("environment steps")
-            .y_desc(panel.y_label.as_str())
-            .bold_line_style(RGBColor(215, 215, 215))
-            .light_line_style(RGBColor(240, 240, 240))
-            .max_light_lines(1)
+        let mut chart = chart_builder(area, &self.title).build_cartesian_2d(x_lo..x_hi, (lo - pad)..(hi + pad)).map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        style_mesh(&mut mesh);
+        mesh.x_desc("environment steps")
+            .y_desc(self.y_label.as_str())
+            .x_labels(6)
             .x_label_formatter(&|x| steps_text(*x))
             .y_label_formatter(&|y| format!("{y:.y_decimals$}"))
-            .label_style(("sans-serif", 12))
             .draw()
             .map_err(err)?;
-        for line in &panel.lines {
+        for line in &self.lines {
             // ±1 s.e. as a light band under the line.
-            let band: Vec<(f64, f64)> =
-                line.points.iter().map(|p| (p.0, p.1 + p.2)).chain(line.points.iter().rev().map(|p| (p.0, p.1 - p.2))).collect();
+            let band: Vec<(f64, f64)> = line.points.iter().map(|p| (p.0, p.1 + p.2)).chain(line.points.iter().rev().map(|p| (p.0, p.1 - p.2))).collect();
             chart.draw_series(std::iter::once(Polygon::new(band, line.color.mix(0.15).filled()))).map_err(err)?;
             let xy = line.points.iter().map(|p| (p.0, p.1));
             let style = line.color.stroke_width(2);
@@ -320,13 +248,13 @@ where
             // A dot per measured point: one evaluation with its seeds.
             chart.draw_series(line.points.iter().map(|p| Circle::new((p.0, p.1), 3, line.color.filled()))).map_err(err)?;
         }
-        if let Some((label, y)) = &panel.reference {
+        if let Some((label, y)) = &self.reference {
             chart.draw_series(DashedLineSeries::new([(x_lo, *y), (x_hi, *y)], 2, 4, GREY.stroke_width(2))).map_err(err)?;
-            let font = ("sans-serif", 12).into_font().color(&GREY).pos(Pos::new(HPos::Right, VPos::Bottom));
+            let font = ("sans-serif", font::LEGEND).into_font().color(&GREY).pos(Pos::new(HPos::Right, VPos::Bottom));
             chart.draw_series(std::iter::once(Text::new(label.clone(), (x_hi, *y), font))).map_err(err)?;
         }
+        Ok(())
     }
-    root.present().map_err(err)
 }
 
 /// The shared legend: one colour per line, then what each stroke measures.
@@ -433,16 +361,13 @@ pub fn render(plan: &Plan, store: &Store) -> Result<Figure, Error> {
     let lines = lines_of(spec, jobs);
     let aggs = aggregates(spec, &lines, &runs);
     let columns: Vec<&str> = entry.columns.iter().map(|c| c.id.as_str()).filter(|c| jobs.iter().any(|j| j.column == *c)).collect();
-    let rows = panels(entry, spec, spec.reference_at(b), &columns, &lines, &aggs);
-    let has_reference = rows.iter().flatten().flatten().any(|p| p.reference.is_some());
+    let panels = panels(entry, spec, spec.reference_at(b), &columns, &lines, &aggs);
+    let has_reference = panels.iter().any(|p| p.reference.is_some());
     let legend = legend_items(spec, &lines, &aggs, has_reference);
-    let cols = rows.first().map_or(1, Vec::len) as u32;
-    let width = (560 * cols).max(820);
-    let size = (width, 400 * rows.len().max(1) as u32 + 40 + legend_rows(legend.len(), width) * LEGEND_LINE + 12);
     let title = format!("{}: {} (budget {budget})", entry.id, entry.title);
     let markdown = markdown(entry, spec, budget, &lines, &aggs, &runs);
     let csv = curves_csv(spec, &lines, &aggs);
-    Ok(Figure { chart: Box::new(CurvesChart { title, rows, legend, size }), markdown, csv: Some(csv) })
+    Ok(Figure { chart: Box::new(Panels { title, panels, legend }), markdown, csv: Some(csv) })
 }
 
 /// One line per (series and setting, column, env step, metric) the figure draws from.
@@ -459,22 +384,4 @@ fn curves_csv(spec: &LearningSpec, lines: &[Line], aggs: &[Aggregate]) -> String
         }
     }
     csv_text(&["series", "setting", "column", "env_steps", "metric", "mean", "se", "seeds"], rows)
-}
-
-/// The curves as plotters draws them.
-struct CurvesChart {
-    title: String,
-    rows: Vec<Vec<Option<Panel>>>,
-    legend: Vec<LegendItem>,
-    size: (u32, u32),
-}
-
-impl Chart for CurvesChart {
-    fn draw_png(&self, path: &Path) -> Result<(), String> {
-        draw(BitMapBackend::new(path, self.size).into_drawing_area(), &self.title, &self.rows, &self.legend)
-    }
-
-    fn draw_svg(&self, path: &Path) -> Result<(), String> {
-        draw(SVGBackend::new(path, self.size).into_drawing_area(), &self.title, &self.rows, &self.legend)
-    }
 }

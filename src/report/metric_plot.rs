@@ -1,19 +1,18 @@
 //! `mbrl plot`: any stored metric of a learning entry's runs against env
 //! steps (a curve column: returns, losses, KLs, duals, the model's loss,
-//! steps/s), one panel per column, a thin line per seed and each series'
+//! steps/s), one panel per column in the figures' grid, a thin line per seed and each series'
 //! mean ± s.e. band over its seeds. It reads each job's live file where it
 //! has one, so a run can be watched while it trains; unfinished runs are drawn too.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
-
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{register_font, COLORS};
 use super::mean_se;
-use super::output::{csv_text, Chart, Figure};
+use super::layout::{chart_builder, draw_panel_legend, style_mesh};
+use super::output::{csv_text, DrawPanel, Figure, Panels};
 use crate::catalogue::{Jobs, Plan};
 use crate::job::TrainSpec;
 use crate::results::Store;
@@ -38,14 +37,9 @@ struct Line {
 
 struct Panel {
     column: String,
-    lines: Vec<Line>,
-}
-
-struct MetricChart {
-    title: String,
+    /// The metric drawn (the y axis).
     metric: String,
-    panels: Vec<Panel>,
-    size: (u32, u32),
+    lines: Vec<Line>,
 }
 
 /// The step a point stands for: its multiple of `eval_every`, or the run's end
@@ -97,7 +91,7 @@ pub fn render(plan: &Plan, store: &Store, metric: &str) -> Result<Figure, Error>
         let line = Line { label, color, runs, mean };
         match panels.iter_mut().find(|p| p.column == column) {
             Some(p) => p.lines.push(line),
-            None => panels.push(Panel { column, lines: vec![line] }),
+            None => panels.push(Panel { column, metric: metric.to_string(), lines: vec![line] }),
         }
     }
     let markdown = markdown(plan, metric, &panels);
@@ -105,9 +99,8 @@ pub fn render(plan: &Plan, store: &Store, metric: &str) -> Result<Figure, Error>
         &["column", "line", "env_steps", "mean", "se", "seeds"],
         panels.iter().flat_map(|p| p.lines.iter().flat_map(move |l| l.mean.iter().map(move |m| vec![p.column.clone(), l.label.clone(), m.0.to_string(), m.1.to_string(), m.2.to_string(), m.3.to_string()]))),
     );
-    let cols = panels.len().max(1) as u32;
     let title = format!("{}: {metric} (budget {})", plan.entry.id, plan.budget.name());
-    Ok(Figure { chart: Box::new(MetricChart { title, metric: metric.to_string(), panels, size: ((520 * cols).max(720), 460) }), markdown, csv: Some(csv) })
+    Ok(Figure { chart: Box::new(Panels { title, panels, legend: vec![] }), markdown, csv: Some(csv) })
 }
 
 /// Each line's last mean ± s.e. and its seeds.
@@ -124,48 +117,22 @@ fn markdown(plan: &Plan, metric: &str, panels: &[Panel]) -> String {
     md
 }
 
-impl Chart for MetricChart {
-    fn draw_png(&self, path: &Path) -> Result<(), String> {
-        draw(BitMapBackend::new(path, self.size).into_drawing_area(), self)
-    }
-
-    fn draw_svg(&self, path: &Path) -> Result<(), String> {
-        draw(SVGBackend::new(path, self.size).into_drawing_area(), self)
-    }
-}
-
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &MetricChart) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root.titled(&chart.title, ("sans-serif", 20)).map_err(err)?;
-    let areas = root.split_evenly((1, chart.panels.len().max(1)));
-    for (area, panel) in areas.iter().zip(&chart.panels) {
-        let all = panel.lines.iter().flat_map(|l| l.runs.iter().flat_map(|r| r.points.iter().copied()));
+impl DrawPanel for Panel {
+    fn draw_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let all = self.lines.iter().flat_map(|l| l.runs.iter().flat_map(|r| r.points.iter().copied()));
         let (x_hi, lo, hi) = all.fold((1.0f64, f64::INFINITY, f64::NEG_INFINITY), |(x, lo, hi), (px, py)| (x.max(px), lo.min(py), hi.max(py)));
         // A column with no point yet (a live run's) gets a unit axis.
         let (lo, hi) = if !lo.is_finite() || !hi.is_finite() { (0.0, 1.0) } else if hi - lo < 1e-9 { (lo - 0.5, hi + 0.5) } else { (lo, hi) };
         let pad = (hi - lo) * 0.08;
-        let mut c = ChartBuilder::on(area)
-            .caption(panel.column.as_str(), ("sans-serif", 15))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..x_hi, (lo - pad)..(hi + pad))
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_desc("environment steps")
-            .y_desc(chart.metric.as_str())
-            .label_style(("sans-serif", 12))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .light_line_style(RGBColor(240, 240, 240))
-            .max_light_lines(1)
-            .x_label_formatter(&|x| super::learning_curves::steps_text(*x))
-            .draw()
-            .map_err(err)?;
-        for line in &panel.lines {
+        let mut c = chart_builder(area, &self.column).build_cartesian_2d(0.0..x_hi, (lo - pad)..(hi + pad)).map_err(err)?;
+        let mut mesh = c.configure_mesh();
+        style_mesh(&mut mesh);
+        mesh.x_desc("environment steps").y_desc(self.metric.as_str()).x_labels(6).x_label_formatter(&|x| super::learning_curves::steps_text(*x)).draw().map_err(err)?;
+        for line in &self.lines {
             let band: Vec<(f64, f64)> = line.mean.iter().map(|m| (m.0, m.1 + m.2)).chain(line.mean.iter().rev().map(|m| (m.0, m.1 - m.2))).collect();
             c.draw_series(std::iter::once(Polygon::new(band, line.color.mix(0.15).filled()))).map_err(err)?;
             for run in &line.runs {
@@ -176,7 +143,6 @@ where
                 .label(line.label.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line.color.stroke_width(2)));
         }
-        c.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 12)).draw().map_err(err)?;
+        draw_panel_legend(&mut c, SeriesLabelPosition::UpperLeft)
     }
-    Ok(())
 }

@@ -8,6 +8,7 @@ pub mod claims;
 pub mod cost;
 pub mod diff;
 pub mod figure;
+pub mod layout;
 pub mod learning_curves;
 pub mod listing;
 pub mod metric_plot;

@@ -9,8 +9,9 @@ use std::fmt::Write as _;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::figure::{draw_legend, register_font, COLORS};
-use super::output::{DrawPanels, Figure, Panels};
+use super::figure::{register_font, COLORS};
+use super::layout::{chart_builder, draw_panel_legend, style_mesh};
+use super::output::{DrawPanel, Figure, Panels};
 use crate::results::model_error::ALL_GROUPS;
 use crate::results::{ModelErrorRecord, Store};
 use crate::Error;
@@ -46,57 +47,36 @@ fn panels(records: &[ModelErrorRecord]) -> Vec<Panel> {
         .collect()
 }
 
-impl DrawPanels for Panel {
-    fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Self]) -> Result<(), String>
+impl DrawPanel for Panel {
+    fn draw_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
     where
         DB::ErrorType: 'static,
     {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(err)?;
-        let root = root.titled("Learned models: open-loop error on held-out episodes (solid: learned; dashed: no change)", ("sans-serif", 18)).map_err(err)?;
-        let cols = 3.min(panels.len().max(1));
-        let rows = panels.len().div_ceil(cols);
-        let areas = root.split_evenly((rows, cols));
-        for (area, panel) in areas.iter().zip(panels) {
-            let ys = panel.lines.iter().flat_map(|l| l.1.iter().chain(&l.2).map(|p| p.1));
-            let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
-            let x_hi = panel.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
-            let mut chart = ChartBuilder::on(area)
-                .caption(panel.title.as_str(), ("sans-serif", 14))
-                .margin(10)
-                .x_label_area_size(35)
-                .y_label_area_size(55)
-                .build_cartesian_2d(1.0..x_hi, (lo * 0.8..hi * 1.25).log_scale())
-                .map_err(err)?;
+        let ys = self.lines.iter().flat_map(|l| l.1.iter().chain(&l.2).map(|p| p.1));
+        let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        let x_hi = self.lines.iter().flat_map(|l| l.1.iter().map(|p| p.0)).fold(1.0, f64::max);
+        let mut chart = chart_builder(area, &self.title).build_cartesian_2d(1.0..x_hi, (lo * 0.8..hi * 1.25).log_scale()).map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        style_mesh(&mut mesh);
+        mesh.x_desc("steps ahead (open loop)").y_desc("squared error / var").x_label_formatter(&|x| format!("{x:.0}")).draw().map_err(err)?;
+        for (k, (group, learned, still)) in self.lines.iter().enumerate() {
+            // The whole observation in the first colour, each group in its own after it.
+            let color = if k < COLORS.len() {
+                COLORS[k]
+            } else {
+                let (r, g, b) = Palette99::pick(3 * k).rgb();
+                RGBColor(r, g, b)
+            };
+            let width = if group == ALL_GROUPS { 3 } else { 1 };
             chart
-                .configure_mesh()
-                .x_desc("steps ahead (open loop)")
-                .y_desc("squared error / var")
-                .x_label_formatter(&|x| format!("{x:.0}"))
-                .bold_line_style(RGBColor(215, 215, 215))
-                .light_line_style(RGBColor(240, 240, 240))
-                .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(err)?;
-            for (k, (group, learned, still)) in panel.lines.iter().enumerate() {
-                // The whole observation in the first colour, each group in its own after it.
-                let color = if k < COLORS.len() {
-                    COLORS[k]
-                } else {
-                    let (r, g, b) = Palette99::pick(3 * k).rgb();
-                    RGBColor(r, g, b)
-                };
-                let width = if group == ALL_GROUPS { 3 } else { 1 };
-                chart
-                    .draw_series(LineSeries::new(learned.iter().copied(), color.stroke_width(width)))
-                    .map_err(err)?
-                    .label(group.clone())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
-                chart.draw_series(DashedLineSeries::new(still.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?;
-            }
-            draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+                .draw_series(LineSeries::new(learned.iter().copied(), color.stroke_width(width)))
+                .map_err(err)?
+                .label(group.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+            chart.draw_series(DashedLineSeries::new(still.iter().copied(), 5, 4, color.stroke_width(1))).map_err(err)?;
         }
-        root.present().map_err(err)
+        draw_panel_legend(&mut chart, SeriesLabelPosition::LowerRight)
     }
 }
 
@@ -141,8 +121,7 @@ pub fn render(store: &Store) -> Result<Figure, Error> {
         return Err(Error::Results(format!("{}: no model-error records (fix: run `make pretrain`, which evaluates the models)", store.dir().display())));
     }
     register_font()?;
-    let panels = panels(&records);
-    let rows = panels.len().div_ceil(3) as u32;
+    let title = "Learned models: open-loop error on held-out episodes (solid: learned; dashed: no change)".to_string();
     // The records themselves are the store's `model_error` file (Parquet and CSV).
-    Ok(Figure { chart: Box::new(Panels { panels, size: (1500, 430 * rows + 40) }), markdown: markdown(&records), csv: None })
+    Ok(Figure { chart: Box::new(Panels { title, panels: panels(&records), legend: vec![] }), markdown: markdown(&records), csv: None })
 }

@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::layout::{draw_legend_strip, legend_height, Grid, LegendItem};
 use crate::Error;
 
 /// A chart that draws itself on a plotters backend of each kind.
@@ -14,29 +15,49 @@ pub trait Chart {
     fn draw_svg(&self, path: &Path) -> Result<(), String>;
 }
 
-/// Panels of one kind that draw themselves together onto a root area, on
-/// whichever backend.
-pub trait DrawPanels: Sized {
-    fn draw_panels<DB: plotters::prelude::DrawingBackend>(root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>, panels: &[Self]) -> Result<(), String>
+/// One panel of a figure, drawn onto its area of the grid, on whichever backend.
+pub trait DrawPanel {
+    fn draw_panel<DB: plotters::prelude::DrawingBackend>(&self, area: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>
     where
         DB::ErrorType: 'static;
 }
 
-/// Panels at a fixed size: a [`Chart`] on every backend.
+/// A titled figure of panels in [`Grid`]'s layout, with the legend they
+/// share (none: each panel draws its own): a [`Chart`] on every backend.
 pub struct Panels<P> {
+    pub title: String,
     pub panels: Vec<P>,
-    pub size: (u32, u32),
+    pub legend: Vec<LegendItem>,
 }
 
-impl<P: DrawPanels> Chart for Panels<P> {
+impl<P: DrawPanel> Panels<P> {
+    /// The figure's size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        Grid::of(self.panels.len()).size(legend_height(self.legend.len()))
+    }
+
+    fn draw<DB: plotters::prelude::DrawingBackend>(&self, root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (areas, legend) = Grid::of(self.panels.len()).split(&root, &self.title)?;
+        draw_legend_strip(&legend, &self.legend)?;
+        for (area, panel) in areas.iter().zip(&self.panels) {
+            panel.draw_panel(area)?;
+        }
+        root.present().map_err(|e| e.to_string())
+    }
+}
+
+impl<P: DrawPanel> Chart for Panels<P> {
     fn draw_png(&self, path: &Path) -> Result<(), String> {
         use plotters::prelude::IntoDrawingArea;
-        P::draw_panels(plotters::prelude::BitMapBackend::new(path, self.size).into_drawing_area(), &self.panels)
+        self.draw(plotters::prelude::BitMapBackend::new(path, self.size()).into_drawing_area())
     }
 
     fn draw_svg(&self, path: &Path) -> Result<(), String> {
         use plotters::prelude::IntoDrawingArea;
-        P::draw_panels(plotters::prelude::SVGBackend::new(path, self.size).into_drawing_area(), &self.panels)
+        self.draw(plotters::prelude::SVGBackend::new(path, self.size()).into_drawing_area())
     }
 }
 

@@ -358,6 +358,9 @@ pub enum Command {
         /// Fail unless every frame shows something and the picture changes.
         #[arg(long)]
         check: bool,
+        /// Leave out the overlay (time, return, agent and task in the top-left corner).
+        #[arg(long)]
+        no_overlay: bool,
     },
     /// One HTML page of every stored table, figure, claim, clip and run
     /// record (`make report`: results/index.html).

@@ -136,10 +136,11 @@ fn real_main() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Plot { entry, select, metric, out } => commands::plot(&ctx, &entry, &select, &metric, &out),
-        Command::Render { entry: args, row, column, series, seed, episode, seconds, width, height, fps, out, check } => {
+        Command::Render { entry: args, row, column, series, seed, episode, seconds, width, height, fps, out, check, no_overlay } => {
             let entry = args.load(&ctx.experiments)?;
             let plan = entry.plan(&args.budget)?;
-            let options = mbrl_amortize::render::RenderOptions { episode, seconds, width, height, fps };
+            let caption = (!no_overlay).then(|| mbrl_amortize::render::Caption::of(&entry, row.as_deref(), series.as_deref(), seed, &column));
+            let options = mbrl_amortize::render::RenderOptions { episode, seconds, width, height, fps, caption };
             commands::render(&plan, &RenderAgent { row, column, series, seed }, &options, out, check, &ctx.results)
         }
         Command::Report { budget, figures, out } => commands::report_page(&ctx, &budget_list(&budget), &figures, out),
