@@ -9,7 +9,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{register_font, COLORS};
-use super::output::{DrawPanels, Figure, Panels};
+use super::layout::{chart_builder, style_mesh, LegendItem, LegendStroke};
+use super::output::{DrawPanel, Figure, Panels};
 use super::Cell;
 use crate::catalogue::{Entry, EvalBudget, Reported};
 use crate::Error;
@@ -72,30 +73,21 @@ pub fn panels(entry: &Entry, budget: &EvalBudget, best: &BTreeMap<(String, Strin
     out
 }
 
-/// The chart of `panels`, two to a line, or none without panels.
+/// The chart of `panels` in the figures' grid, or none without panels.
 pub fn figure(panels: Vec<ColumnPanel>) -> Result<Option<Figure>, Error> {
     if panels.is_empty() {
         return Ok(None);
     }
     register_font()?;
-    let per_row = panels.iter().map(|p| p.rows.len()).max().unwrap_or(1) as u32;
-    let lines = panels.len().div_ceil(2) as u32;
-    let size = (1200, LEGEND_HEIGHT + lines * (90 + 22 * per_row));
-    Ok(Some(Figure { chart: Box::new(Panels { panels, size }), markdown: String::new(), csv: None }))
+    let legend = vec![
+        LegendItem { label: "ours (best setting of the sweep)".into(), color: OURS, stroke: LegendStroke::Dot },
+        LegendItem { label: "the paper's; bars ±1 standard error".into(), color: PAPER, stroke: LegendStroke::Thin },
+    ];
+    Ok(Some(Figure { chart: Box::new(Panels { title: String::new(), panels, legend }), markdown: String::new(), csv: None }))
 }
 
-/// The strip above the panels that holds the one legend (a legend inside
-/// a panel would cover the bars of its lowest rows).
-const LEGEND_HEIGHT: u32 = 28;
-
-/// The legend: ours filled, the paper's hollow.
-fn legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ours: RGBColor, paper: RGBColor) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let font = ("sans-serif", 14).into_font();
-    area.draw(&Circle::new((20, 14), 5, ours.filled()))?;
-    area.draw(&Text::new("ours (best setting of the sweep)", (32, 6), font.clone()))?;
-    area.draw(&Circle::new((320, 14), 6, paper.stroke_width(2)))?;
-    area.draw(&Text::new("the paper's; bars ±1 standard error", (332, 6), font))
-}
+const OURS: RGBColor = COLORS[0];
+const PAPER: RGBColor = RGBColor(90, 90, 90);
 
 /// The x range over every bar of a panel, with 0 and a margin.
 fn x_range(panel: &ColumnPanel) -> (f64, f64) {
@@ -105,56 +97,34 @@ fn x_range(panel: &ColumnPanel) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-impl DrawPanels for ColumnPanel {
-    fn draw_panels<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Self]) -> Result<(), String>
+impl DrawPanel for ColumnPanel {
+    fn draw_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>
     where
         DB::ErrorType: 'static,
     {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        root.fill(&WHITE).map_err(err)?;
-        let (ours_color, paper_color) = (COLORS[0], RGBColor(90, 90, 90));
-        let (head, body) = root.split_vertically(LEGEND_HEIGHT);
-        legend(&head, ours_color, paper_color).map_err(err)?;
-        let areas = body.split_evenly((panels.len().div_ceil(2), 2));
-        for (area, panel) in areas.iter().zip(panels) {
-            let n = panel.rows.len();
-            // Row k from the top at y = n - 1 - k; ours just above, the paper's just below.
-            let y_of = |k: usize| (n - 1 - k) as f64;
-            let (x_lo, x_hi) = x_range(panel);
-            let mut chart = ChartBuilder::on(area)
-                .caption(panel.title.as_str(), ("sans-serif", 15))
-                .margin(8)
-                .x_label_area_size(32)
-                .y_label_area_size(150)
-                .build_cartesian_2d(x_lo..x_hi, -0.6..(n as f64 - 0.4))
-                .map_err(err)?;
-            let label = |y: &f64| {
-                let k = y.round();
-                match (y - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < n {
-                    true => panel.rows[n - 1 - k as usize].label.clone(),
-                    false => String::new(),
-                }
-            };
-            chart
-                .configure_mesh()
-                .disable_y_mesh()
-                .y_labels(n + 1)
-                .y_label_formatter(&label)
-                .x_desc("episode return")
-                .x_label_formatter(&|x| format!("{x:.0}"))
-                .label_style(("sans-serif", 11))
-                .light_line_style(RGBColor(238, 238, 238))
-                .max_light_lines(1)
-                .draw()
-                .map_err(err)?;
-            // The error bar's width is its marker's diameter: the paper's hollow one a little larger, to stay hollow.
-            let bar = |y: f64, (m, s): (f64, f64), style: ShapeStyle, width| ErrorBar::new_horizontal(y, m - s, m, m + s, style, width);
-            let ours = panel.rows.iter().enumerate().filter_map(|(k, r)| r.ours.map(|v| bar(y_of(k) + 0.15, v, ours_color.filled().stroke_width(2), 8)));
-            chart.draw_series(ours).map_err(err)?;
-            let paper = panel.rows.iter().enumerate().filter_map(|(k, r)| r.paper.map(|v| bar(y_of(k) - 0.15, v, paper_color.stroke_width(2), 11)));
-            chart.draw_series(paper).map_err(err)?;
-        }
-        root.present().map_err(err)
+        let n = self.rows.len();
+        // Row k from the top at y = n - 1 - k; ours just above, the paper's just below.
+        let y_of = |k: usize| (n - 1 - k) as f64;
+        let (x_lo, x_hi) = x_range(self);
+        let mut chart = chart_builder(area, &self.title).y_label_area_size(150).build_cartesian_2d(x_lo..x_hi, -0.6..(n as f64 - 0.4)).map_err(err)?;
+        let label = |y: &f64| {
+            let k = y.round();
+            match (y - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < n {
+                true => self.rows[n - 1 - k as usize].label.clone(),
+                false => String::new(),
+            }
+        };
+        let mut mesh = chart.configure_mesh();
+        style_mesh(&mut mesh);
+        mesh.disable_y_mesh().y_labels(n + 1).y_label_formatter(&label).x_desc("episode return").x_label_formatter(&|x| format!("{x:.0}")).draw().map_err(err)?;
+        // The error bar's width is its marker's diameter: the paper's hollow one a little larger, to stay hollow.
+        let bar = |y: f64, (m, s): (f64, f64), style: ShapeStyle, width| ErrorBar::new_horizontal(y, m - s, m, m + s, style, width);
+        let ours = self.rows.iter().enumerate().filter_map(|(k, r)| r.ours.map(|v| bar(y_of(k) + 0.15, v, OURS.filled().stroke_width(2), 8)));
+        chart.draw_series(ours).map_err(err)?;
+        let paper = self.rows.iter().enumerate().filter_map(|(k, r)| r.paper.map(|v| bar(y_of(k) - 0.15, v, PAPER.stroke_width(2), 11)));
+        chart.draw_series(paper).map_err(err)?;
+        Ok(())
     }
 }
 
