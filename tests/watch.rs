@@ -153,6 +153,12 @@ fn render_writes_a_two_second_clip_whose_frames_show_the_body_moving() {
     let log = ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_walk_forward", "--seconds", "2", "--out", clip.to_str().unwrap(), "--check"]));
     assert!(log.contains("51 frames at 25 fps, 100 control steps"), "{log}");
     assert_eq!(gif_frames(&clip), 51);
+    // Beside the clip, its record: what it shows, and the return the log prints.
+    let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("ant.json")).unwrap()).unwrap();
+    assert_eq!((record["entry"].as_str(), record["budget"].as_str(), record["agent"].as_str(), record["column"].as_str()), (Some("table1"), Some("small"), Some("gaussian"), Some("ant_walk_forward")), "{record}");
+    assert_eq!((record["steps"].as_u64(), record["episode"].as_u64(), record["task_label"].as_str()), (Some(100), Some(0), Some("Ant fwd")));
+    let logged = log.split("return ").nth(1).and_then(|r| r.split(';').next()).unwrap();
+    assert_eq!(format!("{:.1}", record["return"].as_f64().unwrap()), logged, "{log}");
     // GTTP draws the target pose beside the body.
     let gttp = dir.path().join("gttp.gif");
     ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_gttp", "--seconds", "0.4", "--out", gttp.to_str().unwrap(), "--check"]));

@@ -271,10 +271,10 @@ impl Writer<'_> {
         if clips.is_empty() {
             return Ok(String::new());
         }
-        let mut out = "<p class=\"note\">Each clip plays episode 0 of its agent's job (the first seconds of it, where the clip is shorter); its return is the stored one of that episode.</p>\n<div class=\"clips\">\n".to_string();
+        let mut out = "<p class=\"note\">Each clip plays an episode of its agent's job (its first seconds, where the clip is shorter); the return is what the agent earned over the clip, from the record beside it, or for a clip without one the stored return of its episode 0.</p>\n<div class=\"clips\">\n".to_string();
         for c in clips {
             let stem = c.file_stem().unwrap_or_default().to_string_lossy().to_string();
-            let caption = page_clips::caption(&stem, self.opts.entries, self.opts.budgets, self.opts.results);
+            let caption = page_clips::caption(&c, self.opts.entries, self.opts.budgets, self.opts.results);
             let copy = self.copy(&c, "clips")?;
             let src = inside(&self.page_dir, &copy).unwrap_or_default();
             let alt = escape(&format!("clip {stem}"));

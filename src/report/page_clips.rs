@@ -1,7 +1,9 @@
-//! The report page's clip captions: which agent (row), task (column) and
-//! budget a clip in `figures/clips/` shows, read from its file name, and
-//! the return of the episode it plays, read from the stored results of
-//! its job (`mbrl render` writes none of its own).
+//! The report page's clip captions: which agent, task and budget a clip in
+//! `figures/clips/` shows and what the agent earned over it, from the
+//! record `mbrl render` writes beside it (`results::ClipRecord`). A clip
+//! without one (made before records were written) is read from its file
+//! name, with the return of the episode it plays from its job's stored
+//! results.
 //!
 //! Names: `<column>_<row>[_<budget>]` (`make clip`'s) or `mbrl render`'s
 //! default `<entry>_<row>_<column>`; a name that is neither is captioned
@@ -10,7 +12,7 @@
 use std::path::Path;
 
 use crate::catalogue::Entry;
-use crate::results::Store;
+use crate::results::{ClipRecord, OverrideSet, Store};
 
 /// The episode `mbrl render` plays unless `--episode` says otherwise.
 const RENDER_EPISODE: usize = 0;
@@ -72,10 +74,29 @@ pub fn episode_return(clip: &ClipOf, budget: &str, results: &Path) -> Result<(f6
 /// The caption of a clip: agent, task, budget and return where they are
 /// known. A name without its budget gets the stored return at each of
 /// `budgets` that has one, and says that the name does not tell which.
-pub fn caption(stem: &str, entries: &[Entry], budgets: &[String], results: &Path) -> String {
+pub fn caption(clip_file: &Path, entries: &[Entry], budgets: &[String], results: &Path) -> String {
     use super::page::escape;
-    let Some(clip) = parse(stem, entries) else {
-        return format!("<code>{}</code> (a name that says neither agent nor task)", escape(stem));
+    match ClipRecord::load_beside(clip_file) {
+        Ok(Some(r)) => {
+            let set = OverrideSet::of(&r.overrides);
+            let under = if set.is_empty() { String::new() } else { format!(" under <code>{}</code>", escape(&set.flags())) };
+            return format!(
+                "Agent <b>{}</b> on <b>{}</b> ({}), budget <code>{}</code>{under}: return <b>{:.0}</b> over the clip's {} steps (episode {})",
+                escape(&r.agent_label),
+                escape(&r.task_label),
+                escape(&r.entry),
+                escape(&r.budget),
+                r.ret,
+                r.steps,
+                r.episode
+            );
+        }
+        Ok(None) => {}
+        Err(e) => return format!("<code>{}</code>: its record does not read: {}", escape(&clip_file.display().to_string()), escape(&e.to_string())),
+    }
+    let stem = clip_file.file_stem().unwrap_or_default().to_string_lossy().to_string();
+    let Some(clip) = parse(&stem, entries) else {
+        return format!("<code>{}</code> (a name that says neither agent nor task)", escape(&stem));
     };
     let task = clip.entry.column(&clip.column).map_or(clip.column.clone(), |c| c.label.clone());
     let of = |ret: f64, steps: usize| format!("<b>{ret:.0}</b> over {steps} steps");

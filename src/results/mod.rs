@@ -5,6 +5,7 @@
 //! and each time it ran); each turns its
 //! records into a table and back, and leaves files and folders to this module.
 
+pub mod clip_record;
 pub mod curves;
 pub mod episodes;
 pub(crate) mod integrity;
@@ -15,6 +16,7 @@ pub mod override_sets;
 pub mod run_record;
 pub mod traces;
 
+pub use clip_record::ClipRecord;
 pub use curves::CurvePoint;
 pub use episodes::EpisodeRecord;
 pub use lock::{Claim, Lock};

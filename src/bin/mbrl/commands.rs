@@ -342,19 +342,36 @@ pub fn render(plan: &Plan, who: &RenderAgent, options: &mbrl_amortize::render::R
             }
             let job = jobs[0].clone();
             let name = format!("{series}_seed{}", who.seed);
-            return finish(render::render(&Agent::Checkpoint { job: &job, store: &store }, options)?, plan, &name, &who.column, out, check);
+            return finish(render::render(&Agent::Checkpoint { job: &job, store: &store }, options)?, plan, who, options, &name, out, check);
         }
         (Some(_), _, mbrl_amortize::catalogue::Jobs::Training(_)) => anyhow::bail!("{}: a learning entry's agents are its series' checkpoints (fix: --series S --seed K, not --row)", plan.entry.id),
         (_, Some(_), mbrl_amortize::catalogue::Jobs::Evaluation(_)) => anyhow::bail!("{}: a table's or figure's agents are its rows (fix: --row R, not --series)", plan.entry.id),
         (None, None, _) => anyhow::bail!("name the agent: --row R (a table or figure) or --series S (a learning entry's checkpoint)"),
     };
-    finish(render::render(&agent, options)?, plan, &name, &who.column, out, check)
+    finish(render::render(&agent, options)?, plan, who, options, &name, out, check)
 }
 
-fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, name: &str, column: &str, out: Option<PathBuf>, check: bool) -> Result<ExitCode> {
+/// Saves the clip, and beside it its record (what it shows, what the agent earned over it).
+fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, who: &RenderAgent, options: &mbrl_amortize::render::RenderOptions, name: &str, out: Option<PathBuf>, check: bool) -> Result<ExitCode> {
     use mbrl_amortize::render;
+    let column = &who.column;
     let path = out.unwrap_or_else(|| PathBuf::from("figures/clips").join(format!("{}_{name}_{column}.{}", plan.entry.id, render::encode::Format::available().extension())));
     render::save(&clip, &path)?;
+    let labels = render::Caption::of(plan.entry, who.row.as_deref(), who.series.as_deref(), who.seed, column);
+    let record = mbrl_amortize::results::ClipRecord {
+        entry: plan.entry.id.clone(),
+        budget: plan.budget.name().to_string(),
+        overrides: plan.entry.overrides.iter().map(|o| o.to_string()).collect(),
+        agent: who.row.clone().unwrap_or_else(|| format!("{} seed {}", who.series.as_deref().unwrap_or_default(), who.seed)),
+        agent_label: labels.agent,
+        column: column.clone(),
+        task_label: labels.task,
+        episode: options.episode,
+        steps: clip.steps,
+        ret: clip.ret,
+        git_rev: runner::GIT_REV.to_string(),
+    };
+    record.save_beside(&path)?;
     let measured = render::check(&clip);
     eprintln!(
         "wrote {}: {} frames at {} fps, {} control steps, return {:.1}; least brightness spread {:.1}, first-to-last difference {:.1}",
