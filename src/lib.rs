@@ -11,7 +11,7 @@
 //! or a cycle between the files of a module).
 //!
 //! ```text
-//! build_info files text
+//! build_info files text font
 //! fault geometry nets obs
 //! sim bodies tasks env
 //! pretrained models proposals planners
@@ -30,6 +30,7 @@ pub mod catalogue;
 pub mod env;
 pub mod fault;
 pub mod files;
+pub mod font;
 pub mod geometry;
 pub mod job;
 pub mod learning;

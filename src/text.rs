@@ -50,3 +50,8 @@ mod tests {
         assert_eq!(known_names("xyz", "budgets", &budgets), "(budgets: medium, small, small_sweep, paper)");
     }
 }
+
+/// `s` safe inside HTML text and attribute values.
+pub fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}

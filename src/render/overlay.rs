@@ -52,7 +52,7 @@ fn font_size(height: usize) -> u32 {
 
 /// Draws `caption`, the time `seconds` and the return so far onto `frame`.
 pub fn draw(frame: &mut Frame, caption: &Caption, seconds: f64, ret: f64) -> Result<(), Error> {
-    crate::report::figure::register_font()?;
+    crate::font::register_font()?;
     let lines = [format!("t = {seconds:.2} s   return {ret:.1}"), caption.agent.clone(), caption.task.clone()];
     let (w, h) = (frame.width as u32, frame.height as u32);
     let size = font_size(frame.height);

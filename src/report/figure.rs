@@ -6,8 +6,6 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
-use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -19,24 +17,7 @@ use crate::catalogue::{Budget, Entry, EvalBudget, FigureMetric as Metric, Figure
 use crate::results::EpisodeRecord;
 use crate::Error;
 
-/// Where `make assets` puts the font text is drawn with (from the matplotlib wheel).
-pub fn font_path() -> PathBuf {
-    crate::asset_dir().join("third_party/DejaVuSans.ttf")
-}
-
-static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-
-pub(crate) fn register_font() -> Result<(), Error> {
-    FONT.get_or_init(|| {
-        let path = font_path();
-        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e} (run `make assets`)", path.display()))?;
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| format!("{}: not a usable font", path.display()))
-    })
-    .clone()
-    .map_err(Error::Results)
-}
+pub use crate::font::{font_path, register_font};
 
 /// One drawn line: label, points (x, mean, se), or a constant level.
 struct Series {

@@ -190,7 +190,7 @@ mod tests {
         assert_eq!((Grid::of(3).rows, Grid::of(3).cols), (2, 2));
         assert_eq!(grid.cell(3), (1, 1));
         // The areas themselves: panel k at row k / 2, column k % 2.
-        crate::report::figure::register_font().unwrap();
+        crate::font::register_font().unwrap();
         let mut buffer = vec![0u8; (w * h * 3) as usize];
         let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
         let (areas, _) = grid.split(&root, "a title").unwrap();

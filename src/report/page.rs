@@ -18,6 +18,7 @@ use super::{best_cells, page_chart, page_claims, page_clips};
 use crate::catalogue::{Budget, Entry, Jobs, Override, Plan};
 use crate::job::Job;
 use crate::results::{OverrideSet, RunRecord, Store};
+use crate::text::html_escape as escape;
 use crate::Error;
 
 /// The folder beside the page that holds every image it shows.
@@ -56,10 +57,6 @@ fn html(markdown: &str) -> String {
     let parser = pulldown_cmark::Parser::new_ext(markdown, pulldown_cmark::Options::ENABLE_TABLES);
     pulldown_cmark::html::push_html(&mut out, parser);
     out
-}
-
-pub(super) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 /// A rendered report's Markdown under an entry's budget heading: without

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::claims::{CheckedEntry, ClaimResult, Verdict};
-use super::page::escape;
+use crate::text::html_escape as escape;
 use super::status::{progress, Progress};
 use crate::catalogue::{column_needs, Claim, Entry};
 use crate::results::Store;

@@ -75,7 +75,7 @@ pub fn episode_return(clip: &ClipOf, budget: &str, results: &Path) -> Result<(f6
 /// known. A name without its budget gets the stored return at each of
 /// `budgets` that has one, and says that the name does not tell which.
 pub fn caption(clip_file: &Path, entries: &[Entry], budgets: &[String], results: &Path) -> String {
-    use super::page::escape;
+    use crate::text::html_escape as escape;
     match ClipRecord::load_beside(clip_file) {
         Ok(Some(r)) => {
             let set = OverrideSet::of(&r.overrides);
