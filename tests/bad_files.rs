@@ -318,6 +318,7 @@ fn a_damaged_run_record_is_set_aside_and_started_anew() {
         host: run_record::host(),
         threads: 1,
         command: vec!["mbrl".into()],
+        overrides: Some(vec![]),
         build: run_record::Build::current(),
     };
     store.append_run(record.clone(), entry.clone()).unwrap();

@@ -78,3 +78,20 @@ fn a_run_under_overrides_is_listed_shown_and_written_under_its_own_name() {
     assert!(plain.contains("over 1 episodes of 20 steps"), "the plain run's table comes first");
     assert!(under.contains("over 2 episodes of 15 steps"), "the set's table is shown under its heading");
 }
+
+#[test]
+fn a_set_that_changes_no_job_lists_the_jobs_it_ran_and_a_damaged_record_only_warns() {
+    let dir = common::tempdir().unwrap();
+    let (cat, res) = common::tiny_catalogue(dir.path());
+    let (cat, res) = (cat.as_str(), res.as_str());
+    // `small` already runs 1 episode: the set plans the plain run's job. It
+    // ran under the set, so the set lists it; the plain run then finds it complete.
+    ok(mbrl(cat, res, &["run", "tiny", "--quiet", "--set", "episodes=1"]));
+    ok(mbrl(cat, res, &["run", "tiny", "--quiet"]));
+    let (plain, _) = ok(mbrl(cat, res, &["status", "tiny"]));
+    assert!(plain.contains("| **all** | | 1 | 0 | 0 | 0 |") && plain.contains("- `--set episodes=1`: 1 job"), "{plain}");
+    std::fs::write(Path::new(res).join("tiny/runs/0000000000000000.yaml"), "{ not: [a record").unwrap();
+    let (plain, err) = ok(mbrl(cat, res, &["status", "tiny"]));
+    assert!(plain.contains("- `--set episodes=1`: 1 job"), "{plain}");
+    assert!(err.contains("warning: override sets: skipped") && err.contains("0000000000000000.yaml"), "{err}");
+}

@@ -63,6 +63,10 @@ pub struct Clip {
     pub fps: u32,
     pub steps: usize,
     pub ret: f64,
+    /// The check, measured on the scene's frames before the overlay is
+    /// drawn on them (its box and running text would pass a blank or
+    /// frozen scene).
+    pub check: ClipCheck,
 }
 
 /// The acting side of an episode: the job's agent, or a checkpoint's policy.
@@ -124,8 +128,10 @@ pub fn render(agent: &Agent, opts: &RenderOptions) -> Result<Clip, Error> {
     env.reset(seed);
     let mut action = vec![0.0; env.body().action_len()];
     let (mut frames, mut ret, mut done) = (vec![], 0.0, 0);
+    let mut scene = SceneCheck::default();
     let mut shoot = |env: &Env, done: usize, ret: f64| -> Result<Frame, Error> {
         let mut frame = camera.frame(env.data(), marker(env.goal()))?;
+        scene.add(&frame);
         if let Some(caption) = &opts.caption {
             overlay::draw(&mut frame, caption, done as f64 * dt, ret)?;
         }
@@ -144,7 +150,36 @@ pub fn render(agent: &Agent, opts: &RenderOptions) -> Result<Clip, Error> {
             break;
         }
     }
-    Ok(Clip { frames, fps: (1.0 / (every as f64 * dt)).round() as u32, steps: done, ret })
+    let check = scene.check();
+    Ok(Clip { frames, fps: (1.0 / (every as f64 * dt)).round() as u32, steps: done, ret, check })
+}
+
+/// The clip check's measures, gathered frame by frame: the least
+/// brightness spread, and the first and the latest frame.
+#[derive(Default)]
+struct SceneCheck {
+    least_spread: Option<f64>,
+    first: Option<Frame>,
+    last: Option<Frame>,
+}
+
+impl SceneCheck {
+    fn add(&mut self, frame: &Frame) {
+        let spread = encode::brightness_spread(frame);
+        self.least_spread = Some(self.least_spread.map_or(spread, |s| s.min(spread)));
+        match self.first {
+            None => self.first = Some(frame.clone()),
+            Some(_) => self.last = Some(frame.clone()),
+        }
+    }
+
+    fn check(&self) -> ClipCheck {
+        let first_to_last = match (&self.first, self.last.as_ref().or(self.first.as_ref())) {
+            (Some(a), Some(b)) => encode::difference(a, b),
+            _ => 0.0,
+        };
+        ClipCheck { least_spread: self.least_spread.unwrap_or(0.0), first_to_last }
+    }
 }
 
 /// What the scene shows of `goal`: the target pose's ghost, the walking direction's arrow.
@@ -158,7 +193,7 @@ pub fn marker(goal: &Goal) -> Marker<'_> {
 
 /// What the clip check measures: the least brightness spread of any frame
 /// (a blank frame has none), and how far the last frame is from the first.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClipCheck {
     pub least_spread: f64,
     pub first_to_last: f64,
@@ -171,16 +206,36 @@ impl ClipCheck {
     }
 }
 
+/// The clip's check, measured on its scene before the overlay.
 pub fn check(clip: &Clip) -> ClipCheck {
-    let least_spread = clip.frames.iter().map(encode::brightness_spread).fold(f64::INFINITY, f64::min);
-    let first_to_last = match (clip.frames.first(), clip.frames.last()) {
-        (Some(a), Some(b)) => encode::difference(a, b),
-        _ => 0.0,
-    };
-    ClipCheck { least_spread, first_to_last }
+    clip.check
 }
 
 /// Writes the clip to `path` (MP4 or GIF by its extension).
 pub fn save(clip: &Clip, path: &Path) -> Result<(), Error> {
     encode::write(&clip.frames, clip.fps, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A blank, frozen scene fails the check even with the overlay's box
+    /// and running text drawn on it, which alone would pass a check of the
+    /// drawn frames.
+    #[test]
+    fn the_check_measures_the_scene_not_the_overlay() {
+        let blank = Frame { width: 200, height: 120, rgb: vec![128; 200 * 120 * 3] };
+        let caption = Caption { agent: "agent".into(), task: "task".into() };
+        let mut scene = SceneCheck::default();
+        let mut drawn = SceneCheck::default();
+        for k in 0..3 {
+            scene.add(&blank);
+            let mut frame = blank.clone();
+            overlay::draw(&mut frame, &caption, k as f64, 10.0 * k as f64).unwrap();
+            drawn.add(&frame);
+        }
+        assert!(drawn.check().passes(), "the overlay alone no longer passes a check of the drawn frames: the test shows nothing");
+        assert!(!scene.check().passes(), "a blank scene passed: {:?}", scene.check());
+    }
 }

@@ -68,7 +68,7 @@ impl OverrideSet {
     pub fn header_line(&self) -> String {
         match self.is_empty() {
             true => String::new(),
-            false => format!("Overrides: `{}` (a run of its own: these jobs have their own ids and results).\n\n", self.flags()),
+            false => format!("Overrides: `{}` (a run of its own: the jobs these overrides change have ids and results of their own).\n\n", self.flags()),
         }
     }
 }
@@ -85,8 +85,10 @@ fn shell_word(s: &str) -> String {
 
 impl Store {
     /// The override sets of `entry`'s jobs stored at `budget` (the plain
-    /// run's jobs, with no overrides, left out), by their flags. A record
-    /// that cannot be read is an error naming its file, as everywhere.
+    /// run's, with no overrides, left out), by their flags: a job is one of
+    /// each set it ran under. The listing is advice beside what a command
+    /// shows, so a record that cannot be read is skipped with a warning
+    /// naming it, never an error.
     pub fn override_sets(&self, entry: &str, budget: &str) -> Result<Vec<OverrideSet>, Error> {
         let dir = self.dir().join("runs");
         let files = match std::fs::read_dir(&dir) {
@@ -98,13 +100,33 @@ impl Store {
         for file in files {
             let path = file.map_err(|e| io_err(&dir, e))?.path();
             let Some(id) = path.file_stem().and_then(|s| s.to_str()).filter(|_| path.extension().is_some_and(|x| x == "yaml")) else { continue };
-            let Some(RunRecord { entry: e, budget: b, overrides, .. }) = self.run_record(id)? else { continue };
-            if e == entry && b == budget && !overrides.is_empty() {
-                *sets.entry(OverrideSet::of(&overrides).overrides).or_default() += 1;
+            let record = match self.run_record(id) {
+                Ok(Some(record)) if record.entry == entry && record.budget == budget => record,
+                Ok(_) => continue,
+                Err(e) => {
+                    eprintln!("warning: override sets: skipped {e}");
+                    continue;
+                }
+            };
+            for set in sets_of(&record) {
+                *sets.entry(set).or_default() += 1;
             }
         }
         Ok(sets.into_iter().map(|(overrides, jobs)| OverrideSet { overrides, jobs }).collect())
     }
+}
+
+/// The non-empty override sets a job ran under, each once: its runs' own,
+/// or, in a record written before runs kept theirs, the record's.
+fn sets_of(record: &RunRecord) -> Vec<Vec<String>> {
+    let mut sets: Vec<Vec<String>> = record.runs.iter().filter_map(|r| r.overrides.as_ref()).map(|o| OverrideSet::of(o).overrides).collect();
+    if sets.is_empty() {
+        sets.push(OverrideSet::of(&record.overrides).overrides);
+    }
+    sets.sort();
+    sets.dedup();
+    sets.retain(|s| !s.is_empty());
+    sets
 }
 
 /// The sets as Markdown: a line each with its jobs and the flags that show

@@ -42,6 +42,12 @@ pub struct RunEntry {
     pub host: String,
     pub threads: usize,
     pub command: Vec<String>,
+    /// The `--set key=value` this run's plan was read with: a job that
+    /// several override sets plan alike (those that do not change it) is
+    /// one of each set it ran under. None in records written before runs
+    /// kept their own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overrides: Option<Vec<String>>,
     #[serde(flatten)]
     pub build: Build,
 }
@@ -52,7 +58,7 @@ pub struct RunRecord {
     pub id: String,
     pub entry: String,
     pub budget: String,
-    /// The command line's `--set key=value` the plan was read with.
+    /// The command line's `--set key=value` the plan of its first run was read with.
     #[serde(default)]
     pub overrides: Vec<String>,
     /// The resolved job, as its configuration hash reads it (plus its

@@ -228,6 +228,7 @@ fn record_run<J: Job>(label: &RunLabel, job: &J, store: &Store, started: (String
         host: run_record::host(),
         threads: rayon::current_num_threads(),
         command: std::env::args().collect(),
+        overrides: Some(label.overrides.clone()),
         build: run_record::Build::current(),
     };
     store.append_run(record, run)
