@@ -63,7 +63,7 @@ fn diff_says_which_side_has_no_results_rather_than_listing_every_cell() {
     let (cat, res) = (cat.as_str(), res.as_str());
     stdout(&mbrl(&["--experiments", cat, "--results", res, "run", "tiny", "--budget", "small", "--quiet"]));
     let diff = stdout(&mbrl(&["--experiments", cat, "--results", res, "diff", "small", "twice"]));
-    assert!(diff.contains("- tiny: no results on B") && diff.contains("its 1 values on A are not compared") && diff.contains("mbrl run tiny --budget twice"), "{diff}");
+    assert!(diff.contains("- tiny: no results on B") && diff.contains("its 1 values on A are not compared") && diff.contains(&format!("mbrl run {cat}/tiny.yaml --budget twice`")), "the fix names the entry by its file, found from any folder: {diff}");
     assert!(!diff.contains("| tiny | gaussian"), "no row of `-`: {diff}");
     let neither = stdout(&mbrl(&["--experiments", cat, "--results", res, "diff", "twice", "twice"]));
     assert!(neither.contains("no results on either side: tiny"), "{neither}");

@@ -159,6 +159,14 @@ fn render_writes_a_two_second_clip_whose_frames_show_the_body_moving() {
     assert_eq!((record["steps"].as_u64(), record["episode"].as_u64(), record["task_label"].as_str()), (Some(100), Some(0), Some("Ant fwd")));
     let logged = log.split("return ").nth(1).and_then(|r| r.split(';').next()).unwrap();
     assert_eq!(format!("{:.1}", record["return"].as_f64().unwrap()), logged, "{log}");
+    assert_eq!(record["clip"], "ant.gif");
+    assert!(mbrl_amortize::results::ClipRecord::load_beside(&clip).unwrap().is_some());
+    // Other bytes under the clip's name: the record no longer reads as its.
+    let mut bytes = std::fs::read(&clip).unwrap();
+    bytes.push(0);
+    std::fs::write(&clip, &bytes).unwrap();
+    let stale = mbrl_amortize::results::ClipRecord::load_beside(&clip).unwrap_err().to_string();
+    assert!(stale.contains("ant.json") && stale.contains("not this clip"), "{stale}");
     // GTTP draws the target pose beside the body.
     let gttp = dir.path().join("gttp.gif");
     ok(mbrl(&["render", "table1", "--row", "gaussian", "--column", "ant_gttp", "--seconds", "0.4", "--out", gttp.to_str().unwrap(), "--check"]));

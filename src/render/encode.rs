@@ -93,6 +93,8 @@ fn gif(frames: &[Frame], fps: u32, first: &Frame, path: &Path) -> Result<(), Err
     encoder.set_repeat(gif::Repeat::Infinite).map_err(err)?;
     let delay = (100 / fps.max(1)) as u16;
     for f in frames {
+        // Speed 1 (NeuQuant sampling every pixel): at 10 the overlay's white
+        // text quantised to pink. A few hundred frames take seconds either way.
         let mut frame = gif::Frame::from_rgb_speed(w, h, &f.rgb, 1);
         frame.delay = delay;
         encoder.write_frame(&frame).map_err(err)?;

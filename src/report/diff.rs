@@ -117,7 +117,10 @@ pub fn diff(entries: &[Entry], a: &Side, b: &Side) -> Result<String, Error> {
                 let ((name, side), other, n) = if a_empty { (("A", a), "B", vb.len()) } else { (("B", b), "A", va.len()) };
                 let results = if a.root == b.root { String::new() } else { format!(" --results {}", side.root.display()) };
                 let (id, label) = (&entry.id, side.label());
-                let _ = writeln!(out, "- {id}: no results on {name} ({label}); its {n} values on {other} are not compared (fix: `mbrl{results} run {id} --budget {}`)", side.budget);
+                // The entry by its file, so the command finds it from any folder and catalogue; its overrides with it.
+                let set = crate::results::OverrideSet::of(&entry.overrides);
+                let flags = if set.is_empty() { String::new() } else { format!(" {}", set.flags()) };
+                let _ = writeln!(out, "- {id}: no results on {name} ({label}); its {n} values on {other} are not compared (fix: `mbrl{results} run {} --budget {}{flags}`)", entry.source.display(), side.budget);
                 continue;
             }
         }

@@ -201,7 +201,7 @@ impl Writer<'_> {
                     Ok(files) => {
                         let alt = format!("{} at budget {budget}: our best cell of each row against the paper's, per column, ±1 s.e.", entry.id);
                         let img = self.img(files[0].clone(), &alt);
-                        let _ = writeln!(out, "<figure>{img}<figcaption>Ours (filled) against the paper's (hollow), ±1 standard error; the paper's returns scaled to this budget's episode length where it is shorter.</figcaption></figure>");
+                        let _ = writeln!(out, "<figure>{img}<figcaption>Ours (filled) against the paper's (hollow), ±1 standard error; the paper's returns scaled to this budget's episode length where the two differ.</figcaption></figure>");
                     }
                     Err(e) => out += &note(&format!("chart not drawn: {e}")),
                 }

@@ -92,8 +92,15 @@ pub fn caption(clip_file: &Path, entries: &[Entry], budgets: &[String], results:
             );
         }
         Ok(None) => {}
-        Err(e) => return format!("<code>{}</code>: its record does not read: {}", escape(&clip_file.display().to_string()), escape(&e.to_string())),
+        Err(e) => return format!("{} (its record is not this clip's: {})", by_name(clip_file, entries, budgets, results), escape(&e.to_string())),
     }
+    by_name(clip_file, entries, budgets, results)
+}
+
+/// The caption of a clip without a record: read from its name, the return
+/// from its job's stored episode.
+fn by_name(clip_file: &Path, entries: &[Entry], budgets: &[String], results: &Path) -> String {
+    use crate::text::html_escape as escape;
     let stem = clip_file.file_stem().unwrap_or_default().to_string_lossy().to_string();
     let Some(clip) = parse(&stem, entries) else {
         return format!("<code>{}</code> (a name that says neither agent nor task)", escape(&stem));

@@ -29,6 +29,14 @@ pub struct ClipRecord {
     #[serde(rename = "return")]
     pub ret: f64,
     pub git_rev: String,
+    /// The clip's file name and the SHA-256 of its bytes, set when the
+    /// record is saved: a record beside another clip (a GIF's beside an
+    /// MP4 of the same name, or a clip rendered again without its record)
+    /// does not read as this clip's.
+    #[serde(default)]
+    pub clip: String,
+    #[serde(default)]
+    pub sha256: String,
 }
 
 impl ClipRecord {
@@ -37,21 +45,46 @@ impl ClipRecord {
         clip.with_extension("json")
     }
 
-    pub fn save_beside(&self, clip: &Path) -> Result<PathBuf, Error> {
+    /// Saves the record beside `clip` (already written), naming it and its hash.
+    pub fn save_beside(&mut self, clip: &Path) -> Result<PathBuf, Error> {
+        (self.clip, self.sha256) = identity(clip)?;
         let path = Self::path_beside(clip);
         let text = serde_json::to_string_pretty(self).map_err(|e| io_err(&path, e))?;
         super::integrity::write_atomically(&path, |file| std::io::Write::write_all(file, text.as_bytes()).map_err(|e| e.to_string()))?;
         Ok(path)
     }
 
-    /// The record beside `clip`, if there is one; one that cannot be read is
-    /// an error naming the file.
-    pub fn load_beside(clip: &Path) -> Result<Option<Self>, Error> {
+    /// Removes the record beside `clip`, before the clip is written again:
+    /// a render that stops between the two writes leaves no stale record.
+    pub fn remove_beside(clip: &Path) -> Result<(), Error> {
         let path = Self::path_beside(clip);
-        match std::fs::read_to_string(&path) {
-            Ok(text) => serde_json::from_str(&text).map(Some).map_err(|e| io_err(&path, format!("{e} (fix: render the clip again, which writes it anew)"))),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-            Err(e) => Err(io_err(&path, e)),
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io_err(&path, e)),
+            _ => Ok(()),
         }
     }
+
+    /// The record beside `clip`, if there is one; one that cannot be read,
+    /// or that names another file or other bytes, is an error naming it.
+    pub fn load_beside(clip: &Path) -> Result<Option<Self>, Error> {
+        let path = Self::path_beside(clip);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(io_err(&path, e)),
+        };
+        let fix = "fix: render the clip again, which writes its record anew";
+        let record: Self = serde_json::from_str(&text).map_err(|e| io_err(&path, format!("{e} ({fix})")))?;
+        if (record.clip.clone(), record.sha256.clone()) != identity(clip)? {
+            return Err(io_err(&path, format!("describes {} with other bytes, not this clip ({fix})", if record.clip.is_empty() { "an unnamed clip" } else { &record.clip })));
+        }
+        Ok(Some(record))
+    }
+}
+
+/// A clip's file name and the SHA-256 of its bytes.
+fn identity(clip: &Path) -> Result<(String, String), Error> {
+    let bytes = std::fs::read(clip).map_err(|e| io_err(clip, e))?;
+    let name = clip.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok((name, crate::files::sha256_hex(&bytes)))
 }

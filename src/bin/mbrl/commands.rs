@@ -134,7 +134,7 @@ pub fn plot(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs, metric: &str, out:
     let entry = args.load(&ctx.experiments)?;
     let plan = entry.plan(&args.budget)?.select(&select.selection())?;
     let figure = report::metric_plot::render(&plan, &ctx.store(&entry), metric)?;
-    let written = Reports::figures(out).figure(&format!("{}_{metric}", entry.id), &figure)?;
+    let written = Reports::figures(out).figure(&OverrideSet::of(&entry.overrides).file_stem(&format!("{}_{metric}", entry.id)), &figure)?;
     println!("{}", figure.markdown);
     eprintln!("wrote {}", paths(&written));
     Ok(ExitCode::SUCCESS)
@@ -222,8 +222,10 @@ pub fn check(entries: &[Entry], all: bool, budgets: &[String], results: &Path, j
         eprintln!("wrote {}", path.display());
     }
     if !all {
-        for (entry, budget) in entries.iter().zip(budgets.first()) {
-            note_other_sets(entry, &mbrl_amortize::results::Store::new(results, entry.store_name()), budget, "check")?;
+        for entry in entries {
+            for budget in budgets.iter().filter(|b| entry.has_budget(b)) {
+                note_other_sets(entry, &mbrl_amortize::results::Store::new(results, entry.store_name()), budget, "check")?;
+            }
         }
     }
     if json {
@@ -355,10 +357,12 @@ pub fn render(plan: &Plan, who: &RenderAgent, options: &mbrl_amortize::render::R
 fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, who: &RenderAgent, options: &mbrl_amortize::render::RenderOptions, name: &str, out: Option<PathBuf>, check: bool) -> Result<ExitCode> {
     use mbrl_amortize::render;
     let column = &who.column;
-    let path = out.unwrap_or_else(|| PathBuf::from("figures/clips").join(format!("{}_{name}_{column}.{}", plan.entry.id, render::encode::Format::available().extension())));
+    let stem = OverrideSet::of(&plan.entry.overrides).file_stem(&format!("{}_{name}_{column}", plan.entry.id));
+    let path = out.unwrap_or_else(|| PathBuf::from("figures/clips").join(format!("{stem}.{}", render::encode::Format::available().extension())));
+    mbrl_amortize::results::ClipRecord::remove_beside(&path)?;
     render::save(&clip, &path)?;
     let labels = render::Caption::of(plan.entry, who.row.as_deref(), who.series.as_deref(), who.seed, column);
-    let record = mbrl_amortize::results::ClipRecord {
+    let mut record = mbrl_amortize::results::ClipRecord {
         entry: plan.entry.id.clone(),
         budget: plan.budget.name().to_string(),
         overrides: plan.entry.overrides.iter().map(|o| o.to_string()).collect(),
@@ -370,6 +374,8 @@ fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, who: &RenderAgent, opt
         steps: clip.steps,
         ret: clip.ret,
         git_rev: runner::GIT_REV.to_string(),
+        clip: String::new(),
+        sha256: String::new(),
     };
     record.save_beside(&path)?;
     let measured = render::check(&clip);
