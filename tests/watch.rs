@@ -47,7 +47,10 @@ fn a_training_job_writes_its_curve_as_it_goes_and_plot_draws_any_metric() {
     let figures = dir.path().join("figures");
     let md = ok(mbrl(&[&["--results", res, "plot"], &SHORT_RUN[..], &["--metric", "learner_steps", "--out", figures.to_str().unwrap()]].concat()));
     assert!(md.contains("| ant_gttp | mpo β=0 | 600 |") && md.contains("0: 3, 1: 3"), "{md}");
-    let png = std::fs::metadata(figures.join("fig2_learner_steps.png")).unwrap();
+    // A plot under overrides is named by them, beside a plain one.
+    let named = |p: &PathBuf| p.file_name().unwrap().to_string_lossy().starts_with("fig2_learner_steps@checkpoint_every=600,env_steps=600,") && p.extension().is_some_and(|x| x == "png");
+    let png = std::fs::read_dir(&figures).unwrap().map(|e| e.unwrap().path()).find(named).expect("the plot, named by its set");
+    let png = std::fs::metadata(png).unwrap();
     assert!(png.len() > 10_000, "a plot, not an empty canvas ({} bytes)", png.len());
     let out = mbrl(&[&["--results", res, "plot"], &SHORT_RUN[..], &["--metric", "nope", "--out", figures.to_str().unwrap()]].concat());
     let err = String::from_utf8_lossy(&out.stderr);
@@ -266,6 +269,7 @@ fn check_counts(res: &str, budget: &str) -> std::collections::BTreeMap<String, u
     for c in json["claims"].as_array().unwrap() {
         let kind = match c["verdict"].as_str().unwrap() {
             "pass" => "pass",
+            "fail" if !c["indicative"].is_null() => "indicative-fail",
             "fail" => "fail",
             "known_fail" => "known",
             "unsupported" => "unsupported",
@@ -305,7 +309,7 @@ fn the_report_page_shows_tables_claims_figures_and_clips_in_a_browser() {
 
     // The summary's counts are the claims' verdicts.
     let (page, check) = (page_counts(&html), check_counts(res_s, "small"));
-    for kind in ["pass", "fail", "known", "unsupported"] {
+    for kind in ["pass", "fail", "indicative-fail", "known", "unsupported"] {
         assert_eq!(page.get(kind), check.get(kind), "{kind}: {page:?} against {check:?}");
     }
     let undecided: usize = ["pending", "never", "build"].iter().filter_map(|k| page.get(*k)).sum();

@@ -71,6 +71,7 @@ pub fn apply(doc: &mut Value, budgets: &[String], overrides: &[Override]) -> Res
     if overrides.is_empty() {
         return Ok(());
     }
+    refuse_overlaps(overrides)?;
     // `check --budget small,paper` tries each budget the entry has; an
     // override needs at least one of them.
     let present: Vec<&String> = budgets.iter().filter(|b| budget_names(doc).contains(b)).collect();
@@ -81,6 +82,21 @@ pub fn apply(doc: &mut Value, budgets: &[String], overrides: &[Override]) -> Res
     for o in overrides {
         for budget in &targets {
             apply_one(doc, budget, o).map_err(|e| format!("--set {o}: {e}"))?;
+        }
+    }
+    Ok(())
+}
+
+/// Two overrides of one key, or of a key and a section holding it, would
+/// make the plan depend on their order, where an override set is read in
+/// any order (`results::override_sets`): refused.
+fn refuse_overlaps(overrides: &[Override]) -> Result<(), String> {
+    for (i, a) in overrides.iter().enumerate() {
+        for b in &overrides[i + 1..] {
+            let n = a.path.len().min(b.path.len());
+            if a.path[..n] == b.path[..n] {
+                return Err(format!("--set {a} and --set {b} set the same key (fix: give it once, as the value you mean)"));
+            }
         }
     }
     Ok(())
@@ -186,5 +202,16 @@ mod tests {
         assert!("a..b=1".parse::<Override>().is_err());
         assert!("a=".parse::<Override>().unwrap_err().contains("no value"));
         assert_eq!("sweep.samples=[100,250]".parse::<Override>().unwrap().to_string(), "sweep.samples=[100, 250]");
+    }
+
+    #[test]
+    fn a_key_set_twice_or_under_a_section_also_set_is_refused() {
+        let mut d = doc("budgets: {small: {episodes: 2, sweep: {samples: [100]}}}");
+        let twice = ["episodes=1".parse().unwrap(), "episodes=2".parse().unwrap()];
+        assert!(apply(&mut d, &["small".into()], &twice).unwrap_err().contains("set the same key"));
+        let nested = ["sweep={samples: [250]}".parse().unwrap(), "sweep.samples=[100]".parse().unwrap()];
+        assert!(apply(&mut d, &["small".into()], &nested).unwrap_err().contains("set the same key"));
+        let apart = ["sweep.samples=[250]".parse().unwrap(), "episodes=1".parse().unwrap()];
+        assert!(apply(&mut d, &["small".into()], &apart).is_ok());
     }
 }

@@ -20,6 +20,9 @@ use crate::Error;
 pub enum Standing {
     Pass,
     Fail,
+    /// A FAIL at a budget the claim is not declared meaningful at: `check`
+    /// does not fail on it, so it is not counted with the failures.
+    IndicativeFail,
     KnownFail,
     Unsupported,
     /// Jobs its cells need at a shown budget are still to run (or partial, or failed).
@@ -32,14 +35,15 @@ pub enum Standing {
 }
 
 impl Standing {
-    pub const ALL: [Standing; 7] =
-        [Standing::Pass, Standing::Fail, Standing::KnownFail, Standing::Unsupported, Standing::NotRunYet, Standing::NeverAtTheseBudgets, Standing::NotInThisBuild];
+    pub const ALL: [Standing; 8] =
+        [Standing::Pass, Standing::Fail, Standing::IndicativeFail, Standing::KnownFail, Standing::Unsupported, Standing::NotRunYet, Standing::NeverAtTheseBudgets, Standing::NotInThisBuild];
 
     /// The words the page shows.
     pub fn label(self) -> &'static str {
         match self {
             Standing::Pass => "pass",
             Standing::Fail => "fail",
+            Standing::IndicativeFail => "fail, indicative only",
             Standing::KnownFail => "known failure",
             Standing::Unsupported => "unsupported",
             Standing::NotRunYet => "not run yet",
@@ -53,6 +57,7 @@ impl Standing {
         match self {
             Standing::Pass => "pass",
             Standing::Fail => "fail",
+            Standing::IndicativeFail => "indicative-fail",
             Standing::KnownFail => "known",
             Standing::Unsupported => "unsupported",
             Standing::NotRunYet => "pending",
@@ -62,13 +67,13 @@ impl Standing {
     }
 
     fn decided(self) -> bool {
-        matches!(self, Standing::Pass | Standing::Fail | Standing::KnownFail | Standing::Unsupported)
+        matches!(self, Standing::Pass | Standing::Fail | Standing::IndicativeFail | Standing::KnownFail | Standing::Unsupported)
     }
 }
 
 /// The badges' colours (text, background).
 pub const STYLE: &str = ".badge{display:inline-block;border-radius:4px;padding:1px 7px;font-size:12px;font-weight:bold;white-space:nowrap}\
-.pass{color:#1b5e20;background:#c8e6c9}.fail{color:#fff;background:#c62828}.known{color:#7a3e00;background:#ffe0b2}\
+.pass{color:#1b5e20;background:#c8e6c9}.fail{color:#fff;background:#c62828}.indicative-fail{color:#8a1c1c;background:#f8d7d7}.known{color:#7a3e00;background:#ffe0b2}\
 .unsupported{color:#4a148c;background:#e1bee7}.pending{color:#0d47a1;background:#bbdefb}.never,.build{color:#424242;background:#e0e0e0}\
 .verdicts{display:flex;flex-wrap:wrap;gap:10px;margin:1em 0}.verdicts .count{border-radius:6px;padding:8px 14px;min-width:90px;text-align:center}\
 .verdicts .count b{display:block;font-size:26px}.indicative{color:#666;font-size:12px}";
@@ -123,6 +128,7 @@ pub fn shown_claims<'a>(checked: &[CheckedEntry<'a>], budgets: &[String], root: 
 fn standing(entry: &Entry, claim: &Claim, result: &ClaimResult, budgets: &[String], cache: &mut ProgressCache) -> Result<(Standing, Vec<String>), Error> {
     let standing = match result.verdict {
         Verdict::Pass => Standing::Pass,
+        Verdict::Fail if result.indicative.is_some() => Standing::IndicativeFail,
         Verdict::Fail => Standing::Fail,
         Verdict::KnownFail(_) => Standing::KnownFail,
         Verdict::Unsupported(_) => Standing::Unsupported,
