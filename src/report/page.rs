@@ -245,11 +245,16 @@ impl Writer<'_> {
         out
     }
 
-    /// Every PNG of the figures folder that no entry section drew, copied beside the page.
+    /// Every PNG of the figures folder that no entry section drew, copied
+    /// beside the page. An entry's own figure (`<id>.png`, or `<id>@<set>.png`
+    /// under overrides) is left out once the page drew that entry from its
+    /// results: the file does not say which budget it was drawn at, and the
+    /// page's own drawing shows each budget it has.
     fn other_figures(&mut self) -> Result<String, Error> {
         let drawn = |p: &Path| {
             let stem = p.file_stem().unwrap_or_default().to_string_lossy();
-            self.drawn.iter().any(|id| stem == id.as_str() || self.opts.budgets.iter().any(|b| stem == format!("{id}_{b}")))
+            let entry_part = stem.split_once('@').map_or(&*stem, |(id, _)| id);
+            self.drawn.iter().any(|id| entry_part == id.as_str() || self.opts.budgets.iter().any(|b| entry_part == format!("{id}_{b}")))
         };
         let others: Vec<PathBuf> = files(self.opts.figures, &["png"]).into_iter().filter(|p| !drawn(p)).collect();
         let mut out = String::new();

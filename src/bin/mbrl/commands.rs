@@ -66,32 +66,32 @@ pub fn status(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs, json: bool) -> R
     let plan = entry.plan(&args.budget)?.select(&select.selection())?;
     let store = ctx.store(&entry);
     let cells = report::status::progress(&plan, &store)?;
-    let (shown, sets) = override_sets(&entry, &store, &args.budget)?;
+    let shown = OverrideSet::of(&entry.overrides);
     if json {
+        let sets = store.override_sets(&entry.id, &args.budget)?;
         let mut value = report::status::json(&plan, &cells);
         value["overrides"] = serde_json::json!(shown.overrides);
         value["override_sets"] = sets.iter().map(|s| serde_json::json!({"overrides": s.overrides, "flags": s.flags(), "jobs": s.jobs})).collect();
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         println!("{}", report::with_overrides_line(&report::status::markdown(&plan, &cells), &shown));
-        let others: Vec<OverrideSet> = sets.into_iter().filter(|s| s.overrides != shown.overrides).collect();
-        print!("{}", override_sets::markdown(&others, &args.budget, &format!("mbrl status {} --budget {}", entry.id, args.budget)));
+        print!("{}", override_sets::markdown(&other_sets(&entry, &store, &args.budget)?, &args.budget, &format!("mbrl status {} --budget {}", entry.id, args.budget)));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// The override set `entry` was read with, and every set stored for it at
-/// `budget` (runs of their own: see `results::override_sets`).
-fn override_sets(entry: &Entry, store: &mbrl_amortize::results::Store, budget: &str) -> Result<(OverrideSet, Vec<OverrideSet>)> {
-    Ok((OverrideSet::of(&entry.overrides), store.override_sets(&entry.id, budget)?))
+/// The override sets stored for `entry` at `budget` (runs of their own:
+/// see `results::override_sets`) other than the one it was read with.
+fn other_sets(entry: &Entry, store: &mbrl_amortize::results::Store, budget: &str) -> Result<Vec<OverrideSet>> {
+    let shown = OverrideSet::of(&entry.overrides);
+    Ok(store.override_sets(&entry.id, budget)?.into_iter().filter(|s| s.overrides != shown.overrides).collect())
 }
 
 /// On stderr: the override sets stored for `entry` at `budget` other than
 /// the one shown, and the command that shows one (`table` reads `mbrl
 /// table table1 --budget small`).
 fn note_other_sets(entry: &Entry, store: &mbrl_amortize::results::Store, budget: &str, command: &str) -> Result<()> {
-    let (shown, sets) = override_sets(entry, store, budget)?;
-    let others: Vec<OverrideSet> = sets.into_iter().filter(|s| s.overrides != shown.overrides).collect();
+    let others = other_sets(entry, store, budget)?;
     let command = match command {
         "diff" => format!("mbrl diff … --entry {}", entry.id),
         c => format!("mbrl {c} {} --budget {budget}", entry.id),
@@ -361,7 +361,7 @@ fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, who: &RenderAgent, opt
     let path = out.unwrap_or_else(|| PathBuf::from("figures/clips").join(format!("{stem}.{}", render::encode::Format::available().extension())));
     mbrl_amortize::results::ClipRecord::remove_beside(&path)?;
     render::save(&clip, &path)?;
-    let labels = render::Caption::of(plan.entry, who.row.as_deref(), who.series.as_deref(), who.seed, column);
+    let labels = options.caption.clone().unwrap_or_else(|| render::Caption::of(plan.entry, who.row.as_deref(), who.series.as_deref(), who.seed, column));
     let mut record = mbrl_amortize::results::ClipRecord {
         entry: plan.entry.id.clone(),
         budget: plan.budget.name().to_string(),
