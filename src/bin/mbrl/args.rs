@@ -142,54 +142,10 @@ pub enum Command {
     },
     /// Train a learning entry's agents (resuming), then export each column's
     /// pre-trained proposal and policy with a manifest.
-    Pretrain {
-        /// The learning entry whose agents are exported (id or YAML file).
-        #[arg(default_value = "pretrain")]
-        entry: String,
-        #[arg(long, default_value = "strong")]
-        budget: String,
-        /// Override a budget or series key (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
-        set: Vec<Override>,
-        #[arg(long, default_value = "assets/pretrained")]
-        out: PathBuf,
-        /// Evaluation episodes recorded in each manifest.
-        #[arg(long, default_value_t = 10)]
-        eval_episodes: usize,
-        /// Only the learned models, from the policies already exported in `out`.
-        #[arg(long)]
-        models_only: bool,
-        /// Where the agents' learners run (overrides the budget's `device:`).
-        #[arg(long, value_enum)]
-        device: Option<ComputeDevice>,
-    },
+    Pretrain(PretrainArgs),
     /// Refit the pre-trained models on their planner's own episodes (data
     /// aggregation, a deviation from the paper): the budget's `aggregate:` block.
-    Aggregate {
-        /// The learning entry whose budget holds the `aggregate:` block.
-        #[arg(default_value = "pretrain")]
-        entry: String,
-        #[arg(long, default_value = "strong")]
-        budget: String,
-        /// Override a budget key (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
-        set: Vec<Override>,
-        /// Only these of the block's columns (comma-separated).
-        #[arg(long, value_delimiter = ',')]
-        columns: Option<Vec<String>>,
-        /// Where `make pretrain` put the models and proposals.
-        #[arg(long, default_value = "assets/pretrained")]
-        pretrained: PathBuf,
-        #[arg(long, default_value = "assets/aggregated")]
-        out: PathBuf,
-        /// Where the curves go (`aggregation.png|svg|md`), drawn from the
-        /// block's columns whose models are made.
-        #[arg(long, default_value = "figures")]
-        figures: PathBuf,
-        /// Only draw the curves of the models already made.
-        #[arg(long)]
-        figure_only: bool,
-    },
+    Aggregate(AggregateArgs),
     /// Render the entry's table (Markdown and LaTeX) from stored results.
     Table {
         #[command(flatten)]
@@ -325,43 +281,7 @@ pub enum Command {
     /// Render one episode of an agent to MP4 (with ffmpeg) or GIF: a table
     /// or figure row on a column, or a learning entry's checkpoint (series,
     /// column, seed), through MuJoCo's offscreen renderer on headless EGL.
-    Render {
-        #[command(flatten)]
-        entry: EntryArgs,
-        /// The row whose agent acts (a table or figure entry).
-        #[arg(long)]
-        row: Option<String>,
-        #[arg(long)]
-        column: String,
-        /// The series whose checkpoint acts (a learning entry), with `--seed`.
-        #[arg(long)]
-        series: Option<String>,
-        /// The series' seed index (from 0).
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// The job's episode to play (its initial state and random stream).
-        #[arg(long, default_value_t = 0)]
-        episode: usize,
-        /// Simulated seconds to render (the whole episode when absent).
-        #[arg(long)]
-        seconds: Option<f64>,
-        #[arg(long, default_value_t = 480)]
-        width: usize,
-        #[arg(long, default_value_t = 360)]
-        height: usize,
-        /// Frames per simulated second.
-        #[arg(long, default_value_t = 25)]
-        fps: u32,
-        /// The clip (`.mp4` or `.gif`); default `figures/clips/<entry>_<agent>_<column>.mp4`, `.gif` without ffmpeg.
-        #[arg(long)]
-        out: Option<std::path::PathBuf>,
-        /// Fail unless every frame shows something and the picture changes.
-        #[arg(long)]
-        check: bool,
-        /// Leave out the overlay (time, return, agent and task in the top-left corner).
-        #[arg(long)]
-        no_overlay: bool,
-    },
+    Render(RenderArgs),
     /// One HTML page of every stored table, figure, claim, clip and run
     /// record (`make report`: results/index.html).
     Report {
@@ -433,3 +353,94 @@ pub enum Command {
     },
 }
 
+/// `mbrl aggregate`'s arguments.
+#[derive(Args)]
+pub struct AggregateArgs {
+    /// The learning entry whose budget holds the `aggregate:` block.
+    #[arg(default_value = "pretrain")]
+    pub entry: String,
+    #[arg(long, default_value = "strong")]
+    pub budget: String,
+    /// Override a budget key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    pub set: Vec<Override>,
+    /// Only these of the block's columns (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
+    /// Where `make pretrain` put the models and proposals.
+    #[arg(long, default_value = "assets/pretrained")]
+    pub pretrained: PathBuf,
+    #[arg(long, default_value = "assets/aggregated")]
+    pub out: PathBuf,
+    /// Where the curves go (`aggregation.png|svg|md`), drawn from the
+    /// block's columns whose models are made.
+    #[arg(long, default_value = "figures")]
+    pub figures: PathBuf,
+    /// Only draw the curves of the models already made.
+    #[arg(long)]
+    pub figure_only: bool,
+}
+
+/// `mbrl render`'s arguments.
+#[derive(Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub entry: EntryArgs,
+    /// The row whose agent acts (a table or figure entry).
+    #[arg(long)]
+    pub row: Option<String>,
+    #[arg(long)]
+    pub column: String,
+    /// The series whose checkpoint acts (a learning entry), with `--seed`.
+    #[arg(long)]
+    pub series: Option<String>,
+    /// The series' seed index (from 0).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The job's episode to play (its initial state and random stream).
+    #[arg(long, default_value_t = 0)]
+    pub episode: usize,
+    /// Simulated seconds to render (the whole episode when absent).
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    #[arg(long, default_value_t = 480)]
+    pub width: usize,
+    #[arg(long, default_value_t = 360)]
+    pub height: usize,
+    /// Frames per simulated second.
+    #[arg(long, default_value_t = 25)]
+    pub fps: u32,
+    /// The clip (`.mp4` or `.gif`); default `figures/clips/<entry>_<agent>_<column>.mp4`, `.gif` without ffmpeg.
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Fail unless every frame shows something and the picture changes.
+    #[arg(long)]
+    pub check: bool,
+    /// Leave out the overlay (time, return, agent and task in the top-left corner).
+    #[arg(long)]
+    pub no_overlay: bool,
+}
+
+/// `mbrl pretrain`'s arguments.
+#[derive(Args)]
+pub struct PretrainArgs {
+    /// The learning entry whose agents are exported (id or YAML file).
+    #[arg(default_value = "pretrain")]
+    pub entry: String,
+    #[arg(long, default_value = "strong")]
+    pub budget: String,
+    /// Override a budget or series key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    pub set: Vec<Override>,
+    #[arg(long, default_value = "assets/pretrained")]
+    pub out: PathBuf,
+    /// Evaluation episodes recorded in each manifest.
+    #[arg(long, default_value_t = 10)]
+    pub eval_episodes: usize,
+    /// Only the learned models, from the policies already exported in `out`.
+    #[arg(long)]
+    pub models_only: bool,
+    /// Where the agents' learners run (overrides the budget's `device:`).
+    #[arg(long, value_enum)]
+    pub device: Option<ComputeDevice>,
+}

@@ -12,7 +12,7 @@ use mbrl_amortize::report::{self, Reports};
 use mbrl_amortize::results::{override_sets, OverrideSet};
 use mbrl_amortize::runner::{self, RunOptions};
 
-use crate::args::{BenchPart, EntryArgs, SelectArgs};
+use crate::args::{AggregateArgs, BenchPart, EntryArgs, PretrainArgs, RenderArgs, SelectArgs};
 
 /// What every command reads: the results folder and the catalogue folder.
 pub struct Ctx {
@@ -316,16 +316,47 @@ pub fn jobs(plan: &Plan) {
 }
 
 /// Who `render` shows: a row on a column, or a series' seed on a column.
-pub struct RenderAgent {
-    pub row: Option<String>,
-    pub column: String,
-    pub series: Option<String>,
-    pub seed: u64,
+struct RenderAgent {
+    row: Option<String>,
+    column: String,
+    series: Option<String>,
+    seed: u64,
 }
 
 /// `render`: the agent's episode as a clip; with `check`, exits 1 unless
 /// every frame shows something and the picture changes.
-pub fn render(plan: &Plan, who: &RenderAgent, options: &mbrl_amortize::render::RenderOptions, out: Option<PathBuf>, check: bool, results: &Path) -> Result<ExitCode> {
+pub fn render(ctx: &Ctx, args: &RenderArgs) -> Result<ExitCode> {
+    let entry = args.entry.load(&ctx.experiments)?;
+    let plan = entry.plan(&args.entry.budget)?;
+    let caption = (!args.no_overlay).then(|| mbrl_amortize::render::Caption::of(&entry, args.row.as_deref(), args.series.as_deref(), args.seed, &args.column));
+    let options = mbrl_amortize::render::RenderOptions { episode: args.episode, seconds: args.seconds, width: args.width, height: args.height, fps: args.fps, caption };
+    let who = RenderAgent { row: args.row.clone(), column: args.column.clone(), series: args.series.clone(), seed: args.seed };
+    render_clip(&plan, &who, &options, args.out.clone(), args.check, &ctx.results)
+}
+
+/// `aggregate`: refits the budget's `aggregate:` columns (unless
+/// `figure_only`), then draws the curves of the models made.
+pub fn aggregate(ctx: &Ctx, args: &AggregateArgs) -> Result<ExitCode> {
+    let path = mbrl_amortize::catalogue::resolve(&args.entry, &ctx.experiments)?;
+    let entry = Entry::load_with(&path, &budget_list(&args.budget), &args.set)?;
+    let plan = entry.plan(&args.budget)?;
+    let out = &args.out;
+    if !args.figure_only {
+        for m in runner::aggregate::aggregate(&plan, args.columns.as_deref(), &args.pretrained, out, &ctx.results)? {
+            let r = m.aggregation.as_ref().and_then(|a| a.rounds.last()).map(|r| r.returns()).unwrap_or_default();
+            println!("{}: {} training steps of data, {} learner steps; last round's returns {r:?} -> {}", m.column, m.data_steps, m.learner_steps, out.join(&m.column).display());
+        }
+    }
+    let made: Vec<String> = runner::aggregate::block_columns(&plan)?.into_iter().filter(|c| out.join(c).join("model.json").exists()).collect();
+    let figure = report::aggregation_figure::render(out, &made)?;
+    let written = Reports::figures(&args.figures).figure("aggregation", &figure)?;
+    println!("{}", figure.markdown);
+    eprintln!("wrote {}", paths(&written));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Renders `who`'s episode of `plan` as a clip (see [`render`]).
+fn render_clip(plan: &Plan, who: &RenderAgent, options: &mbrl_amortize::render::RenderOptions, out: Option<PathBuf>, check: bool, results: &Path) -> Result<ExitCode> {
     use mbrl_amortize::catalogue::Selection;
     use mbrl_amortize::render::{self, Agent};
     let store = mbrl_amortize::results::Store::new(results, plan.entry.store_name());
@@ -393,5 +424,34 @@ fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, who: &RenderAgent, opt
         eprintln!("the clip fails its check: a blank frame (spread ≤ 5) or a picture that does not change (difference ≤ 0.5)");
         return Ok(ExitCode::from(1));
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `traces`: per stored episode of a table's or figure's jobs, the reward by
+/// tenth of the episode, uprightness, flips and drift.
+pub fn traces(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs) -> Result<ExitCode> {
+    let entry = args.load(&ctx.experiments)?;
+    let plan = entry.plan(&args.budget)?.select(&select.selection())?;
+    let jobs = plan.jobs.evaluation().ok_or_else(|| mbrl_amortize::Error::NotBuilt(format!("{}: traces are kept for a table's or a figure's episodes, not for training runs", entry.id)))?;
+    let store = mbrl_amortize::results::Store::new(&ctx.results, entry.store_name());
+    let rows = report::traces::summaries(&store, jobs)?;
+    if rows.is_empty() {
+        eprintln!("{}: no traces stored at budget `{}` (fix: `mbrl run {} --budget {}` first; runs of earlier builds kept none)", entry.id, args.budget, entry.id, args.budget);
+        return Ok(ExitCode::FAILURE);
+    }
+    print!("{}", report::traces::markdown(&rows));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `pretrain`: trains (resuming) the entry's agents unless `models_only`,
+/// then exports each column's proposal, policy and learned model.
+pub fn pretrain(ctx: &Ctx, args: &PretrainArgs) -> Result<ExitCode> {
+    let path = mbrl_amortize::catalogue::resolve(&args.entry, &ctx.experiments)?;
+    let entry = Entry::load_with(&path, &budget_list(&args.budget), &args.set)?;
+    let plan = entry.plan(&args.budget)?.on_device(args.device)?;
+    if !args.models_only {
+        runner::pretrain::pretrain(&plan, &ctx.run_options(true, None), &args.out, args.eval_episodes)?;
+    }
+    runner::pretrain::pretrain_models(&plan, &args.out, &ctx.results)?;
     Ok(ExitCode::SUCCESS)
 }

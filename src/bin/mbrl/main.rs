@@ -11,8 +11,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 
 use args::{Cli, Command};
-use commands::{budget_list, paths, Ctx, RenderAgent};
-use mbrl_amortize::catalogue::Entry;
+use commands::{budget_list, paths, Ctx};
 use mbrl_amortize::nets::ComputeDevice;
 use mbrl_amortize::report::{self, Reports};
 use mbrl_amortize::results::Store;
@@ -83,33 +82,8 @@ fn real_main() -> Result<ExitCode> {
     let ctx = Ctx { results: cli.results, experiments: cli.experiments };
     match cli.command {
         Command::Run { entry, select, quiet, shard, dry_run, device } => commands::run(&ctx, &entry, &select, dry_run, device, &ctx.run_options(!quiet, shard)),
-        Command::Pretrain { entry, budget, set, out, eval_episodes, models_only, device } => {
-            let path = mbrl_amortize::catalogue::resolve(&entry, &ctx.experiments)?;
-            let entry = Entry::load_with(&path, &budget_list(&budget), &set)?;
-            let plan = entry.plan(&budget)?.on_device(device)?;
-            if !models_only {
-                runner::pretrain::pretrain(&plan, &ctx.run_options(true, None), &out, eval_episodes)?;
-            }
-            runner::pretrain::pretrain_models(&plan, &out, &ctx.results)?;
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Aggregate { entry, budget, set, columns, pretrained, out, figures, figure_only } => {
-            let path = mbrl_amortize::catalogue::resolve(&entry, &ctx.experiments)?;
-            let entry = Entry::load_with(&path, &budget_list(&budget), &set)?;
-            let plan = entry.plan(&budget)?;
-            if !figure_only {
-                for m in runner::aggregate::aggregate(&plan, columns.as_deref(), &pretrained, &out, &ctx.results)? {
-                    let r = m.aggregation.as_ref().and_then(|a| a.rounds.last()).map(|r| r.returns()).unwrap_or_default();
-                    println!("{}: {} training steps of data, {} learner steps; last round's returns {r:?} -> {}", m.column, m.data_steps, m.learner_steps, out.join(&m.column).display());
-                }
-            }
-            let made: Vec<String> = runner::aggregate::block_columns(&plan)?.into_iter().filter(|c| out.join(c).join("model.json").exists()).collect();
-            let figure = report::aggregation_figure::render(&out, &made)?;
-            let written = Reports::figures(&figures).figure("aggregation", &figure)?;
-            println!("{}", figure.markdown);
-            eprintln!("wrote {}", paths(&written));
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Pretrain(args) => commands::pretrain(&ctx, &args),
+        Command::Aggregate(args) => commands::aggregate(&ctx, &args),
         Command::Status { entry, select, json } => commands::status(&ctx, &entry, &select, json),
         Command::Slurm { entry: args, shards, partition, time, cpus_per_task, mem, submit } => {
             let entry = args.load(&ctx.experiments)?;
@@ -161,31 +135,15 @@ fn real_main() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Plot { entry, select, metric, out } => commands::plot(&ctx, &entry, &select, &metric, &out),
-        Command::Render { entry: args, row, column, series, seed, episode, seconds, width, height, fps, out, check, no_overlay } => {
+        Command::Render(args) => {
             // Frames go into ffmpeg's stdin: an ffmpeg that stops early is
             // reported with its own message, not by a silent end.
             on_closed_pipe(OnClosedPipe::Error);
-            let entry = args.load(&ctx.experiments)?;
-            let plan = entry.plan(&args.budget)?;
-            let caption = (!no_overlay).then(|| mbrl_amortize::render::Caption::of(&entry, row.as_deref(), series.as_deref(), seed, &column));
-            let options = mbrl_amortize::render::RenderOptions { episode, seconds, width, height, fps, caption };
-            commands::render(&plan, &RenderAgent { row, column, series, seed }, &options, out, check, &ctx.results)
+            commands::render(&ctx, &args)
         }
         Command::Report { budget, figures, out } => commands::report_page(&ctx, &budget_list(&budget), &figures, out),
         Command::Diff { a, b, entry, budget, set } => commands::diff(&ctx, &a, &b, entry.as_deref(), &budget, &set),
-        Command::Traces { entry: args, select } => {
-            let entry = args.load(&ctx.experiments)?;
-            let plan = entry.plan(&args.budget)?.select(&select.selection())?;
-            let jobs = plan.jobs.evaluation().ok_or_else(|| mbrl_amortize::Error::NotBuilt(format!("{}: traces are kept for a table's or a figure's episodes, not for training runs", entry.id)))?;
-            let store = Store::new(&ctx.results, entry.store_name());
-            let rows = report::traces::summaries(&store, jobs)?;
-            if rows.is_empty() {
-                eprintln!("{}: no traces stored at budget `{}` (fix: `mbrl run {} --budget {}` first; runs of earlier builds kept none)", entry.id, args.budget, entry.id, args.budget);
-                return Ok(ExitCode::FAILURE);
-            }
-            print!("{}", report::traces::markdown(&rows));
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Traces { entry, select } => commands::traces(&ctx, &entry, &select),
         Command::Jobs { entry: args, select } => {
             let entry = args.load(&ctx.experiments)?;
             commands::jobs(&entry.plan(&args.budget)?.select(&select.selection())?);
