@@ -357,13 +357,8 @@ pub enum Command {
 #[derive(Args)]
 pub struct AggregateArgs {
     /// The learning entry whose budget holds the `aggregate:` block.
-    #[arg(default_value = "pretrain")]
-    pub entry: String,
-    #[arg(long, default_value = "strong")]
-    pub budget: String,
-    /// Override a budget key (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
-    pub set: Vec<Override>,
+    #[command(flatten)]
+    pub entry: LearningEntryArgs,
     /// Only these of the block's columns (comma-separated).
     #[arg(long, value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
@@ -424,14 +419,9 @@ pub struct RenderArgs {
 /// `mbrl pretrain`'s arguments.
 #[derive(Args)]
 pub struct PretrainArgs {
-    /// The learning entry whose agents are exported (id or YAML file).
-    #[arg(default_value = "pretrain")]
-    pub entry: String,
-    #[arg(long, default_value = "strong")]
-    pub budget: String,
-    /// Override a budget or series key (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
-    pub set: Vec<Override>,
+    /// The learning entry whose agents are exported.
+    #[command(flatten)]
+    pub entry: LearningEntryArgs,
     #[arg(long, default_value = "assets/pretrained")]
     pub out: PathBuf,
     /// Evaluation episodes recorded in each manifest.
@@ -443,4 +433,18 @@ pub struct PretrainArgs {
     /// Where the agents' learners run (overrides the budget's `device:`).
     #[arg(long, value_enum)]
     pub device: Option<ComputeDevice>,
+}
+
+/// A learning entry at a budget, with overrides: `make pretrain`'s
+/// `strong` agents unless named.
+#[derive(Args, Clone, Debug)]
+pub struct LearningEntryArgs {
+    /// The learning entry (id or YAML file).
+    #[arg(default_value = "pretrain")]
+    pub entry: String,
+    #[arg(long, default_value = "strong")]
+    pub budget: String,
+    /// Override a budget or series key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    pub set: Vec<Override>,
 }

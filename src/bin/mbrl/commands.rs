@@ -12,7 +12,7 @@ use mbrl_amortize::report::{self, Reports};
 use mbrl_amortize::results::{override_sets, OverrideSet};
 use mbrl_amortize::runner::{self, RunOptions};
 
-use crate::args::{AggregateArgs, BenchPart, EntryArgs, PretrainArgs, RenderArgs, SelectArgs};
+use crate::args::{AggregateArgs, BenchPart, EntryArgs, LearningEntryArgs, PretrainArgs, RenderArgs, SelectArgs};
 
 /// What every command reads: the results folder and the catalogue folder.
 pub struct Ctx {
@@ -37,6 +37,14 @@ pub fn budget_list(budget: &str) -> Vec<String> {
 
 impl EntryArgs {
     /// The named entry, read with the overrides at its budget.
+    pub fn load(&self, experiments: &Path) -> Result<Entry> {
+        let path = mbrl_amortize::catalogue::resolve(&self.entry, experiments)?;
+        Ok(Entry::load_with(&path, &budget_list(&self.budget), &self.set)?)
+    }
+}
+
+impl LearningEntryArgs {
+    /// The named learning entry, read with the overrides at its budget.
     pub fn load(&self, experiments: &Path) -> Result<Entry> {
         let path = mbrl_amortize::catalogue::resolve(&self.entry, experiments)?;
         Ok(Entry::load_with(&path, &budget_list(&self.budget), &self.set)?)
@@ -337,9 +345,8 @@ pub fn render(ctx: &Ctx, args: &RenderArgs) -> Result<ExitCode> {
 /// `aggregate`: refits the budget's `aggregate:` columns (unless
 /// `figure_only`), then draws the curves of the models made.
 pub fn aggregate(ctx: &Ctx, args: &AggregateArgs) -> Result<ExitCode> {
-    let path = mbrl_amortize::catalogue::resolve(&args.entry, &ctx.experiments)?;
-    let entry = Entry::load_with(&path, &budget_list(&args.budget), &args.set)?;
-    let plan = entry.plan(&args.budget)?;
+    let entry = args.entry.load(&ctx.experiments)?;
+    let plan = entry.plan(&args.entry.budget)?;
     let out = &args.out;
     if !args.figure_only {
         for m in runner::aggregate::aggregate(&plan, args.columns.as_deref(), &args.pretrained, out, &ctx.results)? {
@@ -446,9 +453,8 @@ pub fn traces(ctx: &Ctx, args: &EntryArgs, select: &SelectArgs) -> Result<ExitCo
 /// `pretrain`: trains (resuming) the entry's agents unless `models_only`,
 /// then exports each column's proposal, policy and learned model.
 pub fn pretrain(ctx: &Ctx, args: &PretrainArgs) -> Result<ExitCode> {
-    let path = mbrl_amortize::catalogue::resolve(&args.entry, &ctx.experiments)?;
-    let entry = Entry::load_with(&path, &budget_list(&args.budget), &args.set)?;
-    let plan = entry.plan(&args.budget)?.on_device(args.device)?;
+    let entry = args.entry.load(&ctx.experiments)?;
+    let plan = entry.plan(&args.entry.budget)?.on_device(args.device)?;
     if !args.models_only {
         runner::pretrain::pretrain(&plan, &ctx.run_options(true, None), &args.out, args.eval_episodes)?;
     }
