@@ -95,7 +95,8 @@ fn refuse_overlaps(overrides: &[Override]) -> Result<(), String> {
         for b in &overrides[i + 1..] {
             let n = a.path.len().min(b.path.len());
             if a.path[..n] == b.path[..n] {
-                return Err(format!("--set {a} and --set {b} set the same key (fix: give it once, as the value you mean)"));
+                let key = a.path[..n].join(".");
+                return Err(format!("`{key}` is set twice, by --set {a} and --set {b}: an override set is read in any order (fix: give `{key}` once, as the value you mean)"));
             }
         }
     }
@@ -208,9 +209,9 @@ mod tests {
     fn a_key_set_twice_or_under_a_section_also_set_is_refused() {
         let mut d = doc("budgets: {small: {episodes: 2, sweep: {samples: [100]}}}");
         let twice = ["episodes=1".parse().unwrap(), "episodes=2".parse().unwrap()];
-        assert!(apply(&mut d, &["small".into()], &twice).unwrap_err().contains("set the same key"));
+        assert!(apply(&mut d, &["small".into()], &twice).unwrap_err().contains("is set twice"));
         let nested = ["sweep={samples: [250]}".parse().unwrap(), "sweep.samples=[100]".parse().unwrap()];
-        assert!(apply(&mut d, &["small".into()], &nested).unwrap_err().contains("set the same key"));
+        assert!(apply(&mut d, &["small".into()], &nested).unwrap_err().contains("is set twice"));
         let apart = ["sweep.samples=[250]".parse().unwrap(), "episodes=1".parse().unwrap()];
         assert!(apply(&mut d, &["small".into()], &apart).is_ok());
     }
