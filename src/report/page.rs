@@ -158,7 +158,7 @@ impl Writer<'_> {
             out += &plain.unwrap_or_else(|| note("nothing stored without overrides"));
             // Each override set is a run of its own, shown under the plain one.
             for set in sets {
-                let _ = writeln!(out, "<h4>Under <code>{}</code> ({} job{})</h4>", escape(&set.flags()), set.jobs, if set.jobs == 1 { "" } else { "s" });
+                let _ = writeln!(out, "<h4>Under <code>{}</code> ({})</h4>", escape(&set.flags()), set.jobs_text());
                 let overridden = set.overrides.iter().map(|o| o.parse()).collect::<Result<Vec<Override>, String>>().map_err(Error::Results).and_then(|o| Entry::load_with(&entry.source, std::slice::from_ref(budget), &o));
                 out += &match overridden {
                     Ok(e) => self.budget_part(&e, budget, &store)?.unwrap_or_else(|| note("nothing stored under these overrides")),
@@ -307,7 +307,7 @@ impl Writer<'_> {
         let first = runs.iter().map(|r| r.started.as_str()).min().unwrap_or_default();
         let last = runs.iter().map(|r| r.finished.as_str()).max().unwrap_or_default();
         // A results folder outside the page's gets no link (it would not travel with the page).
-        let folder = match inside(&self.page_dir, &store.dir().join("runs")) {
+        let folder = match inside(&self.page_dir, &store.runs_dir()) {
             Some(href) => format!(" (<a href=\"{href}\">runs/</a>)"),
             None => String::new(),
         };

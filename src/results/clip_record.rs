@@ -84,7 +84,7 @@ impl ClipRecord {
 
 /// A clip's file name and the SHA-256 of its bytes.
 fn identity(clip: &Path) -> Result<(String, String), Error> {
-    let bytes = std::fs::read(clip).map_err(|e| io_err(clip, e))?;
+    let sha256 = crate::files::file_sha256(clip).map_err(|e| io_err(clip, e))?;
     let name = clip.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    Ok((name, crate::files::sha256_hex(&bytes)))
+    Ok((name, sha256))
 }

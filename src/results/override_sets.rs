@@ -63,6 +63,11 @@ impl OverrideSet {
         }
     }
 
+    /// How many jobs it holds, in words: `1 job`, `3 jobs`.
+    pub fn jobs_text(&self) -> String {
+        format!("{} job{}", self.jobs, if self.jobs == 1 { "" } else { "s" })
+    }
+
     /// A Markdown line naming the set, for the header of what is made under
     /// it; empty for no overrides.
     pub fn header_line(&self) -> String {
@@ -90,7 +95,7 @@ impl Store {
     /// shows, so a record that cannot be read is skipped with a warning
     /// naming it, never an error.
     pub fn override_sets(&self, entry: &str, budget: &str) -> Result<Vec<OverrideSet>, Error> {
-        let dir = self.dir().join("runs");
+        let dir = self.runs_dir();
         let files = match std::fs::read_dir(&dir) {
             Ok(files) => files,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
@@ -138,7 +143,7 @@ pub fn markdown(sets: &[OverrideSet], budget: &str, command: &str) -> String {
     }
     let mut out = format!("Override sets stored at `{budget}` (each a run of its own; show one with `{command} <its flags>`):\n\n");
     for set in sets {
-        out += &format!("- `{}`: {} job{}\n", set.flags(), set.jobs, if set.jobs == 1 { "" } else { "s" });
+        out += &format!("- `{}`: {}\n", set.flags(), set.jobs_text());
     }
     out
 }

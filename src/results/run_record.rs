@@ -78,8 +78,13 @@ pub fn now() -> String {
 }
 
 impl Store {
+    /// `<dir>/runs/`: one record per job.
+    pub fn runs_dir(&self) -> PathBuf {
+        self.dir().join("runs")
+    }
+
     fn record_path(&self, id: &str) -> PathBuf {
-        self.dir().join("runs").join(format!("{id}.yaml"))
+        self.runs_dir().join(format!("{id}.yaml"))
     }
 
     /// The job's record, if one is stored; an unreadable one is an error
