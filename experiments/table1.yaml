@@ -455,7 +455,7 @@ claims:
     # Meaningful with a model trained on near-optimal agents' data (`make
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
-      small: "Ant walking passes with the paper-world agents' tandem models (0.80 and 0.78: 202 against 254, 204 against 262 per 150 steps); Ant GTTP's model, learned from the open-plane GTTP agent's policy episodes (an agent that reaches no target), plans at 0.67 of the ground truth (46 ± 4 against 69 ± 16): docs/learned-model.md"
+      small: "Ant walking passes with the paper-world agents' tandem models (0.80 and 0.78: 202 against 254, 204 against 262 per 150 steps); Ant GTTP's model, learned from the open-plane GTTP agent's policy episodes (an agent that reaches no target), plans at 0.63 of the ground truth (101 ± 4 against 161 ± 10, with the first target under the agent): docs/learned-model.md"
       medium: "with the paper-world agents' tandem models the learned model plans at 0.61 and 0.65 of the ground truth on Ant walking (985 ± 50 against 1611 ± 10, 1074 ± 169 against 1662 ± 94), near the paper's learned rows (1177, 1095) but against a ground truth half as much again as the paper's, and 2.5 and 1.3 times the proposal alone; Ant GTTP's open-plane model passes at 0.73 (153 ± 13 against 209 ± 18, where neither reaches a target): docs/learned-model.md, Table 1 at medium"
   - id: C3-aggregated
     text: >-

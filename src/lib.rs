@@ -18,7 +18,7 @@
 //! job learning evaluation_agent
 //! results
 //! catalogue runner
-//! model_audit render report
+//! model_audit target_probe render report
 //! bench
 //! ```
 
@@ -46,6 +46,7 @@ pub mod report;
 pub mod results;
 pub mod runner;
 pub mod sim;
+pub mod target_probe;
 pub mod tasks;
 pub mod text;
 

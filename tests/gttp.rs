@@ -136,9 +136,9 @@ fn target_sampling_respects_headings_and_the_curriculum() {
         let mut seen_wide = false;
         for achieved in [0usize, 1, 2, 4, 9] {
             let (lo, hi) = p.distance_range(achieved);
-            // The first target is drawn at the curriculum's first phase (`first_phase` 1).
-            let f = ((achieved + p.first_phase) as f64 / 4.0).min(1.0);
-            assert_eq!(p.first_phase, 1);
+            // The text's formula: after m targets, phase m; the first target under the agent.
+            let f = (achieved as f64 / 4.0).min(1.0);
+            assert_eq!(p.first_phase, 0);
             assert!((lo - f * p.min_distance).abs() < 1e-12 && (hi - f * p.max_distance).abs() < 1e-12);
             for _ in 0..300 {
                 let Goal::Pose(t) = task.new_goal(body.as_ref(), &data, achieved, &mut rng) else { panic!() };
@@ -205,7 +205,7 @@ fn shipped_pose_sets_load_and_are_within_joint_limits() {
 
 #[test]
 fn env_counts_targets_and_resamples_on_success() {
-    // The first target is near the Ant (the curriculum's first phase); this
+    // The first target is under the Ant (the curriculum's phase 0); this
     // test only pins the bookkeeping: every achieved step sets a new goal.
     let body = ant();
     let mut env = gttp_env(body);

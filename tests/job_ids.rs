@@ -9,6 +9,12 @@
 //! floor were built (docs/world.md): a job hashes its world unless it is the
 //! open plane every job had before, so the open plane's jobs keep the ids
 //! pinned here before, and only the jobs whose world changed have new ones.
+//!
+//! A task's revision for a body (`TaskKind::task_revision`) joined it the
+//! same way: the GTTP jobs' first target moved under the agent (the text's
+//! phase 0) and the OP3 walking reward's pose term became positive, so
+//! those jobs have new ids (the OP3 GTTP ones here were ce0a7626d4077765,
+//! b9be98dc38889d34 and 0053daa9694009f6) and every other job keeps its own.
 
 use std::path::Path;
 
@@ -74,16 +80,16 @@ fn evaluation_job_ids_and_hashed_settings_are_the_pinned_ones() {
         r#"fd6e66c8127e72b8 gaussian fwd {"proposal_std":0.5,"horizon":null,"samples":null,"temperature":null,"elite_fraction":null,"iterations":null,"init_std":null}"#,
         r#"4088345b038d1732 smc fwd {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":0.1,"elite_fraction":null,"iterations":null,"init_std":null}"#,
         r#"d0aa71d52cb74784 cem fwd {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":null,"elite_fraction":0.25,"iterations":2,"init_std":1.0,"warm_start":true,"fall_termination":false}"#,
-        r#"ce0a7626d4077765 gaussian gttp {"proposal_std":0.5,"horizon":null,"samples":null,"temperature":null,"elite_fraction":null,"iterations":null,"init_std":null}"#,
-        r#"b9be98dc38889d34 smc gttp {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":0.1,"elite_fraction":null,"iterations":null,"init_std":null}"#,
-        r#"0053daa9694009f6 cem gttp {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":null,"elite_fraction":0.25,"iterations":2,"init_std":1.0,"warm_start":true,"fall_termination":false}"#,
+        r#"1c9cc5d9e05d9673 gaussian gttp {"proposal_std":0.5,"horizon":null,"samples":null,"temperature":null,"elite_fraction":null,"iterations":null,"init_std":null}"#,
+        r#"ddf2801e90d75805 smc gttp {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":0.1,"elite_fraction":null,"iterations":null,"init_std":null}"#,
+        r#"3d6852d8c92d8376 cem gttp {"proposal_std":0.5,"horizon":5,"samples":20,"temperature":null,"elite_fraction":0.25,"iterations":2,"init_std":1.0,"warm_start":true,"fall_termination":false}"#,
     ];
     assert_eq!(lines, want);
     // The Ant walking in the corridor on the arena's floor: new ids; the OP3's
-    // GTTP world is the open plane, whose ids stay.
+    // GTTP world is the open plane, whose ids are the plain budget's.
     let paper = entry.plan("tiny_paper_world").unwrap().jobs.describe();
     let ids: Vec<&str> = paper.iter().map(|l| l.split(' ').next().unwrap()).collect();
-    assert_eq!(ids, ["63e77c4dfb3a278b", "882d177b268c87b2", "63ebf228d6e04dd3", "ce0a7626d4077765", "b9be98dc38889d34", "0053daa9694009f6"]);
+    assert_eq!(ids, ["63e77c4dfb3a278b", "882d177b268c87b2", "63ebf228d6e04dd3", "1c9cc5d9e05d9673", "ddf2801e90d75805", "3d6852d8c92d8376"]);
 }
 
 #[test]
@@ -102,7 +108,11 @@ fn training_job_ids_are_the_pinned_ones() {
 /// now train their model in tandem (`model_in_tandem`), and five of the six
 /// are in a new world (the Ant's arena floor, the walking corridors), so
 /// every id is new and no old checkpoint is resumed into a run it is not.
-/// The Ant walking runs of the new ids are committed as they go.
+/// The Ant walking runs of the new ids are committed as they go. The other
+/// four changed again with their tasks' revision (`TaskKind::task_revision`:
+/// the GTTP first target, the OP3 walking pose term; they were
+/// 9372eb7642983327, ff45344a685474ad, 1f638fbcc9eeae97 and
+/// e2cb4e188327aee6, none of them committed); the Ant walking runs' did not.
 #[test]
 fn the_strong_pretraining_jobs_resume_only_the_checkpoints_of_their_own_runs() {
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pretrain.yaml"));
@@ -110,7 +120,7 @@ fn the_strong_pretraining_jobs_resume_only_the_checkpoints_of_their_own_runs() {
     let plan = entry.plan("strong").unwrap();
     let jobs = plan.jobs.training().unwrap();
     let ids: Vec<String> = jobs.iter().map(Job::id).collect();
-    assert_eq!(ids, ["76417d372445878b", "80acd13c8c628ac8", "9372eb7642983327", "ff45344a685474ad", "1f638fbcc9eeae97", "e2cb4e188327aee6"]);
+    assert_eq!(ids, ["76417d372445878b", "80acd13c8c628ac8", "7f0a5bc8f6543e1b", "53f8801e093fe7bc", "77fdd29638d59c8b", "10a1f634f38b0508"]);
     assert!(jobs.iter().all(|j| j.model.is_some() && j.planning.is_none()), "every strong run learns its model in tandem, and none plans");
     let open_plane = ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"];
     for id in open_plane {

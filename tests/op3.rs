@@ -137,3 +137,66 @@ fn normalised_actions_map_onto_the_control_range() {
     body.action_to_ctrl(&vec![0.5; n], &mut ctrl);
     assert!(ctrl.iter().all(|c| (c - std::f64::consts::FRAC_PI_2).abs() < 1e-5), "{ctrl:?}");
 }
+
+/// The OP3 walking reward (`v · e_target + 0.1 · exp(−‖q − q_stand‖² / J)`,
+/// docs/deviations.md): standing earns a little every step, a fall ends the
+/// episode and so those earnings, and walking earns more than standing.
+/// With the old pose term, `0.1 · (exp(…) − 1)`, standing earned at most 0
+/// and a fall within a few steps paid more than staying up.
+#[test]
+fn standing_pays_falling_ends_the_pay_and_walking_pays_more() {
+    use mbrl_amortize::tasks::Reward;
+    let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
+    let task = TaskKind::WalkForward.make(body.as_ref()).unwrap();
+    let mut env = Env::new(body.clone(), task.clone());
+    let steps = 300;
+    let stand: Vec<f64> = Op3::load().unwrap().standing_pose().iter().map(|q| q / std::f64::consts::PI).collect();
+    env.reset(0);
+    let (mut standing, mut stand_obs) = (0.0, vec![]);
+    for t in 0..steps {
+        let s = env.step(&stand);
+        assert!(!s.terminated, "fell while standing at step {t}");
+        // After the first second's settling, every step pays the pose term, and barely anything else.
+        if t >= 33 {
+            assert!(s.reward > 0.05 && s.reward < 0.15, "standing still earns a small positive reward, got {} at step {t}", s.reward);
+        }
+        standing += s.reward;
+        stand_obs = env.obs().to_vec();
+    }
+    // Random position targets: the OP3 falls, the episode ends, and its return stays below standing's.
+    env.reset(1);
+    let g = Gaussian::new(1.0, &body.action_range());
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let (mut a, mut falling, mut ended) = (vec![0.0; 20], 0.0, false);
+    for _ in 0..steps {
+        g.sample(env.obs(), &mut rng, &mut a);
+        let s = env.step(&a);
+        falling += s.reward;
+        if s.terminated {
+            ended = true;
+            break;
+        }
+    }
+    assert!(ended, "random targets never made the OP3 fall");
+    assert!(standing / steps as f64 > 0.05, "standing earned {standing:.2} over {steps} steps");
+    assert!(falling < 0.5 * standing, "falling earned {falling:.2} against standing's {standing:.2} over {steps} steps");
+    // Walking at 0.25 m/s along the target direction, the joints 0.25 rad off the standing pose
+    // (a gait's spread), earns more per step than standing still in the standing pose.
+    let layout = body.proprio_layout();
+    let (v, q) = (layout.range("linear_velocity"), layout.range("joint_angles"));
+    let target = body.proprio_layout().len()..body.proprio_layout().len() + 3;
+    let mut walking_obs = stand_obs.clone();
+    let e: Vec<f64> = stand_obs[target].to_vec();
+    for (k, x) in walking_obs[v.clone()].iter_mut().enumerate() {
+        *x = 0.25 * e[k];
+    }
+    for (k, x) in walking_obs[q.clone()].iter_mut().enumerate() {
+        *x += if k % 2 == 0 { 0.25 } else { -0.25 };
+    }
+    let mut still_obs = stand_obs.clone();
+    still_obs[v].iter_mut().for_each(|x| *x = 0.0);
+    let reward = task.planner_reward();
+    let (walk_r, still_r) = (reward.reward(&stand_obs, &stand, &walking_obs), reward.reward(&stand_obs, &stand, &still_obs));
+    assert!(still_r > 0.05, "standing still in the standing pose earns {still_r}");
+    assert!(walk_r > still_r + 0.1, "walking earns {walk_r} per step, standing still {still_r}");
+}

@@ -295,6 +295,7 @@ impl Entry {
                         world: col.task.paper_world(col.body),
                         p_plan: s.p_plan,
                         seed: self.seed.wrapping_add(seed),
+                        task_revision: col.task.task_revision(col.body),
                         learner: LearnerConfig { mpo_weight: s.alpha, bc_weight, ..learner.clone() },
                         planning: planning.clone(),
                         model: model.clone(),

@@ -142,6 +142,9 @@ struct JobHashed<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     world: Option<World>,
     seed: u64,
+    /// [`TaskKind::task_revision`]; absent at 0, so jobs whose reward never changed keep their ids.
+    #[serde(skip_serializing_if = "is_zero")]
+    task_revision: u32,
 }
 
 impl Serialize for EvalSpec {
@@ -160,6 +163,7 @@ impl Serialize for EvalSpec {
             episode_length: self.episode_length,
             world: self.world.filter(|w| !w.is_open_plane()),
             seed: self.seed,
+            task_revision: self.task.task_revision(self.body),
         }
         .serialize(s)
     }
@@ -279,6 +283,10 @@ impl Job for TrainSpec {
 }
 
 /// Whether a training job's world leaves its hash alone.
+pub fn is_zero(k: &u32) -> bool {
+    *k == 0
+}
+
 pub fn open_plane_or_none(world: &Option<World>) -> bool {
     world.is_none_or(|w| w.is_open_plane())
 }
@@ -347,6 +355,10 @@ pub struct TrainSpec {
     /// Probability of acting with the planner (Alg. 1); 0 for model-free series.
     pub p_plan: f64,
     pub seed: u64,
+    /// [`TaskKind::task_revision`] of its body and task: in the hash when
+    /// not 0, so a checkpoint trained on an older reward never resumes.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub task_revision: u32,
     pub learner: LearnerConfig,
     /// The actor's planner and the learned model it plans through, for
     /// series that plan (`p_plan > 0`); absent from model-free jobs' hashes.

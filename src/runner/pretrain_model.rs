@@ -49,6 +49,9 @@ pub(super) struct HashedConfig<'a> {
     /// for a model trained on the policy's episodes, which keep their hashes).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub run_env_steps: Option<u64>,
+    /// [`TaskKind::task_revision`]; absent at 0, where models keep their hashes.
+    #[serde(skip_serializing_if = "crate::job::is_zero")]
+    pub task_revision: u32,
 }
 
 /// The settings `pretrain_column` cannot run with, named with the fix.
@@ -71,7 +74,7 @@ pub(super) fn validate(cfg: &ModelPretraining) -> Result<(), String> {
 pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining, col: &Column, dir: &Path) -> Result<ModelManifest, Error> {
     let policy_manifest = load_manifest(dir)?;
     let world = col.task.paper_world(col.body);
-    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: &policy_manifest.job_id, run_env_steps: None };
+    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: &policy_manifest.job_id, run_env_steps: None, task_revision: col.task.task_revision(col.body) };
     let config_hash = crate::job::hash_of(&hashed);
     let done = load_model_manifest(dir).ok().filter(|m| m.config_hash == config_hash);
     let nn = |e: candle_core::Error| Error::Job(format!("{}: {e}", col.id));

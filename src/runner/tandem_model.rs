@@ -64,7 +64,7 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
         )));
     }
     let world = col.task.paper_world(col.body);
-    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: run, run_env_steps: Some(state.env_steps) };
+    let hashed = HashedConfig { version: MODEL_VERSION, body: col.body, task: col.task, world, config: cfg, data_policy_job: run, run_env_steps: Some(state.env_steps), task_revision: col.task.task_revision(col.body) };
     let config_hash = crate::job::hash_of(&hashed);
     let done = load_model_manifest(dir).ok().filter(|m| m.config_hash == config_hash);
     let failed = |e: String| Error::Job(format!("{}: {e}", col.id));

@@ -17,8 +17,9 @@ use crate::obs::ObsLayout;
 use crate::sim::Data;
 use crate::Error;
 
-/// The curriculum phase of the first target (see [`GttpParams::first_phase`]).
-pub const FIRST_PHASE: usize = 1;
+/// The curriculum phase of the first target (see [`GttpParams::first_phase`]):
+/// the text's formula, under the agent.
+pub const FIRST_PHASE: usize = 0;
 
 /// Which pose reward a body uses (eqs. 8-10 or 11-14).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,9 +43,10 @@ pub struct GttpParams {
     pub phases: usize,
     /// The curriculum phase of an episode's first target: the distance after
     /// `m` achieved targets is drawn at phase `m + first_phase`. The text's
-    /// formula read literally (`first_phase` 0) puts the first target where
-    /// the agent stands; 1 reproduces the paper's Gaussian row on Ant GTTP
-    /// (see docs/deviations.md).
+    /// formula (`first_phase` 0) puts the first target where the agent
+    /// stands, turned and in another pose: "quite close to the ant" (Fig. 7).
+    /// At phase 1 (0.67 m away on the Ant) no random or untrained agent
+    /// reached one (`mbrl target-probe`, docs/deviations.md).
     pub first_phase: usize,
     /// Half-width of the heading and orientation shifts (rad).
     pub max_shift: f64,
@@ -181,6 +183,12 @@ impl Gttp {
 
     pub fn params(&self) -> &GttpParams {
         &self.params
+    }
+
+    /// The task with its first target drawn at curriculum phase `phase` (`mbrl target-probe`).
+    pub fn with_first_phase(mut self, phase: usize) -> Self {
+        self.params.first_phase = phase;
+        self
     }
 
     /// The dense reward `r_dense` (eq. 7) of the state in `data` for `target`.

@@ -98,6 +98,21 @@ impl TaskKind {
         }
     }
 
+    /// How many times the task's meaning for `body` (its reward, its goals)
+    /// has changed since the job hashes first held it: part of the hash of
+    /// every job of that body and task when it is not 0, so that results and
+    /// checkpoints of an older meaning are never resumed as if they were
+    /// current. The others keep their ids. 1 for OP3 walking (its pose term
+    /// made positive, `walk.rs`) and for GTTP on both bodies (the first
+    /// target drawn at the text's phase 0, `gttp::FIRST_PHASE`).
+    pub fn task_revision(self, body: BodyKind) -> u32 {
+        match (body, self) {
+            (BodyKind::Op3, TaskKind::WalkForward | TaskKind::WalkBackward) => 1,
+            (BodyKind::Ant | BodyKind::Op3, TaskKind::Gttp) => 1,
+            _ => 0,
+        }
+    }
+
     /// Whether the task is the DM Control Suite's.
     pub fn is_suite(self) -> bool {
         matches!(self, TaskKind::Stand | TaskKind::Walk | TaskKind::Run)

@@ -81,7 +81,11 @@ impl Task for Walk {
     }
 }
 
-/// `weight · (exp(-‖q − q_walk‖² / J) − 1)`: zero at the walking pose, at most `weight` below.
+/// `weight · exp(-‖q − q_walk‖² / J)`: `weight` at the walking pose, towards 0
+/// away from it. Positive and bounded, in the form of the paper's other
+/// terms, so that a body earns it for every step it stays up: a fall, which
+/// ends the episode, ends those earnings. (As `weight · (exp(…) − 1)`, at
+/// most 0, it made falling early pay: the OP3 agents learnt to fall.)
 struct PoseTerm {
     joints: usize,
     pose: Vec<f64>,
@@ -103,7 +107,7 @@ impl Reward for WalkReward {
         let pose = self.pose.as_ref().map_or(0.0, |p| {
             let q = &next_obs[p.joints..p.joints + p.pose.len()];
             let d2: f64 = q.iter().zip(&p.pose).map(|(a, b)| (a - b).powi(2)).sum();
-            p.weight * ((-d2 / p.pose.len() as f64).exp() - 1.0)
+            p.weight * (-d2 / p.pose.len() as f64).exp()
         });
         speed + pose
     }

@@ -328,13 +328,9 @@ pub enum Command {
     /// How well a row's learned model ranks the proposal's rollouts against
     /// the ground truth, at states of one of the row's episodes.
     ModelAudit {
+        /// A row that plans with the pre-trained model, and its column.
         #[command(flatten)]
-        entry: EntryArgs,
-        /// A row that plans with the pre-trained model.
-        #[arg(long)]
-        row: String,
-        #[arg(long)]
-        column: String,
+        cell: CellArgs,
         /// The job's episode to audit (its seeds, as the runner draws them).
         #[arg(long, default_value_t = 0)]
         episode: usize,
@@ -351,6 +347,33 @@ pub enum Command {
         #[arg(long, value_enum, default_value = "truth")]
         generate: mbrl_amortize::model_audit::Generator,
     },
+    /// How far a go-to-target-pose column's first targets are, and how close
+    /// a row's agent comes to reaching them, over the row's own episodes.
+    TargetProbe {
+        /// A row and its go-to-target-pose column.
+        #[command(flatten)]
+        cell: CellArgs,
+        /// Episodes probed (the job's first ones, with its seeds).
+        #[arg(long, default_value_t = 10)]
+        episodes: usize,
+        /// The curriculum phase the first target is drawn at (0: the text's formula read literally, under the agent).
+        #[arg(long, default_value_t = mbrl_amortize::tasks::gttp::FIRST_PHASE)]
+        first_phase: usize,
+        /// Who acts: the row's agent, or zero actions.
+        #[arg(long, value_enum, default_value = "row")]
+        actor: mbrl_amortize::target_probe::ProbeActor,
+    },
+}
+
+/// One cell of an entry at a budget: the job of `--row` on `--column`.
+#[derive(Args)]
+pub struct CellArgs {
+    #[command(flatten)]
+    pub entry: EntryArgs,
+    #[arg(long)]
+    pub row: String,
+    #[arg(long)]
+    pub column: String,
 }
 
 /// `mbrl aggregate`'s arguments.

@@ -149,11 +149,18 @@ fn real_main() -> Result<ExitCode> {
             commands::jobs(&entry.plan(&args.budget)?.select(&select.selection())?);
             Ok(ExitCode::SUCCESS)
         }
-        Command::ModelAudit { entry: args, row, column, episode, states, every, actor, generate } => {
-            let entry = args.load(&ctx.experiments)?;
-            let plan = entry.plan(&args.budget)?;
+        Command::ModelAudit { cell, episode, states, every, actor, generate } => {
+            let entry = cell.entry.load(&ctx.experiments)?;
+            let plan = entry.plan(&cell.entry.budget)?;
             let options = mbrl_amortize::model_audit::AuditOptions { episode, states, every, actor, generator: generate };
-            println!("{}", mbrl_amortize::model_audit::audit(plan.cell_job(&row, &column)?, options)?.markdown());
+            println!("{}", mbrl_amortize::model_audit::audit(plan.cell_job(&cell.row, &cell.column)?, options)?.markdown());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::TargetProbe { cell, episodes, first_phase, actor } => {
+            let entry = cell.entry.load(&ctx.experiments)?;
+            let plan = entry.plan(&cell.entry.budget)?;
+            let rows = mbrl_amortize::target_probe::probe(plan.cell_job(&cell.row, &cell.column)?, first_phase, episodes, actor)?;
+            println!("{}", mbrl_amortize::target_probe::markdown(&rows, first_phase));
             Ok(ExitCode::SUCCESS)
         }
     }
