@@ -9,8 +9,9 @@ fn main() {
     if let Ok(dir) = std::env::var("MUJOCO_DYNAMIC_LINK_DIR") {
         println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
     }
-    // `.git/logs/HEAD` changes with every commit, checkout and reset.
-    for path in [".git/HEAD", ".git/index", ".git/refs", ".git/logs/HEAD"] {
+    // `.git/logs/HEAD` changes with every commit, checkout and reset; `src`
+    // with every edit, so that the `-dirty` mark is never stale.
+    for path in [".git/HEAD", ".git/index", ".git/refs", ".git/logs/HEAD", "src"] {
         if std::path::Path::new(path).exists() {
             println!("cargo::rerun-if-changed={path}");
         }
