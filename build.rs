@@ -10,7 +10,8 @@ fn main() {
         println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
     }
     // `.git/logs/HEAD` changes with every commit, checkout and reset; `src`
-    // with every edit, so that the `-dirty` mark is never stale.
+    // with every edit of the code, so that the `-dirty` mark follows the
+    // sources (edits to `experiments/` or `assets/` alone do not rerun it).
     for path in [".git/HEAD", ".git/index", ".git/refs", ".git/logs/HEAD", "src"] {
         if std::path::Path::new(path).exists() {
             println!("cargo::rerun-if-changed={path}");

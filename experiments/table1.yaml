@@ -172,9 +172,9 @@ budgets:
     episodes: 100
     episode_length: 1000
     sweep: {horizon: [30], samples: [2000]}
-    # Ant GTTP episodes of 10 s: with the curriculum's first target at phase
-    # 1 this reproduces the paper's Gaussian row (188 +- 11 vs 197 +- 2; the
-    # docs/deviations.md says why).
+    # Ant GTTP episodes of 10 s (the paper does not state the length; with
+    # the first target under the agent the Gaussian alone earns 264 +- 3 over
+    # them against the paper's 197 +- 2: docs/deviations.md).
     per_column:
       ant_gttp: {episode_length: 500}
   small:
@@ -437,7 +437,7 @@ claims:
     min_z: 3.0
     known_failure:
       small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant walking it passes (13.9 and 32.1 s.e.)"
-      medium: "on Ant walking it passes with the paper-world agents: the proposal adds 1.00 and 1.02 per step to ground-truth SMC (1611 against 614, 1662 against 638; 49 and 11 s.e.); the OP3 columns are not yet run in the paper's world, and the committed OP3 proposals fall within about 20 steps"
+      medium: "on Ant walking it passes with the paper-world agents: the proposal adds 1.00 and 1.02 per step to ground-truth SMC (1611 against 614, 1662 against 638; 49 and 11 s.e.); on the OP3 it fails (0.002 and −0.003 per step, under the OP3's positive pose term): the committed OP3 proposals, trained under the old term, fall within about 20 steps"
   - id: C3
     text: >-
       A pre-trained learned model plans about as well as the ground truth when
@@ -456,7 +456,7 @@ claims:
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
       small: "Ant walking passes with the paper-world agents' tandem models (0.80 and 0.78: 202 against 254, 204 against 262 per 150 steps); Ant GTTP's model, learned from the open-plane GTTP agent's policy episodes (an agent that reaches no target), plans at 0.63 of the ground truth (101 ± 4 against 161 ± 10, with the first target under the agent): docs/learned-model.md"
-      medium: "with the paper-world agents' tandem models the learned model plans at 0.61 and 0.65 of the ground truth on Ant walking (985 ± 50 against 1611 ± 10, 1074 ± 169 against 1662 ± 94), near the paper's learned rows (1177, 1095) but against a ground truth half as much again as the paper's, and 2.5 and 1.3 times the proposal alone; Ant GTTP's open-plane model passes at 0.73 (153 ± 13 against 209 ± 18, where neither reaches a target): docs/learned-model.md, Table 1 at medium"
+      medium: "with the paper-world agents' tandem models the learned model plans at 0.61 and 0.65 of the ground truth on Ant walking (985 ± 50 against 1611 ± 10, 1074 ± 169 against 1662 ± 94), near the paper's learned rows (1177, 1095) but against a ground truth half as much again as the paper's, and 2.5 and 1.3 times the proposal alone; Ant GTTP's open-plane model passed at 0.73 with the first target 0.67 m away (153 ± 13 against 209 ± 18; its rows with the first target under the agent are not yet run at medium): docs/learned-model.md, Table 1 at medium"
   - id: C3-aggregated
     text: >-
       C3 over the model refit on its planner's own episodes (data
@@ -504,7 +504,7 @@ claims:
     # The paper's own gap is 2.1 s.e. over 100 episodes: meaningful at `paper`.
     known_failure:
       small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it; the committed Ant GTTP model also learned from a weak agent's data (it reaches no targets)"
-      medium: "in the paper's world SMC 166 ± 11 against CEM 165 ± 9 over 500 steps (the paper: 411 ± 15 against 365 ± 16): 5 episodes leave standard errors of 9-11 against the paper's gap of 46, and the committed Ant GTTP model learned from a weak agent's data (it reaches no targets)"
+      medium: "with the first target 0.67 m away (these rows are not yet rerun with it under the agent), SMC 166 ± 11 against CEM 165 ± 9 over 500 steps (the paper: 411 ± 15 against 365 ± 16): 5 episodes leave standard errors of 9-11 against the paper's gap of 46, and the committed Ant GTTP model learned from a weak agent's data (it reaches no targets)"
   - id: C4-gttp-pretrained
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and
@@ -520,4 +520,4 @@ claims:
     # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
     known_failure:
       small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposal and model come from weak agents (the OP3's falls within about 20 steps; Ant GTTP's reaches no targets), where the paper's are near-optimal"
-      medium: "in the paper's world CEM is ahead on Ant GTTP (226 ± 27 against SMC's 153 ± 13 over 500 steps), where neither reaches a target with the open-plane GTTP agent's model and proposal; on OP3 GTTP both fall within about 20 steps (8 each), the committed OP3 proposal and model coming from an agent that falls"
+      medium: "with the first target 0.67 m away (not yet rerun with it under the agent), CEM was ahead on Ant GTTP (226 ± 27 against SMC's 153 ± 13 over 500 steps), where neither reaches a target with the open-plane GTTP agent's model and proposal; on OP3 GTTP both fall within about 20 steps (11 each), the committed OP3 proposal and model coming from an agent that falls"

@@ -40,7 +40,7 @@ pub struct FirstTarget {
     pub distance: f64,
     /// The target's heading less the agent's (degrees).
     pub turn_deg: f64,
-    /// The best `r_dense` on the first target, before it was reached.
+    /// The best `r_dense` on the first target, before it was reached (NaN in an episode of no steps).
     pub best_dense: f64,
     /// Steps with `r_dense` over the threshold on the first target.
     pub steps_over: usize,
@@ -52,7 +52,10 @@ pub struct FirstTarget {
     pub length: usize,
 }
 
-/// The probe of `episodes` episodes of `job` with the first target at curriculum phase `first_phase`.
+/// The probe of `episodes` episodes of `job` with the first target at
+/// curriculum phase `first_phase`. Its episode k has the seeds of the job's
+/// episode k, also past the job's own count. The row's agent is built for
+/// `ProbeActor::Still` too (a pre-trained row needs its assets).
 pub fn probe(job: &EvalSpec, first_phase: usize, episodes: usize, actor: ProbeActor) -> Result<Vec<FirstTarget>, Error> {
     if job.task != TaskKind::Gttp {
         return Err(Error::Job(format!("the target probe needs a go-to-target-pose column; `{}` is {} (fix: --column ant_gttp or op3_gttp)", job.column, job.task.name())));
@@ -103,6 +106,9 @@ pub fn probe(job: &EvalSpec, first_phase: usize, episodes: usize, actor: ProbeAc
             if step.terminated {
                 break;
             }
+        }
+        if row.length == 0 {
+            row.best_dense = f64::NAN;
         }
         row.targets = env.achieved();
         out.push(row);

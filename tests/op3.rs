@@ -145,7 +145,6 @@ fn normalised_actions_map_onto_the_control_range() {
 /// and a fall within a few steps paid more than staying up.
 #[test]
 fn standing_pays_falling_ends_the_pay_and_walking_pays_more() {
-    use mbrl_amortize::tasks::Reward;
     let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
     let task = TaskKind::WalkForward.make(body.as_ref()).unwrap();
     let mut env = Env::new(body.clone(), task.clone());

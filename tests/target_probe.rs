@@ -47,7 +47,9 @@ fn the_probe_replays_the_jobs_episodes_and_places_the_first_target_by_phase() {
     for r in under.iter().chain(&ring) {
         assert!(r.turn_deg.abs() <= 120.0 + 12.0, "turn {} beyond ±120° (and a pose's own tilt)", r.turn_deg);
         assert!(r.best_dense > 0.0 && r.best_dense <= 1.0, "r_dense {}", r.best_dense);
-        assert_eq!(r.reached_at.is_some(), r.targets > 0);
+        if let Some(t) = r.reached_at {
+            assert!(t >= 10 && r.steps_over >= 10, "the Ant reaches a target only after 10 steps over the threshold: {r:?}");
+        }
     }
     // Nearer targets match better from the start.
     let mean = |rows: &[mbrl_amortize::target_probe::FirstTarget]| rows.iter().map(|r| r.best_dense).sum::<f64>() / rows.len() as f64;

@@ -282,11 +282,12 @@ impl Job for TrainSpec {
     }
 }
 
-/// Whether a training job's world leaves its hash alone.
+/// Whether a revision or version field leaves its hash alone (0: absent).
 pub fn is_zero(k: &u32) -> bool {
     *k == 0
 }
 
+/// Whether a training job's world leaves its hash alone.
 pub fn open_plane_or_none(world: &Option<World>) -> bool {
     world.is_none_or(|w| w.is_open_plane())
 }

@@ -45,6 +45,10 @@ struct HashedConfig<'a> {
     base_model: &'a str,
     policy_job: &'a str,
     config: &'a Aggregation,
+    /// [`crate::tasks::TaskKind::task_revision`]: its episodes are collected
+    /// under the current task; absent at 0, where models keep their hashes.
+    #[serde(skip_serializing_if = "crate::job::is_zero")]
+    task_revision: u32,
 }
 
 /// The checkpoint's state: the rounds done, for the run's hash.
@@ -121,7 +125,7 @@ pub fn aggregate(plan: &Plan, only: Option<&[String]>, pretrained: &Path, out: &
 pub fn aggregate_column(entry: &str, budget: &str, cfg: &Aggregation, col: &Column, pretrained: &Path, out: &Path, work: &Path) -> Result<ModelManifest, Error> {
     let base = load_model_manifest(pretrained)?;
     let policy_manifest = load_manifest(pretrained)?;
-    let hashed = |config: &Aggregation| crate::job::hash_of(&HashedConfig { version: AGGREGATION_VERSION, column: &col.id, base_model: &base.config_hash, policy_job: &policy_manifest.job_id, config });
+    let hashed = |config: &Aggregation| crate::job::hash_of(&HashedConfig { version: AGGREGATION_VERSION, column: &col.id, base_model: &base.config_hash, policy_job: &policy_manifest.job_id, config, task_revision: col.task.task_revision(col.body) });
     // The model's hash holds every setting; the run's leaves out `rounds`,
     // so that a budget with more rounds continues a shorter run's checkpoint
     // (its draws are seeded by the run's hash, as a shorter run's were).

@@ -45,8 +45,9 @@ pub struct GttpParams {
     /// `m` achieved targets is drawn at phase `m + first_phase`. The text's
     /// formula (`first_phase` 0) puts the first target where the agent
     /// stands, turned and in another pose: "quite close to the ant" (Fig. 7).
-    /// At phase 1 (0.67 m away on the Ant) no random or untrained agent
-    /// reached one (`mbrl target-probe`, docs/deviations.md).
+    /// At phase 1 (0.67 m away on the Ant) a random or untrained agent
+    /// reached one in at most 1 % of episodes (`mbrl target-probe`,
+    /// docs/deviations.md).
     pub first_phase: usize,
     /// Half-width of the heading and orientation shifts (rad).
     pub max_shift: f64,

@@ -353,7 +353,7 @@ pub enum Command {
         /// A row and its go-to-target-pose column.
         #[command(flatten)]
         cell: CellArgs,
-        /// Episodes probed (the job's first ones, with its seeds).
+        /// Episodes probed, from the job's seed streams: its own episodes first, then further ones.
         #[arg(long, default_value_t = 10)]
         episodes: usize,
         /// The curriculum phase the first target is drawn at (0: the text's formula read literally, under the agent).
@@ -370,8 +370,10 @@ pub enum Command {
 pub struct CellArgs {
     #[command(flatten)]
     pub entry: EntryArgs,
+    /// The row (`model-audit`: one that plans with the pre-trained model).
     #[arg(long)]
     pub row: String,
+    /// The column (`target-probe`: a go-to-target-pose one).
     #[arg(long)]
     pub column: String,
 }
