@@ -49,6 +49,11 @@ pub fn yaw_quat(yaw: f64) -> Quat {
     [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()]
 }
 
+/// `angle` wrapped into [−π, π).
+pub fn wrap_angle(angle: f64) -> f64 {
+    (angle + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+}
+
 /// Heading of a frame: the angle of its x axis projected on the ground plane.
 pub fn heading(q: &[f64]) -> f64 {
     let r = quat_to_mat(q);

@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::env::Env;
 use crate::evaluation_agent::EvaluationAgent;
-use crate::geometry::heading;
+use crate::geometry::{heading, wrap_angle};
 use crate::job::{EvalSpec, TaskKind};
 use crate::runner::{agent_seed, episode_seed};
 use crate::tasks::gttp::Gttp;
@@ -74,11 +74,11 @@ pub fn probe(job: &EvalSpec, first_phase: usize, episodes: usize, actor: ProbeAc
         let Goal::Pose(target) = env.goal().clone() else { unreachable!("a go-to-target-pose goal is a pose") };
         let q = env.data().qpos();
         let (dx, dy) = (target.root_pos[0] - q[0], target.root_pos[1] - q[1]);
-        let turn = (heading(&target.root_quat) - heading(&q[3..7])).to_degrees();
+        let turn = wrap_angle(heading(&target.root_quat) - heading(&q[3..7]));
         let mut row = FirstTarget {
             episode: k,
             distance: dx.hypot(dy),
-            turn_deg: (turn + 540.0).rem_euclid(360.0) - 180.0,
+            turn_deg: turn.to_degrees(),
             best_dense: f64::NEG_INFINITY,
             steps_over: 0,
             reached_at: None,

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use mbrl_amortize::bodies::{ant::Ant, op3::Op3, Body, BodyKind};
 use mbrl_amortize::env::Env;
-use mbrl_amortize::geometry::{heading, quat_mul, yaw_quat};
+use mbrl_amortize::geometry::{heading, quat_mul, wrap_angle as wrap, yaw_quat};
 use mbrl_amortize::sim::Data;
 use mbrl_amortize::tasks::gttp::{ant_pose_reward, dense_reward, op3_pose_reward, Gttp, GttpParams, TargetPose};
 use mbrl_amortize::tasks::poses::{default_path, PoseSet};
@@ -157,11 +157,6 @@ fn target_sampling_respects_headings_and_the_curriculum() {
         }
         assert!(seen_wide, "bearings never went past 90°: not uniform on [-120°, 120°]");
     }
-}
-
-fn wrap(a: f64) -> f64 {
-    let two_pi = 2.0 * std::f64::consts::PI;
-    (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI
 }
 
 #[test]

@@ -145,11 +145,12 @@ fn normalised_actions_map_onto_the_control_range() {
 /// and a fall within a few steps paid more than staying up.
 #[test]
 fn standing_pays_falling_ends_the_pay_and_walking_pays_more() {
-    let body: Arc<dyn Body> = Arc::new(Op3::load().unwrap());
+    let op3 = Op3::load().unwrap();
+    let stand: Vec<f64> = op3.standing_pose().iter().map(|q| q / std::f64::consts::PI).collect();
+    let body: Arc<dyn Body> = Arc::new(op3);
     let task = TaskKind::WalkForward.make(body.as_ref()).unwrap();
     let mut env = Env::new(body.clone(), task.clone());
     let steps = 300;
-    let stand: Vec<f64> = Op3::load().unwrap().standing_pose().iter().map(|q| q / std::f64::consts::PI).collect();
     env.reset(0);
     let (mut standing, mut stand_obs) = (0.0, vec![]);
     for t in 0..steps {

@@ -3,7 +3,6 @@
 //! (eq. 6), then a new target further away (the intra-episode curriculum).
 //! The planners use the observation-only rewards of eqs. 15-16.
 
-use std::f64::consts::PI;
 use std::sync::Arc;
 
 use rand::Rng;
@@ -12,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::poses::{self, uniform, PoseSet};
 use super::{Goal, Outcome, Reward, StepView, Task};
 use crate::bodies::{Body, BodyKind};
-use crate::geometry::{dist_sq, heading, quat_angle, quat_conj, quat_dist_sq, quat_mul, sub, to_body_frame, Quat, Vec3};
+use crate::geometry::{dist_sq, heading, wrap_angle, quat_angle, quat_conj, quat_dist_sq, quat_mul, sub, to_body_frame, Quat, Vec3};
 use crate::obs::ObsLayout;
 use crate::sim::Data;
 use crate::Error;
@@ -261,7 +260,7 @@ impl Task for Gttp {
         let h = heading(&qpos[3..7]);
         let (x, y) = (qpos[0] + distance * (h + bearing).cos(), qpos[1] + distance * (h + bearing).sin());
         let mut target = qpos.to_vec();
-        self.poses.place(index, body, x, y, wrap(h + turn), &mut target);
+        self.poses.place(index, body, x, y, wrap_angle(h + turn), &mut target);
         Goal::Pose(Arc::new(TargetPose::from_qpos(body, &target, index)))
     }
 
@@ -308,9 +307,6 @@ impl Task for Gttp {
     }
 }
 
-fn wrap(angle: f64) -> f64 {
-    (angle + PI).rem_euclid(2.0 * PI) - PI
-}
 
 /// Eqs. 15 (OP3, scale 1) and 16 (Ant, scale 4), from the next observation:
 /// `d_root` is the norm of the relative root position, and `‖p − p_ref‖²` the
