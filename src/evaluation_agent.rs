@@ -65,6 +65,22 @@ impl EvaluationAgent {
         }
     }
 
+    /// What the agent keeps between steps: its planner's [`Planner::carried`]
+    /// (a proposal, the models and the rewards keep nothing).
+    pub fn carried(&self) -> Vec<f64> {
+        match self {
+            EvaluationAgent::ProposalOnly { .. } => vec![],
+            EvaluationAgent::Mpc { planner, .. } => planner.carried(),
+        }
+    }
+
+    /// Takes back what [`EvaluationAgent::carried`] returned.
+    pub fn restore(&mut self, carried: &[f64]) {
+        if let EvaluationAgent::Mpc { planner, .. } = self {
+            planner.restore(carried);
+        }
+    }
+
     /// Chooses the normalised action (in `[-1, 1]`) for the environment's current state; returns the
     /// numerical warnings raised while planning.
     pub fn act(&mut self, env: &Env, rng: &mut ChaCha8Rng, action: &mut [f64]) -> u64 {

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use super::info::PlannerInfo;
 use super::open_loop::{shift_forward, OpenLoop};
 use super::settings::{Key, Settings};
-use super::{Plan, Planner, PlanningParts};
+use super::{carried_mean, restore_mean, Plan, Planner, PlanningParts};
 
 pub static INFO: PlannerInfo = PlannerInfo {
     name: "cem",
@@ -123,5 +123,14 @@ impl Planner for Cem {
 
     fn reset(&mut self) {
         self.warm = false;
+    }
+
+    /// The plan's mean, which a warm start (`warm_start`) shifts into the next plan.
+    fn carried(&self) -> Vec<f64> {
+        carried_mean(&self.mean, self.warm)
+    }
+
+    fn restore(&mut self, carried: &[f64]) {
+        self.warm = restore_mean(&mut self.mean, carried);
     }
 }

@@ -55,6 +55,32 @@ pub trait Planner: Send {
     fn plan(&mut self, parts: PlanningParts<'_>, state: &[f64], obs: &[f64], rng: &mut ChaCha8Rng) -> Plan;
     /// Forgets anything kept from the previous plan (a new episode starts).
     fn reset(&mut self) {}
+    /// What the next plan starts from, kept from this one (empty where
+    /// nothing is): an episode cut short resumes from it bit for bit
+    /// (`results::EpisodeProgress`). A planner that keeps anything between
+    /// plans returns all of it here.
+    fn carried(&self) -> Vec<f64> {
+        vec![]
+    }
+    /// Takes back what [`Planner::carried`] returned, as if the plan that
+    /// kept it had just been made.
+    fn restore(&mut self, _carried: &[f64]) {}
+}
+
+/// [`Planner::carried`] of a planner that keeps its plan's mean while `warm`.
+pub(crate) fn carried_mean(mean: &[f64], warm: bool) -> Vec<f64> {
+    if warm {
+        mean.to_vec()
+    } else {
+        vec![]
+    }
+}
+
+/// [`Planner::restore`] of [`carried_mean`]: the mean back, and whether it is warm.
+pub(crate) fn restore_mean(mean: &mut Vec<f64>, carried: &[f64]) -> bool {
+    mean.clear();
+    mean.extend_from_slice(carried);
+    !carried.is_empty()
 }
 
 /// Copies row `i` of `src` (rows of `len`) to row `k` of `dst`.

@@ -18,7 +18,7 @@ use super::info::PlannerInfo;
 use super::open_loop::{shift_forward, OpenLoop};
 use super::settings::{Key, Settings};
 use super::smc::resampling_weights;
-use super::{Plan, Planner, PlanningParts};
+use super::{carried_mean, restore_mean, Plan, Planner, PlanningParts};
 
 pub static INFO: PlannerInfo = PlannerInfo {
     name: "mppi",
@@ -125,5 +125,14 @@ impl Planner for Mppi {
 
     fn reset(&mut self) {
         self.warm = false;
+    }
+
+    /// The plan's mean, which the next plan shifts and refines.
+    fn carried(&self) -> Vec<f64> {
+        carried_mean(&self.mean, self.warm)
+    }
+
+    fn restore(&mut self, carried: &[f64]) {
+        self.warm = restore_mean(&mut self.mean, carried);
     }
 }

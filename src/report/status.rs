@@ -70,7 +70,7 @@ pub fn markdown(plan: &Plan, cells: &[((String, String), Progress)]) -> String {
         all.left += p.left;
     }
     out += &format!("| **all** | | {} | {} | {} | {} |\n", all.done, all.started, all.failed, all.left);
-    out += "\n`started`: some results stored, not complete (running now, or interrupted: a rerun resumes it).\n";
+    out += "\n`started`: some results stored (finished episodes, or an episode in progress), not complete: running now, or interrupted (a rerun resumes it).\n";
     out
 }
 

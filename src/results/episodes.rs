@@ -91,6 +91,8 @@ impl Store {
 impl StoredJob for EvalSpec {
     fn stored(&self, store: &Store) -> Result<Stored, Error> {
         Ok(match store.load_job(self)?.len() {
+            // An episode cut short (its progress file) is a start too.
+            0 if store.progress_path(&self.id()).exists() => Stored::Partial,
             0 => Stored::Nothing,
             n if n >= self.episodes => Stored::Complete,
             _ => Stored::Partial,

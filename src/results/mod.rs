@@ -7,6 +7,7 @@
 
 pub mod clip_record;
 pub mod curves;
+pub mod episode_progress;
 pub mod episodes;
 pub(crate) mod integrity;
 pub mod live_curves;
@@ -18,6 +19,7 @@ pub mod traces;
 
 pub use clip_record::ClipRecord;
 pub use curves::CurvePoint;
+pub use episode_progress::EpisodeProgress;
 pub use episodes::EpisodeRecord;
 pub use lock::{Claim, Lock};
 pub use model_error::ModelErrorRecord;

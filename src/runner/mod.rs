@@ -16,7 +16,7 @@ mod train_state;
 
 pub use shard::Shard;
 
-pub use eval::run_episode;
+pub use eval::{run_episode, EPISODE_CHECKPOINT_S, EPISODE_CHECKPOINT_VAR};
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
