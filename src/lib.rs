@@ -11,7 +11,7 @@
 //! or a cycle between the files of a module).
 //!
 //! ```text
-//! build_info files text font
+//! build_info gemm_path files text font
 //! fault geometry nets obs
 //! sim bodies tasks env
 //! pretrained models proposals planners
@@ -31,6 +31,7 @@ pub mod env;
 pub mod fault;
 pub mod files;
 pub mod font;
+pub mod gemm_path;
 pub mod geometry;
 pub mod job;
 pub mod learning;

@@ -317,6 +317,7 @@ fn a_damaged_run_record_is_set_aside_and_started_anew() {
         outcome: "complete".into(),
         host: run_record::host(),
         threads: 1,
+        gemm: None,
         command: vec!["mbrl".into()],
         overrides: Some(vec![]),
         build: run_record::Build::current(),

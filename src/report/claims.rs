@@ -269,7 +269,7 @@ pub fn revision_problem(checked: &CheckedEntry) -> Option<String> {
     if revs.len() > 1 {
         return Some(format!("{id}: the verdicts combine the results of {} builds ({list}); fix: rerun the older jobs with this build (set their files aside), or compare the two with `mbrl diff`", revs.len()));
     }
-    revs.iter().find(|r| r.ends_with("-dirty")).map(|r| {
+    revs.iter().find(|r| r.contains("-dirty")).map(|r| {
         format!("{id}: the results come from `{r}`, a build with uncommitted changes; fix: commit, rebuild and rerun, so the revision names the code that made them")
     })
 }

@@ -41,6 +41,9 @@ pub struct RunEntry {
     pub outcome: String,
     pub host: String,
     pub threads: usize,
+    /// The matrix products' path (`--gemm`); none in records written before it could be chosen (native).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gemm: Option<crate::gemm_path::GemmPath>,
     pub command: Vec<String>,
     /// The `--set key=value` this run's plan was read with: a job that
     /// several override sets plan alike (those that do not change it) is

@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::pretrain_model::{batch_of, collect_data, exported_policy, windows, write_manifest};
-use super::GIT_REV;
+use super::results_rev;
 use crate::bodies::{clip_unit, Body};
 use crate::catalogue::{Aggregation, Budget, Column, ModelPretraining, Named, Plan};
 use crate::results::Store;
@@ -238,7 +238,7 @@ pub fn aggregate_column(entry: &str, budget: &str, cfg: &Aggregation, col: &Colu
         budget: budget.to_string(),
         column: col.id.clone(),
         config_hash,
-        git_rev: GIT_REV.to_string(),
+        git_rev: results_rev().to_string(),
         data_policy_job: policy_manifest.job_id.clone(),
         data_episodes: data.train.len(),
         data_steps: data.train.iter().map(Episode::steps).sum(),

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{agent_seed, episode_seed, JobContext, Ran, RunJob, GIT_REV, INJECT_PANIC_VAR};
+use super::{agent_seed, episode_seed, JobContext, Ran, RunJob, results_rev, INJECT_PANIC_VAR};
 use crate::env::{Env, Step};
 use crate::evaluation_agent::EvaluationAgent;
 use crate::job::EvalSpec;
@@ -122,7 +122,7 @@ impl EpisodeRun {
         EpisodeProgress {
             job_id: job_id.to_string(),
             episode: k,
-            git_rev: GIT_REV.to_string(),
+            git_rev: results_rev().to_string(),
             actions: self.actions.clone(),
             rewards: self.trace.iter().map(|s| s.reward).collect(),
             rng_word_pos: self.rng.get_word_pos().to_string(),
@@ -171,7 +171,7 @@ impl EpisodeRun {
             targets: env.achieved(),
             warnings: self.warnings,
             wall_s: self.wall_s(),
-            git_rev: GIT_REV.to_string(),
+            git_rev: results_rev().to_string(),
         };
         Ok((record, self.trace))
     }

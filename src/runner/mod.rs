@@ -32,7 +32,7 @@ use crate::job::{Job, JobKind, EvalSpec};
 use crate::results::{run_record, Claim, RunEntry, RunRecord, Store, StoredJob};
 use crate::Error;
 
-pub use crate::build_info::GIT_REV;
+pub use crate::gemm_path::results_rev;
 
 /// Set to a row id, makes every job of that row panic: fault injection for tests.
 pub const INJECT_PANIC_VAR: &str = "MBRL_INJECT_PANIC";
@@ -227,6 +227,7 @@ fn record_run<J: Job>(label: &RunLabel, job: &J, store: &Store, started: (String
         outcome,
         host: run_record::host(),
         threads: rayon::current_num_threads(),
+        gemm: Some(crate::gemm_path::current()),
         command: std::env::args().collect(),
         overrides: Some(label.overrides.clone()),
         build: run_record::Build::current(),

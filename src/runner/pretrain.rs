@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::train::{checkpoint_dir, net_episode, Seeds};
-use super::{RunOptions, GIT_REV};
+use super::{RunOptions, results_rev};
 use crate::catalogue::{Budget, Column, Jobs, Named, Plan};
 use crate::env::Env;
 use crate::job::TrainSpec;
@@ -112,7 +112,7 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
         seed: job.seed,
         job_id: job.id(),
         config_hash: job.config_hash(),
-        git_rev: GIT_REV.to_string(),
+        git_rev: results_rev().to_string(),
         env_steps: counter("env_steps"),
         learner_steps: state.pointer("/learner/steps").and_then(|v| v.as_u64()).unwrap_or(0),
         obs_len,

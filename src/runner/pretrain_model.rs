@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
-use super::GIT_REV;
+use super::results_rev;
 use crate::bodies::world::World;
 use crate::bodies::{clip_unit, BodyKind};
 use crate::catalogue::ModelPretraining;
@@ -125,7 +125,7 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
         budget: budget.to_string(),
         column: col.id.clone(),
         config_hash,
-        git_rev: GIT_REV.to_string(),
+        git_rev: results_rev().to_string(),
         data_policy_job: policy_manifest.job_id.clone(),
         data_episodes: train.len(),
         data_steps,

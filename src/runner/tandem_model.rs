@@ -15,7 +15,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::pretrain_model::{collect_data, exported_policy, measure_and_save, write_manifest, HashedConfig, MODEL_VERSION};
-use super::GIT_REV;
+use super::results_rev;
 use crate::catalogue::{Column, ModelPretraining};
 use crate::env::Env;
 use crate::job::TrainSpec;
@@ -97,7 +97,7 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
         budget: budget.to_string(),
         column: col.id.clone(),
         config_hash,
-        git_rev: GIT_REV.to_string(),
+        git_rev: results_rev().to_string(),
         data_policy_job: run.clone(),
         data_episodes: state.episodes as usize,
         data_steps: state.env_steps as usize,

@@ -18,7 +18,7 @@ mod lockstep;
 pub use super::train_state::{checkpoint_dir, Seeds};
 pub(crate) use super::train_state::net_episode;
 use super::train_state::{measure, save, Accumulator, RunState, Saved};
-use super::{JobContext, Ran, RunJob, Watch, GIT_REV};
+use super::{JobContext, Ran, RunJob, Watch, results_rev};
 use crate::bodies::Body;
 use crate::env::Env;
 use crate::job::TrainSpec;
@@ -59,7 +59,7 @@ pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, wa
     let mut run = TrainingRun::start(job, store)?;
     run.watch = watch;
     // The live file starts again from the checkpoint's points.
-    if let Err(e) = store.restart_live(job, &run.state.curve, GIT_REV) {
+    if let Err(e) = store.restart_live(job, &run.state.curve, results_rev()) {
         eprintln!("{}: the live curve was not written: {e}", job.id());
     }
     if let Some(w) = watch {
@@ -107,7 +107,7 @@ pub fn train_watched(job: &TrainSpec, store: &Store, stop_after: Option<u64>, wa
     // aside) trains no more and checkpoints nothing: its curve is written
     // again from the checkpoint's.
     if !checkpointed {
-        store.save_curve(job, &run.state.curve, GIT_REV)?;
+        store.save_curve(job, &run.state.curve, results_rev())?;
     }
     Ok(Outcome { curve: run.state.curve, learner: run.learner, complete: true })
 }
@@ -275,7 +275,7 @@ impl<'a> TrainingRun<'a> {
     /// live file, and the watcher's progress line.
     fn push_point(&mut self, point: CurvePoint) -> Result<(), Error> {
         // The live file is for watching; the checkpointed curve is the record.
-        if let Err(e) = self.store.append_live(self.job, &point, GIT_REV) {
+        if let Err(e) = self.store.append_live(self.job, &point, results_rev()) {
             eprintln!("{}: the live curve was not written: {e}", self.job.id());
         }
         if let Some(w) = self.watch {
@@ -395,7 +395,7 @@ impl<'a> TrainingRun<'a> {
             replay_rng: &self.replay_rng,
         };
         save(&checkpoint_dir(self.store, self.job), parts, self.started)?;
-        self.store.save_curve(self.job, &self.state.curve, GIT_REV)
+        self.store.save_curve(self.job, &self.state.curve, results_rev())
     }
 }
 

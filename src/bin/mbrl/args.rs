@@ -68,6 +68,11 @@ pub struct Cli {
     /// The catalogue folder, where an entry named by its id is looked up.
     #[arg(long, global = true, default_value = "experiments")]
     pub experiments: PathBuf,
+    /// The matrix products' path: `portable` (the same numbers on any x86-64
+    /// CPU with AVX2 and FMA) or `native` (gemm's fastest for this CPU,
+    /// recorded in the results' revision; docs/benchmarks.md).
+    #[arg(long, global = true, value_enum, env = "MBRL_GEMM", default_value = "portable")]
+    pub gemm: mbrl_amortize::gemm_path::GemmPath,
     #[command(subcommand)]
     pub command: Command,
 }

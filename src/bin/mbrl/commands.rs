@@ -411,7 +411,7 @@ fn finish(clip: mbrl_amortize::render::Clip, plan: &Plan, who: &RenderAgent, opt
         episode: options.episode,
         steps: clip.steps,
         ret: clip.ret,
-        git_rev: runner::GIT_REV.to_string(),
+        git_rev: runner::results_rev().to_string(),
         clip: String::new(),
         sha256: String::new(),
     };

@@ -78,6 +78,7 @@ fn set_up_threads(threads: Option<usize>) -> Result<()> {
 
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
+    cli.gemm.apply()?;
     set_up_threads(cli.threads)?;
     let ctx = Ctx { results: cli.results, experiments: cli.experiments };
     match cli.command {
