@@ -244,7 +244,7 @@ claims:
     min_gap_per_step: 0.0
     min_z: 2.0
     known_failure:
-      small: "the budget's gain is within what the floating-point path moves: the same build and seeds give other curves on another CPU, and MPC+MPO's actor, ahead of MPO's by 0.0, 0.5 and 1.2 per 250-step episode on one (1.6 s.e., 0.002 per step), passed 2 s.e. on two others; 3 seeds of 10k steps, where the model's loss is still 0.26, do not resolve a gain this small (the paper's window is 2e7 steps)"
+      small: "on the portable matrix-product path (`--gemm portable`: the same numbers on any x86-64 CPU with AVX2 and FMA), MPC+MPO's actor is ahead of MPO's by 9.7, 8.3 and -1.0 per 250-step episode (seeds 0-2; mean 5.7 = 0.023 per step), 1.7 s.e. of the per-seed gaps, short of 2: 3 seeds of 10k steps, where the model's loss is still 0.27-0.34, do not resolve a gain this small (the paper's window is 2e7 steps). Before the path was pinned, the same seeds gave 1.6 s.e. on one CPU and passed on two others"
   - id: C6-early-op3
     text: From scratch, MPC+MPO beats MPO early in actor performance on OP3 GTTP. It fails if MPC+MPO is not 2 standard errors ahead over the first 2e7 steps.
     kind: beats

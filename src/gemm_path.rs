@@ -11,8 +11,9 @@
 //! x86-64 CPU with AVX2 and FMA, so the same job gives the same curve and
 //! checkpoint on any of them.
 //! [`GemmPath::Native`] is gemm's own choice. The hooks are a small patch to
-//! gemm-common (`vendor/gemm-common/PATCH.md`). Set once, before the first
-//! product: gemm fixes its choice there for the process.
+//! gemm-common (`vendor/gemm-common/PATCH.md`), which takes the portable
+//! path unless told otherwise. Set once, before the first product: gemm
+//! fixes its choice there for the process.
 
 use serde::{Deserialize, Serialize};
 
@@ -50,7 +51,10 @@ impl GemmPath {
     pub fn apply(self) -> Result<(), Error> {
         let (avx512, cache) = match self {
             GemmPath::Portable => (false, Some(portable_cache()?)),
-            GemmPath::Native => (std::env::var(SIMULATED_AVX512_VAR).map_or(true, |v| v != "off"), simulated_cache()?),
+            GemmPath::Native => {
+                let detected = simulated_cache()?.or_else(gemm_common::cache::detected_cache_info);
+                (std::env::var(SIMULATED_AVX512_VAR).map_or(true, |v| v != "off"), Some(detected.unwrap_or_else(gemm_common::cache::default_cache_info)))
+            }
         };
         if APPLIED.set(self).is_err() && current() != self {
             return Err(Error::Device(format!("the gemm path was set to `{}` already (fix: set it once, at the start of the process)", current().name())));
@@ -65,11 +69,11 @@ impl GemmPath {
 
 static APPLIED: std::sync::OnceLock<GemmPath> = std::sync::OnceLock::new();
 
-/// The process's path: the one applied, else gemm's own (native: a
-/// program that never applies one, such as the library's own tests). Run
-/// records keep it, beside the threads.
+/// The process's path: the one applied, else the portable one, which the
+/// vendored gemm-common takes unless told otherwise (the library's own
+/// tests, a program that applies none). Run records keep it, beside the threads.
 pub fn current() -> GemmPath {
-    APPLIED.get().copied().unwrap_or(GemmPath::Native)
+    APPLIED.get().copied().unwrap_or_default()
 }
 
 /// The portable path's cache sizes: gemm's default L1 (32 KiB, 8-way),
@@ -77,9 +81,10 @@ pub fn current() -> GemmPath {
 /// L3 as detected (or simulated), which size only the tiles of the output
 /// and so change no sum's order, only the speed.
 fn portable_cache() -> Result<[gemm_common::cache::CacheInfo; 3], Error> {
-    let default = gemm_common::cache::default_cache_info();
-    let detected = simulated_cache()?.or_else(gemm_common::cache::detected_cache_info).unwrap_or(default);
-    Ok([default[0], detected[1], detected[2]])
+    Ok(match simulated_cache()? {
+        Some(simulated) => [gemm_common::cache::default_cache_info()[0], simulated[1], simulated[2]],
+        None => gemm_common::cache::portable_cache_info(),
+    })
 }
 
 /// The revision results record as the build that made them: the git
