@@ -56,13 +56,14 @@ impl GemmPath {
                 (std::env::var(SIMULATED_AVX512_VAR).map_or(true, |v| v != "off"), Some(detected.unwrap_or_else(gemm_common::cache::default_cache_info)))
             }
         };
-        if APPLIED.set(self).is_err() && current() != self {
+        if APPLIED.get().is_some_and(|p| *p != self) {
             return Err(Error::Device(format!("the gemm path was set to `{}` already (fix: set it once, at the start of the process)", current().name())));
         }
-        gemm_common::set_avx512_allowed(avx512);
-        if !gemm_common::cache::set_cache_info(cache) {
+        if gemm_common::kernel_chosen() || !gemm_common::cache::set_cache_info(cache) {
             return Err(Error::Device(format!("the gemm path `{}` was set after the first matrix product (fix: set it at the start of the process)", self.name())));
         }
+        gemm_common::set_avx512_allowed(avx512);
+        let _ = APPLIED.set(self);
         Ok(())
     }
 }

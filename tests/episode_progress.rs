@@ -1,8 +1,9 @@
 //! An episode killed part-way resumes where its progress file left it and
 //! ends bit-identical to one uninterrupted run: every planner (SMC, CEM with
 //! a warm start, MPPI) and the proposal alone, in the paper's world, saving
-//! after every step. A progress file that does not replay, or does not
-//! parse, is set aside and its episode starts over, with the same result.
+//! after every step. A progress file that does not replay, was planned on
+//! the other matrix-product path, or does not parse, is removed and its
+//! episode starts over, with the same result.
 
 mod common;
 
@@ -131,8 +132,17 @@ fn a_progress_file_that_does_not_replay_or_parse_is_set_aside() {
     p["rewards"][3] = serde_json::json!(p["rewards"][3].as_f64().unwrap() + 1e-9);
     std::fs::write(&path, p.to_string()).unwrap();
     let (_, stderr) = run(&file, &tampered, Some("smc"), None);
-    assert!(stderr.contains("set aside, its step 3 replays to reward") && stderr.contains("starts over"), "{stderr}");
+    assert!(stderr.contains("removed, its step 3 replays to reward") && stderr.contains("starts over"), "{stderr}");
     assert_eq!(files(&tampered), uninterrupted);
+
+    let other_path = dir.path().join("other-path");
+    let path = cut_short(&file, &other_path);
+    let mut p: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    p["git_rev"] = serde_json::json!(format!("{}+gemm-native", p["git_rev"].as_str().unwrap()));
+    std::fs::write(&path, p.to_string()).unwrap();
+    let (_, stderr) = run(&file, &other_path, Some("smc"), None);
+    assert!(stderr.contains("on the other matrix-product path") && stderr.contains("starts over"), "{stderr}");
+    assert_eq!(files(&other_path), uninterrupted);
 
     let garbled = dir.path().join("garbled");
     let path = cut_short(&file, &garbled);

@@ -4,9 +4,11 @@
 //! Overriding what it detects simulates other CPUs on this one. A short
 //! MPO run whose weight gradients sum over 1,280 rows (past the 512 at
 //! which the blocking may split them):
-//! - `--gemm portable` gives the same curve and checkpoint, bit for bit, on
-//!   three simulated CPUs, and the committed checkpoint digest, which
-//!   checks the CPU this test runs on against the one that pinned it;
+//! - `--gemm portable` gives the same curve and checkpoint, bit for bit,
+//!   whatever the simulation says (it takes no kernel and no L1 from what
+//!   is detected, and the L2 and L3 change no sum), and the committed
+//!   checkpoint digest, which checks the CPU this test runs on against the
+//!   one that pinned it;
 //! - `--gemm native` gives different ones on two simulated AVX2 CPUs
 //!   that differ only in their L1 (the positive control: the simulation
 //!   reaches gemm, and the native path does depend on the CPU), and equals

@@ -33,6 +33,11 @@ pub fn run_episode_traced(job: &EvalSpec, job_id: &str, env: &mut Env, agent: &m
     EpisodeRun::start(job, env, agent, k).finish_episode(job, job_id, env, agent, k, None)
 }
 
+/// Whether results of this revision were computed on the native matrix-product path.
+fn native_path(revision: &str) -> bool {
+    revision.ends_with("+gemm-native")
+}
+
 /// Where an episode in progress is saved, and how often.
 struct Checkpoints<'a> {
     store: &'a Store,
@@ -54,9 +59,12 @@ struct EpisodeRun {
     actions: Vec<f64>,
     ret: f64,
     warnings: u64,
-    /// Wall time of earlier sittings, and when this one began.
+    /// Wall time of earlier sittings (each up to its last save), and when this one's planning began.
     wall_before: f64,
     start: Instant,
+    /// The revision the record names: this build's, or `<first>..<this>`
+    /// for an episode that builds took in turn.
+    revision: String,
     upright_at: Option<usize>,
 }
 
@@ -76,6 +84,7 @@ impl EpisodeRun {
             wall_before: 0.0,
             start: Instant::now(),
             upright_at: env.layout().find("world_z_axis").map(|r| r.start + 2),
+            revision: results_rev().to_string(),
         }
     }
 
@@ -83,10 +92,16 @@ impl EpisodeRun {
     /// puts the agent where it was. The replay must earn the saved rewards
     /// bit for bit; where it does not (another build, another CPU), the
     /// error says at which step, and the episode is to start over.
-    fn replay(&mut self, env: &mut Env, agent: &mut EvaluationAgent, saved: &EpisodeProgress) -> Result<(), String> {
+    fn replay(&mut self, job: &EvalSpec, env: &mut Env, agent: &mut EvaluationAgent, saved: &EpisodeProgress) -> Result<(), String> {
         let al = env.body().action_len();
         if saved.actions.len() != saved.steps() * al {
             return Err(format!("it holds {} actions for {} steps of {al}", saved.actions.len(), saved.steps()));
+        }
+        if saved.steps() >= job.episode_length {
+            return Err(format!("it holds {} steps of an episode of {}", saved.steps(), job.episode_length));
+        }
+        if native_path(&saved.git_rev) != native_path(results_rev()) {
+            return Err(format!("its steps were planned by `{}`, on the other matrix-product path than this run's `{}`", saved.git_rev, results_rev()));
         }
         let word_pos: u128 = saved.rng_word_pos.parse().map_err(|_| format!("its rng_word_pos `{}` is not a number", saved.rng_word_pos))?;
         for (t, (action, &reward)) in saved.actions.chunks(al).zip(&saved.rewards).enumerate() {
@@ -100,6 +115,10 @@ impl EpisodeRun {
         agent.restore(&saved.planner);
         self.warnings = saved.warnings;
         self.wall_before = saved.wall_s;
+        self.start = Instant::now();
+        if saved.git_rev != results_rev() {
+            self.revision = format!("{}..{}", saved.git_rev.split("..").next().unwrap_or_default(), results_rev());
+        }
         Ok(())
     }
 
@@ -122,7 +141,7 @@ impl EpisodeRun {
         EpisodeProgress {
             job_id: job_id.to_string(),
             episode: k,
-            git_rev: results_rev().to_string(),
+            git_rev: self.revision.clone(),
             actions: self.actions.clone(),
             rewards: self.trace.iter().map(|s| s.reward).collect(),
             rng_word_pos: self.rng.get_word_pos().to_string(),
@@ -157,7 +176,10 @@ impl EpisodeRun {
                 break;
             }
             if let Some(c) = checkpoints.filter(|c| saved_at.elapsed() >= c.every && self.trace.len() < job.episode_length) {
-                c.store.save_progress(&self.progress(job_id, k, agent))?;
+                // A save that fails (a full disk) costs the next kill its progress, not the episode.
+                if let Err(e) = c.store.save_progress(&self.progress(job_id, k, agent)) {
+                    eprintln!("warning: episode {k} of job {job_id} goes on unsaved: {e}");
+                }
                 saved_at = Instant::now();
             }
         }
@@ -171,7 +193,7 @@ impl EpisodeRun {
             targets: env.achieved(),
             warnings: self.warnings,
             wall_s: self.wall_s(),
-            git_rev: results_rev().to_string(),
+            git_rev: self.revision,
         };
         Ok((record, self.trace))
     }
@@ -187,10 +209,10 @@ fn run_episode_resuming(job: &EvalSpec, id: &str, env: &mut Env, agent: &mut Eva
     }
     let mut run = EpisodeRun::start(job, env, agent, k);
     if let Some(saved) = saved {
-        match run.replay(env, agent, &saved) {
+        match run.replay(job, env, agent, &saved) {
             Ok(()) => note(format!("job {id}: episode {k} resumes at step {} of {}", saved.steps(), job.episode_length)),
             Err(why) => {
-                note(format!("{}: set aside, {why}; episode {k} of job {id} starts over", ctx.store.progress_path(id).display()));
+                note(format!("{}: removed, {why}; episode {k} of job {id} starts over", ctx.store.progress_path(id).display()));
                 ctx.store.remove_progress(id);
                 run = EpisodeRun::start(job, env, agent, k);
             }

@@ -73,11 +73,13 @@ pub fn write_scripts(catalogue: &Path, plan: &Plan, opts: &SlurmOptions, results
     // The entry and its overrides, as every task and the finishing job read it.
     let cat = std::iter::once(quote(catalogue)).chain(entry.overrides.iter().map(|o| format!("--set {}", quote_str(&o.to_string())))).collect::<Vec<_>>().join(" ");
     let n = opts.shards;
+    // Every task computes on the submitting process's products' path.
+    let gemm = crate::gemm_path::current().name();
     let array = format!(
         "{}#SBATCH --array=0-{}\n#SBATCH --requeue\n#SBATCH --open-mode=append\n\
          # Task I runs shard I of {n}; a requeued task resumes its shard.\n\
          set -euo pipefail\ncd {cwd}\n\
-         exec {bin} --results {res} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" run {cat} --budget {budget} --shard \"${{SLURM_ARRAY_TASK_ID}}/{n}\"\n",
+         exec {bin} --results {res} --gemm {gemm} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" run {cat} --budget {budget} --shard \"${{SLURM_ARRAY_TASK_ID}}/{n}\"\n",
         header(&name, opts, opts.cpus_per_task, &logs.join("%A_%a.out")),
         n - 1
     );
