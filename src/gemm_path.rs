@@ -19,9 +19,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::Error;
 
-/// Sets the cache sizes the native path's blocking uses, as another CPU's
+/// Makes gemm take these cache sizes as detected, as another CPU's
 /// (`<L1 bytes>:<ways>,<L2 bytes>:<ways>,<L3 bytes>:<ways>`): what a test
-/// of the native path needs to show that the cache sizes change its numbers.
+/// needs to show that the native path's numbers follow them, and the
+/// portable path's do not.
 pub const SIMULATED_CACHE_VAR: &str = "MBRL_GEMM_SIMULATED_CACHE";
 /// `off`: the native path as on a CPU without AVX-512.
 pub const SIMULATED_AVX512_VAR: &str = "MBRL_GEMM_SIMULATED_AVX512";
@@ -49,17 +50,18 @@ impl GemmPath {
     /// Makes this the process's path. An error if a product ran before
     /// (gemm has fixed its choice), or if a simulated CPU's variable does not parse.
     pub fn apply(self) -> Result<(), Error> {
+        let detected = simulated_cache()?.or_else(gemm_common::cache::detected_cache_info);
         let (avx512, cache) = match self {
-            GemmPath::Portable => (false, Some(portable_cache()?)),
-            GemmPath::Native => {
-                let detected = simulated_cache()?.or_else(gemm_common::cache::detected_cache_info);
-                (std::env::var(SIMULATED_AVX512_VAR).map_or(true, |v| v != "off"), Some(detected.unwrap_or_else(gemm_common::cache::default_cache_info)))
-            }
+            // The L1 is gemm's default, from which alone the depth at which
+            // a product's sums split is computed; the L2 and L3 only tile
+            // the output, and keep their detected sizes for speed.
+            GemmPath::Portable => (false, gemm_common::cache::portable_cache_info(detected)),
+            GemmPath::Native => (std::env::var(SIMULATED_AVX512_VAR).map_or(true, |v| v != "off"), detected.unwrap_or_else(gemm_common::cache::default_cache_info)),
         };
         if APPLIED.get().is_some_and(|p| *p != self) {
             return Err(Error::Device(format!("the gemm path was set to `{}` already (fix: set it once, at the start of the process)", current().name())));
         }
-        if gemm_common::kernel_chosen() || !gemm_common::cache::set_cache_info(cache) {
+        if gemm_common::kernel_chosen() || !gemm_common::cache::set_cache_info(Some(cache)) {
             return Err(Error::Device(format!("the gemm path `{}` was set after the first matrix product (fix: set it at the start of the process)", self.name())));
         }
         gemm_common::set_avx512_allowed(avx512);
@@ -77,15 +79,13 @@ pub fn current() -> GemmPath {
     APPLIED.get().copied().unwrap_or_default()
 }
 
-/// The portable path's cache sizes: gemm's default L1 (32 KiB, 8-way),
-/// from which alone the blocking's depth `kc` is computed, and the L2 and
-/// L3 as detected (or simulated), which size only the tiles of the output
-/// and so change no sum's order, only the speed.
-fn portable_cache() -> Result<[gemm_common::cache::CacheInfo; 3], Error> {
-    Ok(match simulated_cache()? {
-        Some(simulated) => [gemm_common::cache::default_cache_info()[0], simulated[1], simulated[2]],
-        None => gemm_common::cache::portable_cache_info(),
-    })
+/// The path that results of `revision` (a [`results_rev`]) were computed on.
+pub fn path_of_revision(revision: &str) -> GemmPath {
+    if revision.ends_with(&format!("+gemm-{}", GemmPath::Native.name())) {
+        GemmPath::Native
+    } else {
+        GemmPath::Portable
+    }
 }
 
 /// The revision results record as the build that made them: the git
@@ -100,7 +100,7 @@ pub fn results_rev() -> &'static str {
     })
 }
 
-/// The native path's cache sizes as [`SIMULATED_CACHE_VAR`] gives them, if set.
+/// The cache sizes gemm is to take as detected, as [`SIMULATED_CACHE_VAR`] gives them, if set.
 fn simulated_cache() -> Result<Option<[gemm_common::cache::CacheInfo; 3]>, Error> {
     let Ok(text) = std::env::var(SIMULATED_CACHE_VAR) else { return Ok(None) };
     let bad = || Error::Device(format!("{SIMULATED_CACHE_VAR}=`{text}`: not `<L1 bytes>:<ways>,<L2 bytes>:<ways>,<L3 bytes>:<ways>` (fix: e.g. 32768:8,1048576:16,33554432:16)"));

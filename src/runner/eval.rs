@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::{agent_seed, episode_seed, JobContext, Ran, RunJob, results_rev, INJECT_PANIC_VAR};
 use crate::env::{Env, Step};
 use crate::evaluation_agent::EvaluationAgent;
+use crate::gemm_path::path_of_revision;
 use crate::job::EvalSpec;
 use crate::results::traces::TraceStep;
 use crate::results::{EpisodeProgress, EpisodeRecord, Store};
@@ -31,11 +32,6 @@ pub fn run_episode(job: &EvalSpec, job_id: &str, env: &mut Env, agent: &mut Eval
 /// [`run_episode`], with the episode's per-step trace.
 pub fn run_episode_traced(job: &EvalSpec, job_id: &str, env: &mut Env, agent: &mut EvaluationAgent, k: usize) -> Result<(EpisodeRecord, Vec<TraceStep>), Error> {
     EpisodeRun::start(job, env, agent, k).finish_episode(job, job_id, env, agent, k, None)
-}
-
-/// Whether results of this revision were computed on the native matrix-product path.
-fn native_path(revision: &str) -> bool {
-    revision.ends_with("+gemm-native")
 }
 
 /// Where an episode in progress is saved, and how often.
@@ -100,7 +96,7 @@ impl EpisodeRun {
         if saved.steps() >= job.episode_length {
             return Err(format!("it holds {} steps of an episode of {}", saved.steps(), job.episode_length));
         }
-        if native_path(&saved.git_rev) != native_path(results_rev()) {
+        if path_of_revision(&saved.git_rev) != path_of_revision(results_rev()) {
             return Err(format!("its steps were planned by `{}`, on the other matrix-product path than this run's `{}`", saved.git_rev, results_rev()));
         }
         let word_pos: u128 = saved.rng_word_pos.parse().map_err(|_| format!("its rng_word_pos `{}` is not a number", saved.rng_word_pos))?;
