@@ -16,7 +16,7 @@ steps/s by thread count).
    within 1e-5 * max(1, |candle|); after one Adam step (lr 1e-4, no clipping),
    within 1e-4 (a gradient component near 0 that rounds to the other sign
    moves its weight 2 lr apart), and the weights' largest gap. tanh/ELU go
-   through bench_torch.py's ports of src/nets/fast_math.rs, as the candle CPU
+   through torch_learner.py's ports of src/nets/fast_math.rs, as the candle CPU
    build rounds; the group layer norm is group_mlp.rs's (mean, then the mean
    of the centred squares).
 2. Speed: the whole step (the T-step open loop, the loss, one backward, Adam),
@@ -39,7 +39,7 @@ import torch.nn.functional as F
 from safetensors.numpy import load_file
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_torch import Adam, Nets  # noqa: E402  (the learner's ports: fast tanh/ELU, Adam)
+from torch_learner import Adam, Nets  # noqa: E402  (the learner's ports: fast tanh/ELU, Adam)
 
 LN_EPS = 1e-5  # group_mlp.rs
 AFTER_TOLERANCE = 1e-4

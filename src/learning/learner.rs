@@ -330,6 +330,14 @@ impl Learner {
     pub fn dual_vars(&self) -> Vec<&Var> {
         self.duals.vars().collect()
     }
+
+    /// Every parameter a step trains, by the name [`Self::save_into`] saves
+    /// it under (`policy.…`, `critic.…`, `proposal.…`, `duals.…`): for
+    /// reading a step's gradients by name.
+    pub fn trained_params(&self) -> impl Iterator<Item = (String, &Var)> {
+        let sets = [("policy", &self.policy.params), ("critic", &self.critic.params), ("proposal", &self.proposal.params), ("duals", &self.duals)];
+        sets.into_iter().flat_map(|(prefix, set)| set.named().map(move |(name, var)| (format!("{prefix}.{name}"), var)))
+    }
 }
 
 /// The first T of each sequence's T + 1 rows (those with a logged action).

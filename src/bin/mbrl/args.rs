@@ -236,8 +236,9 @@ pub enum Command {
         #[arg(long, value_enum)]
         device: Option<ComputeDevice>,
     },
-    /// Export one learner step (initial weights, a batch, its E-step noise,
-    /// candle's losses and steps/s) for scripts/bench_torch.py (`make bench-torch`).
+    /// Export one learner step (initial and updated weights, a whole and a
+    /// padded batch with their E-step noise, candle's losses, gradients and
+    /// steps/s) for scripts/bench_torch.py (`make bench-torch`).
     LearnerExport {
         #[arg(long, value_enum, default_value = "small")]
         networks: mbrl_amortize::bench::torch_export::Networks,
