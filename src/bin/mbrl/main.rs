@@ -23,7 +23,26 @@ use mbrl_amortize::tasks::poses::{self, PoseSet};
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// mimalloc's `mi_option_purge_delay`: the same index in its v2 and v3 headers.
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// Freed pages stay with the process. By default mimalloc (v3) hands pages
+/// free for a second back to the kernel, and the learner's temporaries,
+/// freed and made again every step (on two threads, often by the other
+/// thread's heap), were faulted in and zeroed again: 13 % of a small learner
+/// step's time in the kernel's `clear_page`, 30 times the page faults. The
+/// resident size stays at its peak instead. `MIMALLOC_PURGE_DELAY`, where
+/// set, is left to rule.
+fn keep_freed_pages() {
+    if std::env::var_os("MIMALLOC_PURGE_DELAY").is_none() {
+        // SAFETY: first thing in main, before any other thread exists
+        // (mimalloc's option setters are not thread safe).
+        unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1) }
+    }
+}
+
 fn main() -> ExitCode {
+    keep_freed_pages();
     on_closed_pipe(OnClosedPipe::End);
     match real_main() {
         Ok(code) => code,
@@ -164,5 +183,23 @@ fn real_main() -> Result<ExitCode> {
             println!("{}", mbrl_amortize::target_probe::markdown(&rows, first_phase));
             Ok(ExitCode::SUCCESS)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_option_set_is_mimallocs_purge_delay() {
+        if std::env::var_os("MIMALLOC_PURGE_DELAY").is_some() {
+            return;
+        }
+        // SAFETY: reading an option; the one test of this binary.
+        let get = || unsafe { libmimalloc_sys::mi_option_get(MI_OPTION_PURGE_DELAY) };
+        // mimalloc v3's default purge delay (1000 ms, src/options.c); its neighbours default to 1 and 0.
+        assert_eq!(get(), 1000);
+        keep_freed_pages();
+        assert_eq!(get(), -1);
     }
 }
