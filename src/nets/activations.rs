@@ -5,7 +5,7 @@
 
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
 
-use super::fast_math;
+use super::{fast_math, wide};
 
 /// `elu(x) = x` for x > 0, `e^x − 1` otherwise, f32 only.
 pub fn elu(xs: &Tensor) -> Result<Tensor> {
@@ -30,7 +30,7 @@ impl CustomOp1 for Elu {
 
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
         let x = contiguous_f32(s, l)?;
-        let y: Vec<f32> = x.iter().map(|&v| if v > 0.0 { v } else { fast_math::exp(v) - 1.0 }).collect();
+        let y = wide::map(x, |v| if v > 0.0 { v } else { fast_math::exp(v) - 1.0 });
         Ok((CpuStorage::F32(y), l.shape().clone()))
     }
 
@@ -49,7 +49,7 @@ impl CustomOp2 for EluGrad {
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
         let (y, g) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
-        let out: Vec<f32> = y.iter().zip(g).map(|(&y, &g)| if y > 0.0 { g } else { g * (y + 1.0) }).collect();
+        let out = wide::zip_map(y, g, |y, g| if y > 0.0 { g } else { g * (y + 1.0) });
         Ok((CpuStorage::F32(out), l1.shape().clone()))
     }
 }
@@ -70,7 +70,7 @@ impl CustomOp1 for Tanh {
     }
 
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        let y: Vec<f32> = contiguous_f32(s, l)?.iter().map(|&v| fast_math::tanh(v)).collect();
+        let y = wide::map(contiguous_f32(s, l)?, fast_math::tanh);
         Ok((CpuStorage::F32(y), l.shape().clone()))
     }
 
@@ -89,7 +89,7 @@ impl CustomOp2 for TanhGrad {
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
         let (y, g) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
-        let out: Vec<f32> = y.iter().zip(g).map(|(&y, &g)| g * (1.0 - y * y)).collect();
+        let out = wide::zip_map(y, g, |y, g| g * (1.0 - y * y));
         Ok((CpuStorage::F32(out), l1.shape().clone()))
     }
 }

@@ -12,6 +12,7 @@ pub mod layer_norm;
 pub mod mlp;
 pub mod params;
 pub mod rows;
+pub mod wide;
 
 pub use critic::DistributionalCritic;
 pub use device::ComputeDevice;
