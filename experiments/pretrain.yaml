@@ -86,7 +86,7 @@ learning:
       env_steps: 1000000
       # Where the runs stand: raise these to continue them (1000000, the
       # budget's own: a run that is still training).
-      env_steps_per_column: {ant_walk_forward: 440000, ant_walk_backward: 440000, ant_gttp: 180000, op3_walk_forward: 100029, op3_walk_backward: 1000000, op3_gttp: 1000000}
+      env_steps_per_column: {ant_walk_forward: 440000, ant_walk_backward: 440000, ant_gttp: 180000, op3_walk_forward: 1000000, op3_walk_backward: 1000000, op3_gttp: 1000000}
       episode_length: 1000
       episode_length_per_column: {ant_gttp: 500}
       # The paper's near-optimal returns at its own episode lengths.
@@ -102,6 +102,14 @@ learning:
         batch: 128
         action_samples: 10
         replay_capacity: 100000
+      # The OP3's policy head starts as acme's does (mean 0, every joint at
+      # its target 0, where the OP3 stands) with a small σ: under the
+      # uniform start's random mean and σ ≈ 0.7 it fell within ~20 steps and
+      # could not learn to stand (docs/pretraining.md).
+      learner_per_column:
+        op3_walk_forward: &op3_head {policy_head: {init: small, init_std: 0.05}}
+        op3_walk_backward: *op3_head
+        op3_gttp: *op3_head
       # The pre-trained learned model, as the paper's: trained by the agent's
       # learner in tandem with the policy and critic, one model step (batch
       # 256, T = 10) per learner step, on the agent's own replay over the

@@ -110,6 +110,10 @@ pub struct LearningBudget {
     /// learner step on walking, 16 on go-to-target-pose.
     #[serde(default)]
     pub learner: serde_yaml::Mapping,
+    /// Per column id: learner settings over `learner`'s for that column
+    /// alone (e.g. a policy head that starts small on the OP3).
+    #[serde(default)]
+    pub learner_per_column: BTreeMap<String, serde_yaml::Mapping>,
     /// Planner settings of the series that plan (see `learning::PlanningConfig`):
     /// the paper's per-column defaults, then these, then the series' own.
     #[serde(default)]
@@ -388,9 +392,10 @@ impl LearningSpec {
             if let Some(agg) = &b.aggregate {
                 agg.validate(column_ids).map_err(|e| format!("{at}.{e}"))?;
             }
-            for c in b.reference.iter().flat_map(BTreeMap::keys) {
+            for c in b.reference.iter().flat_map(BTreeMap::keys).chain(b.learner_per_column.keys()) {
                 if !column_ids.contains(&c.as_str()) {
-                    return Err(format!("{at}.reference.{c}: no such column {}", known_names(c, "columns", column_ids)));
+                    let field = if b.learner_per_column.contains_key(c) { "learner_per_column" } else { "reference" };
+                    return Err(format!("{at}.{field}.{c}: no such column {}", known_names(c, "columns", column_ids)));
                 }
             }
             for (c, ms) in &b.anneal_steps {

@@ -4,6 +4,7 @@
 //! naming the field, instead of being expanded into jobs.
 
 use super::sweep::MAX_VALUES;
+use crate::job::PolicyHeadInit;
 
 /// Episodes per job and steps per episode (the paper: 100 and 1,000).
 pub const MAX_EPISODES: u64 = 100_000;
@@ -81,6 +82,11 @@ pub fn check_learner(c: &crate::learning::LearnerConfig) -> Result<(), String> {
     let weights = [("mpo_weight", c.mpo_weight), ("bc_weight", c.bc_weight), ("rate_error_buffer", c.rate_error_buffer)];
     if let Some((key, v)) = weights.into_iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
         return Err(format!("{key}: must be a finite number, not negative, got {v} (fix: e.g. 0 or 1)"));
+    }
+    if let PolicyHeadInit::Small { init_std } = c.policy_head {
+        if !(init_std.is_finite() && init_std >= 1e-3 && init_std <= 1.0) {
+            return Err(format!("policy_head.init_std: must be in [0.001, 1], got {init_std} (fix: e.g. acme's 0.3)"));
+        }
     }
     let [lo, hi] = c.value_range;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {

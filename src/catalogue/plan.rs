@@ -233,7 +233,11 @@ impl Entry {
         let mut jobs = vec![];
         let columns = self.columns.iter().filter(|c| budget.columns.as_ref().is_none_or(|ids| ids.contains(&c.id)));
         for col in columns.filter(|c| column_needs(c).is_none()) {
-            let learner = learner_config(&budget.learner, col.task).map_err(|e| self.error(format!("learning.budgets.{name}.learner: {e}")))?;
+            let mut settings = budget.learner.clone();
+            let over = budget.learner_per_column.get(&col.id);
+            settings.extend(over.into_iter().flatten().map(|(k, v)| (k.clone(), v.clone())));
+            let at = if over.is_some() { format!("learner (with learner_per_column.{})", col.id) } else { "learner".into() };
+            let learner = learner_config(&settings, col.task).map_err(|e| self.error(format!("learning.budgets.{name}.{at}: {e}")))?;
             for series in spec.series.iter().filter(|s| budget.series.as_ref().is_none_or(|ids| ids.contains(&s.id))) {
                 jobs.extend(self.series_jobs(series, col, name, budget, &learner)?);
             }

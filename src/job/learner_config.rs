@@ -49,6 +49,32 @@ pub struct LearnerConfig {
     /// Learner steps between copies into the target networks.
     pub target_period: u64,
     pub max_grad_norm: f64,
+    /// How the policy's Gaussian head starts. Left out of the serialised
+    /// config at its default, so the jobs that never set it keep their ids.
+    #[serde(skip_serializing_if = "PolicyHeadInit::is_uniform")]
+    pub policy_head: PolicyHeadInit,
+}
+
+/// The policy head's starting weights (the proposal's always start uniform).
+/// The paper does not say; acme, whose MPO it builds on, starts its Gaussian
+/// heads small.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "init", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PolicyHeadInit {
+    /// A dense layer's usual start, uniform in ±1/√fan-in: the mean starts
+    /// random (tanh of about ±1) and each σ near softplus(0) ≈ 0.69.
+    #[default]
+    Uniform,
+    /// acme's `MultivariateNormalDiagHead`: weights of variance 1e-4/fan-in,
+    /// so every state's mean starts at 0 (the action range's middle) and its
+    /// σ at `init_std` (in the normalised action units).
+    Small { init_std: f64 },
+}
+
+impl PolicyHeadInit {
+    pub fn is_uniform(&self) -> bool {
+        *self == Self::Uniform
+    }
 }
 
 impl Default for LearnerConfig {
@@ -82,6 +108,7 @@ impl Default for LearnerConfig {
             proposal_lr: 1e-4,
             target_period: 200,
             max_grad_norm: 40.0,
+            policy_head: PolicyHeadInit::Uniform,
         }
     }
 }

@@ -14,7 +14,7 @@ pub mod model_config;
 pub mod planning_config;
 pub mod transfer_spec;
 
-pub use learner_config::LearnerConfig;
+pub use learner_config::{LearnerConfig, PolicyHeadInit};
 pub use model_config::ModelConfig;
 pub use planning_config::PlanningConfig;
 pub use transfer_spec::{ModelTransfer, TransferSpec};

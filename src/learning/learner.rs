@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub use super::metrics::LearnerMetrics;
 use super::metrics::{LearnerMetric, COUNT};
 
-use crate::job::LearnerConfig;
+use crate::job::{LearnerConfig, PolicyHeadInit};
 use super::mpo;
 use super::optim::Adam;
 use super::replay::Batch;
@@ -67,6 +67,10 @@ impl Learner {
         let mut init = ChaCha8Rng::seed_from_u64(seed);
         let c = &config;
         let policy = GaussianNet::new_on(device, dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
+        if let PolicyHeadInit::Small { init_std } = c.policy_head {
+            // Its own stream, so the other networks start as they would without it.
+            policy.start_small(init_std, &mut ChaCha8Rng::seed_from_u64(seed ^ 0x5a11_4ead))?;
+        }
         let target_policy = GaussianNet::new_on(device, dims.obs, &c.policy_hidden, dims.actions, &mut init)?;
         target_policy.params.copy_from(&policy.params)?;
         let critic_in = dims.obs + dims.actions;

@@ -5,6 +5,7 @@
 use candle_core::{Device, Module, Result, Tensor};
 use candle_nn::Linear;
 use rand_chacha::ChaCha8Rng;
+use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::{rows_to_tensor, tensor_to_rows, Mlp, ParamSet};
@@ -38,6 +39,28 @@ impl GaussianNet {
         let torso = Mlp::new(&mut params, "torso", inputs, hidden, rng)?;
         let head = params.linear("head", torso.out_len(), 2 * actions, rng)?;
         Ok(Self { params, torso, head, inputs, actions })
+    }
+
+    /// Restarts the head as acme's `MultivariateNormalDiagHead` starts:
+    /// weights of variance 1e-4 / fan-in (uniform here, where acme draws a
+    /// truncated normal) and biases that put every state's mean at 0 and its
+    /// σ at `init_std` (std = softplus(bias) + [`MIN_STD`]).
+    pub fn start_small(&self, init_std: f64, rng: &mut ChaCha8Rng) -> Result<()> {
+        let fan_in = self.torso.out_len();
+        let bound = (3e-4 / fan_in as f64).sqrt() as f32;
+        let weights: Vec<f32> = (0..2 * self.actions * fan_in).map(|_| rng.random_range(-bound..bound)).collect();
+        // softplus⁻¹(y) = ln(e^y − 1).
+        let raw = ((init_std - MIN_STD).exp() - 1.0).ln() as f32;
+        let biases: Vec<f32> = (0..2 * self.actions).map(|k| if k < self.actions { 0.0 } else { raw }).collect();
+        let device = self.params.device();
+        for (name, var) in self.params.named() {
+            match name {
+                "head.weight" => var.set(&Tensor::from_vec(weights.clone(), (2 * self.actions, fan_in), device)?)?,
+                "head.bias" => var.set(&Tensor::from_vec(biases.clone(), 2 * self.actions, device)?)?,
+                _ => {}
+            }
+        }
+        Ok(())
     }
 
     /// The network saved under `prefix` in `tensors` (every parameter must

@@ -155,3 +155,30 @@ fn every_declared_metric_is_logged_once() {
     logged.sort();
     assert_eq!(logged, LearnerMetric::ALL.to_vec());
 }
+
+#[test]
+fn a_small_policy_head_starts_at_the_middle_with_its_sigma_and_leaves_the_rest_alone() {
+    let dims = Dims { obs: 6, proprio: 4, actions: 3 };
+    let small = LearnerConfig { policy_head: PolicyHeadInit::Small { init_std: 0.05 }, ..tiny_config() };
+    let (uniform, small) = (Learner::new(tiny_config(), dims, 7).unwrap(), Learner::new(small, dims, 7).unwrap());
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let obs: Vec<f32> = (0..50 * dims.obs).map(|_| rng.random_range(-3.0f32..3.0)).collect();
+    let obs = Tensor::from_vec(obs, (50, dims.obs), &Device::Cpu).unwrap();
+    let (mean, std) = small.policy.forward(&obs).unwrap();
+    let (mean, std) = (mean.flatten_all().unwrap().to_vec1::<f32>().unwrap(), std.flatten_all().unwrap().to_vec1::<f32>().unwrap());
+    assert!(mean.iter().all(|m| m.abs() < 0.05), "{mean:?}");
+    assert!(std.iter().all(|s| (s - 0.05).abs() < 0.005), "{std:?}");
+    // The uniform head's start is far from both.
+    let (u_mean, u_std) = uniform.policy.forward(&obs).unwrap();
+    assert!(u_mean.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap() > 0.1);
+    assert!(u_std.min_all().unwrap().to_scalar::<f32>().unwrap() > 0.2);
+    // Only the policy's (and its target's) head differs.
+    for ((name, a), (_, b)) in all_tensors(&uniform).iter().zip(&all_tensors(&small)) {
+        let head = name.starts_with("policy.head") || name.starts_with("target_policy.head");
+        assert_eq!(a != b, head, "{name}");
+    }
+    // The default is left out of the serialised config: the jobs that never set it keep their ids.
+    assert!(!serde_json::to_string(&tiny_config()).unwrap().contains("policy_head"));
+    let back: LearnerConfig = serde_yaml::from_str("policy_head: {init: small, init_std: 0.05}").unwrap();
+    assert_eq!(back.policy_head, PolicyHeadInit::Small { init_std: 0.05 });
+}
