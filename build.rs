@@ -21,7 +21,9 @@ fn main() {
         Command::new("git").args(args).output().ok().filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
     let rev = git(&["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    // Results are products, not sources: a job writing its committed files
+    // while the binary builds does not make the build dirty.
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)results"]).is_some_and(|s| !s.is_empty());
     println!("cargo::rustc-env=MBRL_GIT_REV={rev}{}", if dirty { "-dirty" } else { "" });
     // Run records name the candle and rustc that built the binary.
     println!("cargo::rerun-if-changed=Cargo.lock");
