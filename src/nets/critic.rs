@@ -16,8 +16,9 @@ pub struct DistributionalCritic {
     pub params: ParamSet,
     torso: Mlp,
     head: Linear,
-    /// The bins' values, `[1, bins]`.
+    /// The bins' values, `[1, bins]`, and on the host.
     support: Tensor,
+    support_values: std::sync::Arc<[f32]>,
 }
 
 impl DistributionalCritic {
@@ -43,8 +44,9 @@ impl DistributionalCritic {
             0.1,
             &values.iter().map(|z| (-(z - range[0]) / INITIAL_VALUE_SCALE) as f32).collect::<Vec<_>>(),
         )?;
-        let support = Tensor::from_vec(values.iter().map(|&z| z as f32).collect::<Vec<_>>(), (1, bins), device)?;
-        Ok(Self { params, torso, head, support })
+        let support_values: std::sync::Arc<[f32]> = values.iter().map(|&z| z as f32).collect();
+        let support = Tensor::from_slice(&support_values, (1, bins), device)?;
+        Ok(Self { params, torso, head, support, support_values })
     }
 
     /// Logits `[rows, bins]` for `obs` `[rows, O]` and `actions` `[rows, A]`.
@@ -53,9 +55,13 @@ impl DistributionalCritic {
         self.head.forward(&self.torso.forward(&x)?)
     }
 
-    /// The expected value of each row's distribution: `[rows]`.
+    /// The expected value of each row's distribution: `[rows]`, with no
+    /// gradient (on the CPU one fused pass with candle's bits).
     pub fn mean(&self, logits: &Tensor) -> Result<Tensor> {
-        candle_nn::ops::softmax_last_dim(logits)?.broadcast_mul(&self.support)?.sum(1)
+        if logits.device().is_cpu() {
+            return super::expectation::softmax_expectation(logits, &self.support_values);
+        }
+        Ok(candle_nn::ops::softmax_last_dim(logits)?.broadcast_mul(&self.support)?.sum(1)?.detach())
     }
 }
 

@@ -5,6 +5,7 @@
 pub mod critic;
 pub mod activations;
 pub mod device;
+pub mod expectation;
 pub mod fast_math;
 pub mod gaussian;
 pub mod group_mlp;
