@@ -54,6 +54,59 @@ impl CustomOp2 for EluGrad {
     }
 }
 
+/// `elu(x + b)` for `x` `[rows, h]` and a bias `b` `[h]`, or for `x`
+/// `[groups, rows, h]` and `b` `[groups, 1, h]`: a dense layer's bias and its
+/// ELU as one pass each way, with the bits of `elu(x.broadcast_add(b))` and
+/// of its gradients (the bias's is the same sum over rows that candle's
+/// broadcast takes).
+pub fn bias_elu(xs: &Tensor, bias: &Tensor) -> Result<Tensor> {
+    if !xs.device().is_cpu() {
+        return elu(&xs.broadcast_add(bias)?);
+    }
+    xs.contiguous()?.apply_op2(&bias.contiguous()?, BiasElu)
+}
+
+struct BiasElu;
+
+impl CustomOp2 for BiasElu {
+    fn name(&self) -> &'static str {
+        "bias-elu-fused"
+    }
+
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (x, b) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
+        let (xd, bd) = (l1.shape().dims(), l2.shape().dims());
+        let groups = match (xd, bd) {
+            ([_, h], [hb]) if h == hb && *h > 0 => 1,
+            ([g, _, h], [gb, 1, hb]) if g == gb && h == hb && *h > 0 => *g,
+            _ => candle_core::bail!("bias elu: a bias of shape {bd:?} for inputs of shape {xd:?}"),
+        };
+        let add_elu = |v: f32, c: f32| {
+            let z = v + c;
+            if z > 0.0 {
+                z
+            } else {
+                fast_math::exp(z) - 1.0
+            }
+        };
+        let per_group = x.len() / groups;
+        let y = if groups == 1 {
+            wide::map_rows(x, b, add_elu)
+        } else {
+            let h = b.len() / groups;
+            x.chunks(per_group).zip(b.chunks(h)).flat_map(|(xg, bg)| wide::map_rows(xg, bg, add_elu)).collect()
+        };
+        Ok((CpuStorage::F32(y), l1.shape().clone()))
+    }
+
+    fn bwd(&self, _xs: &Tensor, bias: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
+        let grad = res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &EluGrad)?;
+        // As candle's broadcast backward: the sum over the rows the bias was broadcast along.
+        let grad_bias = if bias.rank() == 3 { grad.sum_keepdim(1)? } else { grad.sum_keepdim(0)?.reshape(bias.shape())? };
+        Ok((Some(grad), Some(grad_bias)))
+    }
+}
+
 /// `tanh(x)`, f32 only.
 pub fn tanh(xs: &Tensor) -> Result<Tensor> {
     if !xs.device().is_cpu() {
@@ -108,6 +161,32 @@ mod tests {
     #[test]
     fn fused_tanh_matches_candles_tanh_and_its_gradient() {
         check(|x| tanh(x), |x| x.tanh());
+    }
+
+    #[test]
+    fn fused_bias_elu_gives_the_bits_of_the_broadcast_add_and_elu_and_of_their_gradients() {
+        let x = Var::from_tensor(&Tensor::new(&[[-3.0f32, -0.5, 0.1], [0.25, 2.0, -1.0e-3], [-7.0, 0.0, 4.5], [1.5, -2.5, -0.0]], &DEVICE).unwrap()).unwrap();
+        let b = Var::from_tensor(&Tensor::new(&[0.3f32, -0.7, 1.0e-3], &DEVICE).unwrap()).unwrap();
+        let weights = Tensor::new(&[[1.0f32, -2.0, 0.5], [3.0, 0.25, -1.0], [-0.5, 1.5, 2.0], [0.75, -0.125, 1.0]], &DEVICE).unwrap();
+        let run = |fused: bool| {
+            let y = if fused { bias_elu(x.as_tensor(), b.as_tensor()) } else { elu(&x.as_tensor().broadcast_add(b.as_tensor()).unwrap()) }.unwrap();
+            let grads = (&y * &weights).unwrap().sum_all().unwrap().backward().unwrap();
+            let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().into_iter().map(f32::to_bits).collect::<Vec<_>>();
+            (bits(&y), bits(grads.get(&x).unwrap()), bits(grads.get(&b).unwrap()))
+        };
+        assert_eq!(run(true), run(false));
+        // Grouped: [groups, rows, h] with a bias row per group.
+        let xg = Var::from_tensor(&x.as_tensor().reshape((2, 2, 3)).unwrap()).unwrap();
+        let bg = Var::from_tensor(&Tensor::new(&[[[0.3f32, -0.7, 1.0e-3]], [[-1.0, 0.5, 2.0]]], &DEVICE).unwrap()).unwrap();
+        let wg = weights.reshape((2, 2, 3)).unwrap();
+        let run = |fused: bool| {
+            let y = if fused { bias_elu(xg.as_tensor(), bg.as_tensor()) } else { elu(&xg.as_tensor().broadcast_add(bg.as_tensor()).unwrap()) }.unwrap();
+            let grads = (&y * &wg).unwrap().sum_all().unwrap().backward().unwrap();
+            let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().into_iter().map(f32::to_bits).collect::<Vec<_>>();
+            (bits(&y), bits(grads.get(&xg).unwrap()), bits(grads.get(&bg).unwrap()))
+        };
+        assert_eq!(run(true), run(false));
+        assert!(bias_elu(xg.as_tensor(), b.as_tensor()).is_err());
     }
 
     fn check(ours: impl Fn(&Tensor) -> Result<Tensor>, theirs: impl Fn(&Tensor) -> Result<Tensor>) {

@@ -10,7 +10,7 @@ use candle_nn::Linear;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::activations::{elu, tanh};
+use super::activations::{bias_elu, tanh};
 use super::ParamSet;
 
 #[derive(Clone)]
@@ -74,10 +74,8 @@ impl GroupMlp {
         let mut h = tanh(&h)?.transpose(0, 1)?.contiguous()?;
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
-            h = h.matmul(w)?.broadcast_add(b)?;
-            if i < last {
-                h = elu(&h)?;
-            }
+            let product = h.matmul(w)?;
+            h = if i < last { bias_elu(&product, b)? } else { product.broadcast_add(b)? };
         }
         (0..self.groups).map(|g| h.get(g)?.narrow(1, 0, self.outputs[g])).collect()
     }

@@ -5,7 +5,7 @@ use candle_core::{Module, Result, Tensor};
 use candle_nn::{LayerNorm, Linear};
 use rand_chacha::ChaCha8Rng;
 
-use super::activations::{elu, tanh};
+use super::activations::{bias_elu, elu, tanh};
 use super::layer_norm::layer_norm;
 use super::ParamSet;
 
@@ -43,7 +43,11 @@ impl Module for Mlp {
         let bias = self.norm.bias().ok_or_else(|| candle_core::Error::Msg("layer norm without a shift".into()))?;
         let mut h = tanh(&layer_norm(&first, self.norm.weight(), bias, self.norm.eps() as f32)?)?;
         for layer in &self.rest {
-            h = elu(&layer.forward(&h)?)?;
+            h = match layer.bias() {
+                // Linear::forward's product, then its bias and the ELU in one pass.
+                Some(bias) if h.rank() == 2 => bias_elu(&h.matmul(&layer.weight().t()?)?, bias)?,
+                _ => elu(&layer.forward(&h)?)?,
+            };
         }
         Ok(h)
     }

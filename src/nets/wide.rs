@@ -24,6 +24,18 @@ pub fn zip_map<F: Fn(f32, f32) -> f32>(a: &[f32], b: &[f32], f: F) -> Vec<f32> {
     zip_map_baseline(a, b, f)
 }
 
+/// `f(x, b)` of each element of `x` and its column's number of `b`: `x` is
+/// rows of `b.len()` numbers (a bias added to every row, say).
+pub fn map_rows<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], f: F) -> Vec<f32> {
+    assert!(!b.is_empty() && x.len() % b.len() == 0, "map_rows over rows of {} numbers, {} in all", b.len(), x.len());
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { map_rows_avx2(x, b, f) };
+    }
+    map_rows_baseline(x, b, f)
+}
+
 // A plain loop over slices, not `collect`: the AVX2 copies must inline all
 // of it, and `collect`'s machinery stays an out-of-line baseline call.
 #[inline(always)]
@@ -46,6 +58,25 @@ fn zip_map_baseline<F: Fn(f32, f32) -> f32>(a: &[f32], b: &[f32], f: F) -> Vec<f
     // SAFETY: each of the a.len() elements was written just above (b is as long).
     unsafe { out.set_len(a.len()) };
     out
+}
+
+#[inline(always)]
+fn map_rows_baseline<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], f: F) -> Vec<f32> {
+    let mut out = Vec::with_capacity(x.len());
+    for (out_row, x_row) in out.spare_capacity_mut()[..x.len()].chunks_mut(b.len()).zip(x.chunks(b.len())) {
+        for ((o, &v), &c) in out_row.iter_mut().zip(x_row).zip(b) {
+            o.write(f(v, c));
+        }
+    }
+    // SAFETY: each of the x.len() elements was written just above (x is whole rows).
+    unsafe { out.set_len(x.len()) };
+    out
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn map_rows_avx2<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], f: F) -> Vec<f32> {
+    map_rows_baseline(x, b, f)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -80,5 +111,11 @@ mod tests {
         assert_eq!(bits(map(&x, fast_math::tanh)), bits(map_baseline(&x, fast_math::tanh)));
         assert_eq!(bits(map(&x, elu)), bits(map_baseline(&x, elu)));
         assert_eq!(bits(zip_map(&x, &y, grad)), bits(zip_map_baseline(&x, &y, grad)));
+        let bias: Vec<f32> = (0..53).map(|i| i as f32 * 0.01 - 0.2).collect();
+        let rows = &x[..53 * 188];
+        let add_elu = |v: f32, b: f32| elu(v + b);
+        assert_eq!(bits(map_rows(rows, &bias, add_elu)), bits(map_rows_baseline(rows, &bias, add_elu)));
+        let each: Vec<f32> = rows.iter().enumerate().map(|(i, &v)| elu(v + bias[i % 53])).collect();
+        assert_eq!(bits(map_rows(rows, &bias, add_elu)), bits(each));
     }
 }
