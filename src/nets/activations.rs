@@ -89,14 +89,7 @@ impl CustomOp2 for BiasElu {
                 fast_math::exp(z) - 1.0
             }
         };
-        let per_group = x.len() / groups;
-        let y = if groups == 1 {
-            wide::map_rows(x, b, add_elu)
-        } else {
-            let h = b.len() / groups;
-            x.chunks(per_group).zip(b.chunks(h)).flat_map(|(xg, bg)| wide::map_rows(xg, bg, add_elu)).collect()
-        };
-        Ok((CpuStorage::F32(y), l1.shape().clone()))
+        Ok((CpuStorage::F32(wide::map_rows(x, b, groups, add_elu)), l1.shape().clone()))
     }
 
     fn bwd(&self, _xs: &Tensor, bias: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {

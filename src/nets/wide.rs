@@ -25,15 +25,18 @@ pub fn zip_map<F: Fn(f32, f32) -> f32>(a: &[f32], b: &[f32], f: F) -> Vec<f32> {
 }
 
 /// `f(x, b)` of each element of `x` and its column's number of `b`: `x` is
-/// rows of `b.len()` numbers (a bias added to every row, say).
-pub fn map_rows<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], f: F) -> Vec<f32> {
-    assert!(!b.is_empty() && x.len() % b.len() == 0, "map_rows over rows of {} numbers, {} in all", b.len(), x.len());
+/// `groups` equal blocks of rows, block g's rows of `b.len() / groups`
+/// numbers each, paired with b's g-th such row (one bias per group, added to
+/// each of its rows, say).
+pub fn map_rows<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], groups: usize, f: F) -> Vec<f32> {
+    let whole = groups > 0 && b.len() % groups == 0 && b.len() > 0 && x.len() % b.len() == 0;
+    assert!(whole, "map_rows: {} numbers in {groups} groups of rows of {} / {groups}", x.len(), b.len());
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { map_rows_avx2(x, b, f) };
+        return unsafe { map_rows_avx2(x, b, groups, f) };
     }
-    map_rows_baseline(x, b, f)
+    map_rows_baseline(x, b, groups, f)
 }
 
 // A plain loop over slices, not `collect`: the AVX2 copies must inline all
@@ -61,11 +64,15 @@ fn zip_map_baseline<F: Fn(f32, f32) -> f32>(a: &[f32], b: &[f32], f: F) -> Vec<f
 }
 
 #[inline(always)]
-fn map_rows_baseline<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], f: F) -> Vec<f32> {
+fn map_rows_baseline<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], groups: usize, f: F) -> Vec<f32> {
+    let (block, width) = (x.len() / groups, b.len() / groups);
     let mut out = Vec::with_capacity(x.len());
-    for (out_row, x_row) in out.spare_capacity_mut()[..x.len()].chunks_mut(b.len()).zip(x.chunks(b.len())) {
-        for ((o, &v), &c) in out_row.iter_mut().zip(x_row).zip(b) {
-            o.write(f(v, c));
+    let blocks = out.spare_capacity_mut()[..x.len()].chunks_mut(block).zip(x.chunks(block)).zip(b.chunks(width));
+    for ((out_block, x_block), bias) in blocks {
+        for (out_row, x_row) in out_block.chunks_mut(width).zip(x_block.chunks(width)) {
+            for ((o, &v), &c) in out_row.iter_mut().zip(x_row).zip(bias) {
+                o.write(f(v, c));
+            }
         }
     }
     // SAFETY: each of the x.len() elements was written just above (x is whole rows).
@@ -75,8 +82,8 @@ fn map_rows_baseline<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], f: F) -> Vec<
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn map_rows_avx2<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], f: F) -> Vec<f32> {
-    map_rows_baseline(x, b, f)
+fn map_rows_avx2<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], groups: usize, f: F) -> Vec<f32> {
+    map_rows_baseline(x, b, groups, f)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -114,8 +121,12 @@ mod tests {
         let bias: Vec<f32> = (0..53).map(|i| i as f32 * 0.01 - 0.2).collect();
         let rows = &x[..53 * 188];
         let add_elu = |v: f32, b: f32| elu(v + b);
-        assert_eq!(bits(map_rows(rows, &bias, add_elu)), bits(map_rows_baseline(rows, &bias, add_elu)));
+        assert_eq!(bits(map_rows(rows, &bias, 1, add_elu)), bits(map_rows_baseline(rows, &bias, 1, add_elu)));
         let each: Vec<f32> = rows.iter().enumerate().map(|(i, &v)| elu(v + bias[i % 53])).collect();
-        assert_eq!(bits(map_rows(rows, &bias, add_elu)), bits(each));
+        assert_eq!(bits(map_rows(rows, &bias, 1, add_elu)), bits(each));
+        // Four groups of 47 rows of 53, a bias row each.
+        let biases: Vec<f32> = (0..4 * 53).map(|i| i as f32 * 0.003 - 0.3).collect();
+        let grouped: Vec<f32> = rows.iter().enumerate().map(|(i, &v)| elu(v + biases[(i / (47 * 53)) * 53 + i % 53])).collect();
+        assert_eq!(bits(map_rows(rows, &biases, 4, add_elu)), bits(grouped));
     }
 }
