@@ -146,7 +146,9 @@ fn padding_of(batch: &Batch, t: usize) -> Result<serde_json::Value, Error> {
     let padded = batch.mask.chunks(t).filter(|m| m.contains(&0.0)).count();
     let terminal = batch.continues.iter().zip(&batch.mask).filter(|&(&c, &m)| c == 0.0 && m == 1.0).count();
     if padded == 0 || terminal == 0 {
-        return Err(Error::Job(format!("learner export: the padded batch holds {padded} padded sequences and {terminal} terminal steps; it needs both")));
+        return Err(Error::Job(format!(
+            "learner export: the padded batch holds {padded} padded sequences and {terminal} terminal steps; it needs both (fix: a larger --batch, e.g. 64 or more)"
+        )));
     }
     let real = batch.mask.iter().filter(|&&m| m == 1.0).count();
     Ok(json!({ "padded_sequences": padded, "terminal_steps": terminal, "real_steps": real, "steps": batch.mask.len() }))

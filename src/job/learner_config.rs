@@ -58,22 +58,27 @@ pub struct LearnerConfig {
 /// The policy head's starting weights (the proposal's always start uniform).
 /// The paper does not say; acme, whose MPO it builds on, starts its Gaussian
 /// heads small.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "init", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PolicyHeadInit {
     /// A dense layer's usual start, uniform in ±1/√fan-in: the mean starts
     /// random (tanh of about ±1) and each σ near softplus(0) ≈ 0.69.
-    #[default]
-    Uniform,
+    Uniform {},
     /// acme's `MultivariateNormalDiagHead`: weights of variance 1e-4/fan-in,
     /// so every state's mean starts at 0 (the action range's middle) and its
     /// σ at `init_std` (in the normalised action units).
     Small { init_std: f64 },
 }
 
+impl Default for PolicyHeadInit {
+    fn default() -> Self {
+        Self::Uniform {}
+    }
+}
+
 impl PolicyHeadInit {
     pub fn is_uniform(&self) -> bool {
-        *self == Self::Uniform
+        *self == Self::Uniform {}
     }
 }
 
@@ -108,7 +113,7 @@ impl Default for LearnerConfig {
             proposal_lr: 1e-4,
             target_period: 200,
             max_grad_norm: 40.0,
-            policy_head: PolicyHeadInit::Uniform,
+            policy_head: PolicyHeadInit::Uniform {},
         }
     }
 }

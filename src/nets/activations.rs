@@ -58,7 +58,8 @@ impl CustomOp2 for EluGrad {
 /// `[groups, rows, h]` and `b` `[groups, 1, h]`: a dense layer's bias and its
 /// ELU as one pass each way, with the bits of `elu(x.broadcast_add(b))` and
 /// of its gradients (the bias's is the same sum over rows that candle's
-/// broadcast takes).
+/// broadcast takes). Other bias shapes (`[1, h]` on 2-D inputs, say) are
+/// refused; zero rows give an empty result, as the unfused path does.
 pub fn bias_elu(xs: &Tensor, bias: &Tensor) -> Result<Tensor> {
     if !xs.device().is_cpu() {
         return elu(&xs.broadcast_add(bias)?);
@@ -78,7 +79,7 @@ impl CustomOp2 for BiasElu {
         let (xd, bd) = (l1.shape().dims(), l2.shape().dims());
         let groups = match (xd, bd) {
             ([_, h], [hb]) if h == hb && *h > 0 => 1,
-            ([g, _, h], [gb, 1, hb]) if g == gb && h == hb && *h > 0 => *g,
+            ([g, _, h], [gb, 1, hb]) if g == gb && h == hb && *h > 0 && *g > 0 => *g,
             _ => candle_core::bail!("bias elu: a bias of shape {bd:?} for inputs of shape {xd:?}"),
         };
         let add_elu = |v: f32, c: f32| {
@@ -180,6 +181,10 @@ mod tests {
         };
         assert_eq!(run(true), run(false));
         assert!(bias_elu(xg.as_tensor(), b.as_tensor()).is_err());
+        let empty = Tensor::zeros((0, 3), candle_core::DType::F32, &DEVICE).unwrap();
+        assert_eq!(bias_elu(&empty, b.as_tensor()).unwrap().dims(), &[0, 3]);
+        let empty_groups = Tensor::zeros((2, 0, 3), candle_core::DType::F32, &DEVICE).unwrap();
+        assert_eq!(bias_elu(&empty_groups, bg.as_tensor()).unwrap().dims(), &[2, 0, 3]);
     }
 
     fn check(ours: impl Fn(&Tensor) -> Result<Tensor>, theirs: impl Fn(&Tensor) -> Result<Tensor>) {

@@ -53,12 +53,17 @@ impl GaussianNet {
         let raw = ((init_std - MIN_STD).exp() - 1.0).ln() as f32;
         let biases: Vec<f32> = (0..2 * self.actions).map(|k| if k < self.actions { 0.0 } else { raw }).collect();
         let device = self.params.device();
+        let mut set = 0;
         for (name, var) in self.params.named() {
             match name {
                 "head.weight" => var.set(&Tensor::from_vec(weights.clone(), (2 * self.actions, fan_in), device)?)?,
                 "head.bias" => var.set(&Tensor::from_vec(biases.clone(), 2 * self.actions, device)?)?,
-                _ => {}
+                _ => continue,
             }
+            set += 1;
+        }
+        if set != 2 {
+            candle_core::bail!("start_small: the network has no `head.weight` and `head.bias` to restart");
         }
         Ok(())
     }

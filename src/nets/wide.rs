@@ -29,6 +29,9 @@ pub fn zip_map<F: Fn(f32, f32) -> f32>(a: &[f32], b: &[f32], f: F) -> Vec<f32> {
 /// numbers each, paired with b's g-th such row (one bias per group, added to
 /// each of its rows, say).
 pub fn map_rows<F: Fn(f32, f32) -> f32>(x: &[f32], b: &[f32], groups: usize, f: F) -> Vec<f32> {
+    if x.is_empty() {
+        return Vec::new();
+    }
     let whole = groups > 0 && b.len() % groups == 0 && b.len() > 0 && x.len() % b.len() == 0;
     assert!(whole, "map_rows: {} numbers in {groups} groups of rows of {} / {groups}", x.len(), b.len());
     #[cfg(target_arch = "x86_64")]
@@ -108,6 +111,8 @@ mod tests {
         (0..10_007).map(|i| (i as f32 - 5_003.0) * 0.0173 + (i % 7) as f32 * 1e-3).collect()
     }
 
+    /// On a CPU without AVX2 both sides are the baseline copy, and this
+    /// checks only the loops against the plain per-element results.
     #[test]
     fn both_copies_give_the_same_bits() {
         let x = inputs();
@@ -128,5 +133,6 @@ mod tests {
         let biases: Vec<f32> = (0..4 * 53).map(|i| i as f32 * 0.003 - 0.3).collect();
         let grouped: Vec<f32> = rows.iter().enumerate().map(|(i, &v)| elu(v + biases[(i / (47 * 53)) * 53 + i % 53])).collect();
         assert_eq!(bits(map_rows(rows, &biases, 4, add_elu)), bits(grouped));
+        assert!(map_rows(&[], &bias, 1, add_elu).is_empty());
     }
 }

@@ -31,10 +31,10 @@ const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 /// freed and made again every step (on two threads, often by the other
 /// thread's heap), were faulted in and zeroed again: 13 % of a small learner
 /// step's time in the kernel's `clear_page`, 30 times the page faults. The
-/// resident size stays at its peak instead. `MIMALLOC_PURGE_DELAY`, where
-/// set, is left to rule.
+/// resident size stays at its peak instead. `MIMALLOC_PURGE_DELAY` (or its
+/// older name `MIMALLOC_RESET_DELAY`), where set, is left to rule.
 fn keep_freed_pages() {
-    if std::env::var_os("MIMALLOC_PURGE_DELAY").is_none() {
+    if ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"].iter().all(|v| std::env::var_os(v).is_none()) {
         // SAFETY: first thing in main, before any other thread exists
         // (mimalloc's option setters are not thread safe).
         unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1) }
@@ -192,7 +192,8 @@ mod tests {
 
     #[test]
     fn the_option_set_is_mimallocs_purge_delay() {
-        if std::env::var_os("MIMALLOC_PURGE_DELAY").is_some() {
+        // mimalloc also reads the option's older name.
+        if ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"].iter().any(|v| std::env::var_os(v).is_some()) {
             return;
         }
         // SAFETY: reading an option; the one test of this binary.

@@ -181,4 +181,8 @@ fn a_small_policy_head_starts_at_the_middle_with_its_sigma_and_leaves_the_rest_a
     assert!(!serde_json::to_string(&tiny_config()).unwrap().contains("policy_head"));
     let back: LearnerConfig = serde_yaml::from_str("policy_head: {init: small, init_std: 0.05}").unwrap();
     assert_eq!(back.policy_head, PolicyHeadInit::Small { init_std: 0.05 });
+    let uniform: LearnerConfig = serde_yaml::from_str("policy_head: {init: uniform}").unwrap();
+    assert!(uniform.policy_head.is_uniform());
+    // A σ under the uniform start would be ignored: it is refused.
+    assert!(serde_yaml::from_str::<LearnerConfig>("policy_head: {init: uniform, init_std: 0.05}").is_err());
 }
