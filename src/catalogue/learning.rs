@@ -41,13 +41,20 @@ impl LearningSpec {
     }
 }
 
+/// `c`, a key of a budget's per-column `field`, as a column of the entry.
+fn column_key(at: &str, field: &str, c: &str, column_ids: &[&str]) -> Result<(), String> {
+    if column_ids.contains(&c) {
+        Ok(())
+    } else {
+        Err(format!("{at}.{field}.{c}: no such column {}", known_names(c, "columns", column_ids)))
+    }
+}
+
 /// A budget's per-column counts (env steps, episode lengths): every key a
 /// column of the entry, every value at least 1.
 fn per_column_counts<'a>(at: &str, field: &str, counts: impl Iterator<Item = (&'a String, u64)>, column_ids: &[&str]) -> Result<(), String> {
     for (c, n) in counts {
-        if !column_ids.contains(&c.as_str()) {
-            return Err(format!("{at}.{field}.{c}: no such column {}", known_names(c, "columns", column_ids)));
-        }
+        column_key(at, field, c, column_ids)?;
         if n == 0 {
             return Err(format!("{at}.{field}.{c}: must be at least 1 (fix: a positive number)"));
         }
@@ -392,16 +399,14 @@ impl LearningSpec {
             if let Some(agg) = &b.aggregate {
                 agg.validate(column_ids).map_err(|e| format!("{at}.{e}"))?;
             }
-            for c in b.reference.iter().flat_map(BTreeMap::keys).chain(b.learner_per_column.keys()) {
-                if !column_ids.contains(&c.as_str()) {
-                    let field = if b.learner_per_column.contains_key(c) { "learner_per_column" } else { "reference" };
-                    return Err(format!("{at}.{field}.{c}: no such column {}", known_names(c, "columns", column_ids)));
-                }
+            for c in b.reference.iter().flat_map(BTreeMap::keys) {
+                column_key(&at, "reference", c, column_ids)?;
+            }
+            for c in b.learner_per_column.keys() {
+                column_key(&at, "learner_per_column", c, column_ids)?;
             }
             for (c, ms) in &b.anneal_steps {
-                if !column_ids.contains(&c.as_str()) {
-                    return Err(format!("{at}.anneal_steps.{c}: no such column {}", known_names(c, "columns", column_ids)));
-                }
+                column_key(&at, "anneal_steps", c, column_ids)?;
                 if ms.is_empty() || ms.contains(&0) {
                     return Err(format!("{at}.anneal_steps.{c}: expected a non-empty list of positive learner-step counts, got {ms:?}"));
                 }

@@ -16,6 +16,12 @@ pub fn elu(xs: &Tensor) -> Result<Tensor> {
     xs.contiguous()?.apply_op1(Elu)
 }
 
+/// The gradient into an ELU's input from its output `res` and the gradient
+/// into that output.
+fn elu_grad(res: &Tensor, grad_res: &Tensor) -> Result<Tensor> {
+    res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &EluGrad)
+}
+
 fn contiguous_f32<'a>(s: &'a CpuStorage, l: &Layout) -> Result<&'a [f32]> {
     let (start, end) = l.contiguous_offsets().ok_or_else(|| candle_core::Error::Msg("elu: non-contiguous input".into()))?;
     Ok(&s.as_slice::<f32>()?[start..end])
@@ -30,12 +36,12 @@ impl CustomOp1 for Elu {
 
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
         let x = contiguous_f32(s, l)?;
-        let y = wide::map(x, |v| if v > 0.0 { v } else { fast_math::exp(v) - 1.0 });
+        let y = wide::map(x, fast_math::elu);
         Ok((CpuStorage::F32(y), l.shape().clone()))
     }
 
     fn bwd(&self, _arg: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &EluGrad)?))
+        Ok(Some(elu_grad(res, grad_res)?))
     }
 }
 
@@ -82,19 +88,11 @@ impl CustomOp2 for BiasElu {
             ([g, _, h], [gb, 1, hb]) if g == gb && h == hb && *h > 0 && *g > 0 => *g,
             _ => candle_core::bail!("bias elu: a bias of shape {bd:?} for inputs of shape {xd:?}"),
         };
-        let add_elu = |v: f32, c: f32| {
-            let z = v + c;
-            if z > 0.0 {
-                z
-            } else {
-                fast_math::exp(z) - 1.0
-            }
-        };
-        Ok((CpuStorage::F32(wide::map_rows(x, b, groups, add_elu)), l1.shape().clone()))
+        Ok((CpuStorage::F32(wide::map_rows(x, b, groups, |v, c| fast_math::elu(v + c))), l1.shape().clone()))
     }
 
     fn bwd(&self, _xs: &Tensor, bias: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
-        let grad = res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &EluGrad)?;
+        let grad = elu_grad(res, grad_res)?;
         // As candle's broadcast backward: the sum over the rows the bias was broadcast along.
         let grad_bias = if bias.rank() == 3 { grad.sum_keepdim(1)? } else { grad.sum_keepdim(0)?.reshape(bias.shape())? };
         Ok((Some(grad), Some(grad_bias)))
@@ -162,29 +160,28 @@ mod tests {
         let x = Var::from_tensor(&Tensor::new(&[[-3.0f32, -0.5, 0.1], [0.25, 2.0, -1.0e-3], [-7.0, 0.0, 4.5], [1.5, -2.5, -0.0]], &DEVICE).unwrap()).unwrap();
         let b = Var::from_tensor(&Tensor::new(&[0.3f32, -0.7, 1.0e-3], &DEVICE).unwrap()).unwrap();
         let weights = Tensor::new(&[[1.0f32, -2.0, 0.5], [3.0, 0.25, -1.0], [-0.5, 1.5, 2.0], [0.75, -0.125, 1.0]], &DEVICE).unwrap();
-        let run = |fused: bool| {
-            let y = if fused { bias_elu(x.as_tensor(), b.as_tensor()) } else { elu(&x.as_tensor().broadcast_add(b.as_tensor()).unwrap()) }.unwrap();
-            let grads = (&y * &weights).unwrap().sum_all().unwrap().backward().unwrap();
-            let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().into_iter().map(f32::to_bits).collect::<Vec<_>>();
-            (bits(&y), bits(grads.get(&x).unwrap()), bits(grads.get(&b).unwrap()))
-        };
-        assert_eq!(run(true), run(false));
+        fused_and_unfused_agree(&x, &b, &weights);
         // Grouped: [groups, rows, h] with a bias row per group.
         let xg = Var::from_tensor(&x.as_tensor().reshape((2, 2, 3)).unwrap()).unwrap();
         let bg = Var::from_tensor(&Tensor::new(&[[[0.3f32, -0.7, 1.0e-3]], [[-1.0, 0.5, 2.0]]], &DEVICE).unwrap()).unwrap();
-        let wg = weights.reshape((2, 2, 3)).unwrap();
-        let run = |fused: bool| {
-            let y = if fused { bias_elu(xg.as_tensor(), bg.as_tensor()) } else { elu(&xg.as_tensor().broadcast_add(bg.as_tensor()).unwrap()) }.unwrap();
-            let grads = (&y * &wg).unwrap().sum_all().unwrap().backward().unwrap();
-            let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().into_iter().map(f32::to_bits).collect::<Vec<_>>();
-            (bits(&y), bits(grads.get(&xg).unwrap()), bits(grads.get(&bg).unwrap()))
-        };
-        assert_eq!(run(true), run(false));
+        fused_and_unfused_agree(&xg, &bg, &weights.reshape((2, 2, 3)).unwrap());
         assert!(bias_elu(xg.as_tensor(), b.as_tensor()).is_err());
         let empty = Tensor::zeros((0, 3), candle_core::DType::F32, &DEVICE).unwrap();
         assert_eq!(bias_elu(&empty, b.as_tensor()).unwrap().dims(), &[0, 3]);
         let empty_groups = Tensor::zeros((2, 0, 3), candle_core::DType::F32, &DEVICE).unwrap();
         assert_eq!(bias_elu(&empty_groups, bg.as_tensor()).unwrap().dims(), &[2, 0, 3]);
+    }
+
+    /// `bias_elu(x, b)` and `elu(x + b)`, each weighted by `w` and summed:
+    /// the same bits forward, and in the gradients into `x` and `b`.
+    fn fused_and_unfused_agree(x: &Var, b: &Var, w: &Tensor) {
+        let run = |fused: bool| {
+            let y = if fused { bias_elu(x.as_tensor(), b.as_tensor()) } else { elu(&x.as_tensor().broadcast_add(b.as_tensor()).unwrap()) }.unwrap();
+            let grads = (&y * w).unwrap().sum_all().unwrap().backward().unwrap();
+            let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().into_iter().map(f32::to_bits).collect::<Vec<_>>();
+            (bits(&y), bits(grads.get(x).unwrap()), bits(grads.get(b).unwrap()))
+        };
+        assert_eq!(run(true), run(false));
     }
 
     fn check(ours: impl Fn(&Tensor) -> Result<Tensor>, theirs: impl Fn(&Tensor) -> Result<Tensor>) {

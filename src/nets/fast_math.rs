@@ -31,6 +31,16 @@ pub fn tanh(x: f32) -> f32 {
     ((1.0 - t) / (1.0 + t)).copysign(x)
 }
 
+/// ELU (α = 1): `x` above 0, `e^x − 1` otherwise.
+#[inline(always)]
+pub fn elu(x: f32) -> f32 {
+    if x > 0.0 {
+        x
+    } else {
+        exp(x) - 1.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

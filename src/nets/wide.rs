@@ -117,7 +117,7 @@ mod tests {
     fn both_copies_give_the_same_bits() {
         let x = inputs();
         let y: Vec<f32> = x.iter().rev().map(|v| v * 0.5).collect();
-        let elu = |v: f32| if v > 0.0 { v } else { fast_math::exp(v) - 1.0 };
+        let elu = fast_math::elu;
         let grad = |y: f32, g: f32| g * (1.0 - y * y);
         let bits = |v: Vec<f32>| v.into_iter().map(f32::to_bits).collect::<Vec<_>>();
         assert_eq!(bits(map(&x, fast_math::tanh)), bits(map_baseline(&x, fast_math::tanh)));

@@ -34,11 +34,17 @@ const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 /// resident size stays at its peak instead. `MIMALLOC_PURGE_DELAY` (or its
 /// older name `MIMALLOC_RESET_DELAY`), where set, is left to rule.
 fn keep_freed_pages() {
-    if ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"].iter().all(|v| std::env::var_os(v).is_none()) {
+    if !purge_delay_set_by_env() {
         // SAFETY: first thing in main, before any other thread exists
         // (mimalloc's option setters are not thread safe).
         unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1) }
     }
+}
+
+/// Whether the environment sets mimalloc's purge delay, under its name or
+/// its older one.
+fn purge_delay_set_by_env() -> bool {
+    ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"].iter().any(|v| std::env::var_os(v).is_some())
 }
 
 fn main() -> ExitCode {
@@ -192,8 +198,7 @@ mod tests {
 
     #[test]
     fn the_option_set_is_mimallocs_purge_delay() {
-        // mimalloc also reads the option's older name.
-        if ["MIMALLOC_PURGE_DELAY", "MIMALLOC_RESET_DELAY"].iter().any(|v| std::env::var_os(v).is_some()) {
+        if purge_delay_set_by_env() {
             return;
         }
         // SAFETY: reading an option; the one test of this binary.
