@@ -63,7 +63,7 @@ import torch
 from safetensors.numpy import load_file, save_file
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from torch_learner import (DUALS, HIDDEN_OF, LOSSES, NETS, Adam, Learner, fast_exp, fast_tanh,  # noqa: E402
+from torch_learner import (DUALS, HIDDEN_OF, LOSSES, Adam, Learner, fast_exp, fast_tanh,  # noqa: E402
                            param_names, retrace, two_hot)
 
 
@@ -106,38 +106,25 @@ def expected_value(expected, k):
     return float(sum(r)) if isinstance(r, list) else r  # a per-dimension KL as its sum
 
 
-def compare(expected, ours, tolerance):
+def compare(expected, ours, tolerance, keys=LOSSES, relative=False):
+    """Rows (name, candle, PyTorch, |diff|, ok) for `keys`: within tolerance · max(1,
+    |candle|), or with `relative` within tolerance · |candle| of a candle value not 0
+    (the KLs after an update, which a floor of 1 would leave unchecked)."""
     rows = []
-    for k in LOSSES:
+    for k in keys:
         r = expected_value(expected, k)
         diff = None if r is None else abs(ours[k] - r)
-        rows.append((k, r, ours[k], diff, diff is not None and diff <= tolerance * max(1.0, abs(r))))
+        bound = None if r is None else tolerance * (abs(r) if relative else max(1.0, abs(r)))
+        ok = diff is not None and diff <= bound and (r != 0.0 or not relative)
+        rows.append((f"{k}, relative" if relative else k, r, ours[k], diff, ok))
     return rows
-
-
-def compare_kls(expected, ours):
-    """kl_mean and kl_cov relative to themselves (KL_TOLERANCE), for a state where they
-    are not 0."""
-    rows = []
-    for k in ("kl_mean", "kl_cov"):
-        r = expected_value(expected, k)
-        diff = None if r is None else abs(ours[k] - r)
-        rows.append((f"{k}, relative", r, ours[k], diff, diff is not None and r != 0.0 and diff <= KL_TOLERANCE * abs(r)))
-    return rows
-
-
-def trained(learner):
-    """Every parameter the step trains, by its saved name."""
-    named = {f"{net}.{n}": p for net in ("policy", "critic", "proposal") for n, p in learner.p[net].items()}
-    named.update({f"duals.{k}": v for k, v in learner.duals.items()})
-    return named
 
 
 def gradient_rows(learner, grads, prefix):
     """[(tensor, relative gap, ok)] of the gradients left by a backward pass against
     candle's `prefix.<name>`; the gradients are cleared after."""
     rows = []
-    for name, p in trained(learner).items():
+    for name, p in learner.trained().items():
         theirs = grads.get(f"{prefix}.{name}")
         if p.grad is None or theirs is None:
             rows.append((name, None, False))
@@ -171,7 +158,7 @@ def check(meta, export, library_math):
         label = "" if state == "init" else f" ({state})"
         rows = compare(meta.get(key, {}), ours, INIT_TOLERANCE)
         if state == "after":
-            rows += compare_kls(meta[key], ours)
+            rows += compare(meta[key], ours, KL_TOLERANCE, keys=("kl_mean", "kl_cov"), relative=True)
         loss_rows += [(f"{k}{label}", *rest) for k, *rest in rows]
         if grads is not None:
             ours_t["total"].backward()
@@ -320,17 +307,13 @@ def fabricate(d, cfg, dims, rng):
         # KLs written as one-element lists: the loader takes a list (summed) or a number.
         meta[key] = {k: [v.item()] if k in ("kl_mean", "kl_cov") else v.item() for k, v in losses.items()}
         losses["total"].backward()
-        for name, p in trained(learner).items():
+        for name, p in learner.trained().items():
             grads[f"{state}.{name}"], p.grad = p.grad.detach().clone().numpy(), None
 
     record("init", export["batch"], "noise", "losses")
     record("padded", export["padded"], "noise", "losses_padded")
     learner.step({k: v for k, v in export["batch"].items() if not k.startswith("noise")}, export["batch"]["noise"])
-    after = {f"{net}.{k}": p.detach().numpy() for net in NETS for k, p in learner.p[net].items()}
-    after.update({f"duals.{k}": v.detach().numpy() for k, v in learner.duals.items()})
-    for (name, *_), opt in zip([("critic",), ("policy",), ("duals",), ("proposal",)], learner.opts):
-        after.update({f"opt.{name}.{w}.{i}": x.numpy() for w, xs in (("m", opt.m), ("v", opt.v)) for i, x in enumerate(xs)})
-    save_file(after, os.path.join(d, "learner_after.safetensors"))
+    save_file(learner.saved(), os.path.join(d, "learner_after.safetensors"))
     record("after", export["batch"], "noise_after", "losses_after_one_step")
     save_file(grads, os.path.join(d, "grads.safetensors"))
     with open(os.path.join(d, "step.json"), "w") as f:

@@ -220,7 +220,7 @@ class Learner:
         bins = cfg["bins"]
         self.support = torch.tensor([lo + (hi - lo) * k / (bins - 1) for k in range(bins)],
                                     dtype=torch.float64).float().to(device)
-        self.opts = []
+        self.opts = {}  # name -> Adam, in Learner::new's order
         for name, lr in [("critic", "critic_lr"), ("policy", "policy_lr"), ("duals", "dual_lr"), ("proposal", "proposal_lr")]:
             params = list((self.duals if name == "duals" else self.p[name]).values())
             m = [get(f"opt.{name}.m.{i}") for i in range(len(params))]
@@ -228,8 +228,23 @@ class Learner:
             for i, (p, mi) in enumerate(zip(params, m)):
                 assert p.shape == mi.shape, f"opt.{name}.m.{i} {tuple(mi.shape)} vs parameter {tuple(p.shape)}"
                 p.requires_grad_(True)
-            self.opts.append(Adam(params, m, v, cfg[lr], cfg["max_grad_norm"]))
+            self.opts[name] = Adam(params, m, v, cfg[lr], cfg["max_grad_norm"])
         self.steps = 0
+
+    def trained(self):
+        """Every parameter the step trains, by Learner::save_into's name."""
+        named = {f"{net}.{n}": p for net in ("policy", "critic", "proposal") for n, p in self.p[net].items()}
+        named.update({f"duals.{k}": v for k, v in self.duals.items()})
+        return named
+
+    def saved(self):
+        """Every tensor under Learner::save_into's names (networks, targets, duals, Adam
+        moments; not the step counters), as numpy arrays."""
+        out = {f"{net}.{k}": p.detach().numpy() for net in NETS for k, p in self.p[net].items()}
+        out.update({f"duals.{k}": v.detach().numpy() for k, v in self.duals.items()})
+        for name, opt in self.opts.items():
+            out.update({f"opt.{name}.{w}.{i}": x.numpy() for w, xs in (("m", opt.m), ("v", opt.v)) for i, x in enumerate(xs)})
+        return out
 
     def gaussian(self, net, obs):
         inputs = self.proprio if net == "proposal" else self.o
@@ -310,7 +325,7 @@ class Learner:
 
     def step(self, batch, noise):
         self.losses(batch, noise)["total"].backward()  # the four parts share no parameters
-        for opt in self.opts:
+        for opt in self.opts.values():
             opt.step()
         self.steps += 1
         if self.steps % self.cfg["target_period"] == 0:
