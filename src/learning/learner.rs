@@ -21,7 +21,7 @@ use super::replay::Batch;
 use super::retrace::{self, Sequence};
 use super::rng_state::RngState;
 use super::two_hot;
-use crate::nets::{diag_gaussian_log_prob, DistributionalCritic, GaussianNet, ParamSet};
+use crate::nets::{diag_gaussian_log_prob, reduce, DistributionalCritic, GaussianNet, ParamSet};
 
 /// Sizes the networks are built for.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -173,7 +173,7 @@ impl Learner {
         let critic_loss = sel.steps(&cross_entropy, 0)?.mean_all()?.neg()?;
 
         let (all_mean, all_std) = self.policy.forward(&obs)?;
-        let policy = self.policy_terms(&view, &all_mean, &all_std, &sel, m)?;
+        let policy = self.policy_terms(&view, &all_mean, &all_std, &sel)?;
 
         // BC on the executed actions (eq. 1, 4), for the policy and the proposal.
         let bc_ll = diag_gaussian_log_prob(&actions, &first_t(&all_mean, a)?, &first_t(&all_std, a)?)?;
@@ -258,13 +258,12 @@ impl Learner {
     /// MPO's E-step (weights exp(Q/η) over the N samples, η fitted to ε)
     /// and M-step (decoupled mean and covariance, each under its trust
     /// region), over the real states only.
-    fn policy_terms(&self, view: &TargetView, all_mean: &Tensor, all_std: &Tensor, sel: &Selection<'_>, m: usize) -> Result<PolicyTerms> {
+    fn policy_terms(&self, view: &TargetView, all_mean: &Tensor, all_std: &Tensor, sel: &Selection<'_>) -> Result<PolicyTerms> {
         let c = &self.config;
-        let (n, a) = (c.action_samples, self.dims.actions);
+        let n = c.action_samples;
         let q_sampled = sel.states(&view.q_sampled, 0)?;
         let sampled = sel.states(&view.sampled, 1)?;
         let (t_mean, t_std) = (sel.states(&view.t_mean, 0)?, sel.states(&view.t_std, 0)?);
-        let n_states = sel.real_states.as_ref().map_or(m, Vec::len);
 
         let eta = mpo::positive(&self.eta)?;
         let eta_loss = mpo::temperature_loss(&q_sampled, &eta, c.epsilon)?;
@@ -273,7 +272,7 @@ impl Learner {
         let weights = weights.t()?; // [n, m]
 
         let (mean, std) = (sel.states(all_mean, 0)?, sel.states(all_std, 0)?);
-        let bcast = |x: &Tensor| x.unsqueeze(0)?.broadcast_as((n, n_states, a));
+        let bcast = |x: &Tensor| reduce::repeat_leading(x, n);
         let lp_mean = diag_gaussian_log_prob(&sampled, &bcast(&mean)?, &bcast(&t_std)?)?;
         let lp_cov = diag_gaussian_log_prob(&sampled, &bcast(&t_mean)?, &bcast(&std)?)?;
         let weighted_ll = (weights * (lp_mean + lp_cov)?)?.sum(0)?.mean_all()?;

@@ -5,7 +5,8 @@
 
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
 
-use super::{fast_math, wide};
+use super::rows::f32_slice;
+use super::{fast_math, reduce, wide};
 
 /// `elu(x) = x` for x > 0, `e^x − 1` otherwise, f32 only.
 pub fn elu(xs: &Tensor) -> Result<Tensor> {
@@ -22,10 +23,6 @@ fn elu_grad(res: &Tensor, grad_res: &Tensor) -> Result<Tensor> {
     res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &EluGrad)
 }
 
-fn contiguous_f32<'a>(s: &'a CpuStorage, l: &Layout) -> Result<&'a [f32]> {
-    let (start, end) = l.contiguous_offsets().ok_or_else(|| candle_core::Error::Msg("elu: non-contiguous input".into()))?;
-    Ok(&s.as_slice::<f32>()?[start..end])
-}
 
 struct Elu;
 
@@ -35,7 +32,7 @@ impl CustomOp1 for Elu {
     }
 
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        let x = contiguous_f32(s, l)?;
+        let x = f32_slice(s, l, "activation")?;
         let y = wide::map(x, fast_math::elu);
         Ok((CpuStorage::F32(y), l.shape().clone()))
     }
@@ -54,7 +51,7 @@ impl CustomOp2 for EluGrad {
     }
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        let (y, g) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
+        let (y, g) = (f32_slice(s1, l1, "activation")?, f32_slice(s2, l2, "activation")?);
         let out = wide::zip_map(y, g, |y, g| if y > 0.0 { g } else { g * (y + 1.0) });
         Ok((CpuStorage::F32(out), l1.shape().clone()))
     }
@@ -81,7 +78,7 @@ impl CustomOp2 for BiasElu {
     }
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        let (x, b) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
+        let (x, b) = (f32_slice(s1, l1, "activation")?, f32_slice(s2, l2, "activation")?);
         let (xd, bd) = (l1.shape().dims(), l2.shape().dims());
         let groups = match (xd, bd) {
             ([_, h], [hb]) if h == hb && *h > 0 => 1,
@@ -94,7 +91,7 @@ impl CustomOp2 for BiasElu {
     fn bwd(&self, _xs: &Tensor, bias: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
         let grad = elu_grad(res, grad_res)?;
         // As candle's broadcast backward: the sum over the rows the bias was broadcast along.
-        let grad_bias = if bias.rank() == 3 { grad.sum_keepdim(1)? } else { grad.sum_keepdim(0)?.reshape(bias.shape())? };
+        let grad_bias = if bias.rank() == 3 { reduce::sum_keepdim(&grad, &[1])? } else { reduce::sum_keepdim(&grad, &[0])?.reshape(bias.shape())? };
         Ok((Some(grad), Some(grad_bias)))
     }
 }
@@ -115,7 +112,7 @@ impl CustomOp1 for Tanh {
     }
 
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        let y = wide::map(contiguous_f32(s, l)?, fast_math::tanh);
+        let y = wide::map(f32_slice(s, l, "activation")?, fast_math::tanh);
         Ok((CpuStorage::F32(y), l.shape().clone()))
     }
 
@@ -133,7 +130,7 @@ impl CustomOp2 for TanhGrad {
     }
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        let (y, g) = (contiguous_f32(s1, l1)?, contiguous_f32(s2, l2)?);
+        let (y, g) = (f32_slice(s1, l1, "activation")?, f32_slice(s2, l2, "activation")?);
         let out = wide::zip_map(y, g, |y, g| g * (1.0 - y * y));
         Ok((CpuStorage::F32(out), l1.shape().clone()))
     }

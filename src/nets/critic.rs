@@ -5,6 +5,7 @@ use candle_core::{Device, Module, Result, Tensor};
 use candle_nn::Linear;
 use rand_chacha::ChaCha8Rng;
 
+use super::dense::dense;
 use super::{Mlp, ParamSet};
 
 /// Scale of the initial value distribution above the support's lower edge.
@@ -52,7 +53,7 @@ impl DistributionalCritic {
     /// Logits `[rows, bins]` for `obs` `[rows, O]` and `actions` `[rows, A]`.
     pub fn logits(&self, obs: &Tensor, actions: &Tensor) -> Result<Tensor> {
         let x = Tensor::cat(&[obs, actions], 1)?;
-        self.head.forward(&self.torso.forward(&x)?)
+        dense(&self.head, &self.torso.forward(&x)?)
     }
 
     /// The expected value of each row's distribution: `[rows]`, with no

@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use super::dense::dense;
 use super::{rows_to_tensor, tensor_to_rows, Mlp, ParamSet};
 
 /// Smallest std, so log-probabilities stay finite.
@@ -89,7 +90,7 @@ impl GaussianNet {
     /// (only the first `inputs` columns are read).
     pub fn forward(&self, obs: &Tensor) -> Result<(Tensor, Tensor)> {
         let x = if obs.dim(1)? == self.inputs { obs.clone() } else { obs.narrow(1, 0, self.inputs)? };
-        let out = self.head.forward(&self.torso.forward(&x)?)?;
+        let out = dense(&self.head, &self.torso.forward(&x)?)?;
         let mean = super::activations::tanh(&out.narrow(1, 0, self.actions)?)?;
         let std = (softplus(&out.narrow(1, self.actions, self.actions)?)? + MIN_STD)?;
         Ok((mean, std))

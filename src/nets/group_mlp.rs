@@ -5,12 +5,13 @@
 //! dynamics model's one-MLP-per-observation-group (App. C) in a few large
 //! matmuls instead of many small ones.
 
-use candle_core::{Module, Result, Tensor, D};
+use candle_core::{Result, Tensor, D};
 use candle_nn::Linear;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::activations::{bias_elu, tanh};
+use super::dense::dense;
 use super::ParamSet;
 
 #[derive(Clone)]
@@ -64,7 +65,7 @@ impl GroupMlp {
     pub fn forward_groups(&self, xs: &Tensor) -> Result<Vec<Tensor>> {
         let rows = xs.dim(0)?;
         // [rows, groups * width] -> [rows, groups, width], normalised per group.
-        let h = self.first.forward(xs)?.reshape((rows, self.groups, self.width))?;
+        let h = dense(&self.first, xs)?.reshape((rows, self.groups, self.width))?;
         let mean = h.mean_keepdim(D::Minus1)?;
         let centred = h.broadcast_sub(&mean)?;
         let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
@@ -85,6 +86,7 @@ impl GroupMlp {
 mod tests {
     use super::*;
     use crate::nets::DEVICE;
+    use candle_core::Module;
     use rand::SeedableRng;
 
     /// Group g of the fused network equals an MLP built from group g's slices alone.

@@ -9,6 +9,9 @@
 use candle_core::{CpuStorage, CustomOp3, DType, Layout, Result, Shape, Tensor, D};
 use rayon::prelude::*;
 
+use super::reduce;
+use super::rows::f32_slice;
+
 /// `(x − mean) / √(var + eps) · scale + shift` per row of `x` `[rows, n]`,
 /// with `scale` and `shift` `[n]`.
 pub fn layer_norm(x: &Tensor, scale: &Tensor, shift: &Tensor, eps: f32) -> Result<Tensor> {
@@ -20,21 +23,45 @@ pub fn layer_norm(x: &Tensor, scale: &Tensor, shift: &Tensor, eps: f32) -> Resul
     centred.broadcast_div(&(var + eps as f64)?.sqrt()?)?.broadcast_mul(scale)?.broadcast_add(shift)
 }
 
-fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> Result<&'a [f32]> {
-    let (start, end) = l.contiguous_offsets().ok_or_else(|| candle_core::Error::Msg(format!("layer norm: non-contiguous {what}")))?;
-    Ok(&s.as_slice::<f32>()?[start..end])
+
+/// Rows are taken `BLOCK` at a time, their running sums interleaved: each
+/// row's sum is still one sequential chain, in candle's order, but eight
+/// chains are in flight at once where one would wait on each addition.
+const BLOCK: usize = 8;
+
+/// Each of `L` rows' mean and 1/√(var + eps), as candle's fused op computes
+/// them (one pass, f32).
+#[inline(always)]
+fn moments<const L: usize>(rows: [&[f32]; L], eps: f32) -> [(f32, f32); L] {
+    let (mut sum, mut sum2) = ([0f32; L], [0f32; L]);
+    let n = rows[0].len();
+    for j in 0..n {
+        for l in 0..L {
+            let v = rows[l][j];
+            sum[l] += v;
+            sum2[l] += v * v;
+        }
+    }
+    std::array::from_fn(|l| {
+        let mean = sum[l] / n as f32;
+        (mean, (sum2[l] / n as f32 - mean * mean + eps).sqrt().recip())
+    })
 }
 
-/// A row's mean and 1/√(var + eps), as candle's fused op computes them (one pass, f32).
-fn moments(row: &[f32], eps: f32) -> (f32, f32) {
-    let (mut sum, mut sum2) = (0f32, 0f32);
-    for &v in row {
-        sum += v;
-        sum2 += v * v;
+/// `f(row, its moments, its index in the block)` for each row of a block
+/// of at most `BLOCK` rows of `n`.
+#[inline(always)]
+fn each_row(block: &[f32], n: usize, eps: f32, mut f: impl FnMut(&[f32], (f32, f32), usize)) {
+    if block.len() == BLOCK * n {
+        let rows: [&[f32]; BLOCK] = std::array::from_fn(|l| &block[l * n..(l + 1) * n]);
+        for (l, m) in moments(rows, eps).into_iter().enumerate() {
+            f(rows[l], m, l);
+        }
+    } else {
+        for (l, row) in block.chunks_exact(n).enumerate() {
+            f(row, moments([row], eps)[0], l);
+        }
     }
-    let n = row.len() as f32;
-    let mean = sum / n;
-    (mean, (sum2 / n - mean * mean + eps).sqrt().recip())
 }
 
 struct Fused {
@@ -47,15 +74,19 @@ impl CustomOp3 for Fused {
     }
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout, s3: &CpuStorage, l3: &Layout) -> Result<(CpuStorage, Shape)> {
-        let (x, scale, shift) = (contiguous(s1, l1, "input")?, contiguous(s2, l2, "scale")?, contiguous(s3, l3, "shift")?);
+        let (x, scale, shift) = (f32_slice(s1, l1, "layer norm input")?, f32_slice(s2, l2, "layer norm scale")?, f32_slice(s3, l3, "layer norm shift")?);
         let n = scale.len();
-        let mut y = vec![0f32; x.len()];
-        x.par_chunks(n).zip(y.par_chunks_mut(n)).for_each(|(x, y)| {
-            let (mean, inv_std) = moments(x, self.eps);
-            for ((y, &x), (&a, &b)) in y.iter_mut().zip(x).zip(scale.iter().zip(shift)) {
-                *y = (x - mean) * inv_std * a + b;
-            }
+        let mut y = Vec::with_capacity(x.len());
+        let out = &mut y.spare_capacity_mut()[..x.len()];
+        out.par_chunks_mut(BLOCK * n).zip(x.par_chunks(BLOCK * n)).for_each(|(out, block)| {
+            each_row(block, n, self.eps, |x, (mean, inv_std), l| {
+                for ((y, &x), (&a, &b)) in out[l * n..(l + 1) * n].iter_mut().zip(x).zip(scale.iter().zip(shift)) {
+                    y.write((x - mean) * inv_std * a + b);
+                }
+            });
         });
+        // SAFETY: every row of every block was written just above.
+        unsafe { y.set_len(x.len()) };
         Ok((CpuStorage::F32(y), l1.shape().clone()))
     }
 
@@ -65,8 +96,8 @@ impl CustomOp3 for Fused {
         // x̂ = (x − mean)/σ, by the same fused pass with unit scale and no shift.
         let normed = x.apply_op3_no_bwd(&ones, &ones.zeros_like()?, &Fused { eps: self.eps })?;
         let d_x = x.apply_op3_no_bwd(scale, &grad, &InputGrad { eps: self.eps })?;
-        let d_scale = (&grad * &normed)?.sum(0)?;
-        let d_shift = grad.sum(0)?;
+        let d_scale = reduce::sum_product_keepdim(&grad, &normed, &[0])?.reshape(scale.shape())?;
+        let d_shift = reduce::sum_keepdim(&grad, &[0])?.reshape(scale.shape())?;
         Ok((Some(d_x), Some(d_scale), Some(d_shift)))
     }
 }
@@ -83,23 +114,45 @@ impl CustomOp3 for InputGrad {
     }
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout, s3: &CpuStorage, l3: &Layout) -> Result<(CpuStorage, Shape)> {
-        let (x, scale, grad) = (contiguous(s1, l1, "input")?, contiguous(s2, l2, "scale")?, contiguous(s3, l3, "gradient")?);
+        let (x, scale, grad) = (f32_slice(s1, l1, "layer norm input")?, f32_slice(s2, l2, "layer norm scale")?, f32_slice(s3, l3, "layer norm gradient")?);
         let n = scale.len();
         let mut dx = vec![0f32; x.len()];
-        x.par_chunks(n).zip(grad.par_chunks(n)).zip(dx.par_chunks_mut(n)).for_each(|((x, g), dx)| {
-            let (mean, inv_std) = moments(x, self.eps);
-            let (mut m1, mut m2) = (0f32, 0f32);
-            for ((&x, &g), &a) in x.iter().zip(g).zip(scale) {
-                let ga = g * a;
-                m1 += ga;
-                m2 += ga * (x - mean) * inv_std;
-            }
-            let (m1, m2) = (m1 / n as f32, m2 / n as f32);
-            for (((dx, &x), &g), &a) in dx.iter_mut().zip(x).zip(g).zip(scale) {
-                *dx = inv_std * (g * a - m1 - (x - mean) * inv_std * m2);
+        let blocks = x.par_chunks(BLOCK * n).zip(grad.par_chunks(BLOCK * n)).zip(dx.par_chunks_mut(BLOCK * n));
+        blocks.for_each(|((x, g), dx)| {
+            if x.len() == BLOCK * n {
+                input_grad::<BLOCK>(x, g, scale, dx, self.eps);
+            } else {
+                for ((x, g), dx) in x.chunks_exact(n).zip(g.chunks_exact(n)).zip(dx.chunks_exact_mut(n)) {
+                    input_grad::<1>(x, g, scale, dx, self.eps);
+                }
             }
         });
         Ok((CpuStorage::F32(dx), l1.shape().clone()))
+    }
+}
+
+/// `InputGrad` over `L` rows of `scale.len()`, their sums interleaved as
+/// `moments`' are.
+#[inline(always)]
+fn input_grad<const L: usize>(x: &[f32], g: &[f32], scale: &[f32], dx: &mut [f32], eps: f32) {
+    let n = scale.len();
+    let xs: [&[f32]; L] = std::array::from_fn(|l| &x[l * n..(l + 1) * n]);
+    let gs: [&[f32]; L] = std::array::from_fn(|l| &g[l * n..(l + 1) * n]);
+    let stats = moments(xs, eps);
+    let (mut m1, mut m2) = ([0f32; L], [0f32; L]);
+    for (j, &a) in scale.iter().enumerate() {
+        for l in 0..L {
+            let (mean, inv_std) = stats[l];
+            let ga = gs[l][j] * a;
+            m1[l] += ga;
+            m2[l] += ga * (xs[l][j] - mean) * inv_std;
+        }
+    }
+    for (l, dx) in dx.chunks_exact_mut(n).enumerate() {
+        let ((mean, inv_std), m1, m2) = (stats[l], m1[l] / n as f32, m2[l] / n as f32);
+        for (((dx, &x), &g), &a) in dx.iter_mut().zip(xs[l]).zip(gs[l]).zip(scale) {
+            *dx = inv_std * (g * a - m1 - (x - mean) * inv_std * m2);
+        }
     }
 }
 
@@ -115,7 +168,8 @@ mod tests {
 
     #[test]
     fn the_forward_pass_is_candles_fused_one_bit_for_bit() {
-        let x = Tensor::from_vec(values(6 * 16, 1), (6, 16), &DEVICE).unwrap();
+        // Two whole blocks of rows and five more.
+        let x = Tensor::from_vec(values(21 * 16, 1), (21, 16), &DEVICE).unwrap();
         let (a, b) = (Tensor::from_vec(values(16, 2), 16, &DEVICE).unwrap(), Tensor::from_vec(values(16, 3), 16, &DEVICE).unwrap());
         let ours = layer_norm(&x, &a, &b, 1e-5).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
         let candles = candle_nn::ops::layer_norm(&x, &a, &b, 1e-5).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
@@ -124,10 +178,10 @@ mod tests {
 
     #[test]
     fn gradients_reach_the_input_the_scale_and_the_shift_as_the_composed_norm_gives_them() {
-        let x = Var::from_tensor(&Tensor::from_vec(values(5 * 12, 4), (5, 12), &DEVICE).unwrap()).unwrap();
+        let x = Var::from_tensor(&Tensor::from_vec(values(13 * 12, 4), (13, 12), &DEVICE).unwrap()).unwrap();
         let a = Var::from_tensor(&Tensor::from_vec(values(12, 5), 12, &DEVICE).unwrap()).unwrap();
         let b = Var::from_tensor(&Tensor::from_vec(values(12, 6), 12, &DEVICE).unwrap()).unwrap();
-        let weights = Tensor::from_vec(values(5 * 12, 7), (5, 12), &DEVICE).unwrap();
+        let weights = Tensor::from_vec(values(13 * 12, 7), (13, 12), &DEVICE).unwrap();
         let loss = |y: Tensor| (y.tanh().unwrap() * &weights).unwrap().sum_all().unwrap();
         let ours = loss(layer_norm(&x, &a, &b, 1e-5).unwrap()).backward().unwrap();
         let composed = loss(candle_nn::ops::layer_norm_slow(&x, &a, &b, 1e-5).unwrap()).backward().unwrap();

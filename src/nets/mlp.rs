@@ -6,6 +6,7 @@ use candle_nn::{LayerNorm, Linear};
 use rand_chacha::ChaCha8Rng;
 
 use super::activations::{bias_elu, elu, tanh};
+use super::dense::dense;
 use super::layer_norm::layer_norm;
 use super::ParamSet;
 
@@ -39,14 +40,14 @@ impl Mlp {
 
 impl Module for Mlp {
     fn forward(&self, xs: &Tensor) -> Result<Tensor> {
-        let first = self.first.forward(xs)?;
+        let first = dense(&self.first, xs)?;
         let bias = self.norm.bias().ok_or_else(|| candle_core::Error::Msg("layer norm without a shift".into()))?;
         let mut h = tanh(&layer_norm(&first, self.norm.weight(), bias, self.norm.eps() as f32)?)?;
         for layer in &self.rest {
             h = match layer.bias() {
                 // Linear::forward's product, then its bias and the ELU in one pass.
                 Some(bias) if h.rank() == 2 => bias_elu(&h.matmul(&layer.weight().t()?)?, bias)?,
-                _ => elu(&layer.forward(&h)?)?,
+                _ => elu(&dense(layer, &h)?)?,
             };
         }
         Ok(h)

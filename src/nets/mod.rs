@@ -4,6 +4,7 @@
 
 pub mod critic;
 pub mod activations;
+pub mod dense;
 pub mod device;
 pub mod expectation;
 pub mod fast_math;
@@ -12,6 +13,7 @@ pub mod group_mlp;
 pub mod layer_norm;
 pub mod mlp;
 pub mod params;
+pub mod reduce;
 pub mod rows;
 pub mod wide;
 

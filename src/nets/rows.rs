@@ -1,13 +1,20 @@
 //! The harness keeps observations and actions as flat f64 rows; networks
 //! take f32 tensors of shape `[rows, cols]`.
 
-use candle_core::{Result, Tensor};
+use candle_core::{CpuStorage, Layout, Result, Tensor};
 
 use super::DEVICE;
 
 pub fn rows_to_tensor(rows: &[f64], cols: usize) -> Result<Tensor> {
     let n = if cols == 0 { 0 } else { rows.len() / cols };
     Tensor::from_vec(rows.iter().map(|&x| x as f32).collect::<Vec<f32>>(), (n, cols), &DEVICE)
+}
+
+/// A custom op's f32 input, which the op needs contiguous; `what` names
+/// the op and the input in the error.
+pub(crate) fn f32_slice<'a>(s: &'a CpuStorage, l: &Layout, what: &str) -> Result<&'a [f32]> {
+    let (start, end) = l.contiguous_offsets().ok_or_else(|| candle_core::Error::Msg(format!("{what}: non-contiguous input")))?;
+    Ok(&s.as_slice::<f32>()?[start..end])
 }
 
 /// A tensor's values as one flat f64 row-major vector.
