@@ -6,7 +6,8 @@
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
 
 use super::rows::f32_slice;
-use super::{fast_math, reduce, wide};
+use super::dense::{bias_grad, bias_groups};
+use super::{fast_math, wide};
 
 /// `elu(x) = x` for x > 0, `e^x − 1` otherwise, f32 only.
 pub fn elu(xs: &Tensor) -> Result<Tensor> {
@@ -79,19 +80,13 @@ impl CustomOp2 for BiasElu {
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
         let (x, b) = (f32_slice(s1, l1, "activation")?, f32_slice(s2, l2, "activation")?);
-        let (xd, bd) = (l1.shape().dims(), l2.shape().dims());
-        let groups = match (xd, bd) {
-            ([_, h], [hb]) if h == hb && *h > 0 => 1,
-            ([g, _, h], [gb, 1, hb]) if g == gb && h == hb && *h > 0 && *g > 0 => *g,
-            _ => candle_core::bail!("bias elu: a bias of shape {bd:?} for inputs of shape {xd:?}"),
-        };
+        let groups = bias_groups("bias elu", l1.shape(), l2.shape())?;
         Ok((CpuStorage::F32(wide::map_rows(x, b, groups, |v, c| fast_math::elu(v + c))), l1.shape().clone()))
     }
 
     fn bwd(&self, _xs: &Tensor, bias: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
         let grad = elu_grad(res, grad_res)?;
-        // As candle's broadcast backward: the sum over the rows the bias was broadcast along.
-        let grad_bias = if bias.rank() == 3 { reduce::sum_keepdim(&grad, &[1])? } else { reduce::sum_keepdim(&grad, &[0])?.reshape(bias.shape())? };
+        let grad_bias = bias_grad(&grad, bias)?;
         Ok((Some(grad), Some(grad_bias)))
     }
 }

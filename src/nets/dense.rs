@@ -25,7 +25,8 @@ pub fn dense(layer: &Linear, x: &Tensor) -> Result<Tensor> {
     bias_add(&product, bias)?.reshape(out_dims)
 }
 
-/// `x.broadcast_add(b)` for `x` `[rows, h]` and `b` `[h]`.
+/// `x.broadcast_add(b)` for `x` `[rows, h]` and `b` `[h]`, or `x`
+/// `[groups, rows, h]` and `b` `[groups, 1, h]`.
 pub fn bias_add(x: &Tensor, bias: &Tensor) -> Result<Tensor> {
     if !x.device().is_cpu() {
         return x.broadcast_add(bias);
@@ -43,17 +44,32 @@ impl CustomOp2 for BiasAdd {
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
         let (x, b) = (f32_slice(s1, l1, "bias add")?, f32_slice(s2, l2, "bias add")?);
-        match (l1.shape().dims(), l2.shape().dims()) {
-            ([_, h], [hb]) if h == hb && *h > 0 => {}
-            (xd, bd) => candle_core::bail!("bias add: a bias of shape {bd:?} for inputs of shape {xd:?}"),
-        }
-        Ok((CpuStorage::F32(wide::map_rows(x, b, 1, |v, c| v + c)), l1.shape().clone()))
+        let groups = bias_groups("bias add", l1.shape(), l2.shape())?;
+        Ok((CpuStorage::F32(wide::map_rows(x, b, groups, |v, c| v + c)), l1.shape().clone()))
     }
 
     fn bwd(&self, _x: &Tensor, bias: &Tensor, _res: &Tensor, grad_res: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
-        // As candle's broadcast backward: the sum over the rows the bias was broadcast along.
-        let grad_bias = reduce::sum_keepdim(grad_res, &[0])?.reshape(bias.shape())?;
-        Ok((Some(grad_res.clone()), Some(grad_bias)))
+        Ok((Some(grad_res.clone()), Some(bias_grad(grad_res, bias)?)))
+    }
+}
+
+/// How many bias rows a fused bias op adds: 1 for inputs `[rows, h]` and a
+/// bias `[h]`, g for `[g, rows, h]` and `[g, 1, h]`; other shapes are refused.
+pub(crate) fn bias_groups(op: &str, x: &Shape, bias: &Shape) -> Result<usize> {
+    match (x.dims(), bias.dims()) {
+        ([_, h], [hb]) if h == hb && *h > 0 => Ok(1),
+        ([g, _, h], [gb, 1, hb]) if g == gb && h == hb && *h > 0 && *g > 0 => Ok(*g),
+        (xd, bd) => candle_core::bail!("{op}: a bias of shape {bd:?} for inputs of shape {xd:?}"),
+    }
+}
+
+/// The gradient into a bias from the gradient into the sum, as candle's
+/// broadcast backward takes it: the sum over the rows it was added to.
+pub(crate) fn bias_grad(grad: &Tensor, bias: &Tensor) -> Result<Tensor> {
+    if bias.rank() == 3 {
+        reduce::sum_keepdim(grad, &[1])
+    } else {
+        reduce::sum_keepdim(grad, &[0])?.reshape(bias.shape())
     }
 }
 
@@ -93,5 +109,18 @@ mod tests {
         let x = random(&[4, 6]);
         let err = bias_add(&x, &random(&[1, 6])).unwrap_err().to_string();
         assert!(err.contains("bias of shape [1, 6]"), "{err}");
+    }
+
+    #[test]
+    fn a_bias_per_group_has_the_broadcasts_values_and_gradients() {
+        let (x, b) = (Var::from_tensor(&random(&[3, 70, 12])).unwrap(), Var::from_tensor(&random(&[3, 1, 12])).unwrap());
+        let weights = random(&[3, 70, 12]);
+        let run = |y: Tensor| {
+            let grads = (&y * &weights).unwrap().sum_all().unwrap().backward().unwrap();
+            (bits(&y), bits(grads.get(x.as_tensor()).unwrap()), bits(grads.get(b.as_tensor()).unwrap()))
+        };
+        let ours = run(bias_add(x.as_tensor(), b.as_tensor()).unwrap());
+        let theirs = run(x.as_tensor().broadcast_add(b.as_tensor()).unwrap());
+        assert!(ours == theirs, "a bias per group: values or gradients differ from the broadcast's");
     }
 }

@@ -11,7 +11,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::activations::{bias_elu, tanh};
-use super::dense::dense;
+use super::dense::{bias_add, dense};
+use super::layer_norm::scale_and_shift;
 use super::ParamSet;
 
 #[derive(Clone)]
@@ -70,13 +71,13 @@ impl GroupMlp {
         let centred = h.broadcast_sub(&mean)?;
         let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
         let h = centred.broadcast_div(&(var + 1e-5)?.sqrt()?)?;
-        let h = h.broadcast_mul(&self.norm_scale)?.broadcast_add(&self.norm_shift)?;
+        let h = scale_and_shift(&h, &self.norm_scale, &self.norm_shift)?;
         // [groups, rows, width] for the batched matmuls over groups.
         let mut h = tanh(&h)?.transpose(0, 1)?.contiguous()?;
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
             let product = h.matmul(w)?;
-            h = if i < last { bias_elu(&product, b)? } else { product.broadcast_add(b)? };
+            h = if i < last { bias_elu(&product, b)? } else { bias_add(&product, b)? };
         }
         (0..self.groups).map(|g| h.get(g)?.narrow(1, 0, self.outputs[g])).collect()
     }

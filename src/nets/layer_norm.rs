@@ -6,11 +6,12 @@
 //! the CPU (bit for bit: networks trained before give the same outputs) and
 //! the backward pass is written out; elsewhere it is composed of tensor ops.
 
-use candle_core::{CpuStorage, CustomOp3, DType, Layout, Result, Shape, Tensor, D};
+use candle_core::{CpuStorage, CustomOp2, CustomOp3, DType, Layout, Result, Shape, Tensor, D};
 use rayon::prelude::*;
 
 use super::reduce;
 use super::rows::f32_slice;
+use super::wide;
 
 /// `(x − mean) / √(var + eps) · scale + shift` per row of `x` `[rows, n]`,
 /// with `scale` and `shift` `[n]`.
@@ -102,6 +103,60 @@ impl CustomOp3 for Fused {
     }
 }
 
+/// `x.broadcast_mul(scale)?.broadcast_add(shift)` for `x` `[rows, …]` and
+/// `scale`, `shift` of `x`'s shape less its first dimension (a group layer
+/// norm's per-group scale and shift, `[groups, width]`): one pass each
+/// way, with the bits of the two broadcasts and of their gradients.
+pub fn scale_and_shift(x: &Tensor, scale: &Tensor, shift: &Tensor) -> Result<Tensor> {
+    let one_row = x.rank() >= 2 && x.dims()[1..] == *scale.dims() && scale.dims() == shift.dims();
+    if !x.device().is_cpu() || x.dtype() != DType::F32 || !one_row {
+        return x.broadcast_mul(scale)?.broadcast_add(shift);
+    }
+    x.contiguous()?.apply_op3(&scale.contiguous()?, &shift.contiguous()?, ScaleShift)
+}
+
+struct ScaleShift;
+
+impl CustomOp3 for ScaleShift {
+    fn name(&self) -> &'static str {
+        "scale-and-shift"
+    }
+
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout, s3: &CpuStorage, l3: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (x, a, b) = (f32_slice(s1, l1, "scale and shift input")?, f32_slice(s2, l2, "scale")?, f32_slice(s3, l3, "shift")?);
+        if a.is_empty() || x.len() % a.len() != 0 {
+            candle_core::bail!("scale and shift: {} numbers in rows of {}", x.len(), a.len());
+        }
+        // Two passes, each rounding as its broadcast op does.
+        let scaled = wide::map_rows(x, a, 1, |v, a| v * a);
+        Ok((CpuStorage::F32(wide::map_rows(&scaled, b, 1, |v, b| v + b)), l1.shape().clone()))
+    }
+
+    fn bwd(&self, x: &Tensor, scale: &Tensor, _shift: &Tensor, _y: &Tensor, grad: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let rows = x.dim(0)?;
+        let flat = |t: &Tensor| t.contiguous()?.reshape((rows, scale.elem_count()));
+        let (g, xs) = (flat(grad)?, flat(x)?);
+        let d_x = g.apply_op2_no_bwd(&scale.flatten_all()?, &ScaleRows)?.reshape(x.shape())?;
+        let d_scale = reduce::sum_product_keepdim(&g, &xs, &[0])?.reshape(scale.shape())?;
+        let d_shift = reduce::sum_keepdim(&g, &[0])?.reshape(scale.shape())?;
+        Ok((Some(d_x), Some(d_scale), Some(d_shift)))
+    }
+}
+
+/// `g · a` per column, for `g` `[rows, n]` and `a` `[n]`.
+struct ScaleRows;
+
+impl CustomOp2 for ScaleRows {
+    fn name(&self) -> &'static str {
+        "scale-rows"
+    }
+
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (g, a) = (f32_slice(s1, l1, "scale rows input")?, f32_slice(s2, l2, "scale rows scale")?);
+        Ok((CpuStorage::F32(wide::map_rows(g, a, 1, |g, a| g * a)), l1.shape().clone()))
+    }
+}
+
 /// `∂L/∂x = (1/σ)(g·a − mean(g·a) − x̂ · mean(g·a·x̂))` per row, for
 /// inputs (x, scale a, output gradient g).
 struct InputGrad {
@@ -174,6 +229,22 @@ mod tests {
         let ours = layer_norm(&x, &a, &b, 1e-5).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
         let candles = candle_nn::ops::layer_norm(&x, &a, &b, 1e-5).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
         assert_eq!(ours, candles);
+    }
+
+    #[test]
+    fn a_group_scale_and_shift_has_the_broadcasts_values_and_gradients() {
+        let x = Var::from_tensor(&Tensor::from_vec(values(300 * 3 * 16, 8), (300, 3, 16), &DEVICE).unwrap()).unwrap();
+        let a = Var::from_tensor(&Tensor::from_vec(values(48, 9), (3, 16), &DEVICE).unwrap()).unwrap();
+        let b = Var::from_tensor(&Tensor::from_vec(values(48, 10), (3, 16), &DEVICE).unwrap()).unwrap();
+        let weights = Tensor::from_vec(values(300 * 48, 11), (300, 3, 16), &DEVICE).unwrap();
+        let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let run = |y: Tensor| {
+            let grads = (y.tanh().unwrap() * &weights).unwrap().sum_all().unwrap().backward().unwrap();
+            (bits(&y), [&x, &a, &b].map(|v| bits(grads.get(v).unwrap())))
+        };
+        let ours = run(scale_and_shift(&x, &a, &b).unwrap());
+        let theirs = run(x.broadcast_mul(&a).unwrap().broadcast_add(&b).unwrap());
+        assert!(ours == theirs, "values or gradients differ from the two broadcasts'");
     }
 
     #[test]
