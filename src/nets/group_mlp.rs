@@ -5,14 +5,14 @@
 //! dynamics model's one-MLP-per-observation-group (App. C) in a few large
 //! matmuls instead of many small ones.
 
-use candle_core::{Result, Tensor, D};
+use candle_core::{Result, Tensor};
 use candle_nn::Linear;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::activations::{bias_elu, tanh};
+use super::activations::bias_elu;
 use super::dense::{bias_add, dense};
-use super::layer_norm::scale_and_shift;
+use super::group_norm::group_norm_tanh;
 use super::ParamSet;
 
 #[derive(Clone)]
@@ -67,13 +67,8 @@ impl GroupMlp {
         let rows = xs.dim(0)?;
         // [rows, groups * width] -> [rows, groups, width], normalised per group.
         let h = dense(&self.first, xs)?.reshape((rows, self.groups, self.width))?;
-        let mean = h.mean_keepdim(D::Minus1)?;
-        let centred = h.broadcast_sub(&mean)?;
-        let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
-        let h = centred.broadcast_div(&(var + 1e-5)?.sqrt()?)?;
-        let h = scale_and_shift(&h, &self.norm_scale, &self.norm_shift)?;
         // [groups, rows, width] for the batched matmuls over groups.
-        let mut h = tanh(&h)?.transpose(0, 1)?.contiguous()?;
+        let mut h = group_norm_tanh(&h, &self.norm_scale, &self.norm_shift)?;
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
             let product = h.matmul(w)?;

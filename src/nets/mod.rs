@@ -10,6 +10,7 @@ pub mod expectation;
 pub mod fast_math;
 pub mod gaussian;
 pub mod group_mlp;
+pub mod group_norm;
 pub mod layer_norm;
 pub mod mlp;
 pub mod params;
