@@ -10,6 +10,8 @@ use candle_core::cpu::kernels::VecOps;
 use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape, Tensor};
 use rayon::prelude::*;
 
+use super::libm_exp;
+
 /// `[rows, bins]` logits → `[rows]` expected values over `support`.
 pub fn softmax_expectation(logits: &Tensor, support: &[f32]) -> Result<Tensor> {
     logits.contiguous()?.apply_op1_no_bwd(&SoftmaxExpectation { support })
@@ -49,8 +51,9 @@ fn expectation(row: &[f32], support: &[f32], scratch: &mut [f32]) -> f32 {
     // SAFETY: `row` and `scratch` hold `n` > 0 numbers.
     unsafe { f32::vec_reduce_max(row.as_ptr(), &mut max, n) };
     for (e, &x) in scratch.iter_mut().zip(row) {
-        *e = (x - max).exp();
+        *e = x - max;
     }
+    libm_exp::exp_in_place(scratch);
     let mut sum = 0f32;
     unsafe { f32::vec_reduce_sum(scratch.as_ptr(), &mut sum, n) };
     for (e, &z) in scratch.iter_mut().zip(support) {

@@ -12,6 +12,7 @@ pub mod gaussian;
 pub mod group_mlp;
 pub mod group_norm;
 pub mod layer_norm;
+pub mod libm_exp;
 pub mod mlp;
 pub mod params;
 pub mod reduce;
