@@ -2,7 +2,7 @@
 //! any dimension but the last walks the whole input one element at a
 //! time, with two integer divisions per element to find its output slot;
 //! the learner's backward passes take such a sum for every bias and every
-//! layer norm (a fifth of a small learner step). Here the same sums are
+//! layer norm (15 % of a small learner step). Here the same sums are
 //! row-wise additions, in candle's order: each output starts at 0 and adds
 //! its inputs in ascending index order, so the bits are candle's.
 
@@ -52,7 +52,7 @@ impl CustomOp1 for RepeatLeading {
     }
 
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        let x = f32_slice(s, l, "sum")?;
+        let x = f32_slice(s, l, "repeat")?;
         let mut dims = vec![self.0];
         dims.extend_from_slice(l.shape().dims());
         Ok((CpuStorage::F32(x.repeat(self.0)), Shape::from(dims)))
