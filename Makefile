@@ -274,8 +274,8 @@ $(TORCH_VENV)/bin/python: scripts/bench_torch.requirements.txt
 	nice $(TORCH_VENV)/bin/pip install --quiet -r scripts/bench_torch.requirements.txt
 	touch $@
 bench-torch: build $(TORCH_VENV)/bin/python
-	for n in small paper; do $(BIN) learner-export --networks $$n --batch 256 --out $(CACHE)/learner-export/$$n || exit 1; done
-	$(TORCH_VENV)/bin/python scripts/bench_torch.py --export $(CACHE)/learner-export/small $(CACHE)/learner-export/paper --threads 1 2 --out results/bench_torch.csv
+	for n in small paper; do $(BIN) learner-export --networks $$n --batch 256 --seconds 1 --out $(CACHE)/learner-export/$$n || exit 1; done
+	$(TORCH_VENV)/bin/python scripts/bench_torch.py --export $(CACHE)/learner-export/small $(CACHE)/learner-export/paper --threads 1 2 --candle $(BIN) --rounds 5 --out results/bench_torch.csv
 	for h in 128,128 256,256; do $(BIN) model-export --hidden $$h --batch 256 --out $(CACHE)/model-export/$$h || exit 1; done
 	$(TORCH_VENV)/bin/python scripts/bench_torch_model.py --export $(CACHE)/model-export/128,128 $(CACHE)/model-export/256,256 --threads 1 2 --out results/bench_torch_model.csv
 

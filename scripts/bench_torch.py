@@ -4,7 +4,7 @@ critic, proposal BC) in eager PyTorch: a numerical agreement check against the
 candle learner and a speed side-by-side.
 
 usage: bench_torch.py --export DIR [DIR ...] [--threads 1 2] [--seconds 5] [--device cpu|cuda]
-           [--out results/bench_torch.csv] [--compile] [--library-math]
+           [--candle MBRL] [--rounds 5] [--out results/bench_torch.csv] [--compile] [--library-math]
        bench_torch.py --self-test
 
 DIR is what `mbrl learner-export --networks small|paper --batch B --out DIR` writes:
@@ -35,8 +35,13 @@ The port itself is scripts/torch_learner.py.
    bench`'s candle loop, the batch is the same every step and already on the
    device (the Rust bench samples replay and copies the batch in each step),
    and the Adams' bias-correction counters start at 0 (`.step` is ignored).
-   Candle's rate is step.json's for that thread count on cpu rows (its key
-   "cuda", if any, on cuda rows). CUDA matmuls stay full f32 (no TF32).
+   With --candle MBRL, every round also times candle's step live (`MBRL
+   learner-rate`, the loop step.json's rates come from), the two sides in
+   turn and their order alternating from round to round; each round gives one
+   ratio, and the row reports the median of --rounds of them with the lowest
+   and highest. Without it (and on cuda rows), candle's rate is step.json's for
+   that thread count (its key "cuda", if any). CUDA matmuls stay full f32 (no
+   TF32).
 
 Every parameter trains on both sides, the first dense layer and its layer
 norm included (src/nets/layer_norm.rs: candle-nn's own fused layer norm has
@@ -54,6 +59,8 @@ import csv
 import json
 import math
 import os
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -217,8 +224,47 @@ def steps_per_s(meta, tensors, batch, device, threads, seconds, compile_):
     return steps / (time.perf_counter() - start)
 
 
-def run(args):
+def candle_rate(candle, networks, batch, threads, seconds):
+    """Candle's steps/s from `mbrl learner-rate`, run now, between PyTorch's timings."""
+    cmd = [candle, "learner-rate", "--networks", networks, "--batch", str(batch), "--threads", str(threads),
+           "--seconds", str(seconds)]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])["steps_per_s"]
+
+
+def timed_rounds(args, meta, tensors, batch, b, threads, compile_):
+    """Candle's and PyTorch's rates over args.rounds rounds. With --candle, each round
+    times both, the order alternating, and the ratio is taken within the round: a
+    slow spell of a shared machine then slows both sides of one ratio."""
     device = torch.device(args.device)
+    rust = (meta.get("rust_steps_per_s") or {}).get(str(threads) if device.type == "cpu" else "cuda")
+    live = args.candle and device.type == "cpu" and not compile_
+    candles, torches = [], []
+    for r in range(args.rounds):
+        sides = [lambda: candles.append(candle_rate(args.candle, meta["networks"], b, threads, args.seconds) if live else rust),
+                 lambda: torches.append(steps_per_s(meta, tensors, batch, device, threads, args.seconds, compile_))]
+        for side in sides[::-1] if r % 2 else sides:
+            side()
+    ratios = [] if None in candles else [c / t for c, t in zip(candles, torches)]
+    return candles, torches, ratios
+
+
+def rate_row(meta, b, threads, label, candles, torches, ratios, ok):
+    fmt = lambda x: f"{x:.3f}"  # noqa: E731
+    row = {"networks": meta["networks"], "batch": b, "threads": threads, "device": label, "rounds": len(torches),
+           "candle_steps_per_s": fmt(statistics.median(candles)) if ratios else "",
+           "torch_steps_per_s": fmt(statistics.median(torches))}
+    row.update({"ratio": fmt(statistics.median(ratios)), "ratio_min": fmt(min(ratios)), "ratio_max": fmt(max(ratios))}
+               if ratios else {"ratio": "", "ratio_min": "", "ratio_max": ""})
+    row["losses_agree"] = str(ok).lower()
+    return row
+
+
+CSV_FIELDS = ["networks", "batch", "threads", "device", "rounds", "candle_steps_per_s", "torch_steps_per_s", "ratio",
+              "ratio_min", "ratio_max", "losses_agree"]
+
+
+def run(args):
     all_ok, rows = True, []
     for d in args.export:
         meta, export = load_export(d)
@@ -227,27 +273,23 @@ def run(args):
         ok, loss_rows, grad_rows = check(meta, export, args.library_math)
         print_check(f"{d} ({meta['networks']}, batch {b})", loss_rows, grad_rows)
         all_ok &= ok
-        rust = meta.get("rust_steps_per_s") or {}
         for compile_ in [False, True] if args.compile else [False]:
             label = args.device + ("+compile" if compile_ else "")
             for k in args.threads:
-                rate = steps_per_s(meta, tensors, batch, device, k, args.seconds, compile_)
-                candle = rust.get(str(k) if device.type == "cpu" else "cuda")
-                rows.append({"networks": meta["networks"], "batch": b, "threads": k, "device": label,
-                             "candle_steps_per_s": "" if candle is None else f"{candle:.3f}",
-                             "torch_steps_per_s": f"{rate:.3f}",
-                             "ratio": "" if candle is None else f"{candle / rate:.3f}",
-                             "losses_agree": str(ok).lower()})
-                print(f"{meta['networks']} batch {b} threads {k} {label}: {rate:.3f} steps/s", flush=True)
-    print("\n| networks | batch | threads | device | candle steps/s | PyTorch steps/s | candle/PyTorch | losses agree |")
-    print("| --- | ---: | ---: | --- | ---: | ---: | ---: | --- |")
+                candles, torches, ratios = timed_rounds(args, meta, tensors, batch, b, k, compile_)
+                rows.append(rate_row(meta, b, k, label, candles, torches, ratios, ok))
+                each = ", ".join(f"{c:.2f}/{t:.2f}" for c, t in zip(candles, torches)) if ratios else ""
+                print(f"{meta['networks']} batch {b} threads {k} {label}: PyTorch {rows[-1]['torch_steps_per_s']} steps/s"
+                      + (f"; rounds candle/PyTorch {each}; ratio {rows[-1]['ratio']}" if ratios else ""), flush=True)
+    print("\n| networks | batch | threads | device | rounds | candle steps/s | PyTorch steps/s | candle/PyTorch (median) "
+          "| lowest | highest | losses agree |")
+    print("| --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
     for r in rows:
-        print("| " + " | ".join(str(r[k]) or "n/a" for k in r) + " |")
+        print("| " + " | ".join(str(r[k]) or "n/a" for k in CSV_FIELDS) + " |")
     if args.out:
         os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
         with open(args.out, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=["networks", "batch", "threads", "device", "candle_steps_per_s",
-                                              "torch_steps_per_s", "ratio", "losses_agree"])
+            w = csv.DictWriter(f, fieldnames=CSV_FIELDS)
             w.writeheader()
             w.writerows(rows)
         print(f"\nwrote {args.out}")
@@ -395,8 +437,8 @@ def self_test():
         assert all(lr.duals[k].item() != tensors[f"duals.{k}"].item() for k in DUALS)
         out = os.path.join(d, "bench_torch.csv")
         rc = run(argparse.Namespace(export=[d], threads=[1, 2], seconds=0.5, device="cpu", out=out,
-                                    compile=False, library_math=False))
-        assert rc == 0 and open(out).readline().strip() == "networks,batch,threads,device,candle_steps_per_s,torch_steps_per_s,ratio,losses_agree"
+                                    compile=False, library_math=False, candle=None, rounds=2))
+        assert rc == 0 and open(out).readline().strip() == ",".join(CSV_FIELDS)
     print("\nself-test passed (plumbing and unit ports only: agreement with Rust needs a real export)")
     return 0
 
@@ -406,6 +448,10 @@ def main():
     ap.add_argument("--export", nargs="+", metavar="DIR")
     ap.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--candle", metavar="MBRL", help="the mbrl binary: time candle's step live in every round "
+                    "(`mbrl learner-rate`), else take step.json's rate")
+    ap.add_argument("--rounds", type=int, default=5, help="timing rounds per thread count; the ratio reported is "
+                    "the median round's")
     ap.add_argument("--device", choices=["cpu", "cuda"], default="cpu")
     ap.add_argument("--out", default="results/bench_torch.csv")
     ap.add_argument("--compile", action="store_true", help="also time the losses under torch.compile (extra rows)")

@@ -27,7 +27,7 @@ pub enum Networks {
 }
 
 impl Networks {
-    fn name(self) -> &'static str {
+    pub fn name(self) -> &'static str {
         match self {
             Self::Small => "small",
             Self::Paper => "paper",
@@ -87,9 +87,7 @@ pub fn export(networks: Networks, batch: usize, dir: &Path, seconds: f64, gpu: O
 
     let mut rates = serde_json::Map::new();
     for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
-        let rate = with_threads(threads, || pool.install(|| learner_rate(&config, &Device::Cpu, seconds)))?;
-        rates.insert(threads.to_string(), json!(rate));
+        rates.insert(threads.to_string(), json!(cpu_rate(networks, batch, threads, seconds)?));
     }
     if let Some(gpu) = gpu {
         rates.insert("cuda".into(), json!(with_threads(1, || learner_rate(&config, gpu, seconds))?));
@@ -106,6 +104,14 @@ pub fn export(networks: Networks, batch: usize, dir: &Path, seconds: f64, gpu: O
     });
     let text = serde_json::to_string_pretty(&step).map_err(|e| Error::Results(e.to_string()))?;
     std::fs::write(dir.join("step.json"), text).map_err(|e| Error::Results(format!("{}: {e}", dir.join("step.json").display())))
+}
+
+/// Candle's learner steps/s on the CPU on `threads` threads, its matrix
+/// products split as many ways, over at least `seconds`.
+pub fn cpu_rate(networks: Networks, batch: usize, threads: usize, seconds: f64) -> Result<f64, Error> {
+    let config = networks.config(batch);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::Job(e.to_string()))?;
+    with_threads(threads, || pool.install(|| learner_rate(&config, &Device::Cpu, seconds)))
 }
 
 fn nn(e: candle_core::Error) -> Error {

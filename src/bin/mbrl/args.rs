@@ -253,6 +253,19 @@ pub enum Command {
         #[arg(long, value_enum)]
         device: Option<ComputeDevice>,
     },
+    /// Time candle's learner step alone, as `learner-export` does, and print
+    /// its steps/s: scripts/bench_torch.py calls it between its own timings,
+    /// so that each round's ratio sees the same spell of a shared machine.
+    LearnerRate {
+        #[arg(long, value_enum, default_value = "small")]
+        networks: mbrl_amortize::bench::torch_export::Networks,
+        #[arg(long, default_value_t = 256)]
+        batch: usize,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+    },
     /// Export the model learner's step (the Ant walking dynamics network, one
     /// synthetic batch, candle's losses and steps/s) for
     /// scripts/bench_torch_model.py's side-by-side with PyTorch.

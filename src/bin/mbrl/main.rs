@@ -155,6 +155,11 @@ fn real_main() -> Result<ExitCode> {
             eprintln!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
+        Command::LearnerRate { networks, batch, threads, seconds } => {
+            let rate = mbrl_amortize::bench::torch_export::cpu_rate(networks, batch, threads, seconds)?;
+            println!("{}", serde_json::json!({ "networks": networks.name(), "batch": batch, "threads": threads, "steps_per_s": rate }));
+            Ok(ExitCode::SUCCESS)
+        }
         Command::ModelExport { hidden, batch, out, seconds } => {
             mbrl_amortize::bench::model_export::export(&hidden, batch, &out, seconds)?;
             eprintln!("wrote {}", out.display());
