@@ -127,12 +127,25 @@ impl Learner {
     /// One update from `batch` with the E-step's draws given ([`Self::draw_noise`]'s shape).
     pub fn step_with_noise(&mut self, batch: &Batch, noise: &Tensor) -> Result<LearnerMetrics> {
         let losses = self.losses(batch, noise)?;
-        // The four parts share no parameters: one backward pass serves all.
-        let grads = losses.total.backward()?;
-        self.critic_opt.step(&grads)?;
-        self.policy_opt.step(&grads)?;
-        self.dual_opt.step(&grads)?;
-        self.proposal_opt.step(&grads)?;
+        // The critic's loss and the rest of the total share no node that is
+        // not detached, so a backward pass from each gives the gradients one
+        // pass from their sum gives, bit for bit; the two passes, and then
+        // the critic's optimiser and the other three, run side by side on
+        // the pool (candle's element-wise ops run on one thread each).
+        let (critic_grads, rest_grads) = rayon::join(|| losses.critic.backward(), || losses.rest.backward());
+        let (critic_grads, rest_grads) = (critic_grads?, rest_grads?);
+        let (critic_opt, policy_opt, dual_opt, proposal_opt) = (&mut self.critic_opt, &mut self.policy_opt, &mut self.dual_opt, &mut self.proposal_opt);
+        let (critic_step, rest_step) = rayon::join(
+            || critic_opt.step(&critic_grads),
+            || -> Result<()> {
+                policy_opt.step(&rest_grads)?;
+                dual_opt.step(&rest_grads)?;
+                proposal_opt.step(&rest_grads)?;
+                Ok(())
+            },
+        );
+        critic_step?;
+        rest_step?;
         self.steps += 1;
         if self.steps % self.config.target_period == 0 {
             self.target_policy.params.copy_from(&self.policy.params)?;
@@ -166,22 +179,33 @@ impl Learner {
         let obs_t = first_t(&obs, o)?;
         let actions = Tensor::from_slice(&batch.actions, (b * t, a), &self.device)?;
 
-        let view = self.target_view(batch, noise, &obs, &obs_t, &actions)?;
-        let target_probs = self.retrace_targets(batch, &view)?;
-        let logits = self.critic.logits(&obs_t, &actions)?;
-        let cross_entropy = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?;
-        let critic_loss = sel.steps(&cross_entropy, 0)?.mean_all()?.neg()?;
-
-        let (all_mean, all_std) = self.policy.forward(&obs)?;
-        let policy = self.policy_terms(&view, &all_mean, &all_std, &sel)?;
+        // The target networks' view and the Retrace targets beside the
+        // online networks' forward passes: neither reads the other.
+        let (targets, online) = rayon::join(
+            || -> Result<_> {
+                let view = self.target_view(batch, noise, &obs, &obs_t, &actions)?;
+                let target_probs = self.retrace_targets(batch, &view)?;
+                Ok((view, target_probs))
+            },
+            || -> Result<_> { Ok((self.critic.logits(&obs_t, &actions)?, self.policy.forward(&obs)?, self.proposal.forward(&obs_t)?)) },
+        );
+        let ((view, target_probs), (logits, (all_mean, all_std), (p_mean, p_std))) = (targets?, online?);
+        let critic_loss = || -> Result<Tensor> {
+            let cross_entropy = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?;
+            sel.steps(&cross_entropy, 0)?.mean_all()?.neg()
+        };
+        let (critic_loss, policy) = rayon::join(critic_loss, || self.policy_terms(&view, &all_mean, &all_std, &sel));
+        let (critic_loss, policy) = (critic_loss?, policy?);
 
         // BC on the executed actions (eq. 1, 4), for the policy and the proposal.
         let bc_ll = diag_gaussian_log_prob(&actions, &first_t(&all_mean, a)?, &first_t(&all_std, a)?)?;
         let bc_loss = sel.steps(&bc_ll, 0)?.mean_all()?.neg()?;
-        let (p_mean, p_std) = self.proposal.forward(&obs_t)?;
         let proposal_bc = sel.steps(&diag_gaussian_log_prob(&actions, &p_mean, &p_std)?, 0)?.mean_all()?.neg()?;
 
-        let total = (((&critic_loss + (&policy.policy_loss * c.mpo_weight)?)? + (&bc_loss * c.bc_weight)?)? + ((&policy.eta_loss + &policy.alpha_loss)? + &proposal_bc)?)?;
+        let (weighted_policy, weighted_bc) = ((&policy.policy_loss * c.mpo_weight)?, (&bc_loss * c.bc_weight)?);
+        let duals_and_proposal = ((&policy.eta_loss + &policy.alpha_loss)? + &proposal_bc)?;
+        let total = (((&critic_loss + &weighted_policy)? + &weighted_bc)? + &duals_and_proposal)?;
+        let rest = ((&weighted_policy + &weighted_bc)? + &duals_and_proposal)?;
         let values = &view.values;
         Ok(Losses {
             critic: critic_loss,
@@ -191,6 +215,7 @@ impl Learner {
             eta_loss: policy.eta_loss,
             alpha_loss: policy.alpha_loss,
             total,
+            rest,
             kl_mean: policy.kl_mean,
             kl_cov: policy.kl_cov,
             eta: policy.eta,
@@ -211,15 +236,19 @@ impl Learner {
         let (n, a) = (self.config.action_samples, self.dims.actions);
         let (m, o) = obs.dims2()?;
         let b = batch.rewards.len() / self.config.sequence;
-        let (t_mean, t_std) = self.target_policy.forward(obs)?;
-        let (t_mean, t_std) = (t_mean.detach(), t_std.detach());
-        let sampled = noise.broadcast_mul(&t_std.unsqueeze(0)?)?.broadcast_add(&t_mean.unsqueeze(0)?)?;
-        let obs_rep = obs.unsqueeze(0)?.broadcast_as((n, m, o))?.contiguous()?.reshape((n * m, o))?;
-        // The critic only ever sees executed, in-range actions.
-        let sampled_in_range = sampled.reshape((n * m, a))?.clamp(-1f32, 1f32)?;
-        let q_sampled = self.target_critic.mean(&self.target_critic.logits(&obs_rep, &sampled_in_range)?)?;
-        let q_sampled = q_sampled.reshape((n, m))?.t()?.contiguous()?.detach(); // [m, n]
-        let q_logged = self.target_critic.mean(&self.target_critic.logits(obs_t, actions)?)?.detach();
+        let sample = || -> Result<_> {
+            let (t_mean, t_std) = self.target_policy.forward(obs)?;
+            let (t_mean, t_std) = (t_mean.detach(), t_std.detach());
+            let sampled = noise.broadcast_mul(&t_std.unsqueeze(0)?)?.broadcast_add(&t_mean.unsqueeze(0)?)?;
+            let obs_rep = obs.unsqueeze(0)?.broadcast_as((n, m, o))?.contiguous()?.reshape((n * m, o))?;
+            // The critic only ever sees executed, in-range actions.
+            let sampled_in_range = sampled.reshape((n * m, a))?.clamp(-1f32, 1f32)?;
+            let q_sampled = self.target_critic.mean(&self.target_critic.logits(&obs_rep, &sampled_in_range)?)?;
+            Ok((t_mean, t_std, sampled, q_sampled.reshape((n, m))?.t()?.contiguous()?.detach())) // Q' [m, n]
+        };
+        let logged = || -> Result<_> { Ok(self.target_critic.mean(&self.target_critic.logits(obs_t, actions)?)?.detach()) };
+        let (sampled, q_logged) = rayon::join(sample, logged);
+        let ((t_mean, t_std, sampled, q_sampled), q_logged) = (sampled?, q_logged?);
         let t = self.config.sequence;
         let log_pi = diag_gaussian_log_prob(actions, &first_steps(&t_mean, b, t, a)?, &first_steps(&t_std, b, t, a)?)?;
         // Retrace runs on the host: its three inputs come off the device in one transfer.
@@ -418,8 +447,11 @@ pub struct Losses {
     pub proposal_bc: Tensor,
     pub eta_loss: Tensor,
     pub alpha_loss: Tensor,
-    /// What is backpropagated: critic + α·policy + β·BC + the duals' losses + the proposal's BC.
+    /// The whole loss: critic + α·policy + β·BC + the duals' losses + the proposal's BC.
     pub total: Tensor,
+    /// `total` without the critic's loss: what the step backpropagates
+    /// beside the critic's.
+    pub rest: Tensor,
     pub kl_mean: Tensor,
     pub kl_cov: Tensor,
     /// The duals' positive values η, α_μ, α_Σ.

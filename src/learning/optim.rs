@@ -5,6 +5,7 @@
 use std::collections::HashMap;
 
 use candle_core::{backprop::GradStore, Device, Result, Tensor, Var};
+use rayon::prelude::*;
 
 use crate::nets::ParamSet;
 
@@ -40,7 +41,10 @@ impl Adam {
         let gs: Vec<Option<Tensor>> = self.vars.iter().map(|v| grads.get(v).cloned()).collect();
         // Each gradient's sum of squares in f32, summed in f64 in parameter
         // order: read off the device in one transfer, not one per parameter.
-        let sums = gs.iter().flatten().map(|g| g.sqr()?.sum_all()?.reshape(1)).collect::<Result<Vec<_>>>()?;
+        // Each parameter's work is its own, so it is spread over the pool;
+        // the sums are still added in parameter order.
+        let present: Vec<&Tensor> = gs.iter().flatten().collect();
+        let sums = present.par_iter().map(|g| g.sqr()?.sum_all()?.reshape(1)).collect::<Result<Vec<_>>>()?;
         let sq: f64 = if sums.is_empty() { 0.0 } else { Tensor::cat(&sums, 0)?.to_vec1::<f32>()?.into_iter().map(f64::from).sum() };
         let norm = sq.sqrt();
         let scale = match self.max_grad_norm {
@@ -50,16 +54,17 @@ impl Adam {
         self.step += 1;
         let t = self.step as i32;
         let (c1, c2) = (1.0 - self.beta1.powi(t), 1.0 - self.beta2.powi(t));
-        for (((var, g), m), v) in self.vars.iter().zip(&gs).zip(&self.m).zip(&self.v) {
-            let Some(g) = g else { continue };
+        let (beta1, beta2, eps, lr) = (self.beta1, self.beta2, self.eps, self.lr);
+        self.vars.par_iter().zip(&gs).zip(&self.m).zip(&self.v).try_for_each(|(((var, g), m), v)| -> Result<()> {
+            let Some(g) = g else { return Ok(()) };
             let g = (g * scale)?;
-            let m_new = ((m.as_tensor() * self.beta1)? + (&g * (1.0 - self.beta1))?)?;
-            let v_new = ((v.as_tensor() * self.beta2)? + (g.sqr()? * (1.0 - self.beta2))?)?;
-            let update = ((&m_new / c1)? / ((&v_new / c2)?.sqrt()? + self.eps)?)?;
-            var.set(&(var.as_tensor() - (update * self.lr)?)?)?;
+            let m_new = ((m.as_tensor() * beta1)? + (&g * (1.0 - beta1))?)?;
+            let v_new = ((v.as_tensor() * beta2)? + (g.sqr()? * (1.0 - beta2))?)?;
+            let update = ((&m_new / c1)? / ((&v_new / c2)?.sqrt()? + eps)?)?;
+            var.set(&(var.as_tensor() - (update * lr)?)?)?;
             m.set(&m_new)?;
-            v.set(&v_new)?;
-        }
+            v.set(&v_new)
+        })?;
         Ok(norm)
     }
 
