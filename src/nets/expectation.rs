@@ -11,6 +11,7 @@ use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape, Tensor};
 use rayon::prelude::*;
 
 use super::libm_exp;
+use super::wide::split_over_pool;
 
 /// `[rows, bins]` logits → `[rows]` expected values over `support`.
 pub fn softmax_expectation(logits: &Tensor, support: &[f32]) -> Result<Tensor> {
@@ -34,10 +35,13 @@ impl CustomOp1 for SoftmaxExpectation<'_> {
         let (start, end) = l.contiguous_offsets().ok_or_else(|| candle_core::Error::Msg("softmax expectation: non-contiguous logits".into()))?;
         let logits = &s.as_slice::<f32>()?[start..end];
         let mut out = vec![0f32; rows];
-        out.par_iter_mut().zip(logits.par_chunks(bins)).for_each_init(
-            || vec![0f32; bins],
-            |scratch, (value, row)| *value = expectation(row, self.support, scratch),
-        );
+        let each = |scratch: &mut Vec<f32>, (value, row): (&mut f32, &[f32])| *value = expectation(row, self.support, scratch);
+        if split_over_pool(logits.len()) {
+            out.par_iter_mut().zip(logits.par_chunks(bins)).for_each_init(|| vec![0f32; bins], each);
+        } else {
+            let mut scratch = vec![0f32; bins];
+            out.iter_mut().zip(logits.chunks(bins)).for_each(|pair| each(&mut scratch, pair));
+        }
         Ok((CpuStorage::F32(out), Shape::from(rows)))
     }
 }

@@ -16,6 +16,7 @@ use super::activations::tanh;
 use super::fast_math;
 use super::layer_norm::scale_and_shift;
 use super::rows::f32_slice;
+use super::wide::split_over_pool;
 
 const EPS: f64 = 1e-5;
 
@@ -48,6 +49,46 @@ fn row_sum(row: &[f32]) -> f32 {
     sum
 }
 
+/// What one group's rows are normed with: the input `[rows, groups, width]`,
+/// the group's scale and shift, and the `affine`s' constants.
+struct Group<'a> {
+    x: &'a [f32],
+    scale: &'a [f32],
+    shift: &'a [f32],
+    g: usize,
+    groups: usize,
+    inv_width: f32,
+    eps: f32,
+}
+
+/// Group `g`'s rows of the output, `[rows, width]`. Rust fuses no multiply
+/// and add and no lane reads another, so the baseline and AVX2 copies give
+/// the same bits.
+#[inline(always)]
+fn norm_group(block: &mut [f32], p: &Group<'_>) {
+    let width = p.scale.len();
+    let (mut centred, mut squares) = (vec![0f32; width], vec![0f32; width]);
+    for (r, y) in block.chunks_exact_mut(width).enumerate() {
+        let row = &p.x[(r * p.groups + p.g) * width..(r * p.groups + p.g + 1) * width];
+        let mean = row_sum(row) * p.inv_width + 0.0;
+        for ((c, q), &v) in centred.iter_mut().zip(squares.iter_mut()).zip(row) {
+            *c = v - mean;
+            *q = *c * *c;
+        }
+        let var = row_sum(&squares) * p.inv_width + 0.0;
+        let std = (var * 1.0 + p.eps).sqrt();
+        for (((y, &c), &a), &b) in y.iter_mut().zip(&centred).zip(p.scale).zip(p.shift) {
+            *y = fast_math::tanh(c / std * a + b);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn norm_group_avx2(block: &mut [f32], p: &Group<'_>) {
+    norm_group(block, p)
+}
+
 impl CustomOp3 for GroupNormTanh {
     fn name(&self) -> &'static str {
         "group-norm-tanh"
@@ -60,26 +101,23 @@ impl CustomOp3 for GroupNormTanh {
         let inv_width = (1f64 / width as f64) as f32;
         let eps = EPS as f32;
         let mut out = vec![0f32; x.len()];
-        if width == 0 {
+        if x.is_empty() {
             return Ok((CpuStorage::F32(out), Shape::from((groups, rows, width))));
         }
-        out.par_chunks_mut(rows * width).enumerate().for_each(|(g, block)| {
-            let (a, b) = (&a[g * width..(g + 1) * width], &b[g * width..(g + 1) * width]);
-            let (mut centred, mut squares) = (vec![0f32; width], vec![0f32; width]);
-            for (r, y) in block.chunks_exact_mut(width).enumerate() {
-                let row = &x[(r * groups + g) * width..(r * groups + g + 1) * width];
-                let mean = row_sum(row) * inv_width + 0.0;
-                for ((c, q), &v) in centred.iter_mut().zip(squares.iter_mut()).zip(row) {
-                    *c = v - mean;
-                    *q = *c * *c;
-                }
-                let var = row_sum(&squares) * inv_width + 0.0;
-                let std = (var * 1.0 + eps).sqrt();
-                for (((y, &c), &a), &b) in y.iter_mut().zip(&centred).zip(a).zip(b) {
-                    *y = fast_math::tanh(c / std * a + b);
-                }
+        let norm = |(g, block): (usize, &mut [f32])| {
+            let group = Group { x, scale: &a[g * width..(g + 1) * width], shift: &b[g * width..(g + 1) * width], g, groups, inv_width, eps };
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2, checked just above.
+                return unsafe { norm_group_avx2(block, &group) };
             }
-        });
+            norm_group(block, &group)
+        };
+        if split_over_pool(x.len()) {
+            out.par_chunks_mut(rows * width).enumerate().for_each(norm);
+        } else {
+            out.chunks_mut(rows * width).enumerate().for_each(norm);
+        }
         Ok((CpuStorage::F32(out), Shape::from((groups, rows, width))))
     }
 

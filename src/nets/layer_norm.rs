@@ -79,13 +79,18 @@ impl CustomOp3 for Fused {
         let n = scale.len();
         let mut y = Vec::with_capacity(x.len());
         let out = &mut y.spare_capacity_mut()[..x.len()];
-        out.par_chunks_mut(BLOCK * n).zip(x.par_chunks(BLOCK * n)).for_each(|(out, block)| {
+        let norm = |(out, block): (&mut [std::mem::MaybeUninit<f32>], &[f32])| {
             each_row(block, n, self.eps, |x, (mean, inv_std), l| {
                 for ((y, &x), (&a, &b)) in out[l * n..(l + 1) * n].iter_mut().zip(x).zip(scale.iter().zip(shift)) {
                     y.write((x - mean) * inv_std * a + b);
                 }
             });
-        });
+        };
+        if wide::split_over_pool(x.len()) {
+            out.par_chunks_mut(BLOCK * n).zip(x.par_chunks(BLOCK * n)).for_each(norm);
+        } else {
+            out.chunks_mut(BLOCK * n).zip(x.chunks(BLOCK * n)).for_each(norm);
+        }
         // SAFETY: every row of every block was written just above.
         unsafe { y.set_len(x.len()) };
         Ok((CpuStorage::F32(y), l1.shape().clone()))
@@ -172,8 +177,7 @@ impl CustomOp3 for InputGrad {
         let (x, scale, grad) = (f32_slice(s1, l1, "layer norm input")?, f32_slice(s2, l2, "layer norm scale")?, f32_slice(s3, l3, "layer norm gradient")?);
         let n = scale.len();
         let mut dx = vec![0f32; x.len()];
-        let blocks = x.par_chunks(BLOCK * n).zip(grad.par_chunks(BLOCK * n)).zip(dx.par_chunks_mut(BLOCK * n));
-        blocks.for_each(|((x, g), dx)| {
+        let each = |((x, g), dx): ((&[f32], &[f32]), &mut [f32])| {
             if x.len() == BLOCK * n {
                 input_grad::<BLOCK>(x, g, scale, dx, self.eps);
             } else {
@@ -181,7 +185,12 @@ impl CustomOp3 for InputGrad {
                     input_grad::<1>(x, g, scale, dx, self.eps);
                 }
             }
-        });
+        };
+        if wide::split_over_pool(x.len()) {
+            x.par_chunks(BLOCK * n).zip(grad.par_chunks(BLOCK * n)).zip(dx.par_chunks_mut(BLOCK * n)).for_each(each);
+        } else {
+            x.chunks(BLOCK * n).zip(grad.chunks(BLOCK * n)).zip(dx.chunks_mut(BLOCK * n)).for_each(each);
+        }
         Ok((CpuStorage::F32(dx), l1.shape().clone()))
     }
 }

@@ -16,6 +16,15 @@ use rayon::prelude::*;
 const PARALLEL_FROM: usize = 64 * 1024;
 const CHUNK: usize = 16 * 1024;
 
+/// Whether a pass over `len` numbers is cut over the pool: only a long one
+/// on a pool of several threads. A short one stays on the calling thread:
+/// from a thread outside the pool (a planner on the main thread), handing
+/// it over and waiting cost two context switches, about what a
+/// 250-row pass itself takes.
+pub fn split_over_pool(len: usize) -> bool {
+    len >= PARALLEL_FROM && rayon::current_num_threads() > 1
+}
+
 /// `f` of each element.
 pub fn map<F: Fn(f32) -> f32 + Sync>(x: &[f32], f: F) -> Vec<f32> {
     in_chunks(x.len(), 1, |out, at| {
@@ -71,7 +80,7 @@ pub fn map_rows<F: Fn(f32, f32) -> f32 + Sync>(x: &[f32], b: &[f32], groups: usi
 fn in_chunks<K: Fn(&mut [MaybeUninit<f32>], usize) + Sync>(len: usize, unit: usize, kernel: K) -> Vec<f32> {
     let mut out = Vec::with_capacity(len);
     let spare = &mut out.spare_capacity_mut()[..len];
-    if len >= PARALLEL_FROM && rayon::current_num_threads() > 1 {
+    if split_over_pool(len) {
         let chunk = CHUNK.div_ceil(unit) * unit;
         spare.par_chunks_mut(chunk).enumerate().for_each(|(i, part)| kernel(part, i * chunk));
     } else {
