@@ -78,6 +78,7 @@ mod tests {
     #[test]
     fn the_fused_expectation_gives_candles_bits() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let bits = |t: &Tensor| t.to_vec1::<f32>().unwrap().into_iter().map(f32::to_bits).collect::<Vec<_>>();
         for bins in [2, 7, 51, 101] {
             let support: Vec<f32> = (0..bins).map(|k| 300.0 * k as f32 / (bins - 1) as f32).collect();
             let logits: Vec<f32> = (0..333 * bins).map(|_| rng.random_range(-20.0f32..20.0)).collect();
@@ -85,8 +86,18 @@ mod tests {
             let z = Tensor::from_slice(&support, (1, bins), &DEVICE).unwrap();
             let want = candle_nn::ops::softmax_last_dim(&logits).unwrap().broadcast_mul(&z).unwrap().sum(1).unwrap();
             let got = softmax_expectation(&logits, &support).unwrap();
-            let bits = |t: &Tensor| t.to_vec1::<f32>().unwrap().into_iter().map(f32::to_bits).collect::<Vec<_>>();
             assert_eq!(bits(&got), bits(&want), "bins {bins}");
+        }
+        // 1000 rows of 101 bins are cut over the pool: one thread and two give candle's bits.
+        let logits: Vec<f32> = (0..1000 * 101).map(|_| rng.random_range(-20.0f32..20.0)).collect();
+        let logits = Tensor::from_vec(logits, (1000, 101), &DEVICE).unwrap();
+        let support: Vec<f32> = (0..101).map(|k| 3.0 * k as f32 - 150.0).collect();
+        let z = Tensor::from_slice(&support, (1, 101), &DEVICE).unwrap();
+        let want = candle_nn::ops::softmax_last_dim(&logits).unwrap().broadcast_mul(&z).unwrap().sum(1).unwrap();
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let got = pool.install(|| softmax_expectation(&logits, &support)).unwrap();
+            assert_eq!(bits(&got), bits(&want), "1000 rows on {threads} threads");
         }
         let wrong = Tensor::zeros((3, 4), candle_core::DType::F32, &DEVICE).unwrap();
         assert!(softmax_expectation(&wrong, &[1.0, 2.0]).is_err());

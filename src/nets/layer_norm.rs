@@ -240,6 +240,27 @@ mod tests {
         assert_eq!(ours, candles);
     }
 
+    /// Past the pool's threshold the rows are cut over the pool: on one
+    /// thread and on two the output is candle's fused one, and the input's
+    /// gradient is the same, bit for bit.
+    #[test]
+    fn a_long_input_gives_the_same_bits_on_one_and_two_threads() {
+        let (rows, n) = (600, 128);
+        let x = Var::from_tensor(&Tensor::from_vec(values(rows * n, 12), (rows, n), &DEVICE).unwrap()).unwrap();
+        let (a, b) = (Tensor::from_vec(values(n, 13), n, &DEVICE).unwrap(), Tensor::from_vec(values(n, 14), n, &DEVICE).unwrap());
+        let weights = Tensor::from_vec(values(rows * n, 15), (rows, n), &DEVICE).unwrap();
+        let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let run = || {
+            let y = layer_norm(&x, &a, &b, 1e-5).unwrap();
+            let grads = (y.tanh().unwrap() * &weights).unwrap().sum_all().unwrap().backward().unwrap();
+            (bits(&y), bits(grads.get(&x).unwrap()))
+        };
+        let [one, two] = [1, 2].map(|threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(run));
+        assert!(x.elem_count() >= 64 * 1024, "the input must be long enough to be cut over the pool");
+        assert_eq!(one.0, bits(&candle_nn::ops::layer_norm(&x, &a, &b, 1e-5).unwrap()), "one thread: not candle's fused forward pass");
+        assert!(one == two, "one and two threads give other bits");
+    }
+
     #[test]
     fn a_group_scale_and_shift_has_the_broadcasts_values_and_gradients() {
         let x = Var::from_tensor(&Tensor::from_vec(values(300 * 3 * 16, 8), (300, 3, 16), &DEVICE).unwrap()).unwrap();
