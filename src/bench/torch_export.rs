@@ -47,8 +47,8 @@ impl Networks {
 /// `learner_after.safetensors` (after one update on the whole batch),
 /// `batch.safetensors` (whole sequences, with the noise of the first step
 /// and of the step after it), `padded.safetensors` (the padded batch and its
-/// noise), `grads.safetensors` (the gradients of the backpropagated total,
-/// before clipping: `init.`, `padded.` and `after.` each followed by the
+/// noise), `grads.safetensors` (the gradients of the whole loss, which the
+/// step's two backward passes give bit for bit, before clipping: `init.`, `padded.` and `after.` each followed by the
 /// parameter's name) and `step.json`; with `gpu`, candle's rate on it too
 /// (under `cuda`).
 pub fn export(networks: Networks, batch: usize, dir: &Path, seconds: f64, gpu: Option<&Device>) -> Result<(), Error> {

@@ -1,7 +1,9 @@
 //! One learner step of MPO(+BC) with a distributional Retrace critic, and
 //! BC of the task-agnostic proposal alongside (Alg. 1's learner loop, the paper's App. E).
 //! Read top to bottom: targets from the target networks, critic loss, E-step,
-//! M-step with trust regions, BC, one backward pass, four optimisers.
+//! M-step with trust regions, BC, the backward passes, four optimisers.
+//! Parts that read nothing of each other run side by side on the CPU's
+//! thread pool ([`side_by_side`]).
 
 use std::collections::HashMap;
 
@@ -132,10 +134,11 @@ impl Learner {
         // pass from their sum gives, bit for bit; the two passes, and then
         // the critic's optimiser and the other three, run side by side on
         // the pool (candle's element-wise ops run on one thread each).
-        let (critic_grads, rest_grads) = rayon::join(|| losses.critic.backward(), || losses.rest.backward());
+        let (critic_grads, rest_grads) = side_by_side(&self.device, || losses.critic.backward(), || losses.rest.backward());
         let (critic_grads, rest_grads) = (critic_grads?, rest_grads?);
         let (critic_opt, policy_opt, dual_opt, proposal_opt) = (&mut self.critic_opt, &mut self.policy_opt, &mut self.dual_opt, &mut self.proposal_opt);
-        let (critic_step, rest_step) = rayon::join(
+        let (critic_step, rest_step) = side_by_side(
+            &self.device,
             || critic_opt.step(&critic_grads),
             || -> Result<()> {
                 policy_opt.step(&rest_grads)?;
@@ -181,7 +184,8 @@ impl Learner {
 
         // The target networks' view and the Retrace targets beside the
         // online networks' forward passes: neither reads the other.
-        let (targets, online) = rayon::join(
+        let (targets, online) = side_by_side(
+            &self.device,
             || -> Result<_> {
                 let view = self.target_view(batch, noise, &obs, &obs_t, &actions)?;
                 let target_probs = self.retrace_targets(batch, &view)?;
@@ -194,7 +198,7 @@ impl Learner {
             let cross_entropy = (target_probs * candle_nn::ops::log_softmax(&logits, D::Minus1)?)?.sum(1)?;
             sel.steps(&cross_entropy, 0)?.mean_all()?.neg()
         };
-        let (critic_loss, policy) = rayon::join(critic_loss, || self.policy_terms(&view, &all_mean, &all_std, &sel));
+        let (critic_loss, policy) = side_by_side(&self.device, critic_loss, || self.policy_terms(&view, &all_mean, &all_std, &sel));
         let (critic_loss, policy) = (critic_loss?, policy?);
 
         // BC on the executed actions (eq. 1, 4), for the policy and the proposal.
@@ -247,7 +251,7 @@ impl Learner {
             Ok((t_mean, t_std, sampled, q_sampled.reshape((n, m))?.t()?.contiguous()?.detach())) // Q' [m, n]
         };
         let logged = || -> Result<_> { Ok(self.target_critic.mean(&self.target_critic.logits(obs_t, actions)?)?.detach()) };
-        let (sampled, q_logged) = rayon::join(sample, logged);
+        let (sampled, q_logged) = side_by_side(&self.device, sample, logged);
         let ((t_mean, t_std, sampled, q_sampled), q_logged) = (sampled?, q_logged?);
         let t = self.config.sequence;
         let log_pi = diag_gaussian_log_prob(actions, &first_steps(&t_mean, b, t, a)?, &first_steps(&t_std, b, t, a)?)?;
@@ -373,6 +377,17 @@ impl Learner {
 }
 
 /// The first T of each sequence's T + 1 rows (those with a logged action).
+/// `a()` and `b()`, on the CPU side by side on the rayon pool (one thread
+/// runs them one after the other). On a GPU one after the other: its
+/// kernels queue on one stream from one host thread.
+fn side_by_side<A: Send, B: Send>(device: &Device, a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
+    if device.is_cpu() {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
+}
+
 fn first_steps(x: &Tensor, b: usize, t: usize, w: usize) -> Result<Tensor> {
     x.reshape((b, t + 1, w))?.narrow(1, 0, t)?.reshape((b * t, w))
 }

@@ -186,3 +186,41 @@ fn a_small_policy_head_starts_at_the_middle_with_its_sigma_and_leaves_the_rest_a
     // A σ under the uniform start would be ignored: it is refused.
     assert!(serde_yaml::from_str::<LearnerConfig>("policy_head: {init: uniform, init_std: 0.05}").is_err());
 }
+
+/// The step backpropagates the critic's loss and the rest of the total in
+/// two passes: each parameter's gradient must be the one a single pass from
+/// the total gives, bit for bit, and each parameter must get it from
+/// exactly one of the two.
+#[test]
+fn the_two_backward_passes_give_the_single_pass_gradients_bit_for_bit() {
+    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
+    let replay = filled_replay(dims, 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut learner = Learner::new(tiny_config(), dims, 5).unwrap();
+    // After two updates the policy is off its target, so the KL terms have gradients too.
+    for _ in 0..2 {
+        learner.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
+    }
+    let batch = replay.sample(4, &mut rng).unwrap();
+    let noise = learner.draw_noise(&batch).unwrap();
+    let losses = learner.losses(&batch, &noise).unwrap();
+    let (single, critic, rest) = (losses.total.backward().unwrap(), losses.critic.backward().unwrap(), losses.rest.backward().unwrap());
+    let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let (mut from_critic, mut from_rest) = (0, 0);
+    for (name, var) in learner.trained_params() {
+        let want = single.get(var).unwrap_or_else(|| panic!("{name}: no gradient from the total"));
+        let got = match (critic.get(var), rest.get(var)) {
+            (Some(g), None) => {
+                from_critic += 1;
+                g
+            }
+            (None, Some(g)) => {
+                from_rest += 1;
+                g
+            }
+            (c, r) => panic!("{name}: a gradient from the critic's pass {} and from the rest's {}", c.is_some(), r.is_some()),
+        };
+        assert!(bits(got) == bits(want), "{name}: the two passes' gradient differs from the single pass's");
+    }
+    assert!(from_critic > 0 && from_rest > 0, "{from_critic} parameters from the critic's pass, {from_rest} from the rest's");
+}
