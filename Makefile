@@ -25,7 +25,7 @@ CHECK_FLAGS ?=
 CARGO ?= cargo
 
 PHONY_WORLD := world-suspects cem-sweep paper-ant
-.PHONY: $(PHONY_WORLD) install all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error aggregate $(FIGURES) list claims bench poses clean-results help
+.PHONY: $(PHONY_WORLD) op3-noise install all setup assets build test system-deps render-deps report-deps report clip learning-test kill-soak build-cuda learning-test-cuda bench-torch slurm-test table1 pretrain model-error aggregate $(FIGURES) list claims bench poses clean-results help
 
 all: table1
 
@@ -41,6 +41,7 @@ help:
 	@echo "make aggregate                    refit Ant walking's models on their planner's episodes (a deviation), assets/aggregated/, figures/aggregation.*"
 	@echo "make world-suspects | cem-sweep   the world's parts one at a time; ground-truth CEM's medium sweep (docs/world.md)"
 	@echo "make paper-ant                    Table 1's ground-truth Ant walking rows at the paper's H = 30, S = 2000 (hours)"
+	@echo "make op3-noise                    how long the standing OP3 stays up under action noise alone (docs/pretraining.md)"
 	@echo "make fig17 | fig18 | fig19 [BUDGET=…] deterministic vs PETS-style stochastic models, ensembles (our reconstruction)"
 	@echo "make fig20 [BUDGET=…]             the DM Control Suite walker and humanoid: MPO vs MPC+MPO+BC (our reconstruction)"
 	@echo "make fig14 | fig15 | fig16 [BUDGET=…] Fig. 3's amortised-policy panels (our reading)"
@@ -281,6 +282,10 @@ bench-torch: build $(TORCH_VENV)/bin/python
 
 bench: build $(BENCH_VENV)/bin/python
 	$(BIN) bench --out results/bench.csv --rollout-python $(BENCH_VENV)/bin/python
+
+# Steps the standing OP3 stays up under action noise, by mean action, joints and sigma.
+op3-noise: $(BENCH_VENV)/bin/python
+	nice $(BENCH_VENV)/bin/python scripts/op3_noise_probe.py
 
 # Regenerate the go-to-target-pose reference sets shipped in assets/poses/.
 poses: build

@@ -105,9 +105,11 @@ learning:
       # The OP3's policy head starts as acme's does (mean 0, every joint at
       # its target 0, where the OP3 stands) with a small σ: under the
       # uniform start's random mean and σ ≈ 0.7 it fell within ~20 steps and
-      # could not learn to stand (docs/pretraining.md).
+      # could not learn to stand. σ = 0.02, not 0.05: noise of 0.05 on the
+      # leg joints alone topples the standing OP3 in a median 32 steps, 0.02
+      # in 296 (`make op3-noise`; docs/pretraining.md).
       learner_per_column:
-        op3_walk_forward: &op3_head {policy_head: {init: small, init_std: 0.05}}
+        op3_walk_forward: &op3_head {policy_head: {init: small, init_std: 0.02}}
         op3_walk_backward: *op3_head
         op3_gttp: *op3_head
       # The pre-trained learned model, as the paper's: trained by the agent's

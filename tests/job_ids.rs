@@ -116,7 +116,9 @@ fn training_job_ids_are_the_pinned_ones() {
 /// The three OP3 runs changed once more with their policy head's start
 /// (`learner_per_column`: acme's small head; they were 53f8801e093fe7bc,
 /// whose 120k checkpoint stays committed as the record, 77fdd29638d59c8b
-/// and 10a1f634f38b0508).
+/// and 10a1f634f38b0508), and again with that head's σ (0.02 where it was
+/// 0.05: 6c308a66a71ff0d7, whose 100k checkpoint stays committed as the
+/// record, 1cebcb1800670a7c and acaf377514770496, never started).
 #[test]
 fn the_strong_pretraining_jobs_resume_only_the_checkpoints_of_their_own_runs() {
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/pretrain.yaml"));
@@ -124,7 +126,7 @@ fn the_strong_pretraining_jobs_resume_only_the_checkpoints_of_their_own_runs() {
     let plan = entry.plan("strong").unwrap();
     let jobs = plan.jobs.training().unwrap();
     let ids: Vec<String> = jobs.iter().map(Job::id).collect();
-    assert_eq!(ids, ["76417d372445878b", "80acd13c8c628ac8", "7f0a5bc8f6543e1b", "6c308a66a71ff0d7", "1cebcb1800670a7c", "acaf377514770496"]);
+    assert_eq!(ids, ["76417d372445878b", "80acd13c8c628ac8", "7f0a5bc8f6543e1b", "76a7f766d6d44db2", "0d9faae3bc6f5811", "a544448063110c42"]);
     assert!(jobs.iter().all(|j| j.model.is_some() && j.planning.is_none()), "every strong run learns its model in tandem, and none plans");
     let open_plane = ["d4cbf2bebb3db2ba", "fa6e766d798ba149", "87a0a287278b19f8", "97268553725a42f6", "70aaf24aa3aebedc", "e27ea46dc9959c83"];
     for id in open_plane {
