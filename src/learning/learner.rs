@@ -23,6 +23,7 @@ use super::replay::Batch;
 use super::retrace::{self, Sequence};
 use super::rng_state::RngState;
 use super::two_hot;
+use crate::nets::device::side_by_side;
 use crate::nets::{diag_gaussian_log_prob, reduce, DistributionalCritic, GaussianNet, ParamSet};
 
 /// Sizes the networks are built for.
@@ -377,17 +378,6 @@ impl Learner {
 }
 
 /// The first T of each sequence's T + 1 rows (those with a logged action).
-/// `a()` and `b()`, on the CPU side by side on the rayon pool (one thread
-/// runs them one after the other). On a GPU one after the other: its
-/// kernels queue on one stream from one host thread.
-fn side_by_side<A: Send, B: Send>(device: &Device, a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
-    if device.is_cpu() {
-        rayon::join(a, b)
-    } else {
-        (a(), b())
-    }
-}
-
 fn first_steps(x: &Tensor, b: usize, t: usize, w: usize) -> Result<Tensor> {
     x.reshape((b, t + 1, w))?.narrow(1, 0, t)?.reshape((b * t, w))
 }

@@ -5,8 +5,7 @@
 use std::collections::HashMap;
 
 use candle_core::{backprop::GradStore, Device, Result, Tensor, Var};
-use rayon::prelude::*;
-
+use crate::nets::device::map_each;
 use crate::nets::ParamSet;
 
 pub struct Adam {
@@ -45,9 +44,8 @@ impl Adam {
         // the sums are still added in parameter order.
         // On a GPU one after the other, from one host thread.
         let present: Vec<&Tensor> = gs.iter().flatten().collect();
-        let on_cpu = self.vars.first().is_none_or(|v| v.device().is_cpu());
-        let square_sum = |g: &&Tensor| g.sqr()?.sum_all()?.reshape(1);
-        let sums = if on_cpu { present.par_iter().map(square_sum).collect::<Result<Vec<_>>>()? } else { present.iter().map(square_sum).collect::<Result<Vec<_>>>()? };
+        let device = self.vars.first().map_or(Device::Cpu, |v| v.device().clone());
+        let sums = map_each(&device, &present, |g| g.sqr()?.sum_all()?.reshape(1))?;
         let sq: f64 = if sums.is_empty() { 0.0 } else { Tensor::cat(&sums, 0)?.to_vec1::<f32>()?.into_iter().map(f64::from).sum() };
         let norm = sq.sqrt();
         let scale = match self.max_grad_norm {
@@ -58,7 +56,7 @@ impl Adam {
         let t = self.step as i32;
         let (c1, c2) = (1.0 - self.beta1.powi(t), 1.0 - self.beta2.powi(t));
         let (beta1, beta2, eps, lr) = (self.beta1, self.beta2, self.eps, self.lr);
-        let adam_update = |(((var, g), m), v): (((&Var, &Option<Tensor>), &Var), &Var)| -> Result<()> {
+        let adam_update = |&(((var, g), m), v): &(((&Var, &Option<Tensor>), &Var), &Var)| -> Result<()> {
             let Some(g) = g else { return Ok(()) };
             let g = (g * scale)?;
             let m_new = ((m.as_tensor() * beta1)? + (&g * (1.0 - beta1))?)?;
@@ -68,11 +66,8 @@ impl Adam {
             m.set(&m_new)?;
             v.set(&v_new)
         };
-        if on_cpu {
-            self.vars.par_iter().zip(&gs).zip(&self.m).zip(&self.v).try_for_each(adam_update)?;
-        } else {
-            self.vars.iter().zip(&gs).zip(&self.m).zip(&self.v).try_for_each(adam_update)?;
-        }
+        let each: Vec<_> = self.vars.iter().zip(&gs).zip(&self.m).zip(&self.v).collect();
+        map_each(&device, &each, adam_update)?;
         Ok(norm)
     }
 

@@ -34,6 +34,28 @@ impl ComputeDevice {
     }
 }
 
+/// `a()` and `b()`: on the CPU side by side on the rayon pool (one thread
+/// runs them one after the other); on a GPU one after the other, since its
+/// kernels queue on one stream from one host thread.
+pub fn side_by_side<A: Send, B: Send>(device: &Device, a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
+    if device.is_cpu() {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
+}
+
+/// `f` of each item, in the items' order: over the rayon pool on the CPU,
+/// one after the other on a GPU (as [`side_by_side`]). The first error wins.
+pub fn map_each<T: Sync, R: Send>(device: &Device, items: &[T], f: impl Fn(&T) -> candle_core::Result<R> + Sync + Send) -> candle_core::Result<Vec<R>> {
+    use rayon::prelude::*;
+    if device.is_cpu() {
+        items.par_iter().map(f).collect()
+    } else {
+        items.iter().map(f).collect()
+    }
+}
+
 /// candle's error without the backtrace it may carry.
 #[cfg(feature = "cuda")]
 fn first_line(e: &candle_core::Error) -> String {

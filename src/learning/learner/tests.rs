@@ -14,6 +14,9 @@ fn tiny_config() -> LearnerConfig {
     }
 }
 
+/// The walking-like sizes most tests use.
+const DIMS: Dims = Dims { obs: 6, proprio: 4, actions: 2 };
+
 fn filled_replay(dims: Dims, t: usize) -> Replay {
     let shape = SequenceShape { steps: t, obs: dims.obs, actions: dims.actions };
     let mut replay = Replay::new(shape, 100);
@@ -24,6 +27,18 @@ fn filled_replay(dims: Dims, t: usize) -> Replay {
         replay.insert(&seq);
     }
     replay
+}
+
+/// The tiny learner of `seed` after `steps` updates from a filled replay
+/// (T = 3), with that replay and the sampling stream of `sampling_seed` past them.
+fn stepped_learner(seed: u64, steps: usize, sampling_seed: u64) -> (Learner, Replay, ChaCha8Rng) {
+    let replay = filled_replay(DIMS, 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(sampling_seed);
+    let mut learner = Learner::new(tiny_config(), DIMS, seed).unwrap();
+    for _ in 0..steps {
+        learner.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
+    }
+    (learner, replay, rng)
 }
 
 fn all_tensors(l: &Learner) -> Vec<(String, Vec<f32>)> {
@@ -40,17 +55,11 @@ fn all_tensors(l: &Learner) -> Vec<(String, Vec<f32>)> {
 
 #[test]
 fn a_checkpointed_learner_continues_bit_identically() {
-    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
-    let replay = filled_replay(dims, 3);
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut a = Learner::new(tiny_config(), dims, 7).unwrap();
-    for _ in 0..3 {
-        a.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
-    }
+    let (mut a, replay, mut rng) = stepped_learner(7, 3, 11);
     let mut map = HashMap::new();
     a.save_into(&mut map).unwrap();
     let state = a.state();
-    let mut b = Learner::new(tiny_config(), dims, 99).unwrap();
+    let mut b = Learner::new(tiny_config(), DIMS, 99).unwrap();
     b.load_from(&map).unwrap();
     b.restore_state(&state);
     assert_eq!(all_tensors(&a), all_tensors(&b));
@@ -63,12 +72,11 @@ fn a_checkpointed_learner_continues_bit_identically() {
 #[test]
 fn padding_reaches_no_loss() {
     // Two sequences of T = 3; the second has one real step, then padding.
-    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
-    let replay = filled_replay(dims, 3);
+    let replay = filled_replay(DIMS, 3);
     let mut batch = replay.sample(2, &mut ChaCha8Rng::seed_from_u64(2)).unwrap();
     batch.mask = vec![1.0, 1.0, 1.0, 1.0, 0.0, 0.0];
     batch.continues[3] = 0.0;
-    let mut l = Learner::new(tiny_config(), dims, 9).unwrap();
+    let mut l = Learner::new(tiny_config(), DIMS, 9).unwrap();
     let noise = l.draw_noise(&batch).unwrap();
     let scalars = |x: &Losses| -> Vec<f32> {
         [&x.critic, &x.policy, &x.bc, &x.proposal_bc, &x.eta_loss, &x.kl_mean, &x.kl_cov, &x.kl_q_rel].iter().map(|t| t.sum_all().unwrap().to_scalar::<f32>().unwrap()).collect()
@@ -94,9 +102,8 @@ fn padding_reaches_no_loss() {
 fn one_step_moves_every_trained_parameter() {
     // The first layer and its layer norm included: candle-nn's fused
     // layer norm has no backward pass and would leave them at their start.
-    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
-    let replay = filled_replay(dims, 3);
-    let mut l = Learner::new(tiny_config(), dims, 7).unwrap();
+    let replay = filled_replay(DIMS, 3);
+    let mut l = Learner::new(tiny_config(), DIMS, 7).unwrap();
     let before = all_tensors(&l);
     l.step(&replay.sample(4, &mut ChaCha8Rng::seed_from_u64(1)).unwrap()).unwrap();
     let after = all_tensors(&l);
@@ -111,10 +118,9 @@ fn one_step_moves_every_trained_parameter() {
 
 #[test]
 fn bc_raises_the_log_likelihood_of_its_data() {
-    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
-    let replay = filled_replay(dims, 3);
+    let replay = filled_replay(DIMS, 3);
     let config = LearnerConfig { bc_weight: 1.0, mpo_weight: 0.0, policy_lr: 3e-3, proposal_lr: 3e-3, ..tiny_config() };
-    let mut l = Learner::new(config, dims, 5).unwrap();
+    let mut l = Learner::new(config, DIMS, 5).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let fixed = replay.sample(8, &mut rng).unwrap();
     let first = l.step(&fixed).unwrap();
@@ -131,8 +137,7 @@ fn bc_raises_the_log_likelihood_of_its_data() {
 #[test]
 fn the_critic_learns_the_return_of_a_constant_reward() {
     // r = 1 everywhere, no termination: Q → 1/(1 − γ) = 10 with γ = 0.9.
-    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
-    let mut replay = filled_replay(dims, 3);
+    let mut replay = filled_replay(DIMS, 3);
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     for _ in 0..100 {
         let mut seq = replay.sample(1, &mut rng).unwrap();
@@ -140,7 +145,7 @@ fn the_critic_learns_the_return_of_a_constant_reward() {
         replay.insert(&seq);
     }
     let config = LearnerConfig { discount: 0.9, critic_lr: 1e-2, target_period: 5, value_range: [0.0, 30.0], ..tiny_config() };
-    let mut l = Learner::new(config, dims, 5).unwrap();
+    let mut l = Learner::new(config, DIMS, 5).unwrap();
     let mut m = LearnerMetrics::default();
     for _ in 0..800 {
         m = l.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
@@ -193,14 +198,8 @@ fn a_small_policy_head_starts_at_the_middle_with_its_sigma_and_leaves_the_rest_a
 /// exactly one of the two.
 #[test]
 fn the_two_backward_passes_give_the_single_pass_gradients_bit_for_bit() {
-    let dims = Dims { obs: 6, proprio: 4, actions: 2 };
-    let replay = filled_replay(dims, 3);
-    let mut rng = ChaCha8Rng::seed_from_u64(12);
-    let mut learner = Learner::new(tiny_config(), dims, 5).unwrap();
     // After two updates the policy is off its target, so the KL terms have gradients too.
-    for _ in 0..2 {
-        learner.step(&replay.sample(4, &mut rng).unwrap()).unwrap();
-    }
+    let (mut learner, replay, mut rng) = stepped_learner(5, 2, 12);
     let batch = replay.sample(4, &mut rng).unwrap();
     let noise = learner.draw_noise(&batch).unwrap();
     let losses = learner.losses(&batch, &noise).unwrap();
