@@ -16,8 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::pretrain_model::{batch_of, collect_data, exported_policy, windows, write_manifest};
-use super::results_rev;
+use super::pretrain_model::{batch_of, collect_data, exported_policy, windows, write_new_manifest, ManifestJob, ModelRecord};
 use crate::bodies::{clip_unit, Body};
 use crate::catalogue::{Aggregation, Budget, Column, ModelPretraining, Named, Plan};
 use crate::results::Store;
@@ -27,7 +26,7 @@ use crate::evaluation_agent::EvaluationAgent;
 use crate::job::{Key, ProposalKind, SettingValue, Settings};
 use crate::learning::{checkpoint, ModelConfig, ModelLearner};
 use crate::models::learned::open_loop::{open_loop_error, Episode};
-use crate::models::learned::weights::{load_model_manifest, read_nets, save_model, AggregationRecord, AggregationRound, HeldOutPoint, ModelManifest, PlannerEpisode, MODEL_FILE};
+use crate::models::learned::weights::{load_model_manifest, read_nets, save_model, AggregationRecord, AggregationRound, HeldOutPoint, ModelManifest, PlannerEpisode};
 use crate::models::learned::LearnedModel;
 use crate::proposals::network::{load_manifest, NetworkProposal};
 use crate::proposals::{Gaussian, Proposal};
@@ -233,24 +232,15 @@ pub fn aggregate_column(entry: &str, budget: &str, cfg: &Aggregation, col: &Colu
     let eval = open_loop_error(&mut model, &full, &data.held_policy, cfg.eval_horizon).map_err(failed)?;
     save_model(out, model.dynamics(), model.kinematics())?;
     let final_loss = rounds.last().and_then(|r| r.curve.last()).map_or(f64::NAN, |p| p.train);
-    let manifest = ModelManifest {
-        entry: entry.to_string(),
-        budget: budget.to_string(),
-        column: col.id.clone(),
-        config_hash,
-        git_rev: results_rev().to_string(),
+    let training = ModelRecord {
         data_policy_job: policy_manifest.job_id.clone(),
         data_episodes: data.train.len(),
         data_steps: data.train.iter().map(Episode::steps).sum(),
         learner_steps: base.learner_steps + rounds.last().map_or(0, |r| r.learner_steps),
         final_loss,
-        obs_len: full.len(),
-        proprio_len: body.proprio_layout().len(),
-        action_len: body.action_len(),
         hidden: base.hidden.clone(),
         kinematics_hidden: base.kinematics_hidden.clone(),
         eval,
-        sha256: crate::pretrained::weights_sums(out, &[MODEL_FILE])?,
         data: base.data.clone(),
         aggregation: Some(AggregationRecord {
             base_model: base.config_hash.clone(),
@@ -260,8 +250,7 @@ pub fn aggregate_column(entry: &str, budget: &str, cfg: &Aggregation, col: &Colu
             rounds,
         }),
     };
-    write_manifest(out, &manifest)?;
-    Ok(manifest)
+    write_new_manifest(ManifestJob { entry, budget, column: &col.id, config_hash }, body.as_ref(), full.len(), training, out)
 }
 
 fn proposal_name(kind: ProposalKind) -> &'static str {

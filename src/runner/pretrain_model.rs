@@ -115,34 +115,24 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
     if windows.is_empty() {
         return Err(Error::Job(format!("{}: no training window of {t} steps in the data", col.id)));
     }
-    let a = layout.action_len;
     let final_loss = train_model(&mut learner, cfg, &train, &windows, &layout, &col.id, &mut rng)?;
 
     // 4. Open-loop error on the held-out episodes, through the planners' model.
     let (steps, eval) = measure_and_save(learner, body.as_ref(), &full, &test, cfg.eval_horizon, &col.id, dir)?;
-    let manifest = ModelManifest {
-        entry: entry.to_string(),
-        budget: budget.to_string(),
-        column: col.id.clone(),
-        config_hash,
-        git_rev: results_rev().to_string(),
+    let job = ManifestJob { entry, budget, column: &col.id, config_hash };
+    let training = ModelRecord {
         data_policy_job: policy_manifest.job_id.clone(),
         data_episodes: train.len(),
         data_steps,
         learner_steps: steps,
         final_loss,
-        obs_len: full.len(),
-        proprio_len: p,
-        action_len: a,
         hidden: cfg.learner.hidden.clone(),
         kinematics_hidden: (col.task == TaskKind::Gttp).then(|| cfg.learner.kinematics_hidden.clone()),
         eval,
-        sha256: crate::pretrained::weights_sums(dir, &[crate::models::learned::weights::MODEL_FILE])?,
         data: None,
         aggregation: None,
     };
-    write_manifest(dir, &manifest)?;
-    Ok(manifest)
+    write_new_manifest(job, body.as_ref(), full.len(), training, dir)
 }
 
 /// A trained model's open-loop error on `test` (windows of `horizon` steps),
@@ -224,6 +214,59 @@ fn train_model(learner: &mut ModelLearner, cfg: &ModelPretraining, train: &[Epis
         }
     }
     Ok(recent.iter().sum::<f64>() / recent.len().max(1) as f64)
+}
+
+/// The job a model manifest names.
+pub(super) struct ManifestJob<'a> {
+    pub entry: &'a str,
+    pub budget: &'a str,
+    pub column: &'a str,
+    pub config_hash: String,
+}
+
+/// What a model learned from and how far: the fields of a manifest each
+/// writer fills its own way.
+pub(super) struct ModelRecord {
+    pub data_policy_job: String,
+    pub data_episodes: usize,
+    pub data_steps: usize,
+    pub learner_steps: u64,
+    pub final_loss: f64,
+    pub hidden: Vec<usize>,
+    pub kinematics_hidden: Option<Vec<usize>>,
+    pub eval: OpenLoopError,
+    pub data: Option<crate::models::learned::weights::ModelDataRecord>,
+    pub aggregation: Option<crate::models::learned::weights::AggregationRecord>,
+}
+
+/// The manifest of the model saved in `dir`, written as [`write_manifest`]
+/// writes it: `job`, the results' revision, `body`'s sizes beside the
+/// whole observation's `obs_len`, the weights' sums and `training`.
+pub(super) fn write_new_manifest(job: ManifestJob<'_>, body: &dyn crate::bodies::Body, obs_len: usize, training: ModelRecord, dir: &Path) -> Result<ModelManifest, Error> {
+    let ModelRecord { data_policy_job, data_episodes, data_steps, learner_steps, final_loss, hidden, kinematics_hidden, eval, data, aggregation } = training;
+    let manifest = ModelManifest {
+        entry: job.entry.to_string(),
+        budget: job.budget.to_string(),
+        column: job.column.to_string(),
+        config_hash: job.config_hash,
+        git_rev: results_rev().to_string(),
+        data_policy_job,
+        data_episodes,
+        data_steps,
+        learner_steps,
+        final_loss,
+        obs_len,
+        proprio_len: body.proprio_layout().len(),
+        action_len: body.action_len(),
+        hidden,
+        kinematics_hidden,
+        eval,
+        sha256: crate::pretrained::weights_sums(dir, &[crate::models::learned::weights::MODEL_FILE])?,
+        data,
+        aggregation,
+    };
+    write_manifest(dir, &manifest)?;
+    Ok(manifest)
 }
 
 /// Written last: a model.json with this hash means the weights beside it

@@ -14,13 +14,12 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::pretrain_model::{collect_data, exported_policy, measure_and_save, write_manifest, HashedConfig, MODEL_VERSION};
-use super::results_rev;
+use super::pretrain_model::{collect_data, exported_policy, measure_and_save, write_new_manifest, HashedConfig, ManifestJob, ModelRecord, MODEL_VERSION};
 use crate::catalogue::{Column, ModelPretraining};
 use crate::env::Env;
 use crate::job::TrainSpec;
 use crate::learning::{checkpoint, ModelLearner};
-use crate::models::learned::weights::{load_model_manifest, ModelData, ModelDataRecord, ModelManifest, MODEL_FILE, MODEL_MANIFEST_FILE};
+use crate::models::learned::weights::{load_model_manifest, ModelData, ModelDataRecord, ModelManifest, MODEL_MANIFEST_FILE};
 use crate::models::learned::open_loop::open_loop_error;
 use crate::models::learned::LearnedModel;
 use crate::proposals::network::load_manifest;
@@ -92,24 +91,15 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
     // its capacity: 1M steps at the strong budget) to a model made at
     // `model_from`; at a resume without replay it started empty again.
     let model_from = state.model_since.unwrap_or(0);
-    let manifest = ModelManifest {
-        entry: entry.to_string(),
-        budget: budget.to_string(),
-        column: col.id.clone(),
-        config_hash,
-        git_rev: results_rev().to_string(),
+    let training = ModelRecord {
         data_policy_job: run.clone(),
         data_episodes: state.episodes as usize,
         data_steps: state.env_steps as usize,
         learner_steps: steps,
         final_loss: state.curve.iter().rev().find_map(|p| p.model_loss).unwrap_or(f64::NAN),
-        obs_len: full.len(),
-        proprio_len: body.proprio_layout().len(),
-        action_len: body.action_len(),
         hidden: tandem.hidden.clone(),
         kinematics_hidden: (col.task == TaskKind::Gttp).then(|| tandem.kinematics_hidden.clone()),
         eval,
-        sha256: crate::pretrained::weights_sums(dir, &[MODEL_FILE])?,
         data: Some(ModelDataRecord {
             source: ModelData::AgentReplay,
             run_job: run.clone(),
@@ -122,6 +112,5 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
         }),
         aggregation: None,
     };
-    write_manifest(dir, &manifest)?;
-    Ok(manifest)
+    write_new_manifest(ManifestJob { entry, budget, column: &col.id, config_hash }, body.as_ref(), full.len(), training, dir)
 }
