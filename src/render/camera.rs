@@ -19,11 +19,12 @@ const TILE_SPAN: i64 = 10;
 const TILES: usize = (2 * TILE_SPAN * TILE_SPAN) as usize;
 
 /// The arrow marking a walking task's direction: where it starts and ends
-/// ahead of the body's root (m), its shaft's width, and its colour (a
+/// ahead of the body's root, and its shaft's width, in units of the robot's
+/// reach (the Ant's 1.14 m: 0.7 m, 2 m and 0.1 m), and its colour (a
 /// magenta no model part has).
-const ARROW_FROM: f64 = 0.7;
-const ARROW_TO: f64 = 2.0;
-const ARROW_WIDTH: f64 = 0.1;
+const ARROW_FROM: f64 = 0.6;
+const ARROW_TO: f64 = 1.75;
+const ARROW_WIDTH: f64 = 0.09;
 pub const ARROW_RGBA: [f32; 4] = [0.95, 0.1, 0.75, 1.0];
 
 /// What a frame shows of the task's goal.
@@ -61,6 +62,8 @@ pub struct Camera {
     height: usize,
     /// The tracked body (the floor's tiles follow it).
     root: usize,
+    /// How far the robot reaches from its root (m; [`reach`]).
+    reach: f64,
 }
 
 impl Camera {
@@ -79,17 +82,14 @@ impl Camera {
         context.offscreen();
         let scene = MjvScene::new(model, 2 * model.ffi().ngeom as usize + TILES + 64);
         let mut camera = MjvCamera::new_tracking(body.root_body());
-        camera.distance = 3.5 * model.stat().extent.clamp(0.3, 3.0);
+        let reach = reach(model, body.root_body());
+        camera.distance = (6.0 * reach).clamp(1.0, 10.0);
         camera.elevation = -20.0;
         camera.azimuth = 135.0;
         let (pose, ghost) = (Data::new(model.clone()), Data::new(model.clone()));
-        Ok(Camera { scene, context, _gl: gl, camera, option: MjvOption::default(), pose, ghost, width, height, root: body.root_body() })
+        Ok(Camera { scene, context, _gl: gl, camera, option: MjvOption::default(), pose, ghost, width, height, root: body.root_body(), reach })
     }
 
-    /// Pulls the camera back (GTTP: the target stands up to a few metres away).
-    pub fn set_distance(&mut self, metres: f64) {
-        self.camera.distance = metres;
-    }
 
     /// A frame of the body in `data`'s pose, with the task's goal `marker`.
     pub fn frame(&mut self, data: &Data, marker: Marker<'_>) -> Result<Frame, Error> {
@@ -143,11 +143,11 @@ impl Camera {
         }
         let (dx, dy) = (direction[0] / norm, direction[1] / norm);
         let at = |d: f64| [root[0] + d * dx, root[1] + d * dy, 0.02];
-        let (from, to) = (at(ARROW_FROM), at(ARROW_TO));
+        let (from, to) = (at(ARROW_FROM * self.reach), at(ARROW_TO * self.reach));
         // SAFETY: a decoration with no material, texture or model object;
         // mjv_connector sets its type, size, position and frame from the two points.
         if let Ok(geom) = unsafe { self.scene.try_create_geom(MjtGeom::mjGEOM_ARROW, None, None, None, Some(ARROW_RGBA)) } {
-            unsafe { mjv_connector(geom, MjtGeom::mjGEOM_ARROW as i32, ARROW_WIDTH, &from, &to) };
+            unsafe { mjv_connector(geom, MjtGeom::mjGEOM_ARROW as i32, ARROW_WIDTH * self.reach, &from, &to) };
             geom.emission = 0.6;
         }
     }
@@ -177,6 +177,47 @@ impl Camera {
                 let g = &mut *scene.geoms.add(k);
                 g.rgba = [0.2, 0.85, 0.3, 0.35];
             }
+        }
+    }
+}
+
+/// How far the robot reaches from its root in the model's initial pose (m):
+/// the bounding spheres of the geoms of the root's tree alone. The model's
+/// extent would do for a robot alone, but a corridor's walls stretch it to
+/// metres and put the camera out of sight of an OP3.
+fn reach(model: &Scene, root: usize) -> f64 {
+    let mut data = Data::new(model.clone());
+    data.forward();
+    let (xpos, centre) = (data.geom_xpos(), data.xpos()[root]);
+    let (bodies, roots, radii) = (model.geom_bodyid(), model.body_rootid(), model.geom_rbound());
+    (0..bodies.len())
+        .filter(|&g| roots[bodies[g] as usize] as usize == root)
+        .map(|g| (0..3).map(|k| (xpos[g][k] - centre[k]).powi(2)).sum::<f64>().sqrt() + radii[g])
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bodies::world::{Walls, World};
+    use crate::bodies::BodyKind;
+
+    /// The corridor's walls stretch the model's extent to metres; the
+    /// camera's reach is the robot's own, the same with walls or without.
+    #[test]
+    fn the_camera_frames_the_robot_not_the_corridor() {
+        for (kind, low, high) in [(BodyKind::Op3, 0.2, 0.5), (BodyKind::Ant, 0.6, 1.5)] {
+            let reaches: Vec<f64> = [Walls::None, Walls::Corridor]
+                .into_iter()
+                .map(|walls| {
+                    let body = kind.load_in(World::paper(kind, walls).as_ref()).unwrap();
+                    reach(body.scene(), body.root_body())
+                })
+                .collect();
+            assert_eq!(reaches[0], reaches[1], "{kind:?}: the walls moved the camera");
+            assert!((low..high).contains(&reaches[0]), "{kind:?} reaches {} m", reaches[0]);
+            let corridor = kind.load_in(World::paper(kind, Walls::Corridor).as_ref()).unwrap();
+            assert!(corridor.scene().stat().extent > 2.0 * high, "{kind:?}: the walls no longer stretch the extent; the test shows nothing");
         }
     }
 }

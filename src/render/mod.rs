@@ -31,7 +31,7 @@ use crate::nets::GaussianNet;
 use crate::results::Store;
 use crate::runner::train::{checkpoint_dir, Seeds};
 use crate::runner::{agent_seed, episode_seed};
-use crate::tasks::{Goal, TaskKind};
+use crate::tasks::Goal;
 use crate::Error;
 
 /// Who acts in the rendered episode.
@@ -114,17 +114,14 @@ fn set_up(agent: &Agent, episode: usize) -> Result<(Env, Actor, u64), Error> {
 /// Plays the episode and renders it.
 pub fn render(agent: &Agent, opts: &RenderOptions) -> Result<Clip, Error> {
     let (mut env, mut actor, seed) = set_up(agent, opts.episode)?;
-    let (length, task) = match agent {
-        Agent::Job(j) => (j.episode_length, j.task),
-        Agent::Checkpoint { job, .. } => (job.length.episode_length, job.task),
+    let length = match agent {
+        Agent::Job(j) => j.episode_length,
+        Agent::Checkpoint { job, .. } => job.length.episode_length,
     };
     let dt = env.body().control_dt();
     let steps = opts.seconds.map_or(length, |s| ((s / dt).round() as usize).clamp(1, length));
     let every = ((1.0 / (opts.fps.max(1) as f64 * dt)).round() as usize).max(1);
     let mut camera = Camera::new(env.body().as_ref(), opts.width, opts.height)?;
-    if task == TaskKind::Gttp {
-        camera.set_distance(6.0);
-    }
     env.reset(seed);
     let mut action = vec![0.0; env.body().action_len()];
     let (mut frames, mut ret, mut done) = (vec![], 0.0, 0);
