@@ -82,14 +82,14 @@ impl Camera {
         context.offscreen();
         let scene = MjvScene::new(model, 2 * model.ffi().ngeom as usize + TILES + 64);
         let mut camera = MjvCamera::new_tracking(body.root_body());
-        let reach = reach(model, body.root_body());
+        let (mut pose, ghost) = (Data::new(model.clone()), Data::new(model.clone()));
+        pose.forward();
+        let reach = reach(&pose, body.root_body());
         camera.distance = (6.0 * reach).clamp(1.0, 10.0);
         camera.elevation = -20.0;
         camera.azimuth = 135.0;
-        let (pose, ghost) = (Data::new(model.clone()), Data::new(model.clone()));
         Ok(Camera { scene, context, _gl: gl, camera, option: MjvOption::default(), pose, ghost, width, height, root: body.root_body(), reach })
     }
-
 
     /// A frame of the body in `data`'s pose, with the task's goal `marker`.
     pub fn frame(&mut self, data: &Data, marker: Marker<'_>) -> Result<Frame, Error> {
@@ -181,13 +181,13 @@ impl Camera {
     }
 }
 
-/// How far the robot reaches from its root in the model's initial pose (m):
-/// the bounding spheres of the geoms of the root's tree alone. The model's
-/// extent would do for a robot alone, but a corridor's walls stretch it to
-/// metres and put the camera out of sight of an OP3.
-fn reach(model: &Scene, root: usize) -> f64 {
-    let mut data = Data::new(model.clone());
-    data.forward();
+/// How far the robot reaches from its root in `data`'s pose, its
+/// kinematics current (m): the bounding spheres of the geoms of the root's
+/// tree alone. The model's extent would do for a robot alone, but a
+/// corridor's walls stretch it to metres and put the camera out of sight of
+/// an OP3.
+fn reach(data: &Data, root: usize) -> f64 {
+    let model = data.model();
     let (xpos, centre) = (data.geom_xpos(), data.xpos()[root]);
     let (bodies, roots, radii) = (model.geom_bodyid(), model.body_rootid(), model.geom_rbound());
     (0..bodies.len())
@@ -207,16 +207,15 @@ mod tests {
     #[test]
     fn the_camera_frames_the_robot_not_the_corridor() {
         for (kind, low, high) in [(BodyKind::Op3, 0.2, 0.5), (BodyKind::Ant, 0.6, 1.5)] {
-            let reaches: Vec<f64> = [Walls::None, Walls::Corridor]
-                .into_iter()
-                .map(|walls| {
-                    let body = kind.load_in(World::paper(kind, walls).as_ref()).unwrap();
-                    reach(body.scene(), body.root_body())
-                })
-                .collect();
-            assert_eq!(reaches[0], reaches[1], "{kind:?}: the walls moved the camera");
-            assert!((low..high).contains(&reaches[0]), "{kind:?} reaches {} m", reaches[0]);
-            let corridor = kind.load_in(World::paper(kind, Walls::Corridor).as_ref()).unwrap();
+            let [open, corridor] = [Walls::None, Walls::Corridor].map(|walls| kind.load_in(World::paper(kind, walls).as_ref()).unwrap());
+            let reach_of = |body: &dyn Body| {
+                let mut data = Data::new(body.scene().clone());
+                data.forward();
+                reach(&data, body.root_body())
+            };
+            let (in_open, in_corridor) = (reach_of(open.as_ref()), reach_of(corridor.as_ref()));
+            assert_eq!(in_open, in_corridor, "{kind:?}: the walls moved the camera");
+            assert!((low..high).contains(&in_open), "{kind:?} reaches {in_open} m");
             assert!(corridor.scene().stat().extent > 2.0 * high, "{kind:?}: the walls no longer stretch the extent; the test shows nothing");
         }
     }

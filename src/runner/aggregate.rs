@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::pretrain_model::{batch_of, collect_data, exported_policy, windows, write_new_manifest, ManifestJob, ModelRecord};
+use super::pretrain_model::{batch_of, collect_data, exported_policy, windows, write_manifest, ManifestJob, ModelRecord};
 use crate::bodies::{clip_unit, Body};
 use crate::catalogue::{Aggregation, Budget, Column, ModelPretraining, Named, Plan};
 use crate::results::Store;
@@ -232,7 +232,7 @@ pub fn aggregate_column(entry: &str, budget: &str, cfg: &Aggregation, col: &Colu
     let eval = open_loop_error(&mut model, &full, &data.held_policy, cfg.eval_horizon).map_err(failed)?;
     save_model(out, model.dynamics(), model.kinematics())?;
     let final_loss = rounds.last().and_then(|r| r.curve.last()).map_or(f64::NAN, |p| p.train);
-    let training = ModelRecord {
+    let record = ModelRecord {
         data_policy_job: policy_manifest.job_id.clone(),
         data_episodes: data.train.len(),
         data_steps: data.train.iter().map(Episode::steps).sum(),
@@ -250,7 +250,7 @@ pub fn aggregate_column(entry: &str, budget: &str, cfg: &Aggregation, col: &Colu
             rounds,
         }),
     };
-    write_new_manifest(ManifestJob { entry, budget, column: &col.id, config_hash }, body.as_ref(), full.len(), training, out)
+    write_manifest(ManifestJob { entry, budget, column: &col.id, config_hash }, body.as_ref(), full.len(), record, out)
 }
 
 fn proposal_name(kind: ProposalKind) -> &'static str {

@@ -119,8 +119,7 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
 
     // 4. Open-loop error on the held-out episodes, through the planners' model.
     let (steps, eval) = measure_and_save(learner, body.as_ref(), &full, &test, cfg.eval_horizon, &col.id, dir)?;
-    let job = ManifestJob { entry, budget, column: &col.id, config_hash };
-    let training = ModelRecord {
+    let record = ModelRecord {
         data_policy_job: policy_manifest.job_id.clone(),
         data_episodes: train.len(),
         data_steps,
@@ -132,7 +131,7 @@ pub(super) fn pretrain_column(entry: &str, budget: &str, cfg: &ModelPretraining,
         data: None,
         aggregation: None,
     };
-    write_new_manifest(job, body.as_ref(), full.len(), training, dir)
+    write_manifest(ManifestJob { entry, budget, column: &col.id, config_hash }, body.as_ref(), full.len(), record, dir)
 }
 
 /// A trained model's open-loop error on `test` (windows of `horizon` steps),
@@ -239,11 +238,13 @@ pub(super) struct ModelRecord {
     pub aggregation: Option<crate::models::learned::weights::AggregationRecord>,
 }
 
-/// The manifest of the model saved in `dir`, written as [`write_manifest`]
-/// writes it: `job`, the results' revision, `body`'s sizes beside the
-/// whole observation's `obs_len`, the weights' sums and `training`.
-pub(super) fn write_new_manifest(job: ManifestJob<'_>, body: &dyn crate::bodies::Body, obs_len: usize, training: ModelRecord, dir: &Path) -> Result<ModelManifest, Error> {
-    let ModelRecord { data_policy_job, data_episodes, data_steps, learner_steps, final_loss, hidden, kinematics_hidden, eval, data, aggregation } = training;
+/// Writes the manifest of the model saved in `dir`: `job`, the results'
+/// revision, `body`'s sizes beside the whole observation's `obs_len`, the
+/// weights' sums and `record`. Written last: a model.json with this hash
+/// means the weights beside it are complete. Says the model's error at 10
+/// steps (or its longest).
+pub(super) fn write_manifest(job: ManifestJob<'_>, body: &dyn crate::bodies::Body, obs_len: usize, record: ModelRecord, dir: &Path) -> Result<ModelManifest, Error> {
+    let ModelRecord { data_policy_job, data_episodes, data_steps, learner_steps, final_loss, hidden, kinematics_hidden, eval, data, aggregation } = record;
     let manifest = ModelManifest {
         entry: job.entry.to_string(),
         budget: job.budget.to_string(),
@@ -265,21 +266,15 @@ pub(super) fn write_new_manifest(job: ManifestJob<'_>, body: &dyn crate::bodies:
         data,
         aggregation,
     };
-    write_manifest(dir, &manifest)?;
-    Ok(manifest)
-}
-
-/// Written last: a model.json with this hash means the weights beside it
-/// are complete. Says the model's error at 10 steps (or its longest).
-pub(super) fn write_manifest(dir: &Path, manifest: &ModelManifest) -> Result<(), Error> {
-    let text = serde_json::to_string_pretty(manifest).expect("a manifest serialises");
+    let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises");
     let tmp = dir.join(format!("{MODEL_MANIFEST_FILE}.tmp"));
     std::fs::write(&tmp, text + "\n").and_then(|_| std::fs::rename(&tmp, dir.join(MODEL_MANIFEST_FILE))).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     let eval = &manifest.eval;
     let h = eval.horizons.iter().position(|&h| h == 10).unwrap_or(eval.horizons.len() - 1);
     eprintln!("{}: open-loop error at {} steps {:.3} (holding still: {:.3}) -> {}", manifest.column, eval.horizons[h], eval.learned[h], eval.hold_still[h], dir.display());
-    Ok(())
+    Ok(manifest)
 }
+
 
 fn collect(env: &mut Env, policy: &GaussianNet, seed: u64, length: usize, noise: f64, rng: &mut ChaCha8Rng) -> candle_core::Result<Episode> {
     let (obs_len, p) = (env.layout().len(), env.body().proprio_layout().len());

@@ -14,7 +14,7 @@ use std::path::Path;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::pretrain_model::{collect_data, exported_policy, measure_and_save, write_new_manifest, HashedConfig, ManifestJob, ModelRecord, MODEL_VERSION};
+use super::pretrain_model::{collect_data, exported_policy, measure_and_save, write_manifest, HashedConfig, ManifestJob, ModelRecord, MODEL_VERSION};
 use crate::catalogue::{Column, ModelPretraining};
 use crate::env::Env;
 use crate::job::TrainSpec;
@@ -91,7 +91,7 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
     // its capacity: 1M steps at the strong budget) to a model made at
     // `model_from`; at a resume without replay it started empty again.
     let model_from = state.model_since.unwrap_or(0);
-    let training = ModelRecord {
+    let record = ModelRecord {
         data_policy_job: run.clone(),
         data_episodes: state.episodes as usize,
         data_steps: state.env_steps as usize,
@@ -112,5 +112,5 @@ pub fn export_column(entry: &str, budget: &str, cfg: &ModelPretraining, jobs: &[
         }),
         aggregation: None,
     };
-    write_new_manifest(ManifestJob { entry, budget, column: &col.id, config_hash }, body.as_ref(), full.len(), training, dir)
+    write_manifest(ManifestJob { entry, budget, column: &col.id, config_hash }, body.as_ref(), full.len(), record, dir)
 }
