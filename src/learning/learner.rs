@@ -227,6 +227,7 @@ impl Learner {
             alpha_mean: policy.alpha_mean,
             alpha_cov: policy.alpha_cov,
             kl_q_rel: policy.kl_q_rel,
+            policy_std: sel.states(&all_std, 0)?.mean_all()?.detach(),
             q_mean: match &sel.real_states {
                 None => values.iter().map(|&v| v as f64).sum::<f64>() / values.len() as f64,
                 Some(i) => i.iter().map(|&k| values[k as usize] as f64).sum::<f64>() / i.len() as f64,
@@ -439,7 +440,7 @@ struct PolicyTerms {
 /// declared metric but the mean target value, which is on the host already.
 const LOGGED: [LearnerMetric; COUNT - 1] = {
     use LearnerMetric::*;
-    [CriticLoss, PolicyLoss, BcLoss, ProposalBcLoss, KlMean, KlCov, Temperature, AlphaMean, AlphaCov, KlQRel]
+    [CriticLoss, PolicyLoss, BcLoss, ProposalBcLoss, KlMean, KlCov, Temperature, AlphaMean, AlphaCov, KlQRel, PolicyStd]
 };
 
 /// One step's losses (scalars, on the learner's device) and the values
@@ -464,13 +465,14 @@ pub struct Losses {
     pub alpha_mean: Tensor,
     pub alpha_cov: Tensor,
     pub kl_q_rel: Tensor,
+    pub policy_std: Tensor,
     pub q_mean: f64,
 }
 
 impl Losses {
     /// The tensors logged as the metrics of `LOGGED`, in its order.
     fn logged(&self) -> [&Tensor; COUNT - 1] {
-        [&self.critic, &self.policy, &self.bc, &self.proposal_bc, &self.kl_mean, &self.kl_cov, &self.eta, &self.alpha_mean, &self.alpha_cov, &self.kl_q_rel]
+        [&self.critic, &self.policy, &self.bc, &self.proposal_bc, &self.kl_mean, &self.kl_cov, &self.eta, &self.alpha_mean, &self.alpha_cov, &self.kl_q_rel, &self.policy_std]
     }
 
     /// The logged values, read off the device in one transfer.

@@ -50,6 +50,9 @@ learner_metrics! {
     QMean => "q_mean", "mean target value";
     /// The E-step's realised KL over ε (acme's `kl_q_rel`).
     KlQRel => "kl_q_rel", "E-step KL over ε";
+    /// The online policy's σ, averaged over the batch's states and the
+    /// action's dimensions: how widely the actor explores.
+    PolicyStd => "policy_std", "policy σ (mean)";
 }
 
 /// How many metrics there are.

@@ -161,6 +161,20 @@ fn every_declared_metric_is_logged_once() {
     assert_eq!(logged, LearnerMetric::ALL.to_vec());
 }
 
+/// The logged σ is the online policy's over the batch, before the step
+/// moves it: a small head's first step logs its initial σ.
+#[test]
+fn the_logged_policy_sigma_is_the_heads_before_the_step() {
+    let replay = filled_replay(DIMS, 3);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for init_std in [0.02, 0.3] {
+        let config = LearnerConfig { policy_head: PolicyHeadInit::Small { init_std }, ..tiny_config() };
+        let mut l = Learner::new(config, DIMS, 9).unwrap();
+        let first = l.step(&replay.sample(4, &mut rng).unwrap()).unwrap()[LearnerMetric::PolicyStd];
+        assert!((first - init_std).abs() < 0.1 * init_std, "σ {first} against {init_std}");
+    }
+}
+
 #[test]
 fn a_small_policy_head_starts_at_the_middle_with_its_sigma_and_leaves_the_rest_alone() {
     let dims = Dims { obs: 6, proprio: 4, actions: 3 };
