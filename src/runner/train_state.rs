@@ -236,13 +236,29 @@ mod tests {
             let stored: serde_json::Value = serde_json::from_str(&text).unwrap();
             let state: RunState = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             let again = serde_json::to_value(&state).unwrap();
-            assert_eq!(again["curve"], stored["curve"], "{}", path.display());
-            assert_eq!(again["acc"]["metrics"], stored["acc"]["metrics"], "{}", path.display());
+            let points = |v: &serde_json::Value| v["curve"].as_array().unwrap().clone();
+            for (a, s) in points(&again).iter().zip(points(&stored)) {
+                same_but_newer_metrics(a, &s, serde_json::Value::Null, &path);
+            }
+            same_but_newer_metrics(&again["acc"]["metrics"], &stored["acc"]["metrics"], serde_json::json!(0.0), &path);
             let last = state.curve.last().unwrap();
             assert_eq!(last.learner.get(LearnerMetric::CriticLoss), stored["curve"].as_array().unwrap().last().unwrap()["critic_loss"].as_f64());
             read += 1;
         }
         assert!(read >= 2, "{read} checkpoints under {}", dir.display());
+    }
+
+    /// `again` holds every field of `stored` with its value, and beside them
+    /// only learner metrics declared since the checkpoint was written, as
+    /// `unmeasured` (a curve's null, a sum's 0).
+    fn same_but_newer_metrics(again: &serde_json::Value, stored: &serde_json::Value, unmeasured: serde_json::Value, path: &std::path::Path) {
+        let (again, stored) = (again.as_object().unwrap(), stored.as_object().unwrap());
+        for (name, value) in stored {
+            assert_eq!(again.get(name), Some(value), "{}: {name}", path.display());
+        }
+        for (name, value) in again.iter().filter(|(n, _)| !stored.contains_key(*n)) {
+            assert!(LearnerMetric::named(name).is_some() && *value == unmeasured, "{}: {name} = {value}", path.display());
+        }
     }
 
     /// A checkpoint from before the metrics had names still resumes.
