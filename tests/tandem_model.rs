@@ -18,6 +18,7 @@ use mbrl_amortize::job::TrainSpec;
 use mbrl_amortize::learning::{checkpoint, ModelBatch, ModelConfig, ModelLearner};
 use mbrl_amortize::models::learned::weights::{load_model_manifest, ModelData};
 use mbrl_amortize::models::learned::{DynamicsLayout, Scales};
+use mbrl_amortize::proposals::network::load_manifest;
 use mbrl_amortize::results::Store;
 use mbrl_amortize::runner::train::{checkpoint_dir, train};
 use mbrl_amortize::runner::{self, RunOptions};
@@ -115,7 +116,15 @@ fn make_pretrain_exports_the_tandem_model_with_the_record_of_its_data() {
     let dir = common::tempdir().unwrap();
     let (results, out) = (dir.path().join("results"), dir.path().join("assets"));
     let opts = RunOptions { results_root: results.clone(), progress: false, shard: None };
-    runner::pretrain::pretrain(&plan, &opts, &out, 1).unwrap();
+    let agents = runner::pretrain::pretrain(&plan, &opts, &out, 1).unwrap();
+    // The agent's manifest records its evaluation episodes' lengths and targets beside their return.
+    let agent = load_manifest(&out.join("ant_walk_forward")).unwrap();
+    assert_eq!(agent, agents[0]);
+    for (ret, eval) in [(agent.policy_mean_return, &agent.policy_mean_eval), (agent.proposal_return, &agent.proposal_eval)] {
+        let eval = eval.as_ref().expect("an evaluation summary");
+        assert_eq!(eval.ret, ret);
+        assert!(eval.steps[0] >= 1.0 && eval.steps[0] <= 100.0 && eval.targets == [0.0, 0.0], "{eval:?}");
+    }
     let manifests = runner::pretrain::pretrain_models(&plan, &out, &results).unwrap();
     let job = &plan.jobs.training().unwrap()[0];
     let (tensors, state) = saved(&Store::new(&results, &job.entry), job);

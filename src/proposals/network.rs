@@ -40,10 +40,26 @@ pub struct Manifest {
     pub eval_episode_length: usize,
     pub proposal_return: [f64; 2],
     pub policy_mean_return: [f64; 2],
+    /// The same episodes' return, length and targets reached (none in
+    /// manifests written before they held them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub proposal_eval: Option<EvalSummary>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy_mean_eval: Option<EvalSummary>,
     /// SHA-256 of each weights file beside the manifest, by file name
     /// (none in manifests written before they held them).
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub sha256: std::collections::BTreeMap<String, String>,
+}
+
+/// Evaluation episodes of one network, each number as [mean, s.e.]: the
+/// return, the steps taken (fewer than the episode's length where it ended
+/// early: a fall) and the targets reached.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalSummary {
+    pub ret: [f64; 2],
+    pub steps: [f64; 2],
+    pub targets: [f64; 2],
 }
 
 /// Reads a column's manifest.

@@ -12,14 +12,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::train::{checkpoint_dir, net_episode, Seeds};
+use super::train::{checkpoint_dir, net_episode, NetEpisode, Seeds};
 use super::{RunOptions, results_rev};
 use crate::catalogue::{Budget, Column, Jobs, Named, Plan};
 use crate::env::Env;
 use crate::job::TrainSpec;
 use crate::learning::checkpoint;
 use crate::nets::GaussianNet;
-use crate::proposals::network::{Manifest, MANIFEST_FILE, POLICY_FILE, PROPOSAL_FILE};
+use crate::proposals::network::{EvalSummary, Manifest, MANIFEST_FILE, POLICY_FILE, PROPOSAL_FILE};
 use crate::models::learned::weights::{ModelData, ModelManifest};
 use crate::results::model_error::ALL_GROUPS;
 use crate::results::{curves, ModelErrorRecord, Store};
@@ -54,12 +54,15 @@ pub fn pretrain(plan: &Plan, opts: &RunOptions, out: &Path, eval_episodes: usize
         }
         let (job, _) = best.expect("a column has jobs");
         let m = export(job, &store, budget, &out.join(col), eval_episodes)?;
+        let lengths = |e: &Option<EvalSummary>| e.as_ref().map_or(String::new(), |e| format!(" ({:.0} steps, {:.2} targets)", e.steps[0], e.targets[0]));
         eprintln!(
-            "{col}: proposal {:.1} ± {:.1}, policy mean {:.1} ± {:.1} over {} episodes of {} steps -> {}",
+            "{col}: proposal {:.1} ± {:.1}{}, policy mean {:.1} ± {:.1}{} over {} episodes of {} steps -> {}",
             m.proposal_return[0],
             m.proposal_return[1],
+            lengths(&m.proposal_eval),
             m.policy_mean_return[0],
             m.policy_mean_return[1],
+            lengths(&m.policy_mean_eval),
             m.eval_episodes,
             m.eval_episode_length,
             out.join(col).display()
@@ -83,17 +86,12 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
 
     let seeds = Seeds::of(job);
     let length = job.length.episode_length;
-    let mut eval = |net: &GaussianNet, sample: bool| -> Result<[f64; 2], Error> {
-        let mut rets = vec![];
+    let mut eval = |net: &GaussianNet, sample: bool| -> Result<Vec<NetEpisode>, Error> {
         let mut rng = ChaCha8Rng::seed_from_u64(seeds.learner ^ 0xe7a1);
-        for k in 0..eval_episodes {
-            let (ret, _) = net_episode(&mut env, net, seeds.eval_episode(1000 + k as u64), length, &mut rng, sample).map_err(nn)?;
-            rets.push(ret);
-        }
-        Ok(mean_se(&rets))
+        (0..eval_episodes).map(|k| net_episode(&mut env, net, seeds.eval_episode(1000 + k as u64), length, &mut rng, sample).map_err(nn)).collect()
     };
-    let proposal_return = eval(&proposal, true)?;
-    let policy_mean_return = eval(&policy, false)?;
+    let proposal_eval = summary(&eval(&proposal, true)?);
+    let policy_eval = summary(&eval(&policy, false)?);
 
     std::fs::create_dir_all(dir).map_err(|e| Error::Results(format!("{}: {e}", dir.display())))?;
     let mut prop_map = std::collections::HashMap::new();
@@ -122,8 +120,10 @@ fn export(job: &TrainSpec, store: &Store, budget: &str, dir: &Path, eval_episode
         policy_hidden: job.learner.policy_hidden.clone(),
         eval_episodes,
         eval_episode_length: length,
-        proposal_return,
-        policy_mean_return,
+        proposal_return: proposal_eval.ret,
+        policy_mean_return: policy_eval.ret,
+        proposal_eval: Some(proposal_eval),
+        policy_mean_eval: Some(policy_eval),
         sha256: crate::pretrained::weights_sums(dir, &[PROPOSAL_FILE, POLICY_FILE])?,
     };
     let text = serde_json::to_string_pretty(&manifest).expect("a manifest serialises");
@@ -185,6 +185,12 @@ pub fn pretrain_models(plan: &Plan, out: &Path, results_root: &Path) -> Result<V
     }
     Store::new(results_root, entry.store_name()).save_model_error(&records)?;
     Ok(manifests)
+}
+
+/// Return, length and targets of evaluation episodes, each as mean and s.e.
+fn summary(episodes: &[NetEpisode]) -> EvalSummary {
+    let of = |f: fn(&NetEpisode) -> f64| mean_se(&episodes.iter().map(f).collect::<Vec<_>>());
+    EvalSummary { ret: of(|e| e.ret), steps: of(|e| e.steps as f64), targets: of(|e| e.targets as f64) }
 }
 
 /// Mean and standard error (0 for a single value).

@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 mod lockstep;
 
 pub use super::train_state::{checkpoint_dir, Seeds};
-pub(crate) use super::train_state::net_episode;
+pub(crate) use super::train_state::{net_episode, NetEpisode};
 use super::train_state::{measure, save, Accumulator, RunState, Saved};
 use super::{JobContext, Ran, RunJob, Watch, results_rev};
 use crate::bodies::Body;

@@ -176,17 +176,26 @@ fn evaluate(env: &mut Env, policy: &GaussianNet, length: &RunLength, seeds: &See
     let (mut total, mut targets) = (0.0, 0.0);
     for k in 0..length.eval_episodes {
         crate::fault::point(crate::fault::Phase::Evaluate);
-        let (ret, reached) = net_episode(env, policy, seeds.eval_episode(k as u64), length.episode_length, &mut unused, false)?;
-        total += ret;
-        targets += reached as f64;
+        let episode = net_episode(env, policy, seeds.eval_episode(k as u64), length.episode_length, &mut unused, false)?;
+        total += episode.ret;
+        targets += episode.targets as f64;
     }
     let n = length.eval_episodes.max(1) as f64;
     Ok((total / n, targets / n))
 }
 
+/// What one episode of a network acting alone earned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct NetEpisode {
+    pub ret: f64,
+    /// Targets reached (go-to-target-pose; 0 elsewhere).
+    pub targets: usize,
+    /// Steps taken: the episode's length, or fewer where it ended (a fall).
+    pub steps: usize,
+}
+
 /// One episode of `net` acting alone from the reset of `seed`: its mean
-/// action, or (`sample`) draws from its Gaussian. Returns the return and the
-/// targets reached.
+/// action, or (`sample`) draws from its Gaussian.
 pub(crate) fn net_episode(
     env: &mut Env,
     net: &crate::nets::GaussianNet,
@@ -194,22 +203,23 @@ pub(crate) fn net_episode(
     episode_length: usize,
     rng: &mut ChaCha8Rng,
     sample: bool,
-) -> candle_core::Result<(f64, usize)> {
+) -> candle_core::Result<NetEpisode> {
     let obs_len = env.layout().len();
     let mut action = vec![0.0; net.actions()];
     let mut obs = env.reset(seed).to_vec();
-    let mut ret = 0.0;
-    for _ in 0..episode_length {
+    let (mut ret, mut steps) = (0.0, 0);
+    while steps < episode_length {
         net.act(&obs, obs_len, rng, !sample, &mut action, None)?;
         let step = env.step(&action);
         ret += step.reward;
+        steps += 1;
         obs.clear();
         obs.extend_from_slice(env.obs());
         if step.terminated {
             break;
         }
     }
-    Ok((ret, env.achieved()))
+    Ok(NetEpisode { ret, targets: env.achieved(), steps })
 }
 
 #[cfg(test)]
