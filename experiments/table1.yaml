@@ -436,7 +436,7 @@ claims:
     min_gap_per_step: 0.1
     min_z: 3.0
     known_failure:
-      small: "the committed OP3 proposals (`make pretrain`'s `strong` budget) fall within about 20 steps and earn under 0.01 per step alone (the paper's 0.3), where the claim is about proposals distilled from near-optimal agents; on Ant walking it passes (13.9 and 32.1 s.e.)"
+      small: "it passes on Ant walking (13.9 and 32.1 s.e.) and on OP3 forward (0.44 per step, 11.3 s.e.: 77 against 11 per 150 steps, its proposal from the agent that walks, docs/pretraining.md); the committed OP3 backward proposal comes from an agent that falls (0.004 per step alone over 1000 steps, the paper's 0.32), and SMC with it earns what SMC with the Gaussian does (13 against 13), where the claim is about proposals distilled from near-optimal agents"
       medium: "on Ant walking it passes with the paper-world agents: the proposal adds 1.00 and 1.02 per step to ground-truth SMC (1611 against 614, 1662 against 638; 49 and 11 s.e.); on the OP3 it fails (0.002 and −0.003 per step, under the OP3's positive pose term): the committed OP3 proposals, trained under the old term, fall within about 20 steps"
   - id: C3
     text: >-
