@@ -455,7 +455,6 @@ claims:
     # Meaningful with a model trained on near-optimal agents' data (`make
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
-      small: "Ant walking passes with the paper-world agents' tandem models (0.80 and 0.78: 202 against 254, 204 against 262 per 150 steps); Ant GTTP's model, learned from the open-plane GTTP agent's policy episodes (an agent that reaches no target), plans at 0.63 of the ground truth (101 ± 4 against 161 ± 10, with the first target under the agent): docs/learned-model.md"
       medium: "with the paper-world agents' tandem models the learned model plans at 0.61 and 0.65 of the ground truth on Ant walking (985 ± 50 against 1611 ± 10, 1074 ± 169 against 1662 ± 94), near the paper's learned rows (1177, 1095) but against a ground truth half as much again as the paper's, and 2.5 and 1.3 times the proposal alone; Ant GTTP's open-plane model passed at 0.73 with the first target 0.67 m away (153 ± 13 against 209 ± 18; its rows with the first target under the agent are not yet run at medium): docs/learned-model.md, Table 1 at medium"
   - id: C3-aggregated
     text: >-
@@ -503,7 +502,7 @@ claims:
     min_z: 2.0
     # The paper's own gap is 2.1 s.e. over 100 episodes: meaningful at `paper`.
     known_failure:
-      small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it; the committed Ant GTTP model also learned from a weak agent's data (it reaches no targets)"
+      small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it (here 0.10 per step at 1.4 s.e.); the committed Ant GTTP model learned in tandem with an agent that reaches 0.1 targets an episode (docs/pretraining.md), where the paper's agent is near-optimal"
       medium: "with the first target 0.67 m away (these rows are not yet rerun with it under the agent), SMC 166 ± 11 against CEM 165 ± 9 over 500 steps (the paper: 411 ± 15 against 365 ± 16): 5 episodes leave standard errors of 9-11 against the paper's gap of 46, and the committed Ant GTTP model learned from a weak agent's data (it reaches no targets)"
   - id: C4-gttp-pretrained
     text: >-
@@ -519,5 +518,5 @@ claims:
     min_z: 2.0
     # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
     known_failure:
-      small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposal and model come from weak agents (the OP3's falls within about 20 steps; Ant GTTP's reaches no targets), where the paper's are near-optimal"
+      small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposals and models come from weak agents (OP3 GTTP's falls within about 20 steps; Ant GTTP's reaches 0.1 targets an episode), where the paper's are near-optimal"
       medium: "with the first target 0.67 m away (not yet rerun with it under the agent), CEM was ahead on Ant GTTP (226 ± 27 against SMC's 153 ± 13 over 500 steps), where neither reaches a target with the open-plane GTTP agent's model and proposal; on OP3 GTTP both fall within about 20 steps (11 each), the committed OP3 proposal and model coming from an agent that falls"
