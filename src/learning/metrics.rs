@@ -82,8 +82,11 @@ impl std::fmt::Display for LearnerMetric {
 }
 
 /// One learner step's values, or their sum or mean over steps. Written as a
-/// map by name; a metric a checkpoint predates reads 0, and a name no longer
-/// declared (a metric renamed or dropped) is left out, so old runs resume.
+/// map by name; a metric a checkpoint predates reads as unknown (NaN, which
+/// stays NaN as steps add to it, so the first curve point after such a
+/// resume leaves it unmeasured rather than averaging a 0 in), and a name no
+/// longer declared (a metric renamed or dropped) is left out, so old runs
+/// resume. A non-finite value is written as null and reads back unknown.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LearnerMetrics([f64; COUNT]);
 
@@ -161,8 +164,8 @@ impl<'de> Deserialize<'de> for LearnerMetrics {
                 f.write_str("a map of learner metric names to numbers")
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<LearnerMetrics, A::Error> {
-                let mut out = LearnerMetrics::default();
-                read_by_name(map, |m, v| out[m] = v)?;
+                let mut out = LearnerMetrics([f64::NAN; COUNT]);
+                read_by_name(map, |m, v: Option<f64>| out[m] = v.unwrap_or(f64::NAN))?;
                 Ok(out)
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<LearnerMetrics, A::Error> {
@@ -172,7 +175,11 @@ impl<'de> Deserialize<'de> for LearnerMetrics {
                 }
                 match values.len() {
                     0 => Ok(LearnerMetrics::default()),
-                    n if n == LISTED_ORDER.len() => Ok(LISTED_ORDER.into_iter().zip(values).collect()),
+                    n if n == LISTED_ORDER.len() => {
+                        let mut out = LearnerMetrics([f64::NAN; COUNT]);
+                        LISTED_ORDER.into_iter().zip(values).for_each(|(m, v)| out[m] = v);
+                        Ok(out)
+                    }
                     n => Err(de::Error::custom(format!("{n} listed learner metrics, expected {} or none", LISTED_ORDER.len()))),
                 }
             }
@@ -197,9 +204,11 @@ impl LearnerMeans {
     }
 }
 
+/// A mean that is not finite (a metric the resumed checkpoint predates) is
+/// not measured.
 impl From<Option<LearnerMetrics>> for LearnerMeans {
     fn from(means: Option<LearnerMetrics>) -> Self {
-        Self(std::array::from_fn(|i| means.map(|m| m.0[i])))
+        Self(std::array::from_fn(|i| means.map(|m| m.0[i]).filter(|v| v.is_finite())))
     }
 }
 
@@ -252,10 +261,13 @@ mod tests {
         assert!(text.contains("\"kl_q_rel\":10.5"), "{text}");
         assert_eq!(serde_json::from_str::<LearnerMetrics>(&text).unwrap(), m);
         let listed: LearnerMetrics = serde_json::from_str("[1,2,3,4,5,6,7,8,9,10]").unwrap();
-        assert_eq!((listed[LearnerMetric::CriticLoss], listed[LearnerMetric::QMean], listed[LearnerMetric::KlQRel]), (1.0, 10.0, 0.0));
+        assert_eq!((listed[LearnerMetric::CriticLoss], listed[LearnerMetric::QMean]), (1.0, 10.0));
+        assert!(listed[LearnerMetric::KlQRel].is_nan() && listed[LearnerMetric::PolicyStd].is_nan(), "metrics the list predates are unknown");
         assert_eq!(serde_json::from_str::<LearnerMetrics>("[]").unwrap(), LearnerMetrics::default());
         let dropped: LearnerMetrics = serde_json::from_str("{\"critic\":1,\"kl_mean\":2}").unwrap();
-        assert_eq!(dropped, [(LearnerMetric::KlMean, 2.0)].into_iter().collect());
+        for &m in LearnerMetric::ALL {
+            assert!(if m == LearnerMetric::KlMean { dropped[m] == 2.0 } else { dropped[m].is_nan() }, "{m}: {}", dropped[m]);
+        }
         assert!(serde_json::from_str::<LearnerMetrics>("[1,2]").is_err());
     }
 
@@ -265,5 +277,19 @@ mod tests {
         let means = LearnerMeans::from(Some(m.divided_by(0.5)));
         assert_eq!(means.get(LearnerMetric::KlMean), Some(0.5));
         assert_eq!(LearnerMeans::from(None).get(LearnerMetric::KlMean), None);
+    }
+
+    /// A sum restored from a checkpoint that predates a metric leaves that
+    /// metric unmeasured at the next point, however many steps add to it,
+    /// and writes it as null.
+    #[test]
+    fn a_metric_the_checkpoint_predates_is_not_averaged_from_zero() {
+        let mut sum: LearnerMetrics = serde_json::from_str("{\"kl_mean\":1.0}").unwrap();
+        sum += [(LearnerMetric::KlMean, 1.0), (LearnerMetric::PolicyStd, 0.3)].into_iter().collect();
+        let means = LearnerMeans::from(Some(sum.divided_by(2.0)));
+        assert_eq!((means.get(LearnerMetric::KlMean), means.get(LearnerMetric::PolicyStd)), (Some(1.0), None));
+        let text = serde_json::to_string(&sum).unwrap();
+        assert!(text.contains("\"policy_std\":null") && text.contains("\"kl_mean\":2.0"), "{text}");
+        assert!(serde_json::from_str::<LearnerMetrics>(&text).unwrap()[LearnerMetric::PolicyStd].is_nan());
     }
 }

@@ -250,7 +250,7 @@ mod tests {
             for (a, s) in points(&again).iter().zip(points(&stored)) {
                 same_but_newer_metrics(a, &s, serde_json::Value::Null, &path);
             }
-            same_but_newer_metrics(&again["acc"]["metrics"], &stored["acc"]["metrics"], serde_json::json!(0.0), &path);
+            same_but_newer_metrics(&again["acc"]["metrics"], &stored["acc"]["metrics"], serde_json::Value::Null, &path);
             let last = state.curve.last().unwrap();
             assert_eq!(last.learner.get(LearnerMetric::CriticLoss), stored["curve"].as_array().unwrap().last().unwrap()["critic_loss"].as_f64());
             read += 1;
@@ -260,7 +260,7 @@ mod tests {
 
     /// `again` holds every field of `stored` with its value, and beside them
     /// only learner metrics declared since the checkpoint was written, as
-    /// `unmeasured` (a curve's null, a sum's 0).
+    /// `unmeasured` (null: a curve's point, or a sum, that never measured them).
     fn same_but_newer_metrics(again: &serde_json::Value, stored: &serde_json::Value, unmeasured: serde_json::Value, path: &std::path::Path) {
         let (again, stored) = (again.as_object().unwrap(), stored.as_object().unwrap());
         for (name, value) in stored {
@@ -280,8 +280,10 @@ mod tests {
         assert_eq!((acc.metrics[CriticLoss], acc.metrics[Temperature], acc.metrics[QMean]), (1.0, 7.0, 10.0));
         let fresh: Accumulator = serde_json::from_str(r#"{"episodes":0,"ret":0.0,"targets":0.0,"steps":0,"metrics":[]}"#).unwrap();
         assert_eq!(fresh, Accumulator::default());
-        let round: Accumulator = serde_json::from_str(&serde_json::to_string(&acc).unwrap()).unwrap();
-        assert_eq!(round, acc);
+        // The metrics the list predates are unknown (NaN, written as null): compared as written.
+        let text = serde_json::to_string(&acc).unwrap();
+        let round: Accumulator = serde_json::from_str(&text).unwrap();
+        assert_eq!(serde_json::to_string(&round).unwrap(), text);
         assert!(serde_json::from_str::<Accumulator>(r#"{"episodes":0,"ret":0.0,"targets":0.0,"steps":0,"metrics":[1,2]}"#).is_err());
     }
 }
