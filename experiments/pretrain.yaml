@@ -86,7 +86,7 @@ learning:
       env_steps: 1000000
       # Where the runs stand: raise these to continue them (1000000, the
       # budget's own: a run that is still training).
-      env_steps_per_column: {ant_walk_forward: 440000, ant_walk_backward: 440000, ant_gttp: 620000, op3_walk_forward: 300402, op3_walk_backward: 1000000, op3_gttp: 1000000}
+      env_steps_per_column: {ant_walk_forward: 440000, ant_walk_backward: 440000, ant_gttp: 620000, op3_walk_forward: 300402, op3_walk_backward: 1000000, op3_gttp: 120074}
       episode_length: 1000
       episode_length_per_column: {ant_gttp: 500}
       # The paper's near-optimal returns at its own episode lengths.

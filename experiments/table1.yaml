@@ -518,5 +518,5 @@ claims:
     min_z: 2.0
     # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
     known_failure:
-      small: "4 episodes leave standard errors of 2-4 per cell against gaps of a few; and the committed pre-trained proposals and models come from weak agents (OP3 GTTP's falls within about 20 steps; Ant GTTP's reaches 0.1 targets an episode), where the paper's are near-optimal"
+      small: "on OP3 GTTP it passes (SMC 110 ± 4 against CEM's 6 ± 1 per 150 steps, 25.5 s.e.: with the parts of the agent that stands through the first target, docs/pretraining.md); on Ant GTTP CEM is ahead (112 ± 7 against 104 ± 3, 1.0 s.e.), where 4 episodes leave standard errors of 3-7 against a gap of a few, and the committed Ant GTTP parts come from an agent that reaches 0.1 targets an episode where the paper's is near-optimal"
       medium: "with the first target 0.67 m away (not yet rerun with it under the agent), CEM was ahead on Ant GTTP (226 ± 27 against SMC's 153 ± 13 over 500 steps), where neither reaches a target with the open-plane GTTP agent's model and proposal; on OP3 GTTP both fall within about 20 steps (11 each), the committed OP3 proposal and model coming from an agent that falls"
