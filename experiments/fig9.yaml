@@ -71,5 +71,5 @@ claims:
     min_z: 3.0
     # Meaningful at `paper` (100 episodes per setting).
     known_failure:
-      small: "3 episodes per setting leave standard errors of 1.4-3.2 (the gap between S = 400 and 25 is 0.6 s.e., and S = 100 earns the most), and the committed OP3 pre-trained proposal (`make pretrain`'s `strong` budget) falls within about 20 steps, earning under 0.01 per step alone; the claim is about a proposal distilled from a near-optimal agent"
+      small: "3 episodes per setting leave standard errors of 16-28 per 150 steps (S = 400 earns 174.7 ± 16.1 against S = 25's 162.5 ± 27.7: 0.08 per step, 0.4 s.e.; S = 100 earns 143.5), with the committed OP3 GTTP proposal now from an agent that stands through the first target (0.19 per step alone over 1000 steps, docs/pretraining.md); the paper's curve is over 100 episodes and up to 25,600 samples"
 

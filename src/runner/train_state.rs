@@ -248,9 +248,9 @@ mod tests {
             let again = serde_json::to_value(&state).unwrap();
             let points = |v: &serde_json::Value| v["curve"].as_array().unwrap().clone();
             for (a, s) in points(&again).iter().zip(points(&stored)) {
-                same_but_newer_metrics(a, &s, serde_json::Value::Null, &path);
+                same_but_newer_metrics(a, &s, &path);
             }
-            same_but_newer_metrics(&again["acc"]["metrics"], &stored["acc"]["metrics"], serde_json::Value::Null, &path);
+            same_but_newer_metrics(&again["acc"]["metrics"], &stored["acc"]["metrics"], &path);
             let last = state.curve.last().unwrap();
             assert_eq!(last.learner.get(LearnerMetric::CriticLoss), stored["curve"].as_array().unwrap().last().unwrap()["critic_loss"].as_f64());
             read += 1;
@@ -260,14 +260,14 @@ mod tests {
 
     /// `again` holds every field of `stored` with its value, and beside them
     /// only learner metrics declared since the checkpoint was written, as
-    /// `unmeasured` (null: a curve's point, or a sum, that never measured them).
-    fn same_but_newer_metrics(again: &serde_json::Value, stored: &serde_json::Value, unmeasured: serde_json::Value, path: &std::path::Path) {
+    /// null (a curve point, or a sum, that never measured them).
+    fn same_but_newer_metrics(again: &serde_json::Value, stored: &serde_json::Value, path: &std::path::Path) {
         let (again, stored) = (again.as_object().unwrap(), stored.as_object().unwrap());
         for (name, value) in stored {
             assert_eq!(again.get(name), Some(value), "{}: {name}", path.display());
         }
         for (name, value) in again.iter().filter(|(n, _)| !stored.contains_key(*n)) {
-            assert!(LearnerMetric::named(name).is_some() && *value == unmeasured, "{}: {name} = {value}", path.display());
+            assert!(LearnerMetric::named(name).is_some() && value.is_null(), "{}: {name} = {value}", path.display());
         }
     }
 
