@@ -455,7 +455,7 @@ claims:
     # Meaningful with a model trained on near-optimal agents' data (`make
     # pretrain` at a budget that makes them), at the `paper` budget.
     known_failure:
-      medium: "with the paper-world agents' tandem models the learned model plans at 0.61 and 0.65 of the ground truth on Ant walking (985 ± 50 against 1611 ± 10, 1074 ± 169 against 1662 ± 94), near the paper's learned rows (1177, 1095) but against a ground truth half as much again as the paper's, and 2.5 and 1.3 times the proposal alone; Ant GTTP's open-plane model passed at 0.73 with the first target 0.67 m away (153 ± 13 against 209 ± 18; its rows with the first target under the agent are not yet run at medium): docs/learned-model.md, Table 1 at medium"
+      medium: "with the paper-world agents' tandem models the learned model plans at 0.61 and 0.65 of the ground truth on Ant walking (985 ± 50 against 1611 ± 10, 1074 ± 169 against 1662 ± 94), near the paper's learned rows (1177, 1095) but against a ground truth half as much again as the paper's, and 2.5 and 1.3 times the proposal alone; on Ant GTTP, with the first target under the agent and the model learned in tandem with its 620k agent, it plans at 1.03 of the ground truth (334 ± 4 against 324 ± 31; 2026-12-25): docs/learned-model.md, Table 1 at medium"
   - id: C3-aggregated
     text: >-
       C3 over the model refit on its planner's own episodes (data
@@ -503,7 +503,7 @@ claims:
     # The paper's own gap is 2.1 s.e. over 100 episodes: meaningful at `paper`.
     known_failure:
       small: "a gap of 2 s.e. over 100 episodes (the paper's) is about 0.4 s.e. over the small budget's 4 episodes, so the budget cannot resolve it (here 0.10 per step at 1.4 s.e.); the committed Ant GTTP model learned in tandem with an agent that reaches 0.1 targets an episode (docs/pretraining.md), where the paper's agent is near-optimal"
-      medium: "with the first target 0.67 m away (these rows are not yet rerun with it under the agent), SMC 166 ± 11 against CEM 165 ± 9 over 500 steps (the paper: 411 ± 15 against 365 ± 16): 5 episodes leave standard errors of 9-11 against the paper's gap of 46, and the committed Ant GTTP model learned from a weak agent's data (it reaches no targets)"
+      medium: "with the first target under the agent and Ant GTTP's model learned in tandem with its 620k agent (2026-12-25): SMC 364 ± 23 against CEM 356 ± 17 over 500 steps (0.016 per step, 0.3 s.e.; the paper: 411 ± 15 against 365 ± 16, 0.09 per step at 2.1 s.e. over 100 episodes): 5 episodes leave standard errors of 17-23 against the paper's gap of 46, and that agent reaches 0.1 targets an episode where the paper's is near-optimal"
   - id: C4-gttp-pretrained
     text: >-
       On GTTP SMC slightly outperforms CEM: with the pre-trained model and
@@ -519,4 +519,4 @@ claims:
     # Meaningful at `paper` (100 episodes) with near-optimal pre-trained parts.
     known_failure:
       small: "on OP3 GTTP it passes (SMC 110 ± 4 against CEM's 6 ± 1 per 150 steps, 25.5 s.e.: with the parts of the agent that stands through the first target, docs/pretraining.md); on Ant GTTP CEM is ahead (112 ± 7 against 104 ± 3, 1.0 s.e.), where 4 episodes leave standard errors of 3-7 against a gap of a few, and the committed Ant GTTP parts come from an agent that reaches 0.1 targets an episode where the paper's is near-optimal"
-      medium: "with the first target 0.67 m away (not yet rerun with it under the agent), CEM was ahead on Ant GTTP (226 ± 27 against SMC's 153 ± 13 over 500 steps), where neither reaches a target with the open-plane GTTP agent's model and proposal; on OP3 GTTP both fall within about 20 steps (11 each), the committed OP3 proposal and model coming from an agent that falls"
+      medium: "with the first target under the agent and the parts exported on 2026-12-25: on OP3 GTTP it passes (SMC 216 ± 61 against CEM 5 ± 0 over 1000 steps, 3.5 s.e.); on Ant GTTP SMC and CEM are level (334 ± 4 against 333 ± 23 over 500 steps, 0.1 s.e.; the paper: 420 ± 14 against 349 ± 16), with parts from an agent that reaches 0.1 targets an episode where the paper's is near-optimal"
