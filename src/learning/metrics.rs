@@ -110,6 +110,10 @@ impl std::ops::AddAssign for LearnerMetrics {
 }
 
 impl LearnerMetrics {
+    /// Every metric unknown: what a stored sum starts from before the
+    /// metrics it holds are read into it.
+    const UNKNOWN: Self = Self([f64::NAN; COUNT]);
+
     /// Every metric divided by `n`: the mean of `n` summed steps.
     pub fn divided_by(self, n: f64) -> Self {
         Self(self.0.map(|v| v / n))
@@ -164,7 +168,7 @@ impl<'de> Deserialize<'de> for LearnerMetrics {
                 f.write_str("a map of learner metric names to numbers")
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<LearnerMetrics, A::Error> {
-                let mut out = LearnerMetrics([f64::NAN; COUNT]);
+                let mut out = LearnerMetrics::UNKNOWN;
                 read_by_name(map, |m, v: Option<f64>| out[m] = v.unwrap_or(f64::NAN))?;
                 Ok(out)
             }
@@ -176,7 +180,7 @@ impl<'de> Deserialize<'de> for LearnerMetrics {
                 match values.len() {
                     0 => Ok(LearnerMetrics::default()),
                     n if n == LISTED_ORDER.len() => {
-                        let mut out = LearnerMetrics([f64::NAN; COUNT]);
+                        let mut out = LearnerMetrics::UNKNOWN;
                         LISTED_ORDER.into_iter().zip(values).for_each(|(m, v)| out[m] = v);
                         Ok(out)
                     }

@@ -275,7 +275,6 @@ pub(super) fn write_manifest(job: ManifestJob<'_>, body: &dyn crate::bodies::Bod
     Ok(manifest)
 }
 
-
 fn collect(env: &mut Env, policy: &GaussianNet, seed: u64, length: usize, noise: f64, rng: &mut ChaCha8Rng) -> candle_core::Result<Episode> {
     let (obs_len, p) = (env.layout().len(), env.body().proprio_layout().len());
     let mut action = vec![0.0; policy.actions()];
